@@ -1,0 +1,35 @@
+// morphpack: read a mesh from any supported file format, chosen by the file extension.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "morphpack/mesh.h"
+#include "morphpack/status.h"
+#include "morphpack/target_set.h"
+
+namespace morphpack {
+
+/// Options for reading meshes.
+struct MeshReadOptions {
+  bool allow_external = false;  ///< glTF: allow buffers outside the file's own folder
+};
+
+/// Reads one mesh from `bytes` (the content of `path`; "-" = stdin, then `format_hint` names the
+/// format: "obj", "gltf", "glb", "ply", "drc"). The format comes from the extension of `path`
+/// when `format_hint` is empty. kUnsupported for unknown formats.
+Result<Mesh> readMesh(const std::string& path, const std::vector<uint8_t>& bytes,
+                      const std::string& format_hint = {}, const MeshReadOptions& options = {});
+
+/// True when the format of `path` (or `format_hint`) can carry morph targets itself (glTF/GLB).
+bool formatCarriesTargets(const std::string& path, const std::string& format_hint = {});
+
+/// Extracts the morph targets a glTF/GLB file already carries: every mesh and primitive with
+/// `targets`, one base per primitive. Names come from `mesh.extras.targetNames`, else
+/// `target_<i>`. kUnsupported for other formats.
+Result<TargetSet> readEmbeddedTargets(const std::string& path, const std::vector<uint8_t>& bytes,
+                                      const std::string& format_hint = {},
+                                      const MeshReadOptions& options = {});
+
+}  // namespace morphpack

@@ -1,0 +1,56 @@
+// morphpack: reader and writer of the native target file (docs/format.md).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "morphpack/status.h"
+#include "morphpack/target_set.h"
+
+namespace morphpack {
+
+constexpr uint16_t kFormatVersionMajor = 1;
+constexpr uint16_t kFormatVersionMinor = 0;
+constexpr uint32_t kFlagPacked = 1u;
+/// Largest vertex count a target file may declare for one base.
+constexpr uint32_t kMaxVertexCount = 1u << 26;
+
+/// How to write a target file.
+struct WriteOptions {
+  bool packed = false;  ///< entropy-code every channel (morph-pack); plain layout otherwise
+};
+
+/// One section as found in a file.
+struct SectionInfo {
+  std::string type;   ///< four ASCII characters, e.g. "BASE"
+  uint64_t offset = 0;
+  uint64_t size = 0;
+};
+
+/// Layout facts about a file that was read (for morph-dump and morph-stats).
+struct TargetFileInfo {
+  uint16_t version_major = 0;
+  uint16_t version_minor = 0;
+  uint32_t flags = 0;
+  uint64_t file_size = 0;
+  std::vector<SectionInfo> sections;
+  /// For each target, for each channel: the index into `sections` of its payload.
+  std::vector<std::vector<uint32_t>> channel_sections;
+  bool packed() const { return (flags & kFlagPacked) != 0; }
+};
+
+/// Serializes `set` (which must pass validateTargetSet) to the bytes of a target file.
+/// Deterministic: the same set and options give the same bytes.
+Result<std::vector<uint8_t>> writeTargetFile(const TargetSet& set, const WriteOptions& options);
+
+/// Parses and fully validates a target file held in memory. Every count is checked against the
+/// sizes before anything is allocated; every section checksum is verified. On success the set
+/// passes validateTargetSet. `info`, when given, receives the layout.
+Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInfo* info = nullptr);
+
+/// CRC-32 (IEEE 802.3, reflected, init and xorout 0xFFFFFFFF) of `size` bytes.
+uint32_t crc32(const void* data, size_t size, uint32_t crc = 0);
+
+}  // namespace morphpack

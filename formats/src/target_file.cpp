@@ -1,0 +1,393 @@
+// The native target file: header, section table, BASE, TGTS and CHAN sections.
+// docs/format.md is the normative description; keep the two in step.
+#include "morphpack/formats/target_file.h"
+
+#include <array>
+#include <cmath>
+#include <cstring>
+
+#include "morphpack/codec.h"
+
+namespace morphpack {
+
+namespace {
+
+constexpr char kMagic[4] = {'M', 'R', 'P', 'H'};
+constexpr size_t kHeaderSize = 32;
+constexpr size_t kSectionEntrySize = 24;
+constexpr uint32_t kMaxSections = 1u << 24;
+constexpr uint32_t kMaxStringLength = 4096;
+
+uint32_t fourcc(const char* s) {
+  return uint32_t(uint8_t(s[0])) | uint32_t(uint8_t(s[1])) << 8 | uint32_t(uint8_t(s[2])) << 16 |
+         uint32_t(uint8_t(s[3])) << 24;
+}
+std::string fourccString(uint32_t v) {
+  std::string s(4, ' ');
+  for (int i = 0; i < 4; ++i) {
+    char c = static_cast<char>((v >> (8 * i)) & 0xff);
+    s[i] = (c >= 0x20 && c < 0x7f) ? c : '?';
+  }
+  return s;
+}
+
+const uint32_t kBase = fourcc("BASE");
+const uint32_t kTgts = fourcc("TGTS");
+const uint32_t kChan = fourcc("CHAN");
+
+// ---- little-endian writer ----
+struct Writer {
+  std::vector<uint8_t> b;
+  void u8(uint8_t v) { b.push_back(v); }
+  void u16(uint16_t v) { u8(uint8_t(v)); u8(uint8_t(v >> 8)); }
+  void u32(uint32_t v) { for (int i = 0; i < 4; ++i) u8(uint8_t(v >> (8 * i))); }
+  void u64(uint64_t v) { for (int i = 0; i < 8; ++i) u8(uint8_t(v >> (8 * i))); }
+  void f32(float f) { uint32_t v; std::memcpy(&v, &f, 4); u32(v); }
+  void f64(double f) { uint64_t v; std::memcpy(&v, &f, 8); u64(v); }
+  void str(const std::string& s) { u32(uint32_t(s.size())); b.insert(b.end(), s.begin(), s.end()); }
+};
+
+// ---- bounds-checked little-endian reader ----
+struct Reader {
+  const uint8_t* p;
+  size_t n;
+  size_t pos = 0;
+  bool failed = false;
+  Reader(const uint8_t* data, size_t size) : p(data), n(size) {}
+  bool need(size_t k) {
+    if (failed || n - pos < k) { failed = true; return false; }
+    return true;
+  }
+  uint8_t u8() { if (!need(1)) return 0; return p[pos++]; }
+  uint16_t u16() { if (!need(2)) return 0; uint16_t v = uint16_t(p[pos] | p[pos + 1] << 8); pos += 2; return v; }
+  uint32_t u32() {
+    if (!need(4)) return 0;
+    uint32_t v = uint32_t(p[pos]) | uint32_t(p[pos + 1]) << 8 | uint32_t(p[pos + 2]) << 16 |
+                 uint32_t(p[pos + 3]) << 24;
+    pos += 4;
+    return v;
+  }
+  uint64_t u64() { uint64_t lo = u32(); uint64_t hi = u32(); return lo | hi << 32; }
+  float f32() { uint32_t v = u32(); float f; std::memcpy(&f, &v, 4); return f; }
+  double f64() { uint64_t v = u64(); double f; std::memcpy(&f, &v, 8); return f; }
+  bool str(std::string& s) {
+    uint32_t len = u32();
+    if (len > kMaxStringLength || !need(len)) { failed = true; return false; }
+    s.assign(reinterpret_cast<const char*>(p + pos), len);
+    pos += len;
+    return true;
+  }
+  size_t remaining() const { return n - pos; }
+};
+
+const std::array<uint32_t, 256>& crcTable() {
+  static const std::array<uint32_t, 256> table = [] {
+    std::array<uint32_t, 256> t{};
+    for (uint32_t i = 0; i < 256; ++i) {
+      uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  return table;
+}
+
+void putRawChannel(Writer& w, const Channel& c) {
+  for (uint32_t i : c.indices) w.u32(i);
+  if (c.storage == Storage::kSparseQuantized)
+    for (int32_t q : c.quantized) w.u32(static_cast<uint32_t>(q));
+  else
+    for (float f : c.values) w.f32(f);
+}
+
+Status readRawChannel(const ByteSpan& s, Channel& c, size_t entries, uint32_t vertex_count) {
+  bool dense = c.storage == Storage::kDenseFloat;
+  if (dense && entries != vertex_count)
+    return invalidInput("dense channel has " + std::to_string(entries) +
+                        " entries but the base has " + std::to_string(vertex_count) + " vertices");
+  uint64_t want = (dense ? 0 : uint64_t(entries) * 4) + uint64_t(entries) * c.components * 4;
+  if (s.size != want)
+    return invalidInput("payload has " + std::to_string(s.size) + " bytes, its entry count needs " +
+                        std::to_string(want));
+  Reader r(s.data, s.size);
+  if (!dense) {
+    c.indices.resize(entries);
+    for (auto& i : c.indices) i = r.u32();
+  }
+  if (c.storage == Storage::kSparseQuantized) {
+    c.quantized.resize(entries * c.components);
+    for (auto& q : c.quantized) q = static_cast<int32_t>(r.u32());
+  } else {
+    c.values.resize(entries * c.components);
+    for (auto& f : c.values) f = r.f32();
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+uint32_t crc32(const void* data, size_t size, uint32_t crc) {
+  const auto& t = crcTable();
+  const auto* p = static_cast<const uint8_t*>(data);
+  crc = ~crc;
+  for (size_t i = 0; i < size; ++i) crc = t[(crc ^ p[i]) & 0xff] ^ (crc >> 8);
+  return ~crc;
+}
+
+Result<std::vector<uint8_t>> writeTargetFile(const TargetSet& set, const WriteOptions& options) {
+  MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
+  for (const BaseFingerprint& b : set.bases)
+    if (b.vertex_count > kMaxVertexCount)
+      return unsupported("base has " + std::to_string(b.vertex_count) +
+                         " vertices, more than the format's limit of " +
+                         std::to_string(kMaxVertexCount));
+  std::vector<std::pair<uint32_t, std::vector<uint8_t>>> sections;
+
+  Writer base;
+  base.u32(uint32_t(set.bases.size()));
+  for (const BaseFingerprint& b : set.bases) {
+    base.str(b.name);
+    base.u32(b.mesh_index);
+    base.u32(b.primitive_index);
+    base.u32(b.vertex_count);
+    base.u64(b.position_hash);
+    base.u64(b.topology_hash);
+    for (float f : b.bbox_min) base.f32(f);
+    for (float f : b.bbox_max) base.f32(f);
+  }
+  sections.emplace_back(kBase, std::move(base.b));
+
+  std::vector<std::vector<uint8_t>> payloads;
+  if (options.packed) {
+    MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set));
+  } else {
+    for (const Target& t : set.targets)
+      for (const Channel& c : t.channels) {
+        Writer w;
+        putRawChannel(w, c);
+        payloads.push_back(std::move(w.b));
+      }
+  }
+
+  Writer tg;
+  tg.u32(uint32_t(set.targets.size()));
+  uint32_t section = 2;
+  for (const Target& t : set.targets) {
+    tg.str(t.name);
+    tg.u32(t.base);
+    tg.u32(uint32_t(t.channels.size()));
+    for (const Channel& c : t.channels) {
+      tg.u8(uint8_t(c.semantic));
+      tg.u8(uint8_t(c.storage));
+      tg.u8(uint8_t(c.components));
+      tg.u8(0);
+      tg.u32(c.set);
+      tg.str(c.name);
+      tg.u32(uint32_t(c.entryCount(set.bases[t.base].vertex_count)));
+      tg.f32(c.storage == Storage::kSparseQuantized ? c.step : 0.0f);
+      tg.f64(c.error_bound);
+      tg.u32(section++);
+    }
+  }
+  sections.emplace_back(kTgts, std::move(tg.b));
+  for (auto& p : payloads) sections.emplace_back(kChan, std::move(p));
+
+  // Lay out: header, table, then payloads at 8-byte aligned offsets with zero padding.
+  size_t table_end = kHeaderSize + kSectionEntrySize * sections.size();
+  std::vector<uint64_t> offsets;
+  uint64_t off = (table_end + 7) & ~uint64_t(7);
+  for (auto& s : sections) {
+    offsets.push_back(off);
+    off = (off + s.second.size() + 7) & ~uint64_t(7);
+  }
+  uint64_t file_size = sections.empty() ? table_end : offsets.back() + sections.back().second.size();
+
+  Writer out;
+  out.b.reserve(file_size);
+  out.b.insert(out.b.end(), kMagic, kMagic + 4);
+  out.u16(kFormatVersionMajor);
+  out.u16(kFormatVersionMinor);
+  out.u32(options.packed ? kFlagPacked : 0);
+  out.u32(uint32_t(sections.size()));
+  out.u64(file_size);
+  out.u32(0);  // table crc, patched below
+  out.u32(0);  // reserved
+  for (size_t i = 0; i < sections.size(); ++i) {
+    out.u32(sections[i].first);
+    out.u32(crc32(sections[i].second.data(), sections[i].second.size()));
+    out.u64(offsets[i]);
+    out.u64(sections[i].second.size());
+  }
+  for (size_t i = 0; i < sections.size(); ++i) {
+    out.b.resize(offsets[i], 0);
+    out.b.insert(out.b.end(), sections[i].second.begin(), sections[i].second.end());
+  }
+  uint32_t tcrc = crc32(out.b.data(), 24);
+  tcrc = crc32(out.b.data() + kHeaderSize, kSectionEntrySize * sections.size(), tcrc);
+  for (int i = 0; i < 4; ++i) out.b[24 + i] = uint8_t(tcrc >> (8 * i));
+  return std::move(out.b);
+}
+
+Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInfo* info_out) {
+  if (size < kHeaderSize) {
+    if (size >= 4 && std::memcmp(data, kMagic, 4) != 0) return invalidInput("not a morphpack target file (bad magic)");
+    return invalidInput("truncated: " + std::to_string(size) + " bytes is shorter than the header");
+  }
+  if (std::memcmp(data, kMagic, 4) != 0) return invalidInput("not a morphpack target file (bad magic)");
+  Reader h(data, size);
+  h.pos = 4;
+  TargetFileInfo info;
+  info.version_major = h.u16();
+  info.version_minor = h.u16();
+  info.flags = h.u32();
+  uint32_t section_count = h.u32();
+  uint64_t file_size = h.u64();
+  uint32_t table_crc = h.u32();
+  uint32_t reserved = h.u32();
+  if (info.version_major != kFormatVersionMajor)
+    return unsupported("format version " + std::to_string(info.version_major) + "." +
+                       std::to_string(info.version_minor) + " is not supported (this reader reads " +
+                       std::to_string(kFormatVersionMajor) + ".x)");
+  if (file_size != size)
+    return invalidInput(file_size > size ? "truncated: header says " + std::to_string(file_size) +
+                                               " bytes, file has " + std::to_string(size)
+                                         : "header says " + std::to_string(file_size) +
+                                               " bytes, file has " + std::to_string(size) +
+                                               " (trailing data)");
+  if ((info.flags & ~kFlagPacked) != 0)
+    return unsupported("unknown header flags 0x" + [&] {
+      char b[16];
+      std::snprintf(b, sizeof b, "%x", info.flags & ~kFlagPacked);
+      return std::string(b);
+    }());
+  if (reserved != 0) return invalidInput("reserved header field is not zero");
+  if (section_count > kMaxSections || uint64_t(section_count) * kSectionEntrySize > size - kHeaderSize)
+    return invalidInput("section table of " + std::to_string(section_count) +
+                        " entries does not fit in the file");
+  uint32_t crc = crc32(data, 24);
+  crc = crc32(data + kHeaderSize, kSectionEntrySize * size_t(section_count), crc);
+  if (crc != table_crc) return invalidInput("header checksum mismatch");
+  info.file_size = size;
+
+  std::vector<ByteSpan> spans(section_count);
+  std::vector<uint32_t> types(section_count);
+  uint64_t prev_end = kHeaderSize + kSectionEntrySize * uint64_t(section_count);
+  for (uint32_t i = 0; i < section_count; ++i) {
+    types[i] = h.u32();
+    uint32_t scrc = h.u32();
+    uint64_t off = h.u64();
+    uint64_t len = h.u64();
+    std::string name = fourccString(types[i]);
+    if (off < prev_end || off > size || len > size - off || (off & 7) != 0)
+      return invalidInput("section " + std::to_string(i) + " ('" + name +
+                          "') lies outside the file or overlaps another");
+    prev_end = off + len;
+    if (crc32(data + off, len) != scrc)
+      return invalidInput("checksum mismatch in section " + std::to_string(i) + " ('" + name + "')");
+    spans[i] = {data + off, size_t(len)};
+    info.sections.push_back({name, off, len});
+  }
+  if (section_count < 2 || types[0] != kBase || types[1] != kTgts)
+    return invalidInput("the first two sections must be 'BASE' and 'TGTS'");
+  for (uint32_t i = 2; i < section_count; ++i) {
+    bool ancillary = (types[i] & 0xff) >= 'a' && (types[i] & 0xff) <= 'z';
+    if (types[i] != kChan && !ancillary)
+      return unsupported("unknown required section '" + fourccString(types[i]) + "'");
+  }
+
+  TargetSet set;
+  {
+    Reader r(spans[0].data, spans[0].size);
+    uint32_t n = r.u32();
+    // Each base needs at least 4+8+8+12+24 = 56 bytes.
+    if (r.failed || uint64_t(n) * 56 > r.remaining()) return invalidInput("'BASE' section: base count " + std::to_string(n) + " does not fit");
+    set.bases.resize(n);
+    for (BaseFingerprint& b : set.bases) {
+      r.str(b.name);
+      b.mesh_index = r.u32();
+      b.primitive_index = r.u32();
+      b.vertex_count = r.u32();
+      b.position_hash = r.u64();
+      b.topology_hash = r.u64();
+      for (float& f : b.bbox_min) f = r.f32();
+      for (float& f : b.bbox_max) f = r.f32();
+      if (r.failed) return invalidInput("'BASE' section is truncated");
+      if (b.vertex_count > kMaxVertexCount)
+        return unsupported("base declares " + std::to_string(b.vertex_count) +
+                           " vertices, more than the format's limit of " + std::to_string(kMaxVertexCount));
+      for (int c = 0; c < 3; ++c)
+        if (!std::isfinite(b.bbox_min[c]) && b.vertex_count > 0)
+          return invalidInput("'BASE' section: bounding box is not finite");
+    }
+    if (r.remaining() != 0) return invalidInput("'BASE' section has trailing bytes");
+  }
+
+  std::vector<uint32_t> entry_counts;
+  std::vector<ByteSpan> payloads;
+  std::vector<bool> used(section_count, false);
+  {
+    Reader r(spans[1].data, spans[1].size);
+    uint32_t n = r.u32();
+    // Each target needs at least 12 bytes.
+    if (r.failed || uint64_t(n) * 12 > r.remaining()) return invalidInput("'TGTS' section: target count " + std::to_string(n) + " does not fit");
+    set.targets.resize(n);
+    info.channel_sections.resize(n);
+    for (uint32_t ti = 0; ti < n; ++ti) {
+      Target& t = set.targets[ti];
+      r.str(t.name);
+      t.base = r.u32();
+      uint32_t cn = r.u32();
+      // Each channel needs at least 32 bytes.
+      if (r.failed || uint64_t(cn) * 32 > r.remaining()) return invalidInput("'TGTS' section is truncated");
+      if (t.base >= set.bases.size())
+        return invalidInput("target '" + t.name + "' refers to base " + std::to_string(t.base) + " of " + std::to_string(set.bases.size()));
+      uint32_t vc = set.bases[t.base].vertex_count;
+      t.channels.resize(cn);
+      for (Channel& c : t.channels) {
+        c.semantic = static_cast<Semantic>(r.u8());
+        c.storage = static_cast<Storage>(r.u8());
+        c.components = r.u8();
+        uint8_t pad = r.u8();
+        c.set = r.u32();
+        r.str(c.name);
+        uint32_t entries = r.u32();
+        c.step = r.f32();
+        c.error_bound = r.f64();
+        uint32_t sec = r.u32();
+        if (r.failed) return invalidInput("'TGTS' section is truncated");
+        std::string where = "target '" + t.name + "' channel " + c.label();
+        if (pad != 0) return invalidInput(where + ": reserved byte is not zero");
+        if (uint8_t(c.semantic) > uint8_t(Semantic::kCustom)) return unsupported(where + ": unknown semantic " + std::to_string(int(c.semantic)));
+        if (uint8_t(c.storage) > uint8_t(Storage::kSparseQuantized)) return unsupported(where + ": unknown storage " + std::to_string(int(c.storage)));
+        if (c.components < 1 || c.components > 4) return invalidInput(where + ": component count " + std::to_string(c.components) + " not in 1..4");
+        if (entries > vc) return invalidInput(where + ": " + std::to_string(entries) + " entries for a base of " + std::to_string(vc) + " vertices");
+        if (c.storage != Storage::kSparseQuantized && c.step != 0.0f) return invalidInput(where + ": float storage with a non-zero step");
+        if (sec < 2 || sec >= section_count || types[sec] != kChan || used[sec])
+          return invalidInput(where + ": payload section " + std::to_string(sec) + " is missing or shared");
+        used[sec] = true;
+        info.channel_sections[ti].push_back(sec);
+        const ByteSpan& s = spans[sec];
+        if (info.packed()) {
+          if (uint64_t(entries) * c.components > uint64_t(s.size) * kMaxValuesPerPackedByte)
+            return invalidInput(where + ": " + std::to_string(entries) + " entries cannot fit in a packed payload of " + std::to_string(s.size) + " bytes");
+          entry_counts.push_back(entries);
+          payloads.push_back(s);
+        } else {
+          Status st = readRawChannel(s, c, entries, vc);
+          if (!st) return Status(st.code(), where + ": " + st.message());
+        }
+      }
+    }
+    if (r.remaining() != 0) return invalidInput("'TGTS' section has trailing bytes");
+  }
+  for (uint32_t i = 2; i < section_count; ++i)
+    if (types[i] == kChan && !used[i])
+      return invalidInput("section " + std::to_string(i) + " ('CHAN') belongs to no channel");
+  if (info.packed()) MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(set, payloads, entry_counts));
+  MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
+  if (info_out) *info_out = std::move(info);
+  return set;
+}
+
+}  // namespace morphpack

@@ -1,0 +1,24 @@
+// morphpack: drop deltas too small to matter.
+#pragma once
+
+#include "morphpack/status.h"
+#include "morphpack/target_set.h"
+
+namespace morphpack {
+
+/// Per-channel thresholds, all >= 0. 0 drops only deltas that are exactly zero.
+struct ThresholdOptions {
+  double position = 0.0;   ///< drop position deltas with length <= this (model units, or a
+                           ///< fraction of the base bounding-box diagonal when `relative`)
+  bool relative = false;   ///< `position` is relative to the base diagonal
+  double normal = 0.0;     ///< drop normal deltas with length <= this (unit-vector units)
+  double tangent = 0.0;    ///< drop tangent deltas with length <= this
+  double other = 0.0;      ///< colour, texcoord and custom channels (Euclidean over components)
+};
+
+/// Returns `in` with every sparse or dense channel entry whose delta length is <= its channel's
+/// threshold removed (dense channels become sparse-float; quantized ones stay quantized). The
+/// channel's error bound grows by the longest delta removed, so it stays sound.
+Result<TargetSet> thresholdDeltas(const TargetSet& in, const ThresholdOptions& options);
+
+}  // namespace morphpack

@@ -1,0 +1,104 @@
+#include "morphpack/mesh.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace morphpack {
+
+const char* semanticName(Semantic semantic) {
+  switch (semantic) {
+    case Semantic::kPosition: return "position";
+    case Semantic::kNormal: return "normal";
+    case Semantic::kTangent: return "tangent";
+    case Semantic::kColor: return "color";
+    case Semantic::kTexCoord: return "texcoord";
+    case Semantic::kCustom: return "custom";
+  }
+  return "unknown";
+}
+
+std::string channelLabel(Semantic semantic, uint32_t set, const std::string& name) {
+  switch (semantic) {
+    case Semantic::kColor:
+    case Semantic::kTexCoord:
+      return std::string(semanticName(semantic)) + std::to_string(set);
+    case Semantic::kCustom:
+      return "custom:" + name;
+    default:
+      return semanticName(semantic);
+  }
+}
+
+const VertexAttribute* Mesh::findAttribute(Semantic semantic, uint32_t set,
+                                           const std::string& name) const {
+  for (const VertexAttribute& a : attributes)
+    if (a.semantic == semantic && a.set == set && a.name == name) return &a;
+  return nullptr;
+}
+
+double BaseFingerprint::diagonal() const {
+  double s = 0;
+  for (int i = 0; i < 3; ++i) {
+    double d = static_cast<double>(bbox_max[i]) - static_cast<double>(bbox_min[i]);
+    s += d * d;
+  }
+  return std::sqrt(s);
+}
+
+bool BaseFingerprint::sameGeometry(const BaseFingerprint& other) const {
+  return vertex_count == other.vertex_count && position_hash == other.position_hash &&
+         topology_hash == other.topology_hash;
+}
+
+uint64_t fnv1a64(const void* data, size_t size, uint64_t seed) {
+  const auto* p = static_cast<const unsigned char*>(data);
+  uint64_t h = seed;
+  for (size_t i = 0; i < size; ++i) {
+    h ^= p[i];
+    h *= 0x100000001b3ull;
+  }
+  return h;
+}
+
+namespace {
+uint64_t hashU32(uint64_t h, uint32_t v) {
+  unsigned char b[4] = {static_cast<unsigned char>(v), static_cast<unsigned char>(v >> 8),
+                        static_cast<unsigned char>(v >> 16), static_cast<unsigned char>(v >> 24)};
+  return fnv1a64(b, 4, h);
+}
+}  // namespace
+
+BaseFingerprint fingerprintMesh(const Mesh& mesh) {
+  BaseFingerprint fp;
+  fp.vertex_count = mesh.vertexCount();
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (float f : mesh.positions) {
+    uint32_t bits;
+    std::memcpy(&bits, &f, 4);
+    h = hashU32(h, bits);
+  }
+  fp.position_hash = h;
+  uint64_t t = hashU32(0xcbf29ce484222325ull, mesh.faceCount());
+  size_t k = 0;
+  for (uint32_t size : mesh.face_sizes) {
+    t = hashU32(t, size);
+    for (uint32_t i = 0; i < size; ++i) t = hashU32(t, mesh.face_indices[k++]);
+  }
+  fp.topology_hash = t;
+  if (fp.vertex_count > 0) {
+    for (int c = 0; c < 3; ++c) {
+      fp.bbox_min[c] = std::numeric_limits<float>::infinity();
+      fp.bbox_max[c] = -std::numeric_limits<float>::infinity();
+    }
+    for (uint32_t v = 0; v < fp.vertex_count; ++v)
+      for (int c = 0; c < 3; ++c) {
+        float x = mesh.positions[3 * v + c];
+        if (x < fp.bbox_min[c]) fp.bbox_min[c] = x;
+        if (x > fp.bbox_max[c]) fp.bbox_max[c] = x;
+      }
+  }
+  return fp;
+}
+
+}  // namespace morphpack

@@ -1,0 +1,77 @@
+#include "morphpack/threshold.h"
+
+#include <cmath>
+#include <string>
+
+namespace morphpack {
+
+namespace {
+double thresholdFor(const Channel& c, const ThresholdOptions& o, double diagonal) {
+  switch (c.semantic) {
+    case Semantic::kPosition: return o.relative ? o.position * diagonal : o.position;
+    case Semantic::kNormal: return o.normal;
+    case Semantic::kTangent: return o.tangent;
+    default: return o.other;
+  }
+}
+
+std::string text(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.9g", v);
+  return b;
+}
+}  // namespace
+
+Result<TargetSet> thresholdDeltas(const TargetSet& in, const ThresholdOptions& options) {
+  if (!std::isfinite(options.position) || !std::isfinite(options.normal) ||
+      !std::isfinite(options.tangent) || !std::isfinite(options.other))
+    return usageError("threshold: thresholds must be finite");
+  for (double v : {options.position, options.normal, options.tangent, options.other})
+    if (v < 0) return usageError("threshold: thresholds must be >= 0, got " + text(v));
+  TargetSet out;
+  out.bases = in.bases;
+  out.targets.reserve(in.targets.size());
+  for (const Target& t : in.targets) {
+    Target nt;
+    nt.name = t.name;
+    nt.base = t.base;
+    uint32_t vc = in.bases[t.base].vertex_count;
+    for (const Channel& c : t.channels) {
+      double eps = thresholdFor(c, options, in.bases[t.base].diagonal());
+      Channel n;
+      n.semantic = c.semantic;
+      n.set = c.set;
+      n.name = c.name;
+      n.components = c.components;
+      n.storage = c.storage == Storage::kDenseFloat ? Storage::kSparseFloat : c.storage;
+      n.step = c.step;
+      double dropped = 0;
+      size_t entries = c.entryCount(vc);
+      for (size_t e = 0; e < entries; ++e) {
+        double len2 = 0;
+        for (uint32_t k = 0; k < c.components; ++k) {
+          double d = c.delta(e, k);
+          len2 += d * d;
+        }
+        double len = std::sqrt(len2);
+        if (len <= eps) {
+          if (len > dropped) dropped = len;
+          continue;
+        }
+        n.indices.push_back(c.vertexOf(e));
+        for (uint32_t k = 0; k < c.components; ++k) {
+          if (c.storage == Storage::kSparseQuantized)
+            n.quantized.push_back(c.quantized[e * c.components + k]);
+          else
+            n.values.push_back(c.values[e * c.components + k]);
+        }
+      }
+      n.error_bound = c.error_bound + dropped;
+      nt.channels.push_back(std::move(n));
+    }
+    out.targets.push_back(std::move(nt));
+  }
+  return out;
+}
+
+}  // namespace morphpack

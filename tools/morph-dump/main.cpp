@@ -1,0 +1,72 @@
+// morph-dump: a stable text view of a target file, for people and golden tests.
+#include <cinttypes>
+#include <cstdio>
+#include <string>
+
+#include "tool.h"
+
+using namespace morphpack;
+
+namespace {
+std::string hex64(uint64_t v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "0x%016" PRIx64, v);
+  return b;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  Tool tool("morph-dump", "Print a target file as stable, human-readable text.");
+  std::string input;
+  bool values = false;
+  tool.app().add_option("input", input, "Target file ('-' = stdin)")->required();
+  tool.app().add_flag("--values", values, "Also print every stored entry");
+  if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
+
+  TargetFileInfo info;
+  Result<TargetSet> set = tool.readTargets(input, &info);
+  if (!set) return tool.fail(input, set.status());
+
+  std::printf("morphpack target file: version %u.%u, %s, %" PRIu64 " bytes, %zu sections\n",
+              info.version_major, info.version_minor, info.packed() ? "packed" : "plain",
+              info.file_size, info.sections.size());
+  for (size_t i = 0; i < info.sections.size(); ++i)
+    std::printf("section %zu '%s': offset=%" PRIu64 " size=%" PRIu64 "\n", i,
+                info.sections[i].type.c_str(), info.sections[i].offset, info.sections[i].size);
+  for (size_t b = 0; b < set->bases.size(); ++b) {
+    const BaseFingerprint& fp = set->bases[b];
+    std::printf("base %zu '%s': mesh=%u primitive=%u vertices=%u position-hash=%s topology-hash=%s\n",
+                b, fp.name.c_str(), fp.mesh_index, fp.primitive_index, fp.vertex_count,
+                hex64(fp.position_hash).c_str(), hex64(fp.topology_hash).c_str());
+    std::printf("  bbox-min=%s %s %s bbox-max=%s %s %s diagonal=%s\n",
+                formatFloat(fp.bbox_min[0]).c_str(), formatFloat(fp.bbox_min[1]).c_str(),
+                formatFloat(fp.bbox_min[2]).c_str(), formatFloat(fp.bbox_max[0]).c_str(),
+                formatFloat(fp.bbox_max[1]).c_str(), formatFloat(fp.bbox_max[2]).c_str(),
+                formatFloat(fp.diagonal()).c_str());
+  }
+  for (size_t ti = 0; ti < set->targets.size(); ++ti) {
+    const Target& t = set->targets[ti];
+    std::printf("target '%s': base=%u channels=%zu\n", t.name.c_str(), t.base, t.channels.size());
+    uint32_t vc = set->bases[t.base].vertex_count;
+    for (size_t ci = 0; ci < t.channels.size(); ++ci) {
+      const Channel& c = t.channels[ci];
+      uint64_t bytes = info.sections[info.channel_sections[ti][ci]].size;
+      std::printf("  channel %s: %s components=%u entries=%zu bytes=%" PRIu64, c.label().c_str(),
+                  storageName(c.storage), c.components, c.entryCount(vc), bytes);
+      if (c.storage == Storage::kSparseQuantized) std::printf(" step=%s", formatFloat(c.step).c_str());
+      std::printf(" error-bound=%s\n", formatFloat(c.error_bound).c_str());
+      if (!values) continue;
+      size_t n = c.entryCount(vc);
+      for (size_t e = 0; e < n; ++e) {
+        std::printf("    %u:", c.vertexOf(e));
+        if (c.storage == Storage::kSparseQuantized) {
+          for (uint32_t k = 0; k < c.components; ++k) std::printf(" %d", c.quantized[e * c.components + k]);
+          std::printf(" =");
+        }
+        for (uint32_t k = 0; k < c.components; ++k) std::printf(" %s", formatFloat(c.delta(e, k)).c_str());
+        std::printf("\n");
+      }
+    }
+  }
+  return 0;
+}

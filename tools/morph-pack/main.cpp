@@ -1,0 +1,33 @@
+// morph-pack: merge target files of one base into one packed (entropy-coded) target file.
+#include <string>
+#include <vector>
+
+#include "morphpack/merge.h"
+#include "tool.h"
+
+using namespace morphpack;
+
+int main(int argc, char** argv) {
+  Tool tool("morph-pack", "Merge target files of the same base into one packed target file.");
+  std::vector<std::string> inputs;
+  std::string output;
+  CLI::App& app = tool.app();
+  app.add_option("inputs", inputs, "Target files ('-' = stdin, at most once)")->required();
+  app.add_option("-o,--output", output, "Packed output file ('-' = stdout)")->required();
+  if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
+
+  std::vector<TargetSet> sets;
+  for (size_t i = 0; i < inputs.size(); ++i) {
+    tool.progress("reading", i, inputs.size());
+    Result<TargetSet> s = tool.readTargets(inputs[i]);
+    if (!s) return tool.fail(inputs[i], s.status());
+    sets.push_back(std::move(s).value());
+  }
+  tool.progress("reading", inputs.size(), inputs.size());
+  Result<TargetSet> merged = mergeTargetSets(sets);
+  if (!merged) return tool.fail(inputs.size() == 1 ? inputs[0] : "", merged.status());
+  WriteOptions wo;
+  wo.packed = true;
+  if (Status s = tool.writeTargets(output, *merged, wo); !s) return tool.fail(output, s);
+  return 0;
+}

@@ -1,0 +1,47 @@
+// morph-quantize: quantize deltas to integers within an error bound or a bit budget.
+#include <string>
+
+#include "morphpack/quantize.h"
+#include "tool.h"
+
+using namespace morphpack;
+
+int main(int argc, char** argv) {
+  Tool tool("morph-quantize", "Quantize target deltas so that every reconstructed delta stays "
+                              "within an error bound (or fits a bit budget).");
+  QuantizeOptions opt;
+  std::string input, output;
+  CLI::App& app = tool.app();
+  app.add_option("input", input, "Target file ('-' = stdin)")->required();
+  app.add_option("-o,--output", output, "Output target file ('-' = stdout)")->required();
+  auto* e = app.add_option("--max-error", opt.max_error,
+                           "Largest Euclidean error of a reconstructed position delta (model units)");
+  app.add_flag("--relative", opt.relative, "--max-error is a fraction of the base bounding-box diagonal");
+  auto* b = app.add_option("--bits", opt.bits, "Fixed budget: the largest component maps to 2^(N-1)-1 (2..24)");
+  e->excludes(b);
+  app.add_option("--normal-max-error", opt.normal_max_error,
+                 "Also quantize normal deltas within this bound (0: keep float)")->capture_default_str();
+  app.add_option("--tangent-max-error", opt.tangent_max_error,
+                 "Also quantize tangent deltas within this bound (0: keep float)")->capture_default_str();
+  app.add_option("--other-max-error", opt.other_max_error,
+                 "Also quantize colour, texcoord and custom deltas within this bound (0: keep float)")
+      ->capture_default_str();
+  if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
+  if (!app.count("--max-error") && !app.count("--bits")) return tool.usage("give --max-error E or --bits N");
+  if (app.count("--max-error") && !(opt.max_error > 0))
+    return tool.usage("--max-error must be > 0, got " + formatFloat(opt.max_error));
+  if (app.count("--bits") && (opt.bits < 2 || opt.bits > 24))
+    return tool.usage("--bits must be in 2..24, got " + std::to_string(opt.bits));
+
+  Result<TargetSet> in = tool.readTargets(input);
+  if (!in) return tool.fail(input, in.status());
+  Result<TargetSet> out = quantizeDeltas(*in, opt);
+  if (!out) return tool.fail(input, out.status());
+  for (const Target& t : out->targets)
+    for (const Channel& c : t.channels)
+      if (c.storage == Storage::kSparseQuantized)
+        tool.note("target '" + t.name + "' " + c.label() + ": step " + formatFloat(c.step) +
+                  ", bound " + formatFloat(c.error_bound));
+  if (Status s = tool.writeTargets(output, *out); !s) return tool.fail(output, s);
+  return 0;
+}
