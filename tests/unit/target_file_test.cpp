@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "morphpack/formats/target_file.h"
 
 using namespace morphpack;
@@ -46,4 +48,31 @@ TEST(TargetFile, EveryTruncationIsRejected) {
     EXPECT_FALSE(r.isOk()) << n;
     EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput) << n;
   }
+}
+
+TEST(TargetFile, Crc32MatchesTheCheckValue) {
+  EXPECT_EQ(crc32("123456789", 9), 0xCBF43926u);
+  EXPECT_EQ(crc32("", 0), 0u);
+}
+
+TEST(Fingerprint, Fnv1aMatchesPublishedValues) {
+  EXPECT_EQ(fnv1a64("", 0), 0xcbf29ce484222325ull);
+  EXPECT_EQ(fnv1a64("a", 1), 0xaf63dc4c8601ec8cull);
+}
+
+TEST(Fingerprint, ChangesWithPositionsAndTopology) {
+  Mesh m;
+  m.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+  m.face_sizes = {3};
+  m.face_indices = {0, 1, 2};
+  BaseFingerprint a = fingerprintMesh(m);
+  EXPECT_EQ(a.vertex_count, 3u);
+  EXPECT_DOUBLE_EQ(a.diagonal(), std::sqrt(2.0));
+  Mesh moved = m;
+  moved.positions[4] = 0.5f;
+  EXPECT_NE(fingerprintMesh(moved).position_hash, a.position_hash);
+  Mesh flipped = m;
+  flipped.face_indices = {0, 2, 1};
+  EXPECT_NE(fingerprintMesh(flipped).topology_hash, a.topology_hash);
+  EXPECT_TRUE(fingerprintMesh(m).sameGeometry(a));
 }
