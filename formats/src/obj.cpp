@@ -1,9 +1,332 @@
 #include "morphpack/formats/obj.h"
 
+#include <charconv>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <system_error>
+#include <vector>
+
 namespace morphpack {
 
+namespace {
+
+constexpr uint32_t kNoNormal = 0xffffffffu;
+
+inline bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
+
+inline const char* skipSpace(const char* p, const char* e) {
+  while (p < e && isSpace(*p)) ++p;
+  return p;
+}
+
+inline const char* tokenEnd(const char* p, const char* e) {
+  while (p < e && !isSpace(*p)) ++p;
+  return p;
+}
+
+/// The token as it appears in a message (quoted by the caller, cut when very long).
+std::string shown(const char* b, const char* e) {
+  constexpr size_t kMax = 40;
+  size_t n = static_cast<size_t>(e - b);
+  return n <= kMax ? std::string(b, n) : std::string(b, kMax) + "...";
+}
+
+std::string at(uint32_t line) { return "line " + std::to_string(line) + ": "; }
+
+/// Kinds of element a face corner refers to.
+enum Kind { kVertex = 0, kTexCoord = 1, kNormalKind = 2 };
+const char* kKindIndexName[3] = {"face index", "texture coordinate index", "normal index"};
+const char* kKindPlural[3] = {"vertices", "texture coordinates", "normals"};
+
+/// A positive index beyond what had been read when its face was parsed; checked at the end.
+struct ForwardRef {
+  uint32_t line;
+  Kind kind;
+  int64_t index;  // 1-based, as written
+};
+
+class ObjParser {
+ public:
+  Result<Mesh> parse(const char* data, size_t size);
+
+ private:
+  Status statement(const char* p, const char* e, uint32_t line);
+  Status parseFloat(const char*& p, const char* e, uint32_t line, float& out, bool& found);
+  Status parseVertex(const char* p, const char* e, uint32_t line);
+  Status parseNormal(const char* p, const char* e, uint32_t line);
+  Status parseTexCoord(const char* p, const char* e, uint32_t line);
+  Status parseFace(const char* p, const char* e, uint32_t line);
+  Status resolve(int64_t raw, Kind kind, uint32_t line, uint32_t& out);
+
+  Mesh mesh_;
+  std::vector<float> normals_;          // 3 per vn line
+  uint32_t texcoord_count_ = 0;
+  std::vector<uint32_t> corner_normal_; // per face corner (normal index or kNoNormal), lazily
+  bool any_normal_ref_ = false;
+  std::vector<uint32_t> face_pos_;      // scratch: the corners of the face being parsed
+  std::vector<uint32_t> face_nrm_;
+  std::vector<ForwardRef> forward_;
+  std::string joined_;                  // scratch for `\` continued lines
+};
+
+Status ObjParser::parseFloat(const char*& p, const char* e, uint32_t line, float& out,
+                             bool& found) {
+  p = skipSpace(p, e);
+  found = false;
+  if (p >= e || *p == '#') return Status::ok();
+  const char* te = tokenEnd(p, e);
+  const char* b = p;
+  if (*b == '+' && te - b > 1 && b[1] != '-' && b[1] != '+') ++b;  // from_chars takes no '+'
+  float v = 0.0f;
+  std::from_chars_result r = std::from_chars(b, te, v, std::chars_format::general);
+  if (r.ec == std::errc::result_out_of_range && r.ptr == te) {
+    // Overflow or underflow: let strtof decide (HUGE_VALF, or a denormal / zero).
+    std::string copy(b, te);
+    v = std::strtof(copy.c_str(), nullptr);
+  } else if (r.ec != std::errc() || r.ptr != te) {
+    return invalidInput(at(line) + "bad number '" + shown(p, te) + "'");
+  }
+  out = v;
+  found = true;
+  p = te;
+  return Status::ok();
+}
+
+Status ObjParser::parseVertex(const char* p, const char* e, uint32_t line) {
+  float xyz[3];
+  for (int i = 0; i < 3; ++i) {
+    bool found;
+    MORPHPACK_RETURN_IF_ERROR(parseFloat(p, e, line, xyz[i], found));
+    if (!found)
+      return invalidInput(at(line) + "vertex needs 3 coordinates, got " + std::to_string(i));
+  }
+  // A `w` or vertex colours may follow; they are not kept.
+  uint32_t number = mesh_.vertexCount() + 1;
+  for (float c : xyz)
+    if (!std::isfinite(c))
+      return invalidInput(at(line) + "vertex " + std::to_string(number) +
+                          " has a non-finite coordinate");
+  mesh_.positions.insert(mesh_.positions.end(), xyz, xyz + 3);
+  return Status::ok();
+}
+
+Status ObjParser::parseNormal(const char* p, const char* e, uint32_t line) {
+  float xyz[3];
+  for (int i = 0; i < 3; ++i) {
+    bool found;
+    MORPHPACK_RETURN_IF_ERROR(parseFloat(p, e, line, xyz[i], found));
+    if (!found)
+      return invalidInput(at(line) + "normal needs 3 components, got " + std::to_string(i));
+  }
+  uint32_t number = static_cast<uint32_t>(normals_.size() / 3) + 1;
+  for (float c : xyz)
+    if (!std::isfinite(c))
+      return invalidInput(at(line) + "normal " + std::to_string(number) +
+                          " has a non-finite component");
+  normals_.insert(normals_.end(), xyz, xyz + 3);
+  return Status::ok();
+}
+
+Status ObjParser::parseTexCoord(const char* p, const char* e, uint32_t line) {
+  int n = 0;
+  for (; n < 3; ++n) {
+    float v;
+    bool found;
+    MORPHPACK_RETURN_IF_ERROR(parseFloat(p, e, line, v, found));
+    if (!found) break;
+    if (!std::isfinite(v))
+      return invalidInput(at(line) + "texture coordinate " + std::to_string(texcoord_count_ + 1) +
+                          " has a non-finite component");
+  }
+  if (n == 0) return invalidInput(at(line) + "texture coordinate needs at least 1 component");
+  ++texcoord_count_;
+  return Status::ok();
+}
+
+Status ObjParser::resolve(int64_t raw, Kind kind, uint32_t line, uint32_t& out) {
+  int64_t count = kind == kVertex     ? mesh_.vertexCount()
+                  : kind == kTexCoord ? texcoord_count_
+                                      : static_cast<int64_t>(normals_.size() / 3);
+  if (raw == 0)
+    return invalidInput(at(line) + kKindIndexName[kind] + " 0 is invalid (OBJ indices start at 1)");
+  if (raw < 0) {
+    if (-raw > count)
+      return invalidInput(at(line) + kKindIndexName[kind] + " " + std::to_string(raw) +
+                          " out of range (" + std::to_string(count) + " " + kKindPlural[kind] +
+                          " precede it)");
+    out = static_cast<uint32_t>(count + raw);
+    return Status::ok();
+  }
+  if (raw > count) forward_.push_back(ForwardRef{line, kind, raw});
+  if (raw > 0xfffffffell)
+    return invalidInput(at(line) + kKindIndexName[kind] + " " + std::to_string(raw) +
+                        " is too large");
+  out = static_cast<uint32_t>(raw - 1);
+  return Status::ok();
+}
+
+/// Parses an optionally signed decimal integer in [b, e); false when it is not one.
+inline bool parseInt(const char* b, const char* e, int64_t& out) {
+  if (b >= e) return false;
+  bool neg = false;
+  if (*b == '-' || *b == '+') {
+    neg = *b == '-';
+    ++b;
+    if (b >= e) return false;
+  }
+  if (e - b > 15) return false;
+  int64_t v = 0;
+  for (; b < e; ++b) {
+    unsigned d = static_cast<unsigned>(*b - '0');
+    if (d > 9) return false;
+    v = v * 10 + d;
+  }
+  out = neg ? -v : v;
+  return true;
+}
+
+Status ObjParser::parseFace(const char* p, const char* e, uint32_t line) {
+  face_pos_.clear();
+  face_nrm_.clear();
+  bool face_has_normal = false;
+  for (;;) {
+    p = skipSpace(p, e);
+    if (p >= e || *p == '#') break;
+    const char* te = tokenEnd(p, e);
+    // Split the corner at up to two slashes: v, v/vt, v//vn, v/vt/vn.
+    const char* s1 = static_cast<const char*>(std::memchr(p, '/', static_cast<size_t>(te - p)));
+    const char* s2 = s1 ? static_cast<const char*>(std::memchr(s1 + 1, '/', static_cast<size_t>(te - s1 - 1)))
+                        : nullptr;
+    const char* ve = s1 ? s1 : te;
+    int64_t raw;
+    if (!parseInt(p, ve, raw) ||
+        (s2 && std::memchr(s2 + 1, '/', static_cast<size_t>(te - s2 - 1))))
+      return invalidInput(at(line) + "bad face corner '" + shown(p, te) + "'");
+    uint32_t pos;
+    MORPHPACK_RETURN_IF_ERROR(resolve(raw, kVertex, line, pos));
+    if (s1) {
+      const char* tb = s1 + 1;
+      const char* tend = s2 ? s2 : te;
+      if (tb < tend) {
+        uint32_t ignored;
+        if (!parseInt(tb, tend, raw))
+          return invalidInput(at(line) + "bad face corner '" + shown(p, te) + "'");
+        MORPHPACK_RETURN_IF_ERROR(resolve(raw, kTexCoord, line, ignored));
+      } else if (!s2) {
+        return invalidInput(at(line) + "bad face corner '" + shown(p, te) + "'");
+      }
+    }
+    uint32_t nrm = kNoNormal;
+    if (s2) {
+      if (!parseInt(s2 + 1, te, raw))
+        return invalidInput(at(line) + "bad face corner '" + shown(p, te) + "'");
+      MORPHPACK_RETURN_IF_ERROR(resolve(raw, kNormalKind, line, nrm));
+      face_has_normal = true;
+    }
+    face_pos_.push_back(pos);
+    face_nrm_.push_back(nrm);
+    p = te;
+  }
+  if (face_pos_.size() < 3)
+    return invalidInput(at(line) + "face has " + std::to_string(face_pos_.size()) +
+                        " vertices, at least 3 are needed");
+  if (face_has_normal && !any_normal_ref_) {
+    any_normal_ref_ = true;
+    corner_normal_.assign(mesh_.face_indices.size(), kNoNormal);
+  }
+  mesh_.face_sizes.push_back(static_cast<uint32_t>(face_pos_.size()));
+  mesh_.face_indices.insert(mesh_.face_indices.end(), face_pos_.begin(), face_pos_.end());
+  if (any_normal_ref_) corner_normal_.insert(corner_normal_.end(), face_nrm_.begin(), face_nrm_.end());
+  return Status::ok();
+}
+
+Status ObjParser::statement(const char* p, const char* e, uint32_t line) {
+  p = skipSpace(p, e);
+  if (p >= e || *p == '#') return Status::ok();
+  const char* ke = tokenEnd(p, e);
+  size_t n = static_cast<size_t>(ke - p);
+  if (n == 1 && p[0] == 'v') return parseVertex(ke, e, line);
+  if (n == 1 && p[0] == 'f') return parseFace(ke, e, line);
+  if (n == 2 && p[0] == 'v' && p[1] == 't') return parseTexCoord(ke, e, line);
+  if (n == 2 && p[0] == 'v' && p[1] == 'n') return parseNormal(ke, e, line);
+  // o, g, s, usemtl, mtllib, l, p and everything else: not geometry morphpack keeps.
+  return Status::ok();
+}
+
+Result<Mesh> ObjParser::parse(const char* data, size_t size) {
+  const char* cur = data;
+  const char* end = data + size;
+  uint32_t line_no = 0;
+  while (cur < end) {
+    ++line_no;
+    uint32_t stmt_line = line_no;
+    const char* nl = static_cast<const char*>(std::memchr(cur, '\n', static_cast<size_t>(end - cur)));
+    const char* le = nl ? nl : end;
+    const char* next = nl ? nl + 1 : end;
+    const char* s = cur;
+    const char* e = le;
+    if (e > s && e[-1] == '\r') --e;
+    if (e > s && e[-1] == '\\') {
+      // Continuation: join the physical lines, each `\` becoming a space.
+      joined_.assign(s, e - 1);
+      joined_.push_back(' ');
+      while (next < end) {
+        ++line_no;
+        const char* nl2 = static_cast<const char*>(std::memchr(next, '\n', static_cast<size_t>(end - next)));
+        const char* le2 = nl2 ? nl2 : end;
+        const char* e2 = le2;
+        if (e2 > next && e2[-1] == '\r') --e2;
+        bool more = e2 > next && e2[-1] == '\\';
+        joined_.append(next, more ? e2 - 1 : e2);
+        joined_.push_back(' ');
+        next = nl2 ? nl2 + 1 : end;
+        if (!more) break;
+      }
+      s = joined_.data();
+      e = s + joined_.size();
+    }
+    cur = next;
+    MORPHPACK_RETURN_IF_ERROR(statement(s, e, stmt_line));
+  }
+
+  uint32_t vc = mesh_.vertexCount();
+  if (vc == 0) return invalidInput("has no vertices");
+  uint32_t nc = static_cast<uint32_t>(normals_.size() / 3);
+  for (const ForwardRef& f : forward_) {
+    int64_t count = f.kind == kVertex ? vc : f.kind == kTexCoord ? texcoord_count_ : nc;
+    if (f.index > count)
+      return invalidInput(at(f.line) + kKindIndexName[f.kind] + " " + std::to_string(f.index) +
+                          " out of range (file has " + std::to_string(count) + " " +
+                          kKindPlural[f.kind] + ")");
+  }
+
+  if (any_normal_ref_) {
+    VertexAttribute normal;
+    normal.semantic = Semantic::kNormal;
+    normal.components = 3;
+    normal.values.assign(static_cast<size_t>(vc) * 3, 0.0f);
+    std::vector<bool> assigned(vc, false);
+    for (size_t k = 0; k < corner_normal_.size(); ++k) {
+      uint32_t n = corner_normal_[k];
+      uint32_t v = mesh_.face_indices[k];
+      if (n == kNoNormal || assigned[v]) continue;
+      assigned[v] = true;
+      std::memcpy(&normal.values[3 * static_cast<size_t>(v)], &normals_[3 * static_cast<size_t>(n)],
+                  3 * sizeof(float));
+    }
+    mesh_.attributes.push_back(std::move(normal));
+  }
+  return std::move(mesh_);
+}
+
+}  // namespace
+
 Result<Mesh> readObj(const char* data, size_t size) {
-  return unsupported("OBJ reader not implemented yet");
+  ObjParser parser;
+  return parser.parse(data, size);
 }
 
 }  // namespace morphpack
