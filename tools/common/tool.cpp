@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <clocale>
 
 #include "morphpack/formats/file_io.h"
@@ -29,12 +30,66 @@ Tool::Tool(const char* name, const char* description) : name_(name), app_(descri
                         std::string(name) + " (morphpack) " + MORPHPACK_VERSION + ", target file format " +
                             std::to_string(kFormatVersionMajor) + "." + std::to_string(kFormatVersionMinor),
                         "Print the tool and format versions and exit");
+  app_.add_option("--depfile", depfile_,
+                  "Also write a Make dependency file listing the inputs this run read");
+  app_.add_option("--depfile-target", depfile_target_,
+                  "The rule target named in --depfile (default: the output file)");
   progress_enabled_ = isatty(STDERR_FILENO) != 0;
 }
 
+namespace {
+// Expands @FILE arguments in place. Returns the failing response file's name on error.
+Status expandResponseFiles(std::vector<std::string>& args, int depth) {
+  std::vector<std::string> out;
+  for (const std::string& a : args) {
+    if (a.size() < 2 || a[0] != '@') {
+      out.push_back(a);
+      continue;
+    }
+    std::string path = a.substr(1);
+    if (depth >= 8) return usageError("response file '" + path + "' nests more than 8 deep");
+    Result<std::vector<uint8_t>> bytes = readInput(path);
+    if (!bytes) return Status(bytes.status().code(), "cannot read response file '" + path + "': " + bytes.status().message());
+    std::vector<std::string> lines;
+    std::string line;
+    auto flush = [&] {
+      if (!line.empty() && line.back() == '\r') line.pop_back();
+      if (!line.empty()) lines.push_back(line);
+      line.clear();
+    };
+    for (uint8_t c : *bytes) {
+      if (c == '\n') flush();
+      else line.push_back(static_cast<char>(c));
+    }
+    flush();
+    MORPHPACK_RETURN_IF_ERROR(expandResponseFiles(lines, depth + 1));
+    out.insert(out.end(), lines.begin(), lines.end());
+  }
+  args = std::move(out);
+  return Status::ok();
+}
+
+// Escapes a path for a Make rule: spaces and '#' with a backslash, '$' doubled.
+std::string makeEscape(const std::string& p) {
+  std::string o;
+  for (char c : p) {
+    if (c == ' ' || c == '#' || c == '\t') o.push_back('\\');
+    if (c == '$') o.push_back('$');
+    o.push_back(c);
+  }
+  return o;
+}
+}  // namespace
+
 int Tool::parse(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (Status s = expandResponseFiles(args, 0); !s) {
+    std::fprintf(stderr, "%s: error: %s\n", name_.c_str(), s.message().c_str());
+    return static_cast<int>(s.code());
+  }
+  std::reverse(args.begin(), args.end());  // CLI11 takes the arguments in reverse order
   try {
-    app_.parse(argc, argv);
+    app_.parse(args);
   } catch (const CLI::CallForHelp& e) {
     return app_.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
@@ -73,14 +128,43 @@ void Tool::note(const std::string& message) const {
 }
 
 Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* info) const {
-  MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, readInput(path));
+  MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, readFile(path));
   return readTargetFile(bytes.data(), bytes.size(), info);
 }
 
 Status Tool::writeTargets(const std::string& path, const TargetSet& set,
                           const WriteOptions& options) const {
   MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, writeTargetFile(set, options));
-  return writeOutput(path, bytes.data(), bytes.size());
+  return writeFile(path, bytes.data(), bytes.size(), true);
+}
+
+Result<std::vector<uint8_t>> Tool::readFile(const std::string& path) const {
+  if (path != "-") inputs_.push_back(path);
+  return readInput(path);
+}
+
+Status Tool::writeFile(const std::string& path, const void* data, size_t size, bool binary) const {
+  OutputOptions o;
+  o.binary = binary;
+  MORPHPACK_RETURN_IF_ERROR(writeOutput(path, data, size, o));
+  return writeDepfile(path);
+}
+
+Status Tool::writeDepfile(const std::string& target) const {
+  if (depfile_.empty()) return Status::ok();
+  std::string t = depfile_target_.empty() ? target : depfile_target_;
+  if (t.empty() || t == "-")
+    return usageError("--depfile needs --depfile-target when the output is stdout");
+  std::vector<std::string> deps;  // input order, each once
+  for (const std::string& d : inputs_)
+    if (std::find(deps.begin(), deps.end(), d) == deps.end()) deps.push_back(d);
+  std::string text = makeEscape(t) + ":";
+  for (const std::string& d : deps) text += " \\\n  " + makeEscape(d);
+  text += "\n";
+  for (const std::string& d : deps) text += "\n" + makeEscape(d) + ":\n";
+  OutputOptions o;
+  o.binary = false;
+  return writeOutput(depfile_, text.data(), text.size(), o);
 }
 
 void Tool::progress(const char* what, size_t done, size_t total) const {

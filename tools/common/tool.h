@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "morphpack/formats/target_file.h"
 #include "morphpack/status.h"
@@ -23,8 +24,10 @@ class Tool {
   bool quiet() const { return quiet_; }
   bool verbose() const { return verbose_ && !quiet_; }
 
-  /// Parses argv. Returns -1 to go on, or the exit code to return at once (0 after --help or
-  /// --version, 1 for a usage error, printed as `<tool>: error: <message>`).
+  /// Parses argv after expanding response files (`@FILE`: one argument per line, nested up to
+  /// 8 deep). Returns -1 to go on, or the exit code to return at once (0 after --help or
+  /// --version, 1 for a usage error, printed as `<tool>: error: <message>`, 2 for an unreadable
+  /// response file).
   int parse(int argc, char** argv);
 
   /// Prints `<tool>: error: '<path>': <message>` (or without the path when it is empty) and
@@ -43,6 +46,15 @@ class Tool {
   Status writeTargets(const std::string& path, const TargetSet& set,
                       const WriteOptions& options = {}) const;
 
+  /// Reads a whole input file ("-" = stdin) and records it for --depfile.
+  Result<std::vector<uint8_t>> readFile(const std::string& path) const;
+  /// Writes an output atomically (see writeOutput) and then the --depfile, if one was asked for.
+  Status writeFile(const std::string& path, const void* data, size_t size, bool binary) const;
+  /// Writes the --depfile (if asked for) naming `target` as depending on every input read so
+  /// far. Tools whose primary output goes to stdout call this themselves; its target is
+  /// --depfile-target, or `target` when that is not given.
+  Status writeDepfile(const std::string& target) const;
+
   /// Progress on stderr ("name: what 3/57") only when stderr is a terminal and not --quiet.
   void progress(const char* what, size_t done, size_t total) const;
 
@@ -52,6 +64,9 @@ class Tool {
   bool quiet_ = false;
   bool verbose_ = false;
   bool progress_enabled_ = false;
+  std::string depfile_;
+  std::string depfile_target_;
+  mutable std::vector<std::string> inputs_;
 };
 
 /// Formats a number as printf("%.9g") in the C locale (round-trips float32 exactly).
