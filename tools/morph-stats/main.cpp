@@ -1,0 +1,137 @@
+// morph-stats: where the bytes of a target file go and how far it is from its reference.
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "morphpack/formats/file_io.h"
+#include "morphpack/formats/mesh_io.h"
+#include "morphpack/stats.h"
+#include "render.h"
+#include "tool.h"
+
+using namespace morphpack;
+
+int main(int argc, char** argv) {
+  Tool tool("morph-stats", "Report the sizes of a target file and, against a reference, its "
+                           "measured errors; optionally fail (exit 6) when an error exceeds a limit.");
+  std::string input, reference, base_path, output, sort = "file";
+  std::vector<std::string> inputs;
+  bool json = false, csv = false;
+  double max_error = 0, max_angle = 0, blend_max_error = 0;
+  GateOptions gate;
+  ErrorOptions eo;
+  CLI::App& app = tool.app();
+  app.add_option("file", input, "Target file to report on ('-' = stdin)")->required();
+  app.add_option("--reference", reference, "Target file to measure errors against (normally the "
+                 "float output of morph-diff over the same bases)");
+  app.add_option("--base", base_path, "Base mesh with normals, for normal angle errors (needs --reference)");
+  app.add_option("--input", inputs, "A file to compare the size with (repeatable; e.g. the source meshes)");
+  auto* j = app.add_flag("--json", json, "Print JSON (schema morphpack-stats/1, docs/stats-schema.json)");
+  auto* c = app.add_flag("--csv", csv, "Print CSV, one row per target and channel");
+  j->excludes(c);
+  app.add_option("--max-error", max_error, "Fail (exit 6) when a position error exceeds this (model units)");
+  app.add_flag("--relative", gate.relative, "--max-error is a fraction of the base bounding-box diagonal");
+  app.add_option("--blend-max-error", blend_max_error,
+                 "Absolute limit for blend samples (default: --max-error x the sample's weight sum)");
+  app.add_option("--max-angle", max_angle, "Fail (exit 6) when a normal angle error exceeds this (degrees; needs --base)");
+  app.add_flag("--check-bounds", gate.check_bounds, "Fail (exit 6) when a measured error exceeds the recorded bound");
+  app.add_option("--sort", sort, "Row order of the text and CSV tables")
+      ->check(CLI::IsMember({"file", "name", "error", "size"}))->capture_default_str();
+  app.add_option("--samples", eo.samples, "Random sparse blend samples (0..1000000)")->capture_default_str();
+  app.add_option("--seed", eo.seed, "Seed of the blend sample generator")->capture_default_str();
+  app.add_option("-o,--output", output, "Write the report here instead of stdout");
+  if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
+
+  auto positive = [&](const char* flag, double v) {
+    return app.count(flag) && !(v > 0 && std::isfinite(v));
+  };
+  for (auto [flag, v] : {std::pair<const char*, double>{"--max-error", max_error},
+                         {"--max-angle", max_angle}, {"--blend-max-error", blend_max_error}})
+    if (positive(flag, v)) return tool.usage(std::string(flag) + " must be > 0, got " + formatFloat(v));
+  if (gate.relative && !app.count("--max-error")) return tool.usage("--relative needs --max-error");
+  if (!base_path.empty() && reference.empty()) return tool.usage("--base needs --reference");
+  if (app.count("--max-angle") && base_path.empty()) return tool.usage("--max-angle needs --reference and --base");
+  if (app.count("--blend-max-error") && reference.empty()) return tool.usage("--blend-max-error needs --reference");
+  if ((app.count("--samples") || app.count("--seed")) && reference.empty())
+    return tool.usage("--samples and --seed need --reference");
+  if (eo.samples > 1000000) return tool.usage("--samples must be in 0..1000000, got " + std::to_string(eo.samples));
+  if (app.count("--max-error")) gate.max_error = max_error;
+  if (app.count("--max-angle")) gate.max_angle = max_angle;
+  if (app.count("--blend-max-error")) gate.blend_max_error = blend_max_error;
+
+  TargetFileInfo info;
+  Result<TargetSet> set = tool.readTargets(input, &info);
+  if (!set) return tool.fail(input, set.status());
+  FileLayout layout{info.file_size, info.packed(), {}, info.channel_sections};
+  for (const SectionInfo& s : info.sections) layout.sections.push_back({s.type, s.offset, s.size});
+
+  StatsView view;
+  view.path = input;
+  view.version_major = info.version_major;
+  view.version_minor = info.version_minor;
+  view.set = &*set;
+  view.samples = eo.samples;
+  view.seed = eo.seed;
+  view.sort = std::map<std::string, SortOrder>{{"file", SortOrder::kFile}, {"name", SortOrder::kName},
+                                               {"error", SortOrder::kError}, {"size", SortOrder::kSize}}[sort];
+  for (const std::string& p : inputs) {
+    Result<std::vector<uint8_t>> bytes = readInput(p);
+    if (!bytes) return tool.fail(p, bytes.status());
+    view.inputs.push_back({p, bytes->size()});
+  }
+
+  TargetFileInfo ref_info;
+  Result<TargetSet> ref = Status(ErrorCode::kInternal, "unused");
+  Result<Mesh> mesh = Status(ErrorCode::kInternal, "unused");
+  if (!reference.empty()) {
+    ref = tool.readTargets(reference, &ref_info);
+    if (!ref) return tool.fail(reference, ref.status());
+    view.reference_path = reference;
+    view.reference_size = ref_info.file_size;
+    if (!base_path.empty()) {
+      Result<std::vector<uint8_t>> bytes = readInput(base_path);
+      if (!bytes) return tool.fail(base_path, bytes.status());
+      mesh = readMesh(base_path, *bytes);
+      if (!mesh) return tool.fail(base_path, mesh.status());
+      eo.base_mesh = &*mesh;
+    }
+  }
+
+  SizeOptions so;
+  if (ref) so.reference = &*ref;
+  Result<SizeReport> sizes = measureSizes(*set, layout, so);
+  if (!sizes) return tool.fail(input, sizes.status());
+  view.sizes = &*sizes;
+  Result<ErrorReport> errors = Status(ErrorCode::kInternal, "unused");
+  if (ref) {
+    errors = measureErrors(*set, *ref, eo);
+    if (!errors) {
+      std::string subject = eo.base_mesh && errors.status().message().find("base mesh") != std::string::npos
+                                ? "base mesh '" + base_path + "'" : "reference '" + reference + "'";
+      return tool.fail(input, Status(errors.status().code(), subject + ": " + errors.status().message()));
+    }
+    view.errors = &*errors;
+    for (const TargetError& t : errors->targets)
+      for (const ChannelError& ce : t.channels)
+        if (ce.bound_exceeded)
+          tool.warn("'" + input + "': target '" + t.name + "' " + ce.label + ": measured error " +
+                    formatFloat(ce.max_error) + " exceeds the recorded bound " +
+                    formatFloat(*ce.recorded_bound) + " (a morphpack bug)");
+  }
+
+  view.gate = gate;
+  view.gate_requested = gate.max_error || gate.max_angle || gate.blend_max_error || gate.check_bounds;
+  view.failures = checkGates(*set, view.errors, gate);
+
+  std::string text = json ? renderJson(view) : csv ? renderCsv(view) : renderText(view);
+  if (output.empty() || output == "-") {
+    std::fwrite(text.data(), 1, text.size(), stdout);
+    if (std::fflush(stdout) != 0) return tool.fail("-", ioError("cannot write to stdout"));
+  } else if (Status s = writeOutput(output, text.data(), text.size(), OutputOptions{false}); !s) {
+    return tool.fail(output, s);
+  }
+  for (const GateFailure& f : view.failures) tool.fail(input, Status(ErrorCode::kCheckFailed, f.message));
+  return view.failures.empty() ? 0 : static_cast<int>(ErrorCode::kCheckFailed);
+}
