@@ -201,6 +201,23 @@ def obj_text(header, verts, uv, faces):
     return "\n".join(lines) + "\n"
 
 
+def fnv1a64_u32(values, h=0xCBF29CE484222325):
+    """FNV-1a 64 over little-endian u32 values (docs/format.md, base fingerprint)."""
+    for v in values:
+        for byte in struct.pack("<I", v):
+            h = ((h ^ byte) * 0x100000001B3) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def fingerprint(verts32, faces):
+    bits = [struct.unpack("<I", struct.pack("<f", c))[0] for v in verts32 for c in v]
+    topo = [len(faces)]
+    for pos, _ in faces:
+        topo.append(len(pos))
+        topo.extend(pos)
+    return fnv1a64_u32(bits), fnv1a64_u32(topo)
+
+
 def written(verts):
     """The float32 positions a correct OBJ reader gets from the written text."""
     return [tuple(f32(float(fmt(c))) for c in v) for v in verts]
@@ -213,6 +230,7 @@ def make_face(files):
     header = ["morphpack test data: a face-like ellipsoid head (scripts/make-testdata.py)"]
     files["testdata/face/base.obj"] = obj_text(header + ["base"], verts, uv, faces)
     base32 = written(verts)
+    position_hash, topology_hash = fingerprint(base32, faces)
     rows = []
     for name, fn in EXPRESSIONS:
         rng = Lcg(name_seed(name))
@@ -253,6 +271,10 @@ def make_face(files):
         % len(uv),
         "faces; each is a smooth, localized deformation, plus noise below 1e-5 on a few vertices",
         "outside it.",
+        "",
+        "Base fingerprint (FNV-1a 64, as docs/format.md specifies): position-hash=0x%016x"
+        % position_hash,
+        "topology-hash=0x%016x." % topology_hash,
         "",
         "Per target, computed by the script from the written text (float32, `target - base`):",
         "",
@@ -332,9 +354,9 @@ def make_obj_traps(files):
     moved[9] = "1 4.125 0"
     t["ngon_moved.obj"] = lines("# n-gons, vertices 7 and 10 moved", *["v " + v for v in moved],
                                 *["f " + f for f in ngon_f])
-    t["ngon_split.obj"] = lines("# the pentagon split into a triangle and a quad",
-                                *["v " + v for v in ngon_v],
-                                "f 1 2 3", "f 1 3 4 5", "f 3 6 7 8 9 4", "f 4 9 10")
+    t["ngon_quad.obj"] = lines("# the pentagon written as a quad (vertex 5 left out)",
+                               *["v " + v for v in ngon_v],
+                               "f 1 2 3 4", "f 3 6 7 8 9 4", "f 4 9 10")
     # Normals. Base: 6 face normals (flat cube); the first corner that uses a vertex decides its
     # normal: vertices 1-4 get -z (face 1), 5-8 get +z (face 2).
     fn = ["0 0 -1", "0 0 1", "0 -1 0", "1 0 0", "0 1 0", "-1 0 0"]
