@@ -42,7 +42,9 @@ file(GLOB MORPHPACK_FORMAT_SOURCES CONFIGURE_DEPENDS formats/src/*.cpp)
 add_library(morphpack_formats STATIC ${MORPHPACK_FORMAT_SOURCES})
 target_include_directories(morphpack_formats PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/formats/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(morphpack_formats PUBLIC morphpack PRIVATE draco::draco TinyGLTF::TinyGLTF meshoptimizer::meshoptimizer)
+# TinyGLTF must come before draco: Debian's libdraco.so exports its own, incompatible copy of the
+# tinygltf classes, and the first library on the link line wins symbol resolution.
+target_link_libraries(morphpack_formats PUBLIC morphpack PRIVATE TinyGLTF::TinyGLTF draco::draco meshoptimizer::meshoptimizer)
 
 # tools/: one thin executable per tool over the libraries.
 add_library(morphpack_tool STATIC tools/common/tool.cpp)

@@ -1,7 +1,9 @@
 #include "morphpack/formats/mesh_io.h"
 
 #include "morphpack/formats/file_io.h"
+#include "morphpack/formats/gltf.h"
 #include "morphpack/formats/obj.h"
+#include "morphpack/formats/ply_drc.h"
 
 namespace morphpack {
 
@@ -15,6 +17,9 @@ Result<Mesh> readMesh(const std::string& path, const std::vector<uint8_t>& bytes
                       const std::string& format_hint, const MeshReadOptions& options) {
   std::string f = formatOf(path, format_hint);
   if (f == "obj") return readObj(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  if (f == "gltf" || f == "glb") return readGltfMesh(path, bytes, options);
+  if (f == "ply") return readPly(bytes);
+  if (f == "drc") return readDrc(bytes);
   return unsupported(f.empty() ? "cannot tell the mesh format (no file extension)"
                                : "unsupported mesh format '" + f + "'");
 }
@@ -26,8 +31,9 @@ bool formatCarriesTargets(const std::string& path, const std::string& format_hin
 
 Result<TargetSet> readEmbeddedTargets(const std::string& path, const std::vector<uint8_t>& bytes,
                                       const std::string& format_hint, const MeshReadOptions& options) {
-  return unsupported("reading morph targets from '" + formatOf(path, format_hint) +
-                     "' files is not supported yet");
+  std::string f = formatOf(path, format_hint);
+  if (f == "gltf" || f == "glb") return readGltfTargets(path, bytes, options);
+  return unsupported("'" + f + "' files cannot carry morph targets (only glTF/GLB)");
 }
 
 }  // namespace morphpack

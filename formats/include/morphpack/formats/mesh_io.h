@@ -14,6 +14,14 @@ namespace morphpack {
 /// Options for reading meshes.
 struct MeshReadOptions {
   bool allow_external = false;  ///< glTF: allow buffers outside the file's own folder
+  /// glTF readMesh: the mesh to read (-1 = the first mesh with a primitive that has targets,
+  /// else mesh 0). readEmbeddedTargets: only this mesh (-1 = every mesh).
+  int mesh_index = -1;
+  /// glTF readMesh: the primitive of that mesh (-1 = the first one with targets, else 0).
+  /// readEmbeddedTargets: only this primitive (-1 = every primitive).
+  int primitive_index = -1;
+  /// When set, receives warnings (lowercase, no path), e.g. about renamed duplicate targets.
+  std::vector<std::string>* warnings = nullptr;
 };
 
 /// Reads one mesh from `bytes` (the content of `path`; "-" = stdin, then `format_hint` names the

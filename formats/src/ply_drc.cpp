@@ -1,0 +1,141 @@
+#include "morphpack/formats/ply_drc.h"
+
+#include <draco/compression/decode.h>
+#include <draco/core/decoder_buffer.h>
+#include <draco/io/ply_decoder.h>
+#include <draco/mesh/mesh.h>
+#include <draco/point_cloud/point_cloud.h>
+
+#include <cmath>
+#include <memory>
+#include <string>
+
+namespace morphpack {
+
+namespace {
+
+std::string dracoMessage(const draco::Status& s) {
+  std::string m = s.error_msg_string();
+  if (m.empty()) m = "error code " + std::to_string(int(s.code()));
+  while (!m.empty() && (m.back() == '.' || m.back() == '\n')) m.pop_back();
+  if (!m.empty()) m[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(m[0])));
+  return "draco: " + m;
+}
+
+// Reads one attribute for every point; false when Draco cannot convert a value.
+Status readAttribute(const draco::PointAttribute& att, uint32_t points, uint32_t components,
+                     const std::string& label, std::vector<float>* out) {
+  out->assign(size_t(points) * components, 0.0f);
+  float divisor = 1.0f;
+  // Draco keeps PLY colours as unnormalized integers; we want them in [0, 1].
+  if (att.attribute_type() == draco::GeometryAttribute::COLOR && !att.normalized()) {
+    if (att.data_type() == draco::DT_UINT8) divisor = 255.0f;
+    if (att.data_type() == draco::DT_UINT16) divisor = 65535.0f;
+  }
+  float value[4] = {0, 0, 0, 0};
+  for (uint32_t p = 0; p < points; ++p) {
+    draco::AttributeValueIndex avi = att.mapped_index(draco::PointIndex(p));
+    if (avi.value() >= att.size() ||
+        !att.ConvertValue<float>(avi, static_cast<int8_t>(components), value))
+      return invalidInput("vertex " + std::to_string(p) + ": cannot read its " + label);
+    for (uint32_t c = 0; c < components; ++c) {
+      float v = divisor != 1.0f ? value[c] / divisor : value[c];
+      if (!std::isfinite(v))
+        return invalidInput("vertex " + std::to_string(p) + ": " + label + " is not finite");
+      (*out)[size_t(p) * components + c] = v;
+    }
+  }
+  return Status::ok();
+}
+
+Result<Mesh> convertPointCloud(const draco::PointCloud& pc, const draco::Mesh* dm) {
+  Mesh mesh;
+  const uint32_t points = pc.num_points();
+  const draco::PointAttribute* pos = pc.GetNamedAttribute(draco::GeometryAttribute::POSITION);
+  if (!pos) return invalidInput("draco: the geometry has no POSITION attribute");
+  if (pos->num_components() != 3)
+    return unsupported("draco: POSITION has " + std::to_string(pos->num_components()) + " components, only 3 are supported");
+  MORPHPACK_RETURN_IF_ERROR(readAttribute(*pos, points, 3, "position", &mesh.positions));
+  if (dm) {
+    mesh.face_sizes.assign(dm->num_faces(), 3);
+    mesh.face_indices.reserve(size_t(dm->num_faces()) * 3);
+    for (uint32_t f = 0; f < dm->num_faces(); ++f) {
+      const draco::Mesh::Face& face = dm->face(draco::FaceIndex(f));
+      for (int k = 0; k < 3; ++k) {
+        uint32_t v = face[k].value();
+        if (v >= points) return invalidInput("draco: face " + std::to_string(f) + " refers to point " + std::to_string(v) + " of " + std::to_string(points));
+        mesh.face_indices.push_back(v);
+      }
+    }
+  }
+  uint32_t colors = 0, texcoords = 0, generics = 0;
+  bool have_normal = false;
+  for (int i = 0; i < pc.num_attributes(); ++i) {
+    const draco::PointAttribute* att = pc.attribute(i);
+    if (!att || att == pos) continue;
+    VertexAttribute va;
+    uint32_t n = att->num_components();
+    switch (att->attribute_type()) {
+      case draco::GeometryAttribute::NORMAL:
+        if (have_normal || n != 3) continue;  // a second normal set has no place in a Mesh
+        have_normal = true;
+        va.semantic = Semantic::kNormal;
+        break;
+      case draco::GeometryAttribute::COLOR:
+        if (n != 3 && n != 4) return unsupported("draco: colour attribute with " + std::to_string(n) + " components");
+        va.semantic = Semantic::kColor;
+        va.set = colors++;
+        break;
+      case draco::GeometryAttribute::TEX_COORD:
+        if (n != 2) return unsupported("draco: texture coordinate with " + std::to_string(n) + " components");
+        va.semantic = Semantic::kTexCoord;
+        va.set = texcoords++;
+        break;
+      case draco::GeometryAttribute::GENERIC:
+        if (n < 1 || n > 4) return unsupported("draco: generic attribute with " + std::to_string(n) + " components");
+        va.semantic = Semantic::kCustom;
+        va.name = "_GENERIC" + std::to_string(generics++);
+        break;
+      default:
+        continue;  // tangents, joints, weights, materials: not read
+    }
+    va.components = n;
+    MORPHPACK_RETURN_IF_ERROR(readAttribute(*att, points, n, channelLabel(va.semantic, va.set, va.name), &va.values));
+    mesh.attributes.push_back(std::move(va));
+  }
+  return mesh;
+}
+
+}  // namespace
+
+Result<Mesh> readPly(const std::vector<uint8_t>& bytes) {
+  draco::DecoderBuffer buffer;
+  buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  draco::Mesh dm;
+  draco::PlyDecoder decoder;
+  draco::Status s = decoder.DecodeFromBuffer(&buffer, &dm);
+  if (!s.ok()) return invalidInput(dracoMessage(s));
+  return convertPointCloud(dm, &dm);
+}
+
+Result<Mesh> readDrc(const std::vector<uint8_t>& bytes) {
+  draco::DecoderBuffer buffer;
+  buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  auto type = draco::Decoder::GetEncodedGeometryType(&buffer);
+  if (!type.ok()) return invalidInput(dracoMessage(type.status()));
+  draco::Decoder decoder;
+  if (type.value() == draco::TRIANGULAR_MESH) {
+    auto m = decoder.DecodeMeshFromBuffer(&buffer);
+    if (!m.ok()) return invalidInput(dracoMessage(m.status()));
+    const std::unique_ptr<draco::Mesh>& dm = m.value();
+    return convertPointCloud(*dm, dm.get());
+  }
+  if (type.value() == draco::POINT_CLOUD) {
+    auto pc = decoder.DecodePointCloudFromBuffer(&buffer);
+    if (!pc.ok()) return invalidInput(dracoMessage(pc.status()));
+    return convertPointCloud(*pc.value(), nullptr);
+  }
+  return unsupported("draco: unknown encoded geometry type " + std::to_string(int(type.value())));
+}
+
+}  // namespace morphpack

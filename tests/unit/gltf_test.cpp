@@ -1,0 +1,341 @@
+// glTF/GLB reading: the real corpus (counts from /work/shared/corpus/README.md), bit-exact round
+// trips against accessor bytes read here by hand, and the small synthetic files in testdata/gltf.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "../../formats/src/gltf_json.h"
+#include "morphpack/formats/file_io.h"
+#include "morphpack/formats/gltf.h"
+#include "morphpack/formats/mesh_io.h"
+
+using namespace morphpack;
+
+namespace {
+
+const std::string kCorpus = MORPHPACK_CORPUS;
+const std::string kData = std::string(MORPHPACK_TESTDATA) + "/gltf";
+
+bool exists(const std::string& path) { return std::ifstream(path).good(); }
+
+std::vector<uint8_t> slurp(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  return std::vector<uint8_t>(std::istreambuf_iterator<char>(f), {});
+}
+
+#define REQUIRE_FILE(path)                                                               \
+  do {                                                                                   \
+    if (!exists(path)) {                                                                 \
+      GTEST_SKIP() << "SKIPPED: " << (path) << " is absent (corpus not present)";        \
+    }                                                                                    \
+  } while (0)
+
+Result<TargetSet> targetsOf(const std::string& path, const MeshReadOptions& o = {}) {
+  auto bytes = readInput(path);
+  if (!bytes) return bytes.status();
+  return readEmbeddedTargets(path, *bytes, "", o);
+}
+
+Result<Mesh> meshOf(const std::string& path, const MeshReadOptions& o = {}) {
+  auto bytes = readInput(path);
+  if (!bytes) return bytes.status();
+  return readMesh(path, *bytes, "", o);
+}
+
+// What the corpus README lists for one morphed primitive.
+struct PrimitiveExpect {
+  uint32_t vertices;
+  size_t targets;
+  uint32_t nonzero_min, nonzero_median, nonzero_max;  // non-zero POSITION deltas per target
+};
+
+struct CorpusCase {
+  const char* path;
+  std::vector<PrimitiveExpect> prims;
+  std::set<std::string> channels;  // labels present in the targets
+  double max_delta;                // README "max |delta|" (4 significant digits)
+  std::vector<std::string> names;  // of the last base's targets; empty = not checked
+};
+
+const CorpusCase kCases[] = {
+    {"khronos-morph-samples/AnimatedMorphCube/glTF/AnimatedMorphCube.gltf",
+     {{24, 2, 6, 12, 12}}, {"position", "normal", "tangent"}, 0.01989, {"target_0", "target_1"}},
+    {"khronos-morph-samples/AnimatedMorphSphere/glTF/AnimatedMorphSphere.gltf",
+     {{1876, 2, 1334, 1584, 1584}}, {"position", "normal", "tangent"}, 0.03133, {}},
+    {"khronos-morph-samples/MorphPrimitivesTest/glTF/MorphPrimitivesTest.gltf",
+     {{21, 1, 8, 8, 8}, {9, 1, 4, 4, 4}}, {"position"}, 0.2, {}},
+    {"khronos-morph-samples/MorphStressTest/glTF/MorphStressTest.gltf",
+     {{24, 8, 0, 0, 0}, {1504, 8, 94, 94, 94}}, {"position", "normal"}, 1.001,
+     {"Key 1", "Key 2", "Key 3", "Key 4", "Key 5", "Key 6", "Key 7", "Key 8"}},
+    {"khronos-morph-samples/SimpleMorph/glTF/SimpleMorph.gltf",
+     {{3, 2, 1, 1, 1}}, {"position"}, 1.414, {}},
+    {"tinygltf-sparse-morph/singleBlendshapeCube_sparse.glb",
+     {{24, 1, 12, 12, 12}}, {"position"}, 0.015, {"blendShape1.pCube2"}},
+    {"threejs-robotexpressive/RobotExpressive.glb",
+     {{302, 3, 0, 0, 0}, {876, 3, 0, 0, 0}, {564, 3, 494, 564, 564}}, {"position"}, 0.004662,
+     {"Angry", "Surprised", "Sad"}},
+    {"threejs-flamingo/Flamingo.glb", {{337, 14, 0, 337, 337}}, {"position"}, 165.4, {}},
+    {"threejs-horse/Horse.gltf", {{2952, 15, 0, 2952, 2952}}, {"position", "normal"}, 199.9, {}},
+};
+
+// |a - b| within half a unit of the 4th significant digit of b.
+bool sameTo4Digits(double a, double b) {
+  if (b == 0) return a == 0;
+  double unit = std::pow(10.0, std::floor(std::log10(std::fabs(b))) - 3);
+  return std::fabs(a - b) <= 0.5 * unit + 1e-12;
+}
+
+class Corpus : public ::testing::TestWithParam<CorpusCase> {};
+
+TEST_P(Corpus, TargetsMatchTheReadme) {
+  const CorpusCase& c = GetParam();
+  const std::string path = kCorpus + "/" + c.path;
+  REQUIRE_FILE(path);
+  auto set = targetsOf(path);
+  ASSERT_TRUE(set.isOk()) << set.status().message();
+  ASSERT_EQ(set->bases.size(), c.prims.size());
+  ASSERT_TRUE(validateTargetSet(*set).isOk());
+  double max_len = 0, max_abs = 0;
+  std::set<std::string> labels;
+  for (size_t b = 0; b < c.prims.size(); ++b) {
+    const PrimitiveExpect& e = c.prims[b];
+    EXPECT_EQ(set->bases[b].vertex_count, e.vertices) << "base " << b;
+    std::vector<uint32_t> nonzero;
+    std::vector<std::string> names;
+    for (const Target& t : set->targets) {
+      if (t.base != b) continue;
+      names.push_back(t.name);
+      for (const Channel& ch : t.channels) labels.insert(ch.label());
+      const Channel* pos = t.findChannel(Semantic::kPosition);
+      ASSERT_NE(pos, nullptr) << t.name;
+      nonzero.push_back(static_cast<uint32_t>(pos->indices.size()));
+      for (size_t i = 0; i < pos->indices.size(); ++i) {
+        double s = 0;
+        for (int k = 0; k < 3; ++k) {
+          double d = pos->values[i * 3 + k];
+          s += d * d;
+          max_abs = std::max(max_abs, std::fabs(d));
+        }
+        max_len = std::max(max_len, std::sqrt(s));
+      }
+    }
+    ASSERT_EQ(nonzero.size(), e.targets) << "base " << b;
+    std::sort(nonzero.begin(), nonzero.end());
+    EXPECT_EQ(nonzero.front(), e.nonzero_min) << "base " << b;
+    EXPECT_EQ(nonzero[nonzero.size() / 2], e.nonzero_median) << "base " << b;
+    EXPECT_EQ(nonzero.back(), e.nonzero_max) << "base " << b;
+    if (b + 1 == c.prims.size() && !c.names.empty()) {
+      EXPECT_EQ(names, c.names);
+    }
+  }
+  EXPECT_EQ(labels, c.channels);
+  EXPECT_TRUE(sameTo4Digits(max_len, c.max_delta) || sameTo4Digits(max_abs, c.max_delta))
+      << "max |delta| " << max_len << " (max component " << max_abs << "), README says " << c.max_delta;
+}
+
+INSTANTIATE_TEST_SUITE_P(Gltf, Corpus, ::testing::ValuesIn(kCases));
+
+// ---- hand-read accessors ------------------------------------------------------------------
+
+using gltf_json::Value;
+
+Value parseJsonFile(const std::string& path) {
+  std::vector<uint8_t> b = slurp(path);
+  auto v = gltf_json::parseJson(reinterpret_cast<const char*>(b.data()), b.size());
+  EXPECT_TRUE(v.isOk());
+  return v.isOk() ? *v : Value();
+}
+
+size_t num(const Value& o, const char* key, size_t fallback = 0) {
+  const Value* v = o.find(key);
+  return v ? static_cast<size_t>(v->number) : fallback;
+}
+
+// The float VEC3 values of accessor `a`, read straight from the bytes of `bin`.
+std::vector<float> handReadVec3(const Value& doc, size_t a, const std::vector<uint8_t>& bin) {
+  const Value& acc = doc.find("accessors")->array[a];
+  EXPECT_EQ(num(acc, "componentType"), 5126u);
+  const Value& bv = doc.find("bufferViews")->array[num(acc, "bufferView")];
+  size_t stride = num(bv, "byteStride", 12);
+  size_t base = num(bv, "byteOffset") + num(acc, "byteOffset");
+  std::vector<float> out(num(acc, "count") * 3);
+  for (size_t i = 0; i < num(acc, "count"); ++i) std::memcpy(&out[i * 3], &bin[base + i * stride], 12);
+  return out;
+}
+
+void expectBitEqual(float a, float b, const std::string& what) {
+  uint32_t x, y;
+  std::memcpy(&x, &a, 4);
+  std::memcpy(&y, &b, 4);
+  EXPECT_EQ(x, y) << what << ": " << a << " vs " << b;
+}
+
+TEST(GltfRoundTrip, FloatTargetsAreBitExact) {
+  const std::string dir = kCorpus + "/khronos-morph-samples/AnimatedMorphCube/glTF/";
+  REQUIRE_FILE(dir + "AnimatedMorphCube.gltf");
+  Value doc = parseJsonFile(dir + "AnimatedMorphCube.gltf");
+  std::vector<uint8_t> bin = slurp(dir + "AnimatedMorphCube.bin");
+  auto set = targetsOf(dir + "AnimatedMorphCube.gltf");
+  ASSERT_TRUE(set.isOk()) << set.status().message();
+  const Value& prim = doc.find("meshes")->array[0].find("primitives")->array[0];
+  const auto& targets = prim.find("targets")->array;
+  ASSERT_EQ(set->targets.size(), targets.size());
+  size_t checked = 0;
+  for (size_t t = 0; t < targets.size(); ++t) {
+    for (const auto& kv : targets[t].object) {
+      Semantic s = kv.first == "POSITION" ? Semantic::kPosition
+                   : kv.first == "NORMAL" ? Semantic::kNormal : Semantic::kTangent;
+      const Channel* ch = set->targets[t].findChannel(s);
+      ASSERT_NE(ch, nullptr) << kv.first;
+      std::vector<float> want = handReadVec3(doc, static_cast<size_t>(kv.second.number), bin);
+      std::vector<float> got = denseDeltas(*ch, set->bases[0].vertex_count);
+      ASSERT_EQ(got.size(), want.size());
+      for (size_t i = 0; i < want.size(); ++i) {
+        if (want[i] == 0 && got[i] == 0) continue;  // a dropped all-zero vertex reads back +0
+        expectBitEqual(got[i], want[i], kv.first + " " + std::to_string(i));
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 0u);
+}
+
+TEST(GltfRoundTrip, SparseWithoutBufferViewIsExact) {
+  const std::string path = kCorpus + "/tinygltf-sparse-morph/singleBlendshapeCube_sparse.glb";
+  REQUIRE_FILE(path);
+  std::vector<uint8_t> glb = slurp(path);
+  uint32_t json_len;
+  std::memcpy(&json_len, &glb[12], 4);
+  auto doc = gltf_json::parseJson(reinterpret_cast<const char*>(&glb[20]), json_len);
+  ASSERT_TRUE(doc.isOk());
+  std::vector<uint8_t> bin(glb.begin() + 28 + json_len, glb.end());
+  const Value& prim = doc->find("meshes")->array[0].find("primitives")->array[0];
+  size_t a = static_cast<size_t>(prim.find("targets")->array[0].find("POSITION")->number);
+  const Value& acc = doc->find("accessors")->array[a];
+  ASSERT_EQ(acc.find("bufferView"), nullptr);
+  const Value& sparse = *acc.find("sparse");
+  size_t n = num(sparse, "count");
+  const Value& iv = doc->find("bufferViews")->array[num(*sparse.find("indices"), "bufferView")];
+  const Value& vv = doc->find("bufferViews")->array[num(*sparse.find("values"), "bufferView")];
+  size_t ict = num(*sparse.find("indices"), "componentType");
+  size_t isz = ict == 5121 ? 1 : ict == 5123 ? 2 : 4;
+  auto set = targetsOf(path);
+  ASSERT_TRUE(set.isOk()) << set.status().message();
+  const Channel* ch = set->targets[0].findChannel(Semantic::kPosition);
+  ASSERT_NE(ch, nullptr);
+  ASSERT_EQ(ch->indices.size(), n);  // every stored sparse value is non-zero here
+  for (size_t i = 0; i < n; ++i) {
+    uint32_t idx = 0;
+    std::memcpy(&idx, &bin[num(iv, "byteOffset") + num(*sparse.find("indices"), "byteOffset") + i * isz], isz);
+    EXPECT_EQ(ch->indices[i], idx);
+    for (int k = 0; k < 3; ++k) {
+      float f;
+      std::memcpy(&f, &bin[num(vv, "byteOffset") + num(*sparse.find("values"), "byteOffset") + (i * 3 + k) * 4], 4);
+      expectBitEqual(ch->values[i * 3 + k], f, "sparse value " + std::to_string(i));
+    }
+  }
+}
+
+// facecap: every bufferView is meshopt-compressed. The decoded integer deltas must lie within the
+// accessor min/max the file declares and reach them (gltfpack writes exact bounds).
+TEST(GltfMeshopt, FacecapDecodesToTheDeclaredBounds) {
+  const std::string path = kCorpus + "/threejs-facecap/facecap.glb";
+  REQUIRE_FILE(path);
+  std::vector<uint8_t> glb = slurp(path);
+  uint32_t json_len;
+  std::memcpy(&json_len, &glb[12], 4);
+  auto doc = gltf_json::parseJson(reinterpret_cast<const char*>(&glb[20]), json_len);
+  ASSERT_TRUE(doc.isOk());
+  auto set = targetsOf(path);
+  ASSERT_TRUE(set.isOk()) << set.status().message();
+  ASSERT_EQ(set->bases.size(), 1u);
+  EXPECT_EQ(set->bases[0].vertex_count, 2694u);
+  EXPECT_EQ(set->bases[0].mesh_index, 2u);
+  EXPECT_EQ(set->bases[0].name, "mesh2/0");
+  ASSERT_EQ(set->targets.size(), 52u);
+  EXPECT_EQ(set->targets[0].name, "browInnerUp");
+  EXPECT_EQ(set->targets[51].name, "tongueOut");
+  const Value& prim = doc->find("meshes")->array[2].find("primitives")->array[0];
+  const auto& targets = prim.find("targets")->array;
+  size_t moving = 0;
+  for (size_t t = 0; t < 52; ++t) {
+    const Target& tg = set->targets[t];
+    const Channel* pos = tg.findChannel(Semantic::kPosition);
+    const Channel* nrm = tg.findChannel(Semantic::kNormal);
+    ASSERT_NE(pos, nullptr);
+    ASSERT_NE(nrm, nullptr);
+    if (!pos->indices.empty()) ++moving;
+    const Value& acc = doc->find("accessors")->array[num(targets[t], "POSITION")];
+    std::vector<float> dense = denseDeltas(*pos, 2694);
+    for (int k = 0; k < 3; ++k) {
+      float lo = 1e30f, hi = -1e30f;
+      for (size_t v = 0; v < 2694; ++v) {
+        float d = dense[v * 3 + k];
+        EXPECT_EQ(d, std::floor(d)) << "non-normalized integers";
+        lo = std::min(lo, d);
+        hi = std::max(hi, d);
+      }
+      EXPECT_EQ(lo, acc.find("min")->array[k].number) << tg.name << " component " << k;
+      EXPECT_EQ(hi, acc.find("max")->array[k].number) << tg.name << " component " << k;
+    }
+    for (float n : nrm->values) EXPECT_LE(std::fabs(n), 1.0f);  // i8 normalized
+  }
+  EXPECT_EQ(moving, 51u);  // 'tongueOut' (the int8 one) moves no vertex
+  // The base: u16 positions, also within their declared bounds.
+  auto mesh = meshOf(path);
+  ASSERT_TRUE(mesh.isOk()) << mesh.status().message();
+  ASSERT_EQ(mesh->vertexCount(), 2694u);
+  EXPECT_EQ(mesh->faceCount(), 15096u / 3);
+  const Value& bacc = doc->find("accessors")->array[num(*prim.find("attributes"), "POSITION")];
+  for (int k = 0; k < 3; ++k) {
+    float lo = 1e30f, hi = -1e30f;
+    for (uint32_t v = 0; v < 2694; ++v) {
+      lo = std::min(lo, mesh->positions[v * 3 + k]);
+      hi = std::max(hi, mesh->positions[v * 3 + k]);
+    }
+    EXPECT_EQ(lo, bacc.find("min")->array[k].number);
+    EXPECT_EQ(hi, bacc.find("max")->array[k].number);
+  }
+  EXPECT_NE(mesh->findAttribute(Semantic::kNormal), nullptr);
+  EXPECT_NE(mesh->findAttribute(Semantic::kTexCoord, 0), nullptr);
+}
+
+TEST(GltfMesh, PicksTheMorphedPrimitiveAndItsAttributes) {
+  const std::string path = kCorpus + "/threejs-robotexpressive/RobotExpressive.glb";
+  REQUIRE_FILE(path);
+  auto mesh = meshOf(path);
+  ASSERT_TRUE(mesh.isOk()) << mesh.status().message();
+  EXPECT_EQ(mesh->vertexCount(), 302u);  // mesh 2 "Head", primitive 0
+  EXPECT_NE(mesh->findAttribute(Semantic::kNormal), nullptr);
+  MeshReadOptions o;
+  o.mesh_index = 2;
+  o.primitive_index = 2;
+  auto third = meshOf(path, o);
+  ASSERT_TRUE(third.isOk()) << third.status().message();
+  EXPECT_EQ(third->vertexCount(), 564u);
+  auto set = targetsOf(path, o);
+  ASSERT_TRUE(set.isOk()) << set.status().message();
+  ASSERT_EQ(set->bases.size(), 1u);
+  EXPECT_EQ(set->bases[0].name, "Head/2");
+  EXPECT_EQ(set->bases[0].primitive_index, 2u);
+  // The base fingerprint is the one of the mesh readMesh returns.
+  BaseFingerprint fp = fingerprintMesh(*third);
+  EXPECT_TRUE(fp.sameGeometry(set->bases[0]));
+}
+
+TEST(GltfMesh, SimpleMorphIsNonIndexed) {
+  const std::string path = kCorpus + "/khronos-morph-samples/SimpleMorph/glTF/SimpleMorph.gltf";
+  REQUIRE_FILE(path);
+  auto mesh = meshOf(path);
+  ASSERT_TRUE(mesh.isOk()) << mesh.status().message();
+  EXPECT_EQ(mesh->face_indices, (std::vector<uint32_t>{0, 1, 2}));
+}
+
+}  // namespace
