@@ -1,11 +1,16 @@
 #include "morphpack/threshold.h"
 
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <string>
+#include <utility>
 
 namespace morphpack {
 
 namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
 double thresholdFor(const Channel& c, const ThresholdOptions& o, double diagonal) {
   switch (c.semantic) {
     case Semantic::kPosition: return o.relative ? o.position * diagonal : o.position;
@@ -23,11 +28,14 @@ std::string text(double v) {
 }  // namespace
 
 Result<TargetSet> thresholdDeltas(const TargetSet& in, const ThresholdOptions& options) {
-  if (!std::isfinite(options.position) || !std::isfinite(options.normal) ||
-      !std::isfinite(options.tangent) || !std::isfinite(options.other))
-    return usageError("threshold: thresholds must be finite");
-  for (double v : {options.position, options.normal, options.tangent, options.other})
-    if (v < 0) return usageError("threshold: thresholds must be >= 0, got " + text(v));
+  const std::pair<const char*, double> named[] = {{"position", options.position},
+                                                  {"normal", options.normal},
+                                                  {"tangent", options.tangent},
+                                                  {"other", options.other}};
+  for (const auto& [name, v] : named)
+    if (!(v >= 0) || !std::isfinite(v))
+      return usageError(std::string("threshold: ") + name + " must be finite and >= 0, got " +
+                        text(v));
   TargetSet out;
   out.bases = in.bases;
   out.targets.reserve(in.targets.size());
@@ -45,7 +53,10 @@ Result<TargetSet> thresholdDeltas(const TargetSet& in, const ThresholdOptions& o
       n.components = c.components;
       n.storage = c.storage == Storage::kDenseFloat ? Storage::kSparseFloat : c.storage;
       n.step = c.step;
-      double dropped = 0;
+      double dropped = 0;  // longest dropped delta
+      n.indices.reserve(c.entryCount(vc));
+      if (c.storage == Storage::kSparseQuantized) n.quantized.reserve(c.quantized.size());
+      else n.values.reserve(c.values.size());
       size_t entries = c.entryCount(vc);
       for (size_t e = 0; e < entries; ++e) {
         double len2 = 0;
@@ -66,7 +77,9 @@ Result<TargetSet> thresholdDeltas(const TargetSet& in, const ThresholdOptions& o
             n.values.push_back(c.values[e * c.components + k]);
         }
       }
-      n.error_bound = c.error_bound + dropped;
+      // Round up, so that the recorded bound never undercuts the dropped length.
+      n.error_bound = dropped > 0 ? std::nextafter(c.error_bound + std::nextafter(dropped, kInf), kInf)
+                                  : c.error_bound;
       nt.channels.push_back(std::move(n));
     }
     out.targets.push_back(std::move(nt));

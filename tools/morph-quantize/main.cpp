@@ -1,4 +1,5 @@
 // morph-quantize: quantize deltas to integers within an error bound or a bit budget.
+#include <cmath>
 #include <string>
 
 #include "morphpack/quantize.h"
@@ -30,6 +31,9 @@ int main(int argc, char** argv) {
   if (!app.count("--max-error") && !app.count("--bits")) return tool.usage("give --max-error E or --bits N");
   if (app.count("--max-error") && !(opt.max_error > 0))
     return tool.usage("--max-error must be > 0, got " + formatFloat(opt.max_error));
+  if (app.count("--max-error") && !std::isfinite(opt.max_error))
+    return tool.usage("--max-error must be finite, got " + formatFloat(opt.max_error));
+  if (opt.relative && !app.count("--max-error")) return tool.usage("--relative applies to --max-error only");
   if (app.count("--bits") && (opt.bits < 2 || opt.bits > 24))
     return tool.usage("--bits must be in 2..24, got " + std::to_string(opt.bits));
 

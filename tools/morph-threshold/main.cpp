@@ -1,4 +1,5 @@
 // morph-threshold: drop deltas too small to matter.
+#include <cmath>
 #include <string>
 
 #include "morphpack/threshold.h"
@@ -27,7 +28,9 @@ int main(int argc, char** argv) {
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   for (auto [flag, v] : {std::pair<const char*, double>{"--position", opt.position},
                          {"--normal", opt.normal}, {"--tangent", opt.tangent}, {"--other", opt.other}})
-    if (!(v >= 0)) return tool.usage(std::string(flag) + " must be >= 0, got " + formatFloat(v));
+    if (!(v >= 0) || !std::isfinite(v))
+      return tool.usage(std::string(flag) + (v >= 0 ? " must be finite" : " must be >= 0") +
+                        ", got " + formatFloat(v));
 
   Result<TargetSet> in = tool.readTargets(input);
   if (!in) return tool.fail(input, in.status());

@@ -20,11 +20,15 @@ struct QuantizeOptions {
 };
 
 /// Quantizes the selected channels to sparse-quantized storage with one step per channel of
-/// each target (dequantized as float(q) * step in float32). With `max_error` the step is the
-/// largest for which every reconstructed delta is measured within the bound; with `bits` the
-/// step follows from the largest component. The channel error bound grows by the measured
-/// quantization error. Channels already quantized are left as they are. Fails with kUsage on
-/// options out of range and kInvalidInput when a delta cannot be represented.
+/// each target (dequantized as float(q) * step in float32, q = nearest integer to delta/step).
+/// With `max_error` the step starts at 2 * E / sqrt(components), which bounds the rounding
+/// error of every entry, and a short bisection up to 2 * E looks for a larger step that is
+/// still *measured* within E for every entry (about 12 passes over the entries); with `bits`
+/// the step follows from the largest component. Entries whose integers are all 0 are dropped.
+/// The channel error bound grows by the measured quantization error (rounded up), so it stays
+/// sound. Channels already quantized are left as they are, and so are channels whose bound is
+/// 0. Fails with kUsage on options out of range and kInvalidInput when a delta cannot be
+/// represented (|delta / step| > 2^30, or float32 cannot reach the bound).
 Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options);
 
 }  // namespace morphpack

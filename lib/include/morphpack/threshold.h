@@ -18,7 +18,11 @@ struct ThresholdOptions {
 
 /// Returns `in` with every sparse or dense channel entry whose delta length is <= its channel's
 /// threshold removed (dense channels become sparse-float; quantized ones stay quantized). The
-/// channel's error bound grows by the longest delta removed, so it stays sound.
+/// channel's error bound grows by the longest delta removed (rounded up), so it stays sound.
+/// Lengths are Euclidean over the components, computed in double from the float32 (or
+/// dequantized) deltas. Channels are kept even when every entry is dropped. With `relative`,
+/// the position threshold is `position * bases[target.base].diagonal()`. Fails with kUsage
+/// ("threshold: position must be finite and >= 0, got -1") on a negative or non-finite option.
 Result<TargetSet> thresholdDeltas(const TargetSet& in, const ThresholdOptions& options);
 
 }  // namespace morphpack

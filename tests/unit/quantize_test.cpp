@@ -1,0 +1,303 @@
+// Unit tests of lib/src/quantize.cpp: the error bound holds for every entry, the step search
+// finds a large step, --bits budgets, option checks.
+#include "morphpack/quantize.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <random>
+
+namespace morphpack {
+namespace {
+
+// One base of `vertices` vertices whose bounding box is [0,0,0]..[3,4,0] (diagonal 5).
+TargetSet oneTarget(std::vector<Channel> channels, uint32_t vertices) {
+  TargetSet set;
+  BaseFingerprint b;
+  b.vertex_count = vertices;
+  b.bbox_max[0] = 3;
+  b.bbox_max[1] = 4;
+  set.bases.push_back(b);
+  Target t;
+  t.name = "smile";
+  t.channels = std::move(channels);
+  set.targets.push_back(t);
+  EXPECT_TRUE(validateTargetSet(set).isOk()) << validateTargetSet(set).message();
+  return set;
+}
+
+// A sparse channel with every `stride`-th of `vertices` vertices, deltas ~ N(0, sigma).
+Channel randomChannel(uint32_t vertices, uint32_t stride, float sigma, unsigned seed,
+                      Semantic semantic = Semantic::kPosition, uint32_t components = 3) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> nd(0, sigma);
+  Channel c;
+  c.semantic = semantic;
+  c.components = components;
+  for (uint32_t v = 0; v < vertices; v += stride) {
+    c.indices.push_back(v);
+    for (uint32_t k = 0; k < components; ++k) c.values.push_back(nd(rng));
+  }
+  return c;
+}
+
+// The largest Euclidean distance between the reconstructed deltas of `q` and those of `in`
+// (both densified; a vertex missing from either side counts as 0).
+double measuredError(const Channel& in, const Channel& q, uint32_t vertices) {
+  std::vector<float> a = denseDeltas(in, vertices), b = denseDeltas(q, vertices);
+  double worst = 0;
+  for (uint32_t v = 0; v < vertices; ++v) {
+    double e2 = 0;
+    for (uint32_t k = 0; k < in.components; ++k) {
+      double d = double(a[v * in.components + k]) - double(b[v * in.components + k]);
+      e2 += d * d;
+    }
+    worst = std::fmax(worst, std::sqrt(e2));
+  }
+  return worst;
+}
+
+QuantizeOptions maxError(double e) {
+  QuantizeOptions o;
+  o.max_error = e;
+  return o;
+}
+
+TEST(Quantize, EveryReconstructedDeltaLiesWithinMaxError) {
+  const uint32_t vc = 5000;
+  for (double e : {1e-2, 1e-3, 1e-4, 1e-5}) {
+    for (unsigned seed = 1; seed <= 3; ++seed) {
+      Channel in = randomChannel(vc, 2, 0.02f, seed);
+      in.error_bound = 1e-6;
+      Result<TargetSet> out = quantizeDeltas(oneTarget({in}, vc), maxError(e));
+      ASSERT_TRUE(out.isOk()) << out.status().message();
+      ASSERT_TRUE(validateTargetSet(*out).isOk()) << validateTargetSet(*out).message();
+      const Channel& q = out->targets[0].channels[0];
+      EXPECT_EQ(q.storage, Storage::kSparseQuantized);
+      double err = measuredError(in, q, vc);
+      EXPECT_LE(err, e) << "max error " << e << " seed " << seed;
+      // The recorded bound is the input bound plus the measured error, never less.
+      EXPECT_GE(q.error_bound, 1e-6 + err);
+      EXPECT_LE(q.error_bound, 1e-6 + e + 1e-15);
+      EXPECT_LE(q.error_bound - 1e-6 - err, 1e-15);
+    }
+  }
+}
+
+TEST(Quantize, StepIsAtLeastTheGuaranteedStep) {
+  // 2 * E / sqrt(3) bounds every rounding error; the search must not settle below it (by more
+  // than float32 rounding) and cannot exceed 2 * E.
+  const uint32_t vc = 20000;
+  Channel in = randomChannel(vc, 1, 0.01f, 7);
+  const double e = 1e-3;
+  Result<TargetSet> out = quantizeDeltas(oneTarget({in}, vc), maxError(e));
+  ASSERT_TRUE(out.isOk());
+  double step = out->targets[0].channels[0].step;
+  EXPECT_GE(step, 2 * e / std::sqrt(3.0) * 0.999);
+  EXPECT_LE(step, 2 * e);
+}
+
+TEST(Quantize, FewEntriesGetALargerStep) {
+  // One entry (0.3, 0, 0): any step with |0.3 - round(0.3/s)*s| <= E works; the search goes
+  // beyond 2E/sqrt(3) because the error of a single entry is far from the worst case.
+  Channel in;
+  in.indices = {0};
+  in.values = {0.3f, 0, 0};
+  Result<TargetSet> out = quantizeDeltas(oneTarget({in}, 1), maxError(0.01));
+  ASSERT_TRUE(out.isOk());
+  const Channel& q = out->targets[0].channels[0];
+  EXPECT_GT(q.step, 2 * 0.01 / std::sqrt(3.0) * 1.05);
+  EXPECT_LE(measuredError(in, q, 1), 0.01);
+}
+
+TEST(Quantize, RelativeScalesByTheBaseDiagonal) {
+  const uint32_t vc = 1000;
+  Channel in = randomChannel(vc, 1, 0.05f, 3);
+  QuantizeOptions o = maxError(1e-4);
+  o.relative = true;  // diagonal 5: 5e-4 model units
+  Result<TargetSet> out = quantizeDeltas(oneTarget({in}, vc), o);
+  ASSERT_TRUE(out.isOk());
+  const Channel& q = out->targets[0].channels[0];
+  EXPECT_LE(measuredError(in, q, vc), 5e-4);
+  EXPECT_GT(q.step, 2 * 5e-4 / std::sqrt(3.0) * 0.999);
+}
+
+TEST(Quantize, RelativeOnAFlatBaseIsAnError) {
+  Channel in;
+  in.indices = {0};
+  in.values = {1, 0, 0};
+  TargetSet set = oneTarget({in}, 1);
+  set.bases[0].bbox_max[0] = 0;
+  set.bases[0].bbox_max[1] = 0;
+  QuantizeOptions o = maxError(1e-3);
+  o.relative = true;
+  Result<TargetSet> out = quantizeDeltas(set, o);
+  ASSERT_FALSE(out.isOk());
+  EXPECT_EQ(out.status().code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(out.status().message(),
+            "quantize: target 'smile' channel position: --relative needs a base with a "
+            "non-empty bounding box");
+}
+
+TEST(Quantize, EntriesThatRoundToZeroAreDroppedButCounted) {
+  Channel in;
+  in.indices = {0, 1, 2};
+  in.values = {1, 0, 0, 0.0004f, 0, 0, 0, 0, 2};
+  Result<TargetSet> out = quantizeDeltas(oneTarget({in}, 3), maxError(1e-3));
+  ASSERT_TRUE(out.isOk());
+  const Channel& q = out->targets[0].channels[0];
+  EXPECT_EQ(q.indices, (std::vector<uint32_t>{0, 2}));
+  EXPECT_GE(q.error_bound, double(0.0004f) - 1e-12);  // the dropped entry's error counts
+  EXPECT_LE(measuredError(in, q, 3), 1e-3);
+}
+
+TEST(Quantize, DenseChannelsBecomeSparseQuantized) {
+  Channel in;
+  in.storage = Storage::kDenseFloat;
+  in.values = {0, 0, 0, 0.5f, 0.25f, 0, 0, 0, 0};
+  Result<TargetSet> out = quantizeDeltas(oneTarget({in}, 3), maxError(1e-3));
+  ASSERT_TRUE(out.isOk());
+  ASSERT_TRUE(validateTargetSet(*out).isOk());
+  const Channel& q = out->targets[0].channels[0];
+  EXPECT_EQ(q.storage, Storage::kSparseQuantized);
+  EXPECT_EQ(q.indices, (std::vector<uint32_t>{1}));
+  EXPECT_LE(measuredError(in, q, 3), 1e-3);
+}
+
+TEST(Quantize, BitsBoundTheIntegers) {
+  const uint32_t vc = 3000;
+  Channel in = randomChannel(vc, 1, 0.1f, 11);
+  for (int bits : {2, 3, 8, 12, 16, 24}) {
+    QuantizeOptions o;
+    o.bits = bits;
+    Result<TargetSet> out = quantizeDeltas(oneTarget({in}, vc), o);
+    ASSERT_TRUE(out.isOk()) << out.status().message();
+    const Channel& q = out->targets[0].channels[0];
+    int32_t limit = (1 << (bits - 1)) - 1;
+    int32_t biggest = 0;
+    for (int32_t v : q.quantized) biggest = std::max(biggest, std::abs(v));
+    EXPECT_EQ(biggest, limit) << bits << " bits";  // the largest component uses the budget
+    // Per component the error is at most step / 2 plus the float32 rounding of the product
+    // (half an ulp of the largest delta), so the entry error is at most sqrt(3) times that;
+    // it is recorded.
+    double biggest_delta = 0;
+    for (float v : in.values) biggest_delta = std::fmax(biggest_delta, std::fabs(v));
+    double per_component = q.step / 2.0 + std::ldexp(biggest_delta, -24);
+    double err = measuredError(in, q, vc);
+    EXPECT_LE(err, per_component * std::sqrt(3.0)) << bits << " bits";
+    EXPECT_GE(q.error_bound, err);
+  }
+}
+
+TEST(Quantize, AllZeroChannelWithBits) {
+  Channel in;
+  in.indices = {0};
+  in.values = {0, 0, 0};
+  QuantizeOptions o;
+  o.bits = 8;
+  Result<TargetSet> out = quantizeDeltas(oneTarget({in}, 1), o);
+  ASSERT_TRUE(out.isOk());
+  EXPECT_TRUE(out->targets[0].channels[0].indices.empty());
+  EXPECT_EQ(out->targets[0].channels[0].error_bound, 0.0);
+  EXPECT_TRUE(validateTargetSet(*out).isOk());
+}
+
+TEST(Quantize, OtherChannelsStayFloatUnlessAskedFor) {
+  const uint32_t vc = 100;
+  Channel pos = randomChannel(vc, 1, 0.01f, 1);
+  Channel nrm = randomChannel(vc, 1, 0.1f, 2, Semantic::kNormal);
+  Channel uv = randomChannel(vc, 1, 0.1f, 3, Semantic::kTexCoord, 2);
+  TargetSet in = oneTarget({pos, nrm, uv}, vc);
+  Result<TargetSet> out = quantizeDeltas(in, maxError(1e-3));
+  ASSERT_TRUE(out.isOk());
+  EXPECT_EQ(out->targets[0].channels[0].storage, Storage::kSparseQuantized);
+  EXPECT_EQ(out->targets[0].channels[1].storage, Storage::kSparseFloat);
+  EXPECT_EQ(out->targets[0].channels[1].values, nrm.values);
+  EXPECT_EQ(out->targets[0].channels[2].storage, Storage::kSparseFloat);
+
+  QuantizeOptions o = maxError(1e-3);
+  o.normal_max_error = 1e-2;
+  o.other_max_error = 1e-3;
+  out = quantizeDeltas(in, o);
+  ASSERT_TRUE(out.isOk());
+  const auto& ch = out->targets[0].channels;
+  EXPECT_EQ(ch[1].storage, Storage::kSparseQuantized);
+  EXPECT_LE(measuredError(nrm, ch[1], vc), 1e-2);
+  EXPECT_EQ(ch[2].storage, Storage::kSparseQuantized);
+  EXPECT_EQ(ch[2].components, 2u);
+  EXPECT_LE(measuredError(uv, ch[2], vc), 1e-3);
+  EXPECT_GT(ch[2].step, 2 * 1e-3 / std::sqrt(2.0) * 0.999);  // 2 components: 2E/sqrt(2)
+}
+
+TEST(Quantize, AlreadyQuantizedChannelsAreLeftAlone) {
+  Channel q;
+  q.storage = Storage::kSparseQuantized;
+  q.indices = {0};
+  q.quantized = {3, 0, -1};
+  q.step = 0.5f;
+  q.error_bound = 0.25;
+  Result<TargetSet> out = quantizeDeltas(oneTarget({q}, 1), maxError(1e-6));
+  ASSERT_TRUE(out.isOk());
+  const Channel& c = out->targets[0].channels[0];
+  EXPECT_EQ(c.quantized, q.quantized);
+  EXPECT_EQ(c.step, 0.5f);
+  EXPECT_EQ(c.error_bound, 0.25);
+}
+
+TEST(Quantize, DeterministicAcrossRuns) {
+  const uint32_t vc = 2000;
+  TargetSet in = oneTarget({randomChannel(vc, 3, 0.03f, 5)}, vc);
+  Result<TargetSet> a = quantizeDeltas(in, maxError(3e-4));
+  Result<TargetSet> b = quantizeDeltas(in, maxError(3e-4));
+  ASSERT_TRUE(a.isOk() && b.isOk());
+  EXPECT_EQ(a->targets[0].channels[0].step, b->targets[0].channels[0].step);
+  EXPECT_EQ(a->targets[0].channels[0].quantized, b->targets[0].channels[0].quantized);
+  EXPECT_EQ(a->targets[0].channels[0].error_bound, b->targets[0].channels[0].error_bound);
+}
+
+TEST(Quantize, LargeDeltasAtTinyErrorsFailCleanly) {
+  Channel in;
+  in.indices = {0};
+  in.values = {1e6f, 0, 0};
+  Result<TargetSet> out = quantizeDeltas(oneTarget({in}, 1), maxError(1e-6));
+  ASSERT_FALSE(out.isOk());
+  EXPECT_EQ(out.status().code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(out.status().message(),
+            "quantize: target 'smile' channel position cannot be held within max error 1e-06 "
+            "(deltas too large for float32 steps and the integer range)");
+}
+
+TEST(Quantize, RejectsBadOptions) {
+  Channel in;
+  in.indices = {0};
+  in.values = {1, 0, 0};
+  TargetSet set = oneTarget({in}, 1);
+  auto message = [&](const QuantizeOptions& o) { return quantizeDeltas(set, o).status().message(); };
+  QuantizeOptions o;
+  EXPECT_EQ(message(o), "quantize: give exactly one of --max-error and --bits");
+  o.max_error = 1e-3;
+  o.bits = 8;
+  EXPECT_EQ(message(o), "quantize: give exactly one of --max-error and --bits");
+  o = QuantizeOptions{};
+  o.max_error = -1;
+  EXPECT_EQ(message(o), "quantize: --max-error must be finite and > 0, got -1");
+  o.max_error = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(message(o), "quantize: --max-error must be finite and > 0, got inf");
+  o = QuantizeOptions{};
+  o.bits = 25;
+  EXPECT_EQ(message(o), "quantize: --bits must be in 2..24, got 25");
+  o.bits = 1;
+  EXPECT_EQ(message(o), "quantize: --bits must be in 2..24, got 1");
+  o.bits = 8;
+  o.relative = true;
+  EXPECT_EQ(message(o), "quantize: --relative applies to --max-error only");
+  o = maxError(1e-3);
+  o.normal_max_error = -1;
+  EXPECT_EQ(message(o), "quantize: channel bounds must be >= 0, got -1");
+  EXPECT_EQ(quantizeDeltas(set, o).status().code(), ErrorCode::kUsage);
+}
+
+}  // namespace
+}  // namespace morphpack

@@ -1,0 +1,217 @@
+// Unit tests of lib/src/threshold.cpp: what is dropped, what is kept, and the error bound.
+#include "morphpack/threshold.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace morphpack {
+namespace {
+
+// One base of `vertices` vertices whose bounding box is [0,0,0]..[3,4,0] (diagonal 5).
+TargetSet baseOnly(uint32_t vertices) {
+  TargetSet set;
+  BaseFingerprint b;
+  b.vertex_count = vertices;
+  b.bbox_max[0] = 3;
+  b.bbox_max[1] = 4;
+  set.bases.push_back(b);
+  return set;
+}
+
+Channel sparse(Semantic s, std::vector<uint32_t> idx, std::vector<float> vals, double bound = 0,
+               uint32_t components = 3) {
+  Channel c;
+  c.semantic = s;
+  c.components = components;
+  c.storage = Storage::kSparseFloat;
+  c.indices = std::move(idx);
+  c.values = std::move(vals);
+  c.error_bound = bound;
+  return c;
+}
+
+TargetSet oneTarget(std::vector<Channel> channels, uint32_t vertices = 8) {
+  TargetSet set = baseOnly(vertices);
+  Target t;
+  t.name = "smile";
+  t.channels = std::move(channels);
+  set.targets.push_back(t);
+  EXPECT_TRUE(validateTargetSet(set).isOk()) << validateTargetSet(set).message();
+  return set;
+}
+
+TEST(Threshold, DropsDeltasNoLongerThanEpsilonAndKeepsLongerOnes) {
+  // Lengths: 0.5 (3-4-0 triangle / 10), exactly 0.25, 0.2500001, 0.
+  TargetSet in = oneTarget({sparse(Semantic::kPosition, {0, 2, 5, 7},
+                                   {0.3f, 0.4f, 0, 0, 0.25f, 0, 0, 0, 0.2500001f, 0, 0, 0})});
+  ThresholdOptions o;
+  o.position = 0.25;
+  Result<TargetSet> out = thresholdDeltas(in, o);
+  ASSERT_TRUE(out.isOk()) << out.status().message();
+  ASSERT_TRUE(validateTargetSet(*out).isOk());
+  const Channel& c = out->targets[0].channels[0];
+  EXPECT_EQ(c.storage, Storage::kSparseFloat);
+  EXPECT_EQ(c.indices, (std::vector<uint32_t>{0, 5}));
+  EXPECT_EQ(c.values, (std::vector<float>{0.3f, 0.4f, 0, 0, 0, 0.2500001f}));
+  // The longest dropped delta is exactly 0.25; the bound covers it and barely more.
+  EXPECT_GE(c.error_bound, 0.25);
+  EXPECT_LT(c.error_bound, 0.25 + 1e-15);
+}
+
+TEST(Threshold, ErrorBoundGrowsFromTheInputBound) {
+  TargetSet in = oneTarget({sparse(Semantic::kPosition, {1, 3}, {0.001f, 0, 0, 1, 1, 1}, 0.01)});
+  ThresholdOptions o;
+  o.position = 0.01;
+  Result<TargetSet> out = thresholdDeltas(in, o);
+  ASSERT_TRUE(out.isOk());
+  const Channel& c = out->targets[0].channels[0];
+  EXPECT_EQ(c.indices, (std::vector<uint32_t>{3}));
+  EXPECT_GE(c.error_bound, 0.01 + double(0.001f));
+  EXPECT_LT(c.error_bound, 0.01 + double(0.001f) + 1e-15);
+}
+
+TEST(Threshold, NothingDroppedKeepsTheBoundExactly) {
+  TargetSet in = oneTarget({sparse(Semantic::kPosition, {1}, {1, 0, 0}, 0.125)});
+  ThresholdOptions o;
+  o.position = 0.5;
+  Result<TargetSet> out = thresholdDeltas(in, o);
+  ASSERT_TRUE(out.isOk());
+  EXPECT_EQ(out->targets[0].channels[0].error_bound, 0.125);
+  EXPECT_EQ(out->targets[0].channels[0].indices.size(), 1u);
+}
+
+TEST(Threshold, ZeroDropsOnlyExactZeros) {
+  TargetSet in = oneTarget({sparse(Semantic::kPosition, {0, 1, 2},
+                                   {0, 0, 0, std::numeric_limits<float>::denorm_min(), 0, 0,
+                                    -0.0f, 0, 0})});
+  Result<TargetSet> out = thresholdDeltas(in, ThresholdOptions{});
+  ASSERT_TRUE(out.isOk());
+  const Channel& c = out->targets[0].channels[0];
+  EXPECT_EQ(c.indices, (std::vector<uint32_t>{1}));
+  EXPECT_EQ(c.error_bound, 0.0);
+}
+
+TEST(Threshold, RelativeUsesTheBaseDiagonal) {
+  // Diagonal 5: --position 0.01 --relative means 0.05 model units.
+  TargetSet in = oneTarget({sparse(Semantic::kPosition, {0, 1}, {0.049f, 0, 0, 0.051f, 0, 0})});
+  ThresholdOptions o;
+  o.position = 0.01;
+  o.relative = true;
+  Result<TargetSet> out = thresholdDeltas(in, o);
+  ASSERT_TRUE(out.isOk());
+  EXPECT_EQ(out->targets[0].channels[0].indices, (std::vector<uint32_t>{1}));
+  o.relative = false;  // 0.01 model units keeps both
+  out = thresholdDeltas(in, o);
+  ASSERT_TRUE(out.isOk());
+  EXPECT_EQ(out->targets[0].channels[0].indices, (std::vector<uint32_t>{0, 1}));
+  o.position = 0.05;
+  out = thresholdDeltas(in, o);
+  EXPECT_EQ(out->targets[0].channels[0].indices, (std::vector<uint32_t>{1}));
+  o.position = 0.06;
+  out = thresholdDeltas(in, o);
+  EXPECT_TRUE(out->targets[0].channels[0].indices.empty());
+}
+
+TEST(Threshold, EachSemanticHasItsOwnThreshold) {
+  Channel normal = sparse(Semantic::kNormal, {0, 1}, {0.1f, 0, 0, 0.3f, 0, 0});
+  Channel tangent = sparse(Semantic::kTangent, {0, 1}, {0.1f, 0, 0, 0.3f, 0, 0});
+  Channel uv = sparse(Semantic::kTexCoord, {0, 1}, {0.1f, 0, 0.3f, 0}, 0, 2);
+  Channel pos = sparse(Semantic::kPosition, {0, 1}, {0.1f, 0, 0, 0.3f, 0, 0});
+  TargetSet in = oneTarget({pos, normal, tangent, uv});
+  ThresholdOptions o;
+  o.normal = 0.2;
+  o.other = 0.5;
+  Result<TargetSet> out = thresholdDeltas(in, o);
+  ASSERT_TRUE(out.isOk());
+  const auto& ch = out->targets[0].channels;
+  ASSERT_EQ(ch.size(), 4u);
+  EXPECT_EQ(ch[0].indices.size(), 2u);  // position: threshold 0
+  EXPECT_EQ(ch[1].indices, (std::vector<uint32_t>{1}));
+  EXPECT_EQ(ch[2].indices.size(), 2u);  // tangent: threshold 0
+  EXPECT_TRUE(ch[3].indices.empty());   // texcoord: both below 0.5
+  EXPECT_EQ(ch[3].storage, Storage::kSparseFloat);
+  EXPECT_GE(ch[3].error_bound, double(0.3f));
+}
+
+TEST(Threshold, DenseChannelsBecomeSparse) {
+  Channel dense;
+  dense.semantic = Semantic::kPosition;
+  dense.storage = Storage::kDenseFloat;
+  dense.values.assign(4 * 3, 0.0f);
+  dense.values[3 * 2 + 1] = 0.5f;
+  TargetSet in = oneTarget({dense}, 4);
+  Result<TargetSet> out = thresholdDeltas(in, ThresholdOptions{});
+  ASSERT_TRUE(out.isOk());
+  ASSERT_TRUE(validateTargetSet(*out).isOk());
+  const Channel& c = out->targets[0].channels[0];
+  EXPECT_EQ(c.storage, Storage::kSparseFloat);
+  EXPECT_EQ(c.indices, (std::vector<uint32_t>{2}));
+  EXPECT_EQ(c.values, (std::vector<float>{0, 0.5f, 0}));
+}
+
+TEST(Threshold, QuantizedChannelsStayQuantizedAndUseDequantizedLengths) {
+  Channel q;
+  q.semantic = Semantic::kPosition;
+  q.storage = Storage::kSparseQuantized;
+  q.step = 0.125f;
+  q.indices = {1, 4, 6};
+  q.quantized = {1, 0, 0, 0, -3, 4, 0, 2, 0};  // lengths 0.125, 0.625, 0.25
+  q.error_bound = 0.0625;
+  TargetSet in = oneTarget({q});
+  ThresholdOptions o;
+  o.position = 0.25;
+  Result<TargetSet> out = thresholdDeltas(in, o);
+  ASSERT_TRUE(out.isOk());
+  ASSERT_TRUE(validateTargetSet(*out).isOk());
+  const Channel& c = out->targets[0].channels[0];
+  EXPECT_EQ(c.storage, Storage::kSparseQuantized);
+  EXPECT_EQ(c.step, 0.125f);
+  EXPECT_EQ(c.indices, (std::vector<uint32_t>{4}));
+  EXPECT_EQ(c.quantized, (std::vector<int32_t>{0, -3, 4}));
+  EXPECT_GE(c.error_bound, 0.0625 + 0.25);
+  EXPECT_LT(c.error_bound, 0.0625 + 0.25 + 1e-15);
+}
+
+TEST(Threshold, KeepsNamesBasesAndChannelOrder) {
+  TargetSet in = baseOnly(4);
+  in.bases.push_back(in.bases[0]);
+  for (uint32_t b = 0; b < 2; ++b) {
+    Target t;
+    t.name = b ? "b" : "a";
+    t.base = b;
+    t.channels = {sparse(Semantic::kPosition, {0}, {1, 0, 0}),
+                  sparse(Semantic::kNormal, {3}, {0, 1, 0})};
+    in.targets.push_back(t);
+  }
+  Result<TargetSet> out = thresholdDeltas(in, ThresholdOptions{});
+  ASSERT_TRUE(out.isOk());
+  ASSERT_EQ(out->targets.size(), 2u);
+  EXPECT_EQ(out->targets[1].name, "b");
+  EXPECT_EQ(out->targets[1].base, 1u);
+  EXPECT_EQ(out->targets[1].channels[1].semantic, Semantic::kNormal);
+  EXPECT_EQ(out->bases.size(), 2u);
+}
+
+TEST(Threshold, RejectsNegativeAndNonFiniteThresholds) {
+  TargetSet in = oneTarget({sparse(Semantic::kPosition, {0}, {1, 0, 0})});
+  ThresholdOptions o;
+  o.position = -1;
+  Result<TargetSet> out = thresholdDeltas(in, o);
+  ASSERT_FALSE(out.isOk());
+  EXPECT_EQ(out.status().code(), ErrorCode::kUsage);
+  EXPECT_EQ(out.status().message(), "threshold: position must be finite and >= 0, got -1");
+  o = ThresholdOptions{};
+  o.other = std::numeric_limits<double>::quiet_NaN();
+  out = thresholdDeltas(in, o);
+  ASSERT_FALSE(out.isOk());
+  EXPECT_EQ(out.status().message(), "threshold: other must be finite and >= 0, got nan");
+  o = ThresholdOptions{};
+  o.normal = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(thresholdDeltas(in, o).status().message(),
+            "threshold: normal must be finite and >= 0, got inf");
+}
+
+}  // namespace
+}  // namespace morphpack
