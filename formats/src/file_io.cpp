@@ -80,6 +80,20 @@ Status writeOutput(const std::string& path, const void* data, size_t size,
   }
   struct stat st;
   if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return ioError("is a directory");
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
+    // A device, FIFO or socket (/dev/null, /dev/full, a pipe) cannot be replaced atomically and
+    // must never be replaced by a regular file (as root, rename() would do exactly that): write
+    // into it directly.
+    int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+    if (fd < 0) return ioError(lowerFirst(osReason(errno)));
+    if (options.binary && isatty(fd)) {
+      ::close(fd);
+      return usageError("refusing to write binary output to a terminal");
+    }
+    Status s = writeAll(fd, data, size);
+    if (::close(fd) != 0 && s) s = ioError(lowerFirst(osReason(errno)));
+    return s;
+  }
   std::string dir = ".";
   std::string base = path;
   size_t slash = path.find_last_of('/');
