@@ -73,7 +73,7 @@ std::vector<std::string> suggestNames(const std::string& name,
   for (size_t i = 0; i < candidates.size(); ++i) {
     size_t d = editDistance(name, candidates[i]);
     size_t longer = std::max(name.size(), candidates[i].size());
-    if (d <= std::max<size_t>(2, longer / 2)) scored.emplace_back(d, i);
+    if (d <= longer / 2) scored.emplace_back(d, i);
   }
   std::stable_sort(scored.begin(), scored.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });

@@ -125,10 +125,11 @@ int main(int argc, char** argv) {
 
   Result<BlendResult> blended = blendTargets(*base, *set, *index, weights, options);
   if (!blended) return tool.fail("", blended.status());
+  auto count = [](uint32_t n, const char* what) { return std::to_string(n) + " " + what + (n == 1 ? "" : "s"); };
   if (blended->zero_normals)
-    tool.warn(std::to_string(blended->zero_normals) + " normals blended to zero length kept the base normal");
+    tool.warn(count(blended->zero_normals, "normal") + " blended to zero length kept the base normal");
   if (blended->zero_tangents)
-    tool.warn(std::to_string(blended->zero_tangents) + " tangents blended to zero length kept the base tangent");
+    tool.warn(count(blended->zero_tangents, "tangent") + " blended to zero length kept the base tangent");
   tool.note(std::to_string(blended->blended_targets) + " targets with a nonzero weight, mode " + mode);
 
   MeshWriteOptions write_options;

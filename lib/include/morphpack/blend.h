@@ -74,8 +74,8 @@ Result<BlendResult> blendTargets(const Mesh& base, const TargetSet& set, uint32_
 Result<uint32_t> selectBase(const Mesh& mesh, const TargetSet& set, int64_t requested = -1,
                             const std::string& file_label = "the target file");
 
-/// Names among `candidates` close to `name`: case-insensitive Levenshtein distance d at most
-/// max(2, L / 2) with L the longer length. Closest first, ties in candidate order; at most
+/// Names among `candidates` close to `name`: case-insensitive Levenshtein distance at most
+/// L / 2 (rounded down), L the longer of the two lengths. Closest first, ties in candidate order; at most
 /// `limit` names.
 std::vector<std::string> suggestNames(const std::string& name,
                                       const std::vector<std::string>& candidates,
