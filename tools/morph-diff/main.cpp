@@ -32,6 +32,16 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"obj", "gltf", "glb", "ply", "drc"}));
   app.add_flag("--allow-external", read_options.allow_external,
                "glTF: allow buffers outside the file's own folder");
+  app.add_option("--mesh", read_options.mesh_index,
+                 "glTF: the mesh to read (-1 = the first with targets, else 0; when extracting "
+                 "targets: every mesh)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 1 << 30));
+  app.add_option("--primitive", read_options.primitive_index,
+                 "glTF: the primitive of that mesh (-1 = the first with targets, else 0; when "
+                 "extracting targets: every primitive)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 1 << 30));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
   DiffOptions opt;
@@ -44,6 +54,13 @@ int main(int argc, char** argv) {
   if (stdin_count > 1) return tool.usage("'-' (stdin) can be given only once");
   if (stdin_count == 1 && format.empty()) return tool.usage("reading '-' (stdin) needs --format");
 
+  std::vector<std::string> warnings;
+  read_options.warnings = &warnings;
+  auto flushWarnings = [&](const std::string& path) {
+    for (const std::string& w : warnings) tool.warn("'" + shownPath(path) + "': " + w);
+    warnings.clear();
+  };
+
   TargetSet set;
   if (inputs.size() == 1) {
     // A glTF/GLB that already carries morph targets: extract them as they are.
@@ -53,6 +70,7 @@ int main(int argc, char** argv) {
     Result<std::vector<uint8_t>> bytes = tool.readFile(in);
     if (!bytes) return tool.fail(shownPath(in), bytes.status());
     Result<TargetSet> embedded = readEmbeddedTargets(in, *bytes, format, read_options);
+    flushWarnings(in);
     if (!embedded) return tool.fail(shownPath(in), embedded.status());
     set = std::move(*embedded);
   } else {
@@ -74,6 +92,7 @@ int main(int argc, char** argv) {
     Result<std::vector<uint8_t>> base_bytes = tool.readFile(base_path);
     if (!base_bytes) return tool.fail(shownPath(base_path), base_bytes.status());
     Result<Mesh> base = readMesh(base_path, *base_bytes, format, read_options);
+    flushWarnings(base_path);
     if (!base) return tool.fail(shownPath(base_path), base.status());
     if (Status s = checkDiffChannels(*base, opt); !s) return tool.fail(shownPath(base_path), s);
     set.bases.push_back(fingerprintMesh(*base));
@@ -83,6 +102,7 @@ int main(int argc, char** argv) {
       Result<std::vector<uint8_t>> bytes = tool.readFile(targets[i]);
       if (!bytes) return tool.fail(shownPath(targets[i]), bytes.status());
       Result<Mesh> mesh = readMesh(targets[i], *bytes, format, read_options);
+      flushWarnings(targets[i]);
       if (!mesh) return tool.fail(shownPath(targets[i]), mesh.status());
       Result<Target> t = diffMeshes(*base, *mesh, names[i], opt);
       if (!t) return tool.fail(shownPath(targets[i]), t.status());
