@@ -483,6 +483,10 @@ std::vector<GateFailure> checkGates(const TargetSet& file, const ErrorReport* er
           out.push_back({what + " max error " + text(c.max_error) + " exceeds " +
                          limitText(limit, t.base_diagonal)});
       }
+      if (o.max_angle && c.semantic == Semantic::kNormal && c.in_file && !c.max_angle)
+        out.push_back({what + " angle error not measured (" +
+                       (errors->angles_note.empty() ? std::string("no base normals") : errors->angles_note) +
+                       "), --max-angle cannot pass"});
       if (o.max_angle && c.max_angle && *c.max_angle > *o.max_angle)
         out.push_back({what + " max angle error " + text(*c.max_angle) + " degrees exceeds " +
                        text(*o.max_angle)});

@@ -5,7 +5,6 @@
 #include <string>
 #include <vector>
 
-#include "morphpack/formats/file_io.h"
 #include "morphpack/formats/mesh_io.h"
 #include "morphpack/stats.h"
 #include "render.h"
@@ -77,7 +76,7 @@ int main(int argc, char** argv) {
   view.sort = std::map<std::string, SortOrder>{{"file", SortOrder::kFile}, {"name", SortOrder::kName},
                                                {"error", SortOrder::kError}, {"size", SortOrder::kSize}}[sort];
   for (const std::string& p : inputs) {
-    Result<std::vector<uint8_t>> bytes = readInput(p);
+    Result<std::vector<uint8_t>> bytes = tool.readFile(p);
     if (!bytes) return tool.fail(p, bytes.status());
     view.inputs.push_back({p, bytes->size()});
   }
@@ -91,7 +90,7 @@ int main(int argc, char** argv) {
     view.reference_path = reference;
     view.reference_size = ref_info.file_size;
     if (!base_path.empty()) {
-      Result<std::vector<uint8_t>> bytes = readInput(base_path);
+      Result<std::vector<uint8_t>> bytes = tool.readFile(base_path);
       if (!bytes) return tool.fail(base_path, bytes.status());
       mesh = readMesh(base_path, *bytes);
       if (!mesh) return tool.fail(base_path, mesh.status());
@@ -108,9 +107,9 @@ int main(int argc, char** argv) {
   if (ref) {
     errors = measureErrors(*set, *ref, eo);
     if (!errors) {
-      std::string subject = eo.base_mesh && errors.status().message().find("base mesh") != std::string::npos
-                                ? "base mesh '" + base_path + "'" : "reference '" + reference + "'";
-      return tool.fail(input, Status(errors.status().code(), subject + ": " + errors.status().message()));
+      if (errors.status().message().rfind("the base mesh", 0) == 0) return tool.fail(base_path, errors.status());
+      return tool.fail(input, Status(errors.status().code(),
+                                     "reference '" + reference + "': " + errors.status().message()));
     }
     view.errors = &*errors;
     for (const TargetError& t : errors->targets)
@@ -129,7 +128,8 @@ int main(int argc, char** argv) {
   if (output.empty() || output == "-") {
     std::fwrite(text.data(), 1, text.size(), stdout);
     if (std::fflush(stdout) != 0) return tool.fail("-", ioError("cannot write to stdout"));
-  } else if (Status s = writeOutput(output, text.data(), text.size(), OutputOptions{false}); !s) {
+    if (Status s = tool.writeDepfile("-"); !s) return tool.fail("", s);
+  } else if (Status s = tool.writeFile(output, text.data(), text.size(), false); !s) {
     return tool.fail(output, s);
   }
   for (const GateFailure& f : view.failures) tool.fail(input, Status(ErrorCode::kCheckFailed, f.message));

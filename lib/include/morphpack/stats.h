@@ -201,7 +201,8 @@ struct GateOptions {
   bool relative = false;
   /// Position channels of blend samples: an absolute limit instead of max_error * weight sum.
   std::optional<double> blend_max_error;
-  /// Normal channels: largest allowed angle error (degrees); needs measured angles.
+  /// Normal channels: largest allowed angle error (degrees). A normal channel whose angles
+  /// were not measured (no normals in the base mesh) fails this check.
   std::optional<double> max_angle;
   /// Fail when a measured error exceeds the bound recorded in the file.
   bool check_bounds = false;
