@@ -32,9 +32,8 @@ void setWeight(Weights& out, const std::string& name, float w) {
   out.emplace_back(name, w);
 }
 
-/// Reads `name weight` lines ('#' starts a comment) into `out`.
-Status readWeightsFile(const std::string& path, Weights& out) {
-  MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, readInput(path));
+/// Parses `name weight` lines ('#' starts a comment) into `out`.
+Status parseWeightsFile(const std::vector<uint8_t>& bytes, Weights& out) {
   std::string text(bytes.begin(), bytes.end());
   std::map<std::string, int> seen;
   size_t pos = 0;
@@ -74,6 +73,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> weight_args;
   double all = 0;
   int64_t base_index = -1;
+  MeshReadOptions read_options;
+  std::vector<std::string> read_warnings;
   bool ply_binary = false;
   CLI::App& app = tool.app();
   app.add_option("base", base_path, "Base mesh (.obj, .ply, .gltf, .glb, .drc)")->required();
@@ -86,6 +87,14 @@ int main(int argc, char** argv) {
   app.add_option("--mode", mode, "additive, average (weights sum to 1) or convex (in [0,1], sum <= 1)")
       ->check(CLI::IsMember({"additive", "average", "convex"}))
       ->capture_default_str();
+  app.add_flag("--allow-external", read_options.allow_external, "glTF base: allow buffers outside the file's own folder");
+  app.add_option("--mesh", read_options.mesh_index, "glTF base: the mesh to read (-1 = the first with targets, else 0)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 1 << 30));
+  app.add_option("--primitive", read_options.primitive_index,
+                 "glTF base: the primitive of that mesh (-1 = the first with targets, else 0)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 1 << 30));
   app.add_option("--base", base_index, "Base index in the target file (default: the base the mesh matches)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--format", format, "Output format when -o has no extension (obj, ply, gltf, glb)")
@@ -96,9 +105,13 @@ int main(int argc, char** argv) {
   BlendOptions options;
   options.mode = mode == "average" ? BlendMode::kAverage : mode == "convex" ? BlendMode::kConvex : BlendMode::kAdditive;
 
-  Result<std::vector<uint8_t>> base_bytes = readInput(base_path);
+  if (sameFile(out_path, base_path) || sameFile(out_path, file_path))
+    return tool.usage("the output '" + out_path + "' is also an input");
+  Result<std::vector<uint8_t>> base_bytes = tool.readFile(base_path);
   if (!base_bytes) return tool.fail(base_path, base_bytes.status());
-  Result<Mesh> base = readMesh(base_path, *base_bytes);
+  read_options.warnings = &read_warnings;
+  Result<Mesh> base = readMesh(base_path, *base_bytes, {}, read_options);
+  for (const std::string& w : read_warnings) tool.warn("'" + base_path + "': " + w);
   if (!base) return tool.fail(base_path, base.status());
   Result<TargetSet> set = tool.readTargets(file_path);
   if (!set) return tool.fail(file_path, set.status());
@@ -109,8 +122,11 @@ int main(int argc, char** argv) {
   if (*all_opt)
     for (const Target& t : set->targets)
       if (t.base == *index) weights.emplace_back(t.name, static_cast<float>(all));
-  if (!weights_file.empty())
-    if (Status s = readWeightsFile(weights_file, weights); !s) return tool.fail(weights_file, s);
+  if (!weights_file.empty()) {
+    Result<std::vector<uint8_t>> bytes = tool.readFile(weights_file);
+    if (!bytes) return tool.fail(weights_file, bytes.status());
+    if (Status s = parseWeightsFile(*bytes, weights); !s) return tool.fail(weights_file, s);
+  }
   std::map<std::string, bool> flagged;
   for (const std::string& arg : weight_args) {
     size_t eq = arg.rfind('=');
@@ -140,9 +156,7 @@ int main(int argc, char** argv) {
     tool.warn("'" + out_path + "': " + d + " not written (the format cannot hold it)");
   std::string f = format.empty() ? pathExtension(out_path) : format;
   bool text = f == "obj" || f == "gltf" || (f == "ply" && !ply_binary);
-  OutputOptions out_options;
-  out_options.binary = !text;
-  if (Status s = writeOutput(out_path, written->bytes.data(), written->bytes.size(), out_options); !s)
+  if (Status s = tool.writeFile(out_path, written->bytes.data(), written->bytes.size(), !text); !s)
     return tool.fail(out_path, s);
   return 0;
 }

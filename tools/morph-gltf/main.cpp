@@ -13,6 +13,8 @@ int main(int argc, char** argv) {
   Tool tool("morph-gltf", "Write a base mesh and its targets as a glTF 2.0 asset with standard morph targets.");
   std::string base_path, file_path, out_path, format;
   int64_t base_index = -1;
+  MeshReadOptions read_options;
+  std::vector<std::string> read_warnings;
   bool dense = false, no_quantize = false;
   CLI::App& app = tool.app();
   app.add_option("base", base_path, "Base mesh (.obj, .ply, .gltf, .glb, .drc)")->required();
@@ -20,6 +22,14 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", out_path, "Output asset: .glb (binary) or .gltf (JSON, embedded buffer)")->required();
   app.add_option("--format", format, "Output format when -o has no .glb/.gltf extension")
       ->check(CLI::IsMember({"gltf", "glb"}));
+  app.add_flag("--allow-external", read_options.allow_external, "glTF base: allow buffers outside the file's own folder");
+  app.add_option("--mesh", read_options.mesh_index, "glTF base: the mesh to read (-1 = the first with targets, else 0)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 1 << 30));
+  app.add_option("--primitive", read_options.primitive_index,
+                 "glTF base: the primitive of that mesh (-1 = the first with targets, else 0)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 1 << 30));
   app.add_option("--base", base_index, "Base index in the target file (default: the base the mesh matches)")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--dense", dense, "Never use sparse accessors");
@@ -33,9 +43,13 @@ int main(int argc, char** argv) {
   options.sparse = !dense;
   options.quantize = !no_quantize;
 
-  Result<std::vector<uint8_t>> base_bytes = readInput(base_path);
+  if (sameFile(out_path, base_path) || sameFile(out_path, file_path))
+    return tool.usage("the output '" + out_path + "' is also an input");
+  Result<std::vector<uint8_t>> base_bytes = tool.readFile(base_path);
   if (!base_bytes) return tool.fail(base_path, base_bytes.status());
-  Result<Mesh> base = readMesh(base_path, *base_bytes);
+  read_options.warnings = &read_warnings;
+  Result<Mesh> base = readMesh(base_path, *base_bytes, {}, read_options);
+  for (const std::string& w : read_warnings) tool.warn("'" + base_path + "': " + w);
   if (!base) return tool.fail(base_path, base.status());
   Result<TargetSet> set = tool.readTargets(file_path);
   if (!set) return tool.fail(file_path, set.status());
@@ -51,9 +65,7 @@ int main(int argc, char** argv) {
             std::to_string(report.dense_accessors) + " dense, " + std::to_string(report.zero_accessors) +
             " zero accessors; " + std::to_string(report.integer_accessors) + " integer, " +
             std::to_string(report.float_accessors) + " float");
-  OutputOptions out_options;
-  out_options.binary = f == "glb";
-  if (Status s = writeOutput(out_path, written->bytes.data(), written->bytes.size(), out_options); !s)
+  if (Status s = tool.writeFile(out_path, written->bytes.data(), written->bytes.size(), f == "glb"); !s)
     return tool.fail(out_path, s);
   return 0;
 }
