@@ -1,68 +1,450 @@
-// Placeholder packed encoding (raw little-endian, same as the plain layout); replaced by the
-// entropy coder. Kept byte-compatible with docs/format.md's "packed" section while it exists.
+// The packed channel encoding (docs/format-packed.md). The decoder is the one of the runtime
+// header (morphpack/runtime.h), so there is one implementation of decoding; this file adds the
+// encoder: predictor choice, tokenization, frequency tables and the rANS encoder.
 #include "morphpack/codec.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <string>
+
+#include "morphpack/runtime.h"
 
 namespace morphpack {
 
 namespace {
-void putU32(std::vector<uint8_t>& out, uint32_t v) {
-  for (int i = 0; i < 4; ++i) out.push_back(static_cast<uint8_t>(v >> (8 * i)));
+
+using rt::kDirectTokens;
+using rt::kGapContexts;
+using rt::kMaxContexts;
+using rt::kProbBits;
+using rt::kRansLow;
+using rt::kTokenCount;
+using rt::kValueClasses;
+
+static_assert(rt::kMaxValuesPerPackedByte == kMaxValuesPerPackedByte, "rule shared with the container");
+
+// Context ids of the encoder: 0..2 gap contexts, 3 + k * 4 + class value contexts.
+constexpr uint32_t kValueContextBase = kGapContexts;
+
+struct BitWriter {
+  std::vector<uint8_t> bytes;
+  uint64_t buf = 0;
+  uint32_t count = 0;
+  void put(uint32_t v, uint32_t n) {  // n <= 32
+    if (n == 0) return;
+    buf |= uint64_t(v & (n == 32 ? 0xffffffffu : ((1u << n) - 1))) << count;
+    count += n;
+    while (count >= 8) {
+      bytes.push_back(uint8_t(buf));
+      buf >>= 8;
+      count -= 8;
+    }
+  }
+  void flush() {
+    if (count) bytes.push_back(uint8_t(buf));
+    buf = 0;
+    count = 0;
+  }
+};
+
+uint32_t floorLog2(uint32_t v) {
+  uint32_t n = 0;
+  while (v >>= 1) ++n;
+  return n;
 }
-uint32_t getU32(const uint8_t* p) {
-  return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
+uint32_t gammaBits(uint32_t v) { return 2 * floorLog2(v) + 1; }  // v >= 1
+void putGamma(BitWriter& w, uint32_t v) {
+  uint32_t z = floorLog2(v);
+  w.put(0, z);
+  w.put(1, 1);
+  w.put(v & ((1u << z) - 1), z);
 }
+
+// The symbol sequence of one channel under one predictor.
+struct Symbols {
+  std::vector<uint8_t> ctx;
+  std::vector<uint8_t> tok;
+  std::vector<uint32_t> extra;     // per symbol (0 bits for direct tokens)
+  std::vector<uint8_t> nextra;
+  uint32_t hist[kMaxContexts][kTokenCount];
+  uint64_t extra_bits = 0;
+  void clear() {
+    ctx.clear();
+    tok.clear();
+    extra.clear();
+    nextra.clear();
+    std::memset(hist, 0, sizeof hist);
+    extra_bits = 0;
+  }
+};
+
+struct PredictorChoice {
+  uint32_t predictor = rt::kPredictPrevious;
+  const Channel* ref = nullptr;
+  uint32_t ref_distance = 0;
+  int32_t scale[4] = {0, 0, 0, 0};
+};
+
+// Produces the tokens of `c` under `p`; with `keep` false only the histograms are filled.
+void tokenize(const Channel& c, uint32_t vc, const PredictorChoice& p, bool keep, Symbols& s) {
+  s.clear();
+  const bool dense = c.storage == Storage::kDenseFloat;
+  const bool quantized = c.storage == Storage::kSparseQuantized;
+  const uint32_t nc = c.components;
+  const size_t n = c.entryCount(vc);
+  auto emit = [&](uint32_t ctx, uint32_t v) {
+    uint32_t nx, ex;
+    uint32_t t = rt::tokenOf(v, &nx, &ex);
+    s.hist[ctx][t]++;
+    s.extra_bits += nx;
+    if (keep) {
+      s.ctx.push_back(uint8_t(ctx));
+      s.tok.push_back(uint8_t(t));
+      s.extra.push_back(ex);
+      s.nextra.push_back(uint8_t(nx));
+    }
+    return t;
+  };
+  uint32_t gap_prev = 0;
+  uint32_t tok_prev[4] = {0, 0, 0, 0};
+  const uint32_t base_pred = quantized ? 0u : 0x80000000u;
+  uint32_t prev[4] = {base_pred, base_pred, base_pred, base_pred};
+  int64_t ref_prev[4] = {0, 0, 0, 0};
+  size_t rp = 0;
+  const size_t rn = p.ref ? p.ref->indices.size() : 0;
+  for (size_t e = 0; e < n; ++e) {
+    uint32_t index = dense ? uint32_t(e) : c.indices[e];
+    if (!dense) {
+      uint32_t gap = e == 0 ? index : index - c.indices[e - 1] - 1;
+      gap_prev = emit(rt::gapContext(gap_prev), gap);
+    }
+    const int32_t* rv = nullptr;
+    if (p.ref) {
+      while (rp < rn && p.ref->indices[rp] < index) ++rp;
+      if (rp < rn && p.ref->indices[rp] == index) rv = &p.ref->quantized[rp * nc];
+    }
+    uint32_t left = 0;
+    for (uint32_t k = 0; k < nc; ++k) {
+      uint32_t v;
+      if (quantized) {
+        v = static_cast<uint32_t>(c.quantized[e * nc + k]);
+      } else {
+        uint32_t b;
+        std::memcpy(&b, &c.values[e * nc + k], 4);
+        v = rt::floatOrder(b);
+      }
+      uint32_t pred;
+      switch (p.predictor) {
+        case rt::kPredictZero: pred = base_pred; break;
+        case rt::kPredictPrevious: pred = prev[k]; break;
+        case rt::kPredictReference: pred = uint32_t(rt::scaleValue(p.scale[k], rv ? rv[k] : 0)); break;
+        default: {
+          int64_t r = rv ? rv[k] : 0;
+          pred = prev[k] + uint32_t(rt::scaleValue(p.scale[k], r - ref_prev[k]));
+          ref_prev[k] = r;
+          break;
+        }
+      }
+      prev[k] = v;
+      uint32_t ctx = kValueContextBase + k * kValueClasses + rt::valueClass(tok_prev[k], left, dense ? 0 : gap_prev);
+      tok_prev[k] = emit(ctx, rt::zigzag(v - pred));
+      left = tok_prev[k];
+    }
+  }
+}
+
+// A normalized frequency table of one context.
+struct Table {
+  uint32_t nsym = 0;  // 0: unused or only symbol 0 (written as "no symbols")
+  uint32_t pb = 0;
+  uint32_t imax = 0;
+  uint32_t freq[kTokenCount] = {};
+  uint32_t cum[kTokenCount] = {};
+  double bits = 0;  // table + data bits
+};
+
+// Normalizes `hist` to a total of 2^pb (every used symbol >= 1). False when impossible.
+bool normalize(const uint32_t* hist, uint32_t nsym, uint32_t pb, uint32_t* freq) {
+  uint64_t total = 0;
+  uint32_t used = 0;
+  for (uint32_t s = 0; s < nsym; ++s) {
+    total += hist[s];
+    used += hist[s] > 0;
+  }
+  const uint32_t target = 1u << pb;
+  if (used > target || total == 0) return false;
+  int64_t sum = 0;
+  for (uint32_t s = 0; s < nsym; ++s) {
+    if (!hist[s]) { freq[s] = 0; continue; }
+    double f = double(hist[s]) * target / double(total);
+    uint32_t q = uint32_t(f + 0.5);
+    freq[s] = std::max<uint32_t>(1, q);
+    sum += freq[s];
+  }
+  while (sum != int64_t(target)) {
+    if (sum < int64_t(target)) {
+      // Give the rest to the most frequent symbol.
+      uint32_t best = 0;
+      for (uint32_t s = 1; s < nsym; ++s) if (hist[s] > hist[best]) best = s;
+      freq[best] += uint32_t(int64_t(target) - sum);
+      sum = target;
+    } else {
+      // Take one from the symbol where it costs least (largest freq / count ratio).
+      int32_t best = -1;
+      double best_r = -1;
+      for (uint32_t s = 0; s < nsym; ++s) {
+        if (freq[s] <= 1) continue;
+        double r = double(freq[s]) / double(hist[s]);
+        if (r > best_r) { best_r = r; best = int32_t(s); }
+      }
+      if (best < 0) return false;
+      freq[best]--;
+      sum--;
+    }
+  }
+  return true;
+}
+
+Table chooseTable(const uint32_t* hist) {
+  Table best;
+  uint32_t nsym = 0, used = 0;
+  uint64_t total = 0;
+  for (uint32_t s = 0; s < kTokenCount; ++s)
+    if (hist[s]) { nsym = s + 1; ++used; total += hist[s]; }
+  if (nsym <= 1) {  // unused, or symbol 0 only: "no symbols", decodes symbol 0 for free
+    best.nsym = 0;
+    best.freq[0] = 1;
+    best.bits = 7;
+    return best;
+  }
+  best.bits = 1e300;
+  for (uint32_t pb = floorLog2(used) + (used & (used - 1) ? 1 : 0); pb <= kProbBits; ++pb) {
+    Table t;
+    t.nsym = nsym;
+    t.pb = pb;
+    if (!normalize(hist, nsym, pb, t.freq)) continue;
+    t.imax = 0;
+    for (uint32_t s = 1; s < nsym; ++s) if (t.freq[s] > t.freq[t.imax]) t.imax = s;
+    double bits = 7 + 4 + 7;
+    for (uint32_t s = 0; s < nsym; ++s) {
+      if (s != t.imax) bits += gammaBits(t.freq[s] + 1);
+      if (hist[s]) bits += double(hist[s]) * (pb - std::log2(double(t.freq[s])));
+    }
+    t.bits = bits;
+    if (bits < best.bits) best = t;
+  }
+  uint32_t c = 0;
+  for (uint32_t s = 0; s < best.nsym; ++s) { best.cum[s] = c; c += best.freq[s]; }
+  (void)total;
+  return best;
+}
+
+void writeTable(BitWriter& w, const Table& t) {
+  w.put(t.nsym, 7);
+  if (t.nsym == 0) return;
+  w.put(t.pb, 4);
+  w.put(t.imax, 7);
+  for (uint32_t s = 0; s < t.nsym; ++s)
+    if (s != t.imax) putGamma(w, t.freq[s] + 1);
+}
+
+uint32_t contextCount(const Channel& c) { return kGapContexts + c.components * kValueClasses; }
+
+// Estimated payload bits of the tokens in `s`.
+double costOf(const Channel& c, const Symbols& s) {
+  double bits = double(s.extra_bits);
+  bool dense = c.storage == Storage::kDenseFloat;
+  for (uint32_t x = dense ? kGapContexts : 0; x < contextCount(c); ++x) bits += chooseTable(s.hist[x]).bits;
+  return bits;
+}
+
+void putVarint(std::vector<uint8_t>& out, uint32_t v) {
+  while (v >= 0x80) {
+    out.push_back(uint8_t(v | 0x80));
+    v >>= 7;
+  }
+  out.push_back(uint8_t(v));
+}
+
+std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& s) {
+  tokenize(c, vc, p, true, s);
+  const bool dense = c.storage == Storage::kDenseFloat;
+  const size_t n = c.entryCount(vc);
+  std::vector<uint8_t> out;
+  out.push_back(uint8_t(p.predictor));
+  if (p.predictor >= rt::kPredictReference) {
+    putVarint(out, p.ref_distance);
+    for (uint32_t k = 0; k < c.components; ++k) putVarint(out, rt::zigzag(uint32_t(p.scale[k])));
+  }
+  std::vector<uint8_t> rans;
+  BitWriter raw;
+  if (n > 0) {
+    Table tables[kMaxContexts];
+    for (uint32_t x = dense ? kGapContexts : 0; x < contextCount(c); ++x) {
+      tables[x] = chooseTable(s.hist[x]);
+      writeTable(raw, tables[x]);
+    }
+    for (size_t i = 0; i < s.tok.size(); ++i) raw.put(s.extra[i], s.nextra[i]);
+    raw.flush();
+    // rANS, two interleaved states, symbols encoded last to first.
+    uint32_t x[2] = {kRansLow, kRansLow};
+    std::vector<uint8_t> rev;
+    for (size_t i = s.tok.size(); i-- > 0;) {
+      const Table& t = tables[s.ctx[i]];
+      uint32_t sym = s.tok[i];
+      uint32_t f = t.nsym == 0 ? 1 : t.freq[sym];
+      uint32_t cum = t.nsym == 0 ? 0 : t.cum[sym];
+      uint32_t pb = t.nsym == 0 ? 0 : t.pb;
+      uint32_t& st = x[i & 1];
+      uint32_t x_max = ((kRansLow >> pb) << 8) * f;
+      while (st >= x_max) {
+        rev.push_back(uint8_t(st));
+        st >>= 8;
+      }
+      st = ((st / f) << pb) + (st % f) + cum;
+    }
+    for (int k = 0; k < 2; ++k)
+      for (int b = 0; b < 4; ++b) rans.push_back(uint8_t(x[k] >> (8 * b)));
+    rans.insert(rans.end(), rev.rbegin(), rev.rend());
+  }
+  putVarint(out, uint32_t(rans.size()));
+  putVarint(out, uint32_t(raw.bytes.size()));
+  out.insert(out.end(), rans.begin(), rans.end());
+  out.insert(out.end(), raw.bytes.begin(), raw.bytes.end());
+  // Pad so that entries * components <= 64 * bytes (readers bound allocations by it).
+  size_t values = n * c.components;
+  size_t min_size = (values + kMaxValuesPerPackedByte - 1) / kMaxValuesPerPackedByte;
+  if (out.size() < min_size) out.resize(min_size, 0);
+  return out;
+}
+
+// Least-squares scale (fixed point, 1/4096) of the reference predictors, per component.
+void fitScales(const Channel& c, const Channel& ref, uint32_t predictor, int32_t* scale) {
+  const uint32_t nc = c.components;
+  double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
+  double prev[4] = {0, 0, 0, 0}, rprev[4] = {0, 0, 0, 0};
+  size_t rp = 0, rn = ref.indices.size();
+  for (size_t e = 0; e < c.indices.size(); ++e) {
+    uint32_t index = c.indices[e];
+    while (rp < rn && ref.indices[rp] < index) ++rp;
+    const int32_t* rv = rp < rn && ref.indices[rp] == index ? &ref.quantized[rp * nc] : nullptr;
+    for (uint32_t k = 0; k < nc; ++k) {
+      double q = c.quantized[e * nc + k];
+      double r = rv ? rv[k] : 0;
+      double xv = predictor == rt::kPredictReference ? r : r - rprev[k];
+      double yv = predictor == rt::kPredictReference ? q : q - prev[k];
+      sxy[k] += xv * yv;
+      sxx[k] += xv * xv;
+      prev[k] = q;
+      rprev[k] = r;
+    }
+  }
+  for (uint32_t k = 0; k < nc; ++k) {
+    double s = sxx[k] > 0 ? sxy[k] / sxx[k] : 0;
+    double f = std::nearbyint(s * (1 << rt::kScaleBits));
+    scale[k] = int32_t(std::max<double>(-rt::kMaxScale, std::min<double>(rt::kMaxScale, f)));
+  }
+}
+
 }  // namespace
 
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set) {
+  MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
   std::vector<std::vector<uint8_t>> out;
-  for (const Target& t : set.targets)
+  struct Earlier {
+    const Channel* channel;
+    uint32_t base;
+  };
+  std::vector<Earlier> earlier;  // every channel so far, in file order
+  Symbols s;
+  for (const Target& t : set.targets) {
+    const uint32_t vc = set.bases[t.base].vertex_count;
     for (const Channel& c : t.channels) {
-      std::vector<uint8_t> p;
-      for (uint32_t i : c.indices) putU32(p, i);
-      if (c.storage == Storage::kSparseQuantized) {
-        for (int32_t q : c.quantized) putU32(p, static_cast<uint32_t>(q));
-      } else {
-        for (float f : c.values) {
-          uint32_t b;
-          std::memcpy(&b, &f, 4);
-          putU32(p, b);
+      PredictorChoice best;
+      double best_bits = 1e300;
+      auto consider = [&](const PredictorChoice& p) {
+        tokenize(c, vc, p, false, s);
+        double bits = costOf(c, s) + (p.predictor >= rt::kPredictReference ? 8.0 * (2 + c.components * 2) : 0);
+        if (bits < best_bits) {
+          best_bits = bits;
+          best = p;
+        }
+      };
+      PredictorChoice p;
+      p.predictor = rt::kPredictZero;
+      consider(p);
+      p.predictor = rt::kPredictPrevious;
+      consider(p);
+      if (c.storage == Storage::kSparseQuantized && !c.indices.empty()) {
+        for (size_t r = 0; r < earlier.size(); ++r) {
+          const Channel& rc = *earlier[r].channel;
+          if (earlier[r].base != t.base || rc.storage != Storage::kSparseQuantized ||
+              rc.components != c.components || rc.semantic != c.semantic || rc.indices.empty())
+            continue;
+          for (uint32_t pred : {uint32_t(rt::kPredictReference), uint32_t(rt::kPredictReferenceGradient)}) {
+            PredictorChoice q;
+            q.predictor = pred;
+            q.ref = &rc;
+            q.ref_distance = uint32_t(earlier.size() - r);
+            fitScales(c, rc, pred, q.scale);
+            consider(q);
+          }
         }
       }
-      out.push_back(std::move(p));
+      out.push_back(assemble(c, vc, best, s));
+      earlier.push_back({&c, t.base});
     }
+  }
   return out;
 }
 
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts) {
+  if (payloads.size() != entry_counts.size()) return internalError("payload and entry counts differ");
+  std::vector<uint32_t> tables(rt::kTableScratchWords);
+  std::vector<Channel*> decoded;
+  std::vector<uint32_t> decoded_base;
+  std::vector<uint32_t> words;
   size_t k = 0;
   for (Target& t : set.targets)
     for (Channel& c : t.channels) {
+      std::string where = "target '" + t.name + "' channel " + c.label() + ": ";
       if (k >= payloads.size()) return invalidInput("fewer packed payloads than channels");
       const ByteSpan s = payloads[k];
-      size_t n = entry_counts[k++];
-      uint32_t vc = set.bases[t.base].vertex_count;
-      bool dense = c.storage == Storage::kDenseFloat;
-      size_t want = (dense ? 0 : n * 4) + n * c.components * 4;
-      if (dense && n != vc) return invalidInput("dense channel entry count is not the vertex count");
-      if (s.size != want)
-        return invalidInput("target '" + t.name + "' channel " + c.label() +
-                            ": packed payload has " + std::to_string(s.size) +
-                            " bytes, expected " + std::to_string(want));
-      const uint8_t* p = s.data;
-      if (!dense) {
-        c.indices.resize(n);
-        for (size_t i = 0; i < n; ++i, p += 4) c.indices[i] = getU32(p);
+      const uint32_t n = entry_counts[k++];
+      const uint32_t vc = set.bases[t.base].vertex_count;
+      const bool dense = c.storage == Storage::kDenseFloat;
+      if (uint8_t(c.storage) > uint8_t(Storage::kSparseQuantized)) return unsupported(where + "unknown storage");
+      rt::PayloadHeader h;
+      if (const char* err = rt::readPayloadHeader(s.data, s.size, uint8_t(c.storage), c.components, &h))
+        return invalidInput(where + err);
+      const Channel* ref = nullptr;
+      if (h.predictor >= rt::kPredictReference) {
+        if (h.ref_distance > decoded.size()) return invalidInput(where + "reference channel is missing");
+        size_t r = decoded.size() - h.ref_distance;
+        ref = decoded[r];
+        if (ref->storage != Storage::kSparseQuantized || ref->components != c.components ||
+            decoded_base[r] != t.base)
+          return invalidInput(where + "reference channel is not a quantized channel of the same shape and base");
       }
+      if (!dense) c.indices.resize(n);
+      words.resize(size_t(n) * c.components);
+      const char* err = rt::decodePayload(
+          s.data, s.size, uint8_t(c.storage), c.components, n, vc,
+          ref ? ref->indices.data() : nullptr, ref ? ref->quantized.data() : nullptr,
+          ref ? uint32_t(ref->indices.size()) : 0, dense ? nullptr : c.indices.data(), words.data(),
+          tables.data());
+      if (err) return invalidInput(where + err);
       if (c.storage == Storage::kSparseQuantized) {
-        c.quantized.resize(n * c.components);
-        for (auto& q : c.quantized) { q = static_cast<int32_t>(getU32(p)); p += 4; }
+        c.quantized.resize(words.size());
+        for (size_t i = 0; i < words.size(); ++i) c.quantized[i] = static_cast<int32_t>(words[i]);
       } else {
-        c.values.resize(n * c.components);
-        for (auto& f : c.values) { uint32_t b = getU32(p); std::memcpy(&f, &b, 4); p += 4; }
+        c.values.resize(words.size());
+        if (!words.empty()) std::memcpy(c.values.data(), words.data(), words.size() * 4);
       }
+      decoded.push_back(&c);
+      decoded_base.push_back(t.base);
     }
   if (k != payloads.size()) return invalidInput("more packed payloads than channels");
   return Status::ok();

@@ -1,0 +1,4 @@
+# Benchmarks (MORPHPACK_BUILD_BENCH=ON). codec_bench measures packed sizes and decode speed on
+# the ICT-FaceKit expressions against meshopt_decodeVertexBuffer (see docs/format-packed.md).
+add_executable(codec_bench codec_bench.cpp)
+target_link_libraries(codec_bench PRIVATE morphpack_formats meshoptimizer::meshoptimizer)

@@ -1,0 +1,773 @@
+// morphpack runtime: a self-contained, header-only reader of morphpack target files (plain and
+// packed) for game and engine runtimes. C++17, standard library only, every function inline:
+// copy this one file into a project and include it. docs/runtime.md shows how to use it;
+// docs/format.md (container) and docs/format-packed.md (packed payloads) are the normative specs.
+//
+// Everything that reads the file is bounds-checked and validated: corrupted or truncated input
+// makes a function return false with a message, never read out of bounds or loop forever.
+// Decoding and accumulating take caller-provided scratch memory and do not allocate.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace morphpack {
+namespace rt {
+
+// ---------------------------------------------------------------------------------------------
+// Packed payload constants (docs/format-packed.md).
+
+constexpr uint32_t kProbBits = 12;                  ///< largest table precision (bits)
+constexpr uint32_t kRansLow = 1u << 23;             ///< rANS state lower bound
+constexpr uint32_t kTokenCount = 72;                ///< token alphabet size
+constexpr uint32_t kDirectTokens = 16;              ///< tokens 0..15 are the value itself
+constexpr uint32_t kGapContexts = 3;                ///< contexts of the index-gap tokens
+constexpr uint32_t kValueClasses = 12;              ///< contexts per component of value tokens
+constexpr uint32_t kMaxContexts = kGapContexts + 4 * kValueClasses;
+constexpr uint32_t kScaleBits = 12;                 ///< reference scale: fixed point, 1/4096
+constexpr int32_t kMaxScale = 1 << 16;              ///< |reference scale| <= 16.0
+constexpr size_t kTableScratchWords = size_t(kMaxContexts) << kProbBits;
+constexpr size_t kMaxValuesPerPackedByte = 64;      ///< entries * components <= 64 * bytes
+
+/// Storage codes of the container (same numbers as morphpack::Storage).
+enum StorageCode : uint8_t { kDenseFloat = 0, kSparseFloat = 1, kSparseQuantized = 2 };
+/// Semantic codes of the container (same numbers as morphpack::Semantic).
+enum SemanticCode : uint8_t {
+  kPosition = 0, kNormal = 1, kTangent = 2, kColor = 3, kTexCoord = 4, kCustom = 5
+};
+/// Payload predictors (the low two bits of a packed payload's first byte).
+enum Predictor : uint8_t {
+  kPredictZero = 0,               ///< residual = value
+  kPredictPrevious = 1,           ///< residual = value - previous entry's value
+  kPredictReference = 2,          ///< residual = value - scale * reference value (same vertex)
+  kPredictReferenceGradient = 3,  ///< value - (previous + scale * (ref(vertex) - ref(previous vertex)))
+};
+
+/// Maps a value (< 2^32) to its token; `nextra` receives the count of raw extra bits and
+/// `extra` their value. Tokens 0..15 are the value; token 16 + 2(n-4) + m covers values
+/// with highest set bit n (4..31) and next bit m, followed by n-1 raw bits.
+inline uint32_t tokenOf(uint32_t v, uint32_t* nextra, uint32_t* extra) {
+  if (v < kDirectTokens) { *nextra = 0; *extra = 0; return v; }
+  uint32_t n = 31;
+  while (!(v >> n)) --n;
+  *nextra = n - 1;
+  *extra = v & ((1u << (n - 1)) - 1);
+  return kDirectTokens + 2 * (n - 4) + ((v >> (n - 1)) & 1);
+}
+/// Context of an index-gap token from the previous gap token (0 before the first entry).
+inline uint32_t gapContext(uint32_t prev_token) { return prev_token == 0 ? 0 : prev_token < 4 ? 1 : 2; }
+/// Class of a value token: from the tokens of the same component of the previous entry
+/// (`prev`), of the previous component of this entry (`left`, 0 for component 0) and this
+/// entry's gap token (`gap`, 0 for dense channels).
+inline uint32_t valueClass(uint32_t prev, uint32_t left, uint32_t gap) {
+  uint32_t m = prev > left ? prev : left;
+  uint32_t a = m == 0 ? 0 : m <= 2 ? 1 : m <= 8 ? 2 : m <= 18 ? 3 : m <= 24 ? 4 : 5;
+  return a * 2 + (gap != 0);
+}
+inline uint32_t zigzag(uint32_t v) { return (v << 1) ^ (0u - (v >> 31)); }
+inline uint32_t unzigzag(uint32_t z) { return (z >> 1) ^ (0u - (z & 1)); }
+/// Order-preserving map of float32 bit patterns to unsigned integers, and its inverse.
+inline uint32_t floatOrder(uint32_t b) { return (b & 0x80000000u) ? ~b : (b | 0x80000000u); }
+inline uint32_t floatUnorder(uint32_t o) { return (o & 0x80000000u) ? (o & 0x7fffffffu) : ~o; }
+/// round(scale * v / 4096) as the format defines it: floor((scale * v + 2048) / 4096).
+inline int64_t scaleValue(int64_t scale, int64_t v) {
+  int64_t p = scale * v + (int64_t(1) << (kScaleBits - 1));
+  return p >= 0 ? (p >> kScaleBits) : -((-p + ((int64_t(1) << kScaleBits) - 1)) >> kScaleBits);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Low-level readers.
+
+/// Little-endian LEB128 (7 bits a byte) of at most 5 bytes holding a uint32.
+inline bool readVarint(const uint8_t*& p, const uint8_t* end, uint32_t* out) {
+  uint64_t v = 0;
+  for (int i = 0; i < 5; ++i) {
+    if (p >= end) return false;
+    uint8_t b = *p++;
+    v |= uint64_t(b & 0x7f) << (7 * i);
+    if (!(b & 0x80)) {
+      if (v > 0xffffffffu) return false;
+      *out = uint32_t(v);
+      return true;
+    }
+  }
+  return false;
+}
+
+/// Reads bits least significant first. Reading past the end yields zero bits and is detected
+/// afterwards by `bitsRead()`.
+struct BitReader {
+  const uint8_t* p = nullptr;
+  const uint8_t* end = nullptr;
+  uint64_t buf = 0;
+  uint32_t count = 0;
+  uint64_t total = 0;  // bits handed out
+  void init(const uint8_t* data, size_t size) { p = data; end = data + size; buf = 0; count = 0; total = 0; }
+  void refill() {
+    while (count <= 56) {
+      uint64_t b = p < end ? *p++ : 0;
+      buf |= b << count;
+      count += 8;
+    }
+  }
+  /// n <= 32
+  uint32_t read(uint32_t n) {
+    if (n == 0) return 0;
+    if (count < n) refill();
+    uint32_t v = uint32_t(buf & ((uint64_t(1) << n) - 1));
+    buf >>= n;
+    count -= n;
+    total += n;
+    return v;
+  }
+  uint64_t bitsRead() const { return total; }
+};
+
+/// A decoding context: a slot table of 2^shift entries (symbol | bias << 7 | freq << 19).
+struct RansContext {
+  const uint32_t* slots = nullptr;
+  uint32_t shift = 0;
+  uint32_t mask = 0;
+};
+
+/// Reads one frequency table (docs/format-packed.md, "Tables") and fills `slots` (which must
+/// hold 2^12 words). Returns nullptr or an error message.
+inline const char* readTable(BitReader& br, uint32_t* slots, RansContext* ctx) {
+  uint32_t freq[kTokenCount];
+  uint32_t nsym = br.read(7);
+  uint32_t pb = 0;
+  if (nsym == 0) {
+    freq[0] = 1;
+    nsym = 1;
+  } else {
+    if (nsym > kTokenCount) return "frequency table has more symbols than the token alphabet";
+    pb = br.read(4);
+    if (pb > kProbBits) return "frequency table precision is above 12 bits";
+    uint32_t imax = br.read(7);
+    if (imax >= nsym) return "frequency table names a symbol outside its range";
+    uint32_t total = 1u << pb, sum = 0;
+    for (uint32_t s = 0; s < nsym; ++s) {
+      if (s == imax) continue;
+      uint32_t z = 0;
+      while (z <= kProbBits + 1 && br.read(1) == 0) ++z;
+      if (z > kProbBits + 1) return "frequency table has a malformed frequency code";
+      uint32_t v = ((1u << z) | br.read(z)) - 1;
+      if (v > total - sum) return "frequency table frequencies exceed the table total";
+      freq[s] = v;
+      sum += v;
+    }
+    if (sum >= total) return "frequency table leaves no room for its largest symbol";
+    freq[imax] = total - sum;
+  }
+  uint32_t cum = 0;
+  for (uint32_t s = 0; s < nsym; ++s)
+    for (uint32_t j = 0; j < freq[s]; ++j) slots[cum++] = s | (j << 7) | (freq[s] << 19);
+  ctx->slots = slots;
+  ctx->shift = pb;
+  ctx->mask = (1u << pb) - 1;
+  return nullptr;
+}
+
+/// Two interleaved rANS states over one byte stream.
+struct RansDecoder {
+  const uint8_t* p = nullptr;
+  const uint8_t* end = nullptr;
+  uint32_t x0 = 0, x1 = 0;
+  bool overrun = false;
+  bool init(const uint8_t* data, size_t size) {
+    if (size < 8) return false;
+    x0 = uint32_t(data[0]) | uint32_t(data[1]) << 8 | uint32_t(data[2]) << 16 | uint32_t(data[3]) << 24;
+    x1 = uint32_t(data[4]) | uint32_t(data[5]) << 8 | uint32_t(data[6]) << 16 | uint32_t(data[7]) << 24;
+    p = data + 8;
+    end = data + size;
+    return x0 >= kRansLow && x0 < (kRansLow << 8) && x1 >= kRansLow && x1 < (kRansLow << 8);
+  }
+  /// Decodes a symbol with state 0 and swaps the states (symbols alternate between them).
+  uint32_t decode(const RansContext& c) {
+    uint32_t x = x0;
+    uint32_t e = c.slots[x & c.mask];
+    x = (e >> 19) * (x >> c.shift) + ((e >> 7) & 0xfff);
+    for (int i = 0; i < 4 && x < kRansLow; ++i) {
+      uint32_t b = 0;
+      if (p < end) b = *p++; else overrun = true;
+      x = (x << 8) | b;
+    }
+    x0 = x1;
+    x1 = x;
+    return e & 0x7f;
+  }
+  /// True when the stream was consumed exactly and both states are back at their start.
+  bool finished() const { return !overrun && p == end && x0 == kRansLow && x1 == kRansLow; }
+};
+
+/// The fixed part of a packed payload (docs/format-packed.md, "Payload header").
+struct PayloadHeader {
+  uint32_t predictor = 0;
+  uint32_t ref_distance = 0;  ///< predictors 2 and 3: the reference is this many channels back
+  int32_t scale[4] = {0, 0, 0, 0};
+  const uint8_t* rans = nullptr;
+  size_t rans_size = 0;
+  const uint8_t* raw = nullptr;
+  size_t raw_size = 0;
+};
+
+/// Parses a payload's header and stream layout. Returns nullptr or an error message.
+inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t storage,
+                                     uint32_t components, PayloadHeader* h) {
+  const uint8_t* p = data;
+  const uint8_t* end = data + size;
+  if (p >= end) return "packed payload is empty";
+  uint8_t mode = *p++;
+  if (mode & 0xfc) return "packed payload header has reserved bits set";
+  h->predictor = mode;
+  if (h->predictor >= kPredictReference) {
+    if (storage != kSparseQuantized) return "reference predictor on a float channel";
+    if (!readVarint(p, end, &h->ref_distance) || h->ref_distance == 0)
+      return "packed payload has a malformed reference distance";
+    for (uint32_t k = 0; k < components; ++k) {
+      uint32_t z;
+      if (!readVarint(p, end, &z)) return "packed payload has a malformed reference scale";
+      int32_t s = int32_t(unzigzag(z));
+      if (s > kMaxScale || s < -kMaxScale) return "packed payload reference scale is out of range";
+      h->scale[k] = s;
+    }
+  }
+  uint32_t rs, ws;
+  if (!readVarint(p, end, &rs) || !readVarint(p, end, &ws))
+    return "packed payload has malformed stream sizes";
+  if (uint64_t(rs) + ws > uint64_t(end - p)) return "packed payload streams run past its end";
+  h->rans = p;
+  h->rans_size = rs;
+  h->raw = p + rs;
+  h->raw_size = ws;
+  for (const uint8_t* q = p + rs + ws; q < end; ++q)
+    if (*q) return "packed payload padding is not zero";
+  return nullptr;
+}
+
+/// Decodes one packed payload. `storage`/`components`/`entries`/`vertex_count` come from the
+/// channel descriptor. For predictors 2 and 3, `ref_indices`/`ref_values` hold the reference
+/// channel's decoded indices and quantized values (`ref_entries` entries, same components).
+/// Writes `entries` indices (sparse storages only; may be null for dense) and
+/// entries * components value words (int32 for quantized, float32 bit patterns otherwise).
+/// `tables` must hold kTableScratchWords words. Returns nullptr or an error message.
+inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t storage,
+                                 uint32_t components, uint32_t entries, uint32_t vertex_count,
+                                 const uint32_t* ref_indices, const int32_t* ref_values,
+                                 uint32_t ref_entries, uint32_t* indices, uint32_t* values,
+                                 uint32_t* tables) {
+  if (storage > kSparseQuantized) return "unknown storage";
+  if (components < 1 || components > 4) return "component count not in 1..4";
+  if (entries > vertex_count) return "more entries than vertices";
+  bool dense = storage == kDenseFloat;
+  if (dense && entries != vertex_count) return "dense channel entry count is not the vertex count";
+  PayloadHeader h;
+  if (const char* err = readPayloadHeader(data, size, storage, components, &h)) return err;
+  bool quantized = storage == kSparseQuantized;
+  bool uses_ref = h.predictor >= kPredictReference;
+  if (uses_ref && (!ref_indices || !ref_values)) return "reference channel is missing";
+  if (entries == 0) {
+    if (h.rans_size || h.raw_size) return "packed payload of an empty channel has streams";
+    return nullptr;
+  }
+  BitReader br;
+  br.init(h.raw, h.raw_size);
+  RansContext gap_ctx[kGapContexts];
+  RansContext val_ctx[4 * kValueClasses];
+  uint32_t* slot = tables;
+  if (!dense)
+    for (uint32_t c = 0; c < kGapContexts; ++c, slot += 1u << kProbBits)
+      if (const char* err = readTable(br, slot, &gap_ctx[c])) return err;
+  for (uint32_t c = 0; c < components * kValueClasses; ++c, slot += 1u << kProbBits)
+    if (const char* err = readTable(br, slot, &val_ctx[c])) return err;
+  RansDecoder rd;
+  if (!rd.init(h.rans, h.rans_size)) return "packed payload has a malformed entropy-coded stream";
+
+  uint32_t gap_prev = 0;
+  uint32_t tok_prev[4] = {0, 0, 0, 0};
+  uint32_t prev[4];
+  const uint32_t base_pred = quantized ? 0u : 0x80000000u;  // 0 or the order of +0.0f
+  for (uint32_t k = 0; k < 4; ++k) prev[k] = base_pred;
+  int64_t ref_prev[4] = {0, 0, 0, 0};
+  uint32_t rp = 0;
+  uint64_t index = 0;
+  for (uint32_t e = 0; e < entries; ++e) {
+    if (!dense) {
+      uint32_t t = rd.decode(gap_ctx[gapContext(gap_prev)]);
+      gap_prev = t;
+      uint64_t gap = t;
+      if (t >= kDirectTokens) {
+        uint32_t n = (t - kDirectTokens) / 2 + 4;
+        gap = (uint64_t(1) << n) | (uint64_t(t & 1) << (n - 1)) | br.read(n - 1);
+      }
+      index = (e == 0 ? 0 : index + 1) + gap;
+      if (index >= vertex_count) return "index gap runs past the vertex count";
+      indices[e] = uint32_t(index);
+    } else {
+      index = e;
+      if (indices) indices[e] = e;
+    }
+    const int32_t* rv = nullptr;
+    if (uses_ref) {
+      while (rp < ref_entries && ref_indices[rp] < index) ++rp;
+      if (rp < ref_entries && ref_indices[rp] == index) rv = ref_values + size_t(rp) * components;
+    }
+    uint32_t* out = values + size_t(e) * components;
+    uint32_t left = 0;
+    for (uint32_t k = 0; k < components; ++k) {
+      uint32_t t = rd.decode(val_ctx[k * kValueClasses + valueClass(tok_prev[k], left, gap_prev)]);
+      tok_prev[k] = t;
+      left = t;
+      uint32_t z = t;
+      if (t >= kDirectTokens) {
+        uint32_t n = (t - kDirectTokens) / 2 + 4;
+        z = (1u << n) | ((t & 1) << (n - 1)) | br.read(n - 1);
+      }
+      uint32_t pred;
+      switch (h.predictor) {
+        case kPredictZero: pred = base_pred; break;
+        case kPredictPrevious: pred = prev[k]; break;
+        case kPredictReference: pred = uint32_t(scaleValue(h.scale[k], rv ? rv[k] : 0)); break;
+        default: {
+          int64_t r = rv ? rv[k] : 0;
+          pred = prev[k] + uint32_t(scaleValue(h.scale[k], r - ref_prev[k]));
+          ref_prev[k] = r;
+          break;
+        }
+      }
+      uint32_t v = pred + unzigzag(z);
+      prev[k] = v;
+      out[k] = quantized ? v : floatUnorder(v);
+    }
+  }
+  if (!rd.finished()) return "entropy-coded stream does not end where it should (corrupted)";
+  uint64_t bits = br.bitsRead();
+  if ((bits + 7) / 8 != h.raw_size) return "raw bit stream length does not match its contents";
+  if (bits % 8 && (h.raw[h.raw_size - 1] >> (bits % 8)) != 0) return "raw bit stream padding is not zero";
+  return nullptr;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The container (docs/format.md).
+
+inline uint32_t crc32(const uint8_t* data, size_t size, uint32_t crc = 0) {
+  static const struct Table {
+    uint32_t t[256];
+    Table() {
+      for (uint32_t i = 0; i < 256; ++i) {
+        uint32_t c = i;
+        for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+        t[i] = c;
+      }
+    }
+  } table;
+  crc = ~crc;
+  for (size_t i = 0; i < size; ++i) crc = table.t[(crc ^ data[i]) & 0xff] ^ (crc >> 8);
+  return ~crc;
+}
+
+/// One base mesh of a file.
+struct BaseInfo {
+  std::string name;
+  uint32_t vertex_count = 0;
+};
+
+/// One channel of a target.
+struct ChannelInfo {
+  uint8_t semantic = 0;
+  uint8_t storage = 0;
+  uint8_t components = 0;
+  uint32_t set = 0;
+  std::string name;
+  uint32_t entries = 0;
+  float step = 0;
+  double error_bound = 0;
+  uint32_t target = 0;
+  const uint8_t* payload = nullptr;
+  size_t payload_size = 0;
+  int32_t ref = -1;       ///< packed: ordinal of the reference channel, or -1
+  int32_t slot = -1;      ///< packed: scratch slot holding this channel while others need it
+};
+
+/// One target.
+struct TargetInfo {
+  std::string name;
+  uint32_t base = 0;
+  uint32_t first_channel = 0;  ///< ordinal of its first channel
+  uint32_t channel_count = 0;
+};
+
+/// A validated view of a target file held in memory (which must outlive it).
+class TargetFile {
+ public:
+  /// Validates header, section table, checksums, BASE and TGTS (and the reference structure of
+  /// packed payloads). Payload contents are validated when they are decoded.
+  bool open(const uint8_t* data, size_t size, std::string* error);
+
+  bool packed() const { return packed_; }
+  size_t baseCount() const { return bases_.size(); }
+  const BaseInfo& base(size_t i) const { return bases_[i]; }
+  size_t targetCount() const { return targets_.size(); }
+  const TargetInfo& target(size_t i) const { return targets_[i]; }
+  size_t channelCount() const { return channels_.size(); }
+  /// Channels are numbered in file order (target order, then channel order).
+  const ChannelInfo& channel(size_t ordinal) const { return channels_[ordinal]; }
+  /// Ordinal of the channel (semantic, set) of `target`, or -1.
+  int32_t findChannel(size_t target, uint8_t semantic, uint32_t set = 0) const {
+    const TargetInfo& t = targets_[target];
+    for (uint32_t c = t.first_channel; c < t.first_channel + t.channel_count; ++c)
+      if (channels_[c].semantic == semantic && channels_[c].set == set && semantic != kCustom)
+        return int32_t(c);
+    return -1;
+  }
+  /// Bytes of scratch memory that decodeChannel and accumulate need (8-byte aligned pointer).
+  size_t scratchBytes() const { return scratch_words_ * 4; }
+
+  /// Decodes one channel: `indices` receives entries vertex indices (may be null for dense
+  /// channels), `deltas` entries * components floats (quantized: float(q) * step).
+  bool decodeChannel(size_t ordinal, uint32_t* indices, float* deltas, void* scratch,
+                     size_t scratch_size, std::string* error) const;
+
+  /// out[v * components + k] += sum over targets t of base `base` of weights[t] * delta_t(v, k)
+  /// for the channel (semantic, set 0) of each target; targets with weight 0 are skipped
+  /// (except as references). `out` holds vertex_count * components floats, where components
+  /// is that of the first such channel (all must agree).
+  bool accumulate(uint32_t base, uint8_t semantic, const float* weights, float* out,
+                  void* scratch, size_t scratch_size, std::string* error) const;
+
+ private:
+  bool fail(std::string* error, const std::string& m) const { if (error) *error = m; return false; }
+  // Decodes channel `c` into its slot (indices + values words); the chain must be ready.
+  const char* decodeRaw(uint32_t c, uint32_t* indices, uint32_t* values, uint32_t* tables,
+                        uint32_t* slots) const;
+  uint32_t* slotIndices(uint32_t* slots, int32_t s) const { return slots + size_t(s) * slot_words_; }
+  const char* decodeChain(uint32_t c, uint32_t* tables, uint32_t* slots) const;
+
+  bool packed_ = false;
+  std::vector<BaseInfo> bases_;
+  std::vector<TargetInfo> targets_;
+  std::vector<ChannelInfo> channels_;
+  size_t max_entries_ = 0;
+  size_t slot_words_ = 0;
+  size_t slot_count_ = 0;
+  size_t scratch_words_ = 0;
+};
+
+namespace detail {
+struct Cursor {
+  const uint8_t* p;
+  size_t n;
+  size_t pos = 0;
+  bool bad = false;
+  bool need(size_t k) { if (bad || n - pos < k) { bad = true; return false; } return true; }
+  uint8_t u8() { return need(1) ? p[pos++] : 0; }
+  uint16_t u16() { if (!need(2)) return 0; uint16_t v = uint16_t(p[pos] | p[pos + 1] << 8); pos += 2; return v; }
+  uint32_t u32() {
+    if (!need(4)) return 0;
+    uint32_t v = uint32_t(p[pos]) | uint32_t(p[pos + 1]) << 8 | uint32_t(p[pos + 2]) << 16 | uint32_t(p[pos + 3]) << 24;
+    pos += 4;
+    return v;
+  }
+  uint64_t u64() { uint64_t lo = u32(); return lo | uint64_t(u32()) << 32; }
+  float f32() { uint32_t v = u32(); float f; std::memcpy(&f, &v, 4); return f; }
+  double f64() { uint64_t v = u64(); double f; std::memcpy(&f, &v, 8); return f; }
+  bool str(std::string& s) {
+    uint32_t len = u32();
+    if (len > 4096 || !need(len)) { bad = true; return false; }
+    s.assign(reinterpret_cast<const char*>(p + pos), len);
+    pos += len;
+    return true;
+  }
+};
+inline uint32_t fourcc(const char* s) {
+  return uint32_t(uint8_t(s[0])) | uint32_t(uint8_t(s[1])) << 8 | uint32_t(uint8_t(s[2])) << 16 | uint32_t(uint8_t(s[3])) << 24;
+}
+}  // namespace detail
+
+inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* error) {
+  using detail::Cursor;
+  bases_.clear();
+  targets_.clear();
+  channels_.clear();
+  if (size < 32 || std::memcmp(data, "MRPH", 4) != 0) return fail(error, "not a morphpack target file");
+  Cursor h{data, size};
+  h.pos = 4;
+  uint16_t major = h.u16();
+  h.u16();
+  uint32_t flags = h.u32();
+  uint32_t section_count = h.u32();
+  uint64_t file_size = h.u64();
+  uint32_t table_crc = h.u32();
+  uint32_t reserved = h.u32();
+  if (major != 1) return fail(error, "unsupported format version");
+  if (file_size != size) return fail(error, "file size does not match the header");
+  if (flags & ~1u) return fail(error, "unknown header flags");
+  if (reserved) return fail(error, "reserved header field is not zero");
+  packed_ = flags & 1u;
+  if (section_count > (1u << 24) || uint64_t(section_count) * 24 > size - 32)
+    return fail(error, "section table does not fit in the file");
+  if (crc32(data + 32, size_t(section_count) * 24, crc32(data, 24)) != table_crc)
+    return fail(error, "header checksum mismatch");
+  struct Span { const uint8_t* p; size_t n; uint32_t type; };
+  std::vector<Span> sec(section_count);
+  uint64_t prev_end = 32 + 24 * uint64_t(section_count);
+  for (uint32_t i = 0; i < section_count; ++i) {
+    uint32_t type = h.u32();
+    uint32_t crc = h.u32();
+    uint64_t off = h.u64();
+    uint64_t len = h.u64();
+    if (off < prev_end || off > size || len > size - off || (off & 7))
+      return fail(error, "section " + std::to_string(i) + " lies outside the file or overlaps another");
+    prev_end = off + len;
+    if (crc32(data + off, size_t(len)) != crc)
+      return fail(error, "checksum mismatch in section " + std::to_string(i));
+    sec[i] = {data + off, size_t(len), type};
+  }
+  const uint32_t kChan = detail::fourcc("CHAN");
+  if (section_count < 2 || sec[0].type != detail::fourcc("BASE") || sec[1].type != detail::fourcc("TGTS"))
+    return fail(error, "the first two sections must be 'BASE' and 'TGTS'");
+  for (uint32_t i = 2; i < section_count; ++i) {
+    bool ancillary = (sec[i].type & 0xff) >= 'a' && (sec[i].type & 0xff) <= 'z';
+    if (sec[i].type != kChan && !ancillary) return fail(error, "unknown required section");
+  }
+  {
+    Cursor r{sec[0].p, sec[0].n};
+    uint32_t n = r.u32();
+    if (r.bad || uint64_t(n) * 56 > r.n - r.pos) return fail(error, "'BASE' section: base count does not fit");
+    bases_.resize(n);
+    for (BaseInfo& b : bases_) {
+      r.str(b.name);
+      r.u32();
+      r.u32();
+      b.vertex_count = r.u32();
+      r.u64();
+      r.u64();
+      for (int k = 0; k < 6; ++k) r.f32();
+      if (r.bad) return fail(error, "'BASE' section is truncated");
+      if (b.vertex_count > (1u << 26)) return fail(error, "base has too many vertices");
+    }
+    if (r.pos != r.n) return fail(error, "'BASE' section has trailing bytes");
+  }
+  std::vector<bool> used(section_count, false);
+  {
+    Cursor r{sec[1].p, sec[1].n};
+    uint32_t n = r.u32();
+    if (r.bad || uint64_t(n) * 12 > r.n - r.pos) return fail(error, "'TGTS' section: target count does not fit");
+    targets_.resize(n);
+    for (uint32_t ti = 0; ti < n; ++ti) {
+      TargetInfo& t = targets_[ti];
+      r.str(t.name);
+      t.base = r.u32();
+      uint32_t cn = r.u32();
+      if (r.bad || uint64_t(cn) * 32 > r.n - r.pos) return fail(error, "'TGTS' section is truncated");
+      if (t.base >= bases_.size()) return fail(error, "target '" + t.name + "' refers to a missing base");
+      t.first_channel = uint32_t(channels_.size());
+      t.channel_count = cn;
+      uint32_t vc = bases_[t.base].vertex_count;
+      for (uint32_t ci = 0; ci < cn; ++ci) {
+        ChannelInfo c;
+        c.target = ti;
+        c.semantic = r.u8();
+        c.storage = r.u8();
+        c.components = r.u8();
+        uint8_t pad = r.u8();
+        c.set = r.u32();
+        r.str(c.name);
+        c.entries = r.u32();
+        c.step = r.f32();
+        c.error_bound = r.f64();
+        uint32_t s = r.u32();
+        std::string where = "target '" + t.name + "' channel " + std::to_string(ci);
+        if (r.bad) return fail(error, "'TGTS' section is truncated");
+        if (pad || c.semantic > kCustom || c.storage > kSparseQuantized || c.components < 1 ||
+            c.components > 4 || c.entries > vc || (c.storage == kDenseFloat && c.entries != vc))
+          return fail(error, where + ": invalid descriptor");
+        if (c.storage == kSparseQuantized && !(c.step > 0 && c.step <= 3.4e38f))
+          return fail(error, where + ": step is not positive and finite");
+        if (s < 2 || s >= section_count || sec[s].type != kChan || used[s])
+          return fail(error, where + ": payload section is missing or shared");
+        used[s] = true;
+        c.payload = sec[s].p;
+        c.payload_size = sec[s].n;
+        uint64_t words = uint64_t(c.entries) * c.components;
+        if (packed_) {
+          if (words > uint64_t(c.payload_size) * kMaxValuesPerPackedByte)
+            return fail(error, where + ": entry count cannot fit in its packed payload");
+          PayloadHeader ph;
+          if (const char* err = readPayloadHeader(c.payload, c.payload_size, c.storage, c.components, &ph))
+            return fail(error, where + ": " + err);
+          if (ph.predictor >= kPredictReference) {
+            if (ph.ref_distance > channels_.size()) return fail(error, where + ": reference channel is missing");
+            c.ref = int32_t(channels_.size() - ph.ref_distance);
+            const ChannelInfo& rc = channels_[size_t(c.ref)];
+            if (rc.storage != kSparseQuantized || rc.components != c.components ||
+                targets_[rc.target].base != t.base)
+              return fail(error, where + ": reference channel is not a quantized channel of the same shape and base");
+          }
+        } else {
+          uint64_t want = (c.storage == kDenseFloat ? 0 : uint64_t(c.entries) * 4) + words * 4;
+          if (c.payload_size != want) return fail(error, where + ": payload size does not match its entry count");
+        }
+        if (c.entries > max_entries_) max_entries_ = c.entries;
+        channels_.push_back(std::move(c));
+      }
+    }
+    if (r.pos != r.n) return fail(error, "'TGTS' section has trailing bytes");
+  }
+  for (uint32_t i = 2; i < section_count; ++i)
+    if (sec[i].type == kChan && !used[i]) return fail(error, "a 'CHAN' section belongs to no channel");
+  // Scratch slots: a channel that later channels reference stays decoded in a slot from its own
+  // decoding to its last use; slots are assigned greedily in file order.
+  std::vector<uint32_t> last_use(channels_.size(), 0);
+  for (uint32_t c = 0; c < channels_.size(); ++c)
+    if (channels_[c].ref >= 0) last_use[size_t(channels_[c].ref)] = c;
+  std::vector<int64_t> slot_owner;  // ordinal occupying each slot
+  for (uint32_t c = 0; c < channels_.size(); ++c) {
+    if (last_use[c] <= c) continue;
+    int32_t s = -1;
+    for (size_t k = 0; k < slot_owner.size() && s < 0; ++k)
+      if (last_use[size_t(slot_owner[k])] < c) s = int32_t(k);
+    if (s < 0) { s = int32_t(slot_owner.size()); slot_owner.push_back(c); }
+    slot_owner[size_t(s)] = c;
+    channels_[c].slot = s;
+  }
+  slot_count_ = slot_owner.size();
+  slot_words_ = max_entries_ * 5;
+  // tables | slots | indices (max entries) | values (4 * max entries) | channel flags
+  scratch_words_ = kTableScratchWords + slot_count_ * slot_words_ + max_entries_ * 5 +
+                   (channels_.size() + 3) / 4 + 2;
+  return true;
+}
+
+inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t* values,
+                                         uint32_t* tables, uint32_t* slots) const {
+  const ChannelInfo& ch = channels_[c];
+  uint32_t vc = bases_[targets_[ch.target].base].vertex_count;
+  if (!packed_) {
+    const uint8_t* p = ch.payload;
+    auto get = [&p]() { uint32_t v = uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24; p += 4; return v; };
+    for (uint32_t e = 0; e < ch.entries; ++e) {
+      uint32_t i = ch.storage == kDenseFloat ? e : get();
+      if (i >= vc || (e > 0 && ch.storage != kDenseFloat && i <= indices[e - 1])) return "indices are not increasing and in range";
+      indices[e] = i;
+    }
+    for (size_t k = 0; k < size_t(ch.entries) * ch.components; ++k) values[k] = get();
+    return nullptr;
+  }
+  const uint32_t* ri = nullptr;
+  const int32_t* rv = nullptr;
+  uint32_t rn = 0;
+  if (ch.ref >= 0) {
+    const ChannelInfo& rc = channels_[size_t(ch.ref)];
+    ri = slotIndices(slots, rc.slot);
+    rv = reinterpret_cast<const int32_t*>(ri + max_entries_);
+    rn = rc.entries;
+  }
+  return decodePayload(ch.payload, ch.payload_size, ch.storage, ch.components, ch.entries, vc, ri,
+                       rv, rn, indices, values, tables);
+}
+
+inline const char* TargetFile::decodeChain(uint32_t c, uint32_t* tables, uint32_t* slots) const {
+  // Decode the references of `c` (oldest first) into their slots.
+  uint32_t chain[64];
+  uint32_t depth = 0;
+  for (int32_t r = channels_[c].ref; r >= 0; r = channels_[size_t(r)].ref) {
+    if (depth == 64) {
+      // Deep chains: decode the older half first (recursion is bounded by the ordinals).
+      if (const char* err = decodeChain(uint32_t(r), tables, slots)) return err;
+      uint32_t* si = slotIndices(slots, channels_[size_t(r)].slot);
+      if (const char* err = decodeRaw(uint32_t(r), si, si + max_entries_, tables, slots)) return err;
+      break;
+    }
+    chain[depth++] = uint32_t(r);
+  }
+  while (depth > 0) {
+    uint32_t r = chain[--depth];
+    uint32_t* si = slotIndices(slots, channels_[r].slot);
+    if (const char* err = decodeRaw(r, si, si + max_entries_, tables, slots)) return err;
+  }
+  return nullptr;
+}
+
+inline bool TargetFile::decodeChannel(size_t ordinal, uint32_t* indices, float* deltas,
+                                      void* scratch, size_t scratch_size, std::string* error) const {
+  if (ordinal >= channels_.size()) return fail(error, "no such channel");
+  if (scratch_size < scratchBytes() || !scratch) return fail(error, "scratch is too small");
+  uint32_t* tables = static_cast<uint32_t*>(scratch);
+  uint32_t* slots = tables + kTableScratchWords;
+  uint32_t* tmp = slots + slot_count_ * slot_words_;
+  const ChannelInfo& ch = channels_[ordinal];
+  if (const char* err = decodeChain(uint32_t(ordinal), tables, slots)) return fail(error, err);
+  uint32_t* vals = reinterpret_cast<uint32_t*>(deltas);
+  if (const char* err = decodeRaw(uint32_t(ordinal), indices ? indices : tmp, vals, tables, slots))
+    return fail(error, err);
+  size_t n = size_t(ch.entries) * ch.components;
+  if (ch.storage == kSparseQuantized) {
+    for (size_t k = 0; k < n; ++k) deltas[k] = float(int32_t(vals[k])) * ch.step;
+  }  // float storages: the words already are the float bit patterns
+  return true;
+}
+
+inline bool TargetFile::accumulate(uint32_t base, uint8_t semantic, const float* weights, float* out,
+                                   void* scratch, size_t scratch_size, std::string* error) const {
+  if (base >= bases_.size()) return fail(error, "no such base");
+  if (scratch_size < scratchBytes() || !scratch) return fail(error, "scratch is too small");
+  uint32_t* tables = static_cast<uint32_t*>(scratch);
+  uint32_t* slots = tables + kTableScratchWords;
+  uint32_t* tmp_idx = slots + slot_count_ * slot_words_;
+  uint32_t* tmp_val = tmp_idx + max_entries_;
+  uint8_t* needed = reinterpret_cast<uint8_t*>(tmp_val + max_entries_ * 4);
+  std::memset(needed, 0, channels_.size());
+  int components = -1;
+  for (size_t t = 0; t < targets_.size(); ++t) {
+    if (targets_[t].base != base) continue;
+    int32_t c = findChannel(t, semantic);
+    if (c < 0) continue;
+    if (components < 0) components = channels_[size_t(c)].components;
+    if (channels_[size_t(c)].components != components) return fail(error, "channels disagree on components");
+    if (weights[t] != 0.0f) needed[c] = 1;
+  }
+  for (size_t c = channels_.size(); c-- > 0;)
+    if (needed[c] && channels_[c].ref >= 0) needed[size_t(channels_[c].ref)] |= 2;
+  for (uint32_t c = 0; c < channels_.size(); ++c) {
+    if (!needed[c]) continue;
+    const ChannelInfo& ch = channels_[c];
+    uint32_t* idx = tmp_idx;
+    uint32_t* val = tmp_val;
+    if (ch.slot >= 0) { idx = slotIndices(slots, ch.slot); val = idx + max_entries_; }
+    if (const char* err = decodeRaw(c, idx, val, tables, slots)) return fail(error, err);
+    if (!(needed[c] & 1)) continue;
+    const float w = weights[ch.target];
+    const uint32_t n = ch.entries;
+    const uint32_t nc = ch.components;
+    if (ch.storage == kSparseQuantized) {
+      const float ws = w * ch.step;
+      const int32_t* q = reinterpret_cast<const int32_t*>(val);
+      if (nc == 3) {
+        for (uint32_t e = 0; e < n; ++e) {
+          float* o = out + size_t(idx[e]) * 3;
+          o[0] += float(q[e * 3]) * ws;
+          o[1] += float(q[e * 3 + 1]) * ws;
+          o[2] += float(q[e * 3 + 2]) * ws;
+        }
+      } else {
+        for (uint32_t e = 0; e < n; ++e)
+          for (uint32_t k = 0; k < nc; ++k) out[size_t(idx[e]) * nc + k] += float(q[e * nc + k]) * ws;
+      }
+    } else {
+      for (uint32_t e = 0; e < n; ++e)
+        for (uint32_t k = 0; k < nc; ++k) {
+          float f;
+          std::memcpy(&f, &val[e * nc + k], 4);
+          out[size_t(idx[e]) * nc + k] += w * f;
+        }
+    }
+  }
+  return true;
+}
+
+}  // namespace rt
+}  // namespace morphpack
