@@ -2,8 +2,9 @@
 // the morphed positions from the loaded morphAttributes for one weight vector, and compares
 // them with a mesh that morph-apply wrote (OBJ `v` lines, same vertex order).
 //   node morph-check.mjs ASSET EXPECTED.obj [--weight NAME=W]... [--tolerance T]
-// Prints the target names three.js saw and the largest coordinate difference; exits 0 when it
-// is at most T plus 2 float32 ulps of the largest coordinate, 1 otherwise, 2 on usage errors.
+// Prints the target names three.js saw and the largest per-vertex (Euclidean) distance; exits 0
+// when it is at most T plus 2 float32 ulps of the largest coordinate (in each component), 1
+// otherwise, 2 on usage errors.
 import { readFileSync } from 'node:fs';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
 
@@ -82,12 +83,14 @@ if (expected.length !== morphed.length) {
   process.exit(1);
 }
 let maxDiff = 0, maxAbs = 0;
-for (let i = 0; i < morphed.length; ++i) {
-  maxDiff = Math.max(maxDiff, Math.abs(morphed[i] - expected[i]));
-  maxAbs = Math.max(maxAbs, Math.abs(expected[i]));
+for (let i = 0; i < morphed.length; ++i) maxAbs = Math.max(maxAbs, Math.abs(expected[i]));
+for (let v = 0; v < base.count; ++v) {
+  let d2 = 0;
+  for (let k = 0; k < 3; ++k) d2 += (morphed[3 * v + k] - expected[3 * v + k]) ** 2;
+  maxDiff = Math.max(maxDiff, Math.sqrt(d2));
 }
 const ulp = maxAbs > 0 ? 2 ** (Math.floor(Math.log2(maxAbs)) - 23) : 0;
-const limit = tolerance + 2 * ulp;
-const ok = maxDiff <= limit;
-console.log(`compare: ${ok ? 'ok' : 'FAILED'} max-diff ${maxDiff <= 2 * ulp ? '<= 2 ulp' : maxDiff} (limit ${tolerance} + 2 ulp)`);
+const slack = 2 * ulp * Math.sqrt(3);
+const ok = maxDiff <= tolerance + slack;
+console.log(`compare: ${ok ? 'ok' : 'FAILED'} max-distance ${maxDiff <= slack ? '<= 2 ulp' : maxDiff} (limit ${tolerance} + 2 ulp)`);
 process.exit(ok ? 0 : 1);
