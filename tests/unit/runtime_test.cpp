@@ -1,0 +1,226 @@
+// The header-only runtime (morphpack/runtime.h): validation, listing, decoding and blending
+// straight from packed (and plain) files, checked against the library's reader.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "morphpack/formats/target_file.h"
+#include "morphpack/runtime.h"
+
+#include "../runtime/example.cpp"
+
+using namespace morphpack;
+
+namespace {
+
+// Two bases; correlated quantized position targets on base 0 (so the encoder uses reference
+// predictors), a float target with a texcoord channel, and one target on base 1.
+TargetSet rig() {
+  std::mt19937 rng(21);
+  TargetSet s;
+  for (uint32_t vc : {500u, 40u}) {
+    BaseFingerprint b;
+    b.vertex_count = vc;
+    b.position_hash = vc;
+    b.topology_hash = 1;
+    s.bases.push_back(b);
+  }
+  std::vector<uint32_t> idx;
+  for (uint32_t i = 0; i < 500; ++i)
+    if (rng() % 3) idx.push_back(i);
+  for (int t = 0; t < 5; ++t) {
+    Target tg;
+    tg.name = "shape" + std::to_string(t);
+    Channel c;
+    c.storage = Storage::kSparseQuantized;
+    c.step = 0.001f * float(t + 1);
+    c.indices = idx;
+    for (size_t e = 0; e < idx.size(); ++e)
+      for (int k = 0; k < 3; ++k)
+        c.quantized.push_back(int32_t(std::lround(300 * std::sin(0.02 * idx[e] + k) / (t + 1))) + int32_t(rng() % 3));
+    tg.channels.push_back(c);
+    s.targets.push_back(tg);
+  }
+  Target f;
+  f.name = "float";
+  Channel p;
+  p.storage = Storage::kSparseFloat;
+  for (uint32_t i = 10; i < 500; i += 7) {
+    p.indices.push_back(i);
+    for (int k = 0; k < 3; ++k) p.values.push_back(std::ldexp(float(rng() % 2000) - 1000.0f, -9));
+  }
+  f.channels.push_back(p);
+  Channel uv;
+  uv.semantic = Semantic::kTexCoord;
+  uv.components = 2;
+  uv.storage = Storage::kDenseFloat;
+  for (uint32_t i = 0; i < 500 * 2; ++i) uv.values.push_back(float(i % 17) * 0.25f);
+  f.channels.push_back(uv);
+  s.targets.push_back(f);
+  Target other;
+  other.name = "other";
+  other.base = 1;
+  Channel o;
+  o.storage = Storage::kSparseQuantized;
+  o.step = 0.5f;
+  o.indices = {0, 39};
+  o.quantized = {1, 2, 3, -4, -5, -6};
+  other.channels.push_back(o);
+  s.targets.push_back(other);
+  EXPECT_TRUE(validateTargetSet(s).isOk()) << validateTargetSet(s).message();
+  return s;
+}
+
+std::vector<uint8_t> fileOf(const TargetSet& s, bool packed) {
+  auto bytes = writeTargetFile(s, WriteOptions{packed});
+  EXPECT_TRUE(bytes.isOk()) << bytes.status().message();
+  return *bytes;
+}
+
+}  // namespace
+
+TEST(Runtime, ListsAndDecodesEveryChannelExactly) {
+  TargetSet s = rig();
+  for (bool packed : {true, false}) {
+    std::vector<uint8_t> file = fileOf(s, packed);
+    rt::TargetFile f;
+    std::string error;
+    ASSERT_TRUE(f.open(file.data(), file.size(), &error)) << error;
+    EXPECT_EQ(f.packed(), packed);
+    ASSERT_EQ(f.baseCount(), 2u);
+    EXPECT_EQ(f.base(0).vertex_count, 500u);
+    ASSERT_EQ(f.targetCount(), s.targets.size());
+    std::vector<uint64_t> scratch((f.scratchBytes() + 7) / 8);
+    size_t ordinal = 0;
+    int refs = 0;
+    for (size_t t = 0; t < s.targets.size(); ++t) {
+      EXPECT_EQ(f.target(t).name, s.targets[t].name);
+      EXPECT_EQ(f.target(t).base, s.targets[t].base);
+      for (const Channel& c : s.targets[t].channels) {
+        const rt::ChannelInfo& ci = f.channel(ordinal);
+        refs += ci.ref >= 0;
+        uint32_t vc = s.bases[s.targets[t].base].vertex_count;
+        size_t n = c.entryCount(vc);
+        ASSERT_EQ(ci.entries, n);
+        std::vector<uint32_t> idx(n);
+        std::vector<float> d(n * c.components);
+        ASSERT_TRUE(f.decodeChannel(ordinal, idx.data(), d.data(), scratch.data(), scratch.size() * 8, &error)) << error;
+        for (size_t e = 0; e < n; ++e) {
+          ASSERT_EQ(idx[e], c.vertexOf(e));
+          for (uint32_t k = 0; k < c.components; ++k) {
+            float want = c.delta(e, k);
+            ASSERT_EQ(0, std::memcmp(&want, &d[e * c.components + k], 4)) << t << " " << e << " " << k;
+          }
+        }
+        ++ordinal;
+      }
+    }
+    if (packed) {
+      EXPECT_GT(refs, 0) << "the rig's correlated targets should use reference predictors";
+    }
+    EXPECT_EQ(f.findChannel(5, rt::kTexCoord), 6);
+    EXPECT_EQ(f.findChannel(5, rt::kNormal), -1);
+  }
+}
+
+TEST(Runtime, AccumulatesWeightedDeltasFromPackedData) {
+  TargetSet s = rig();
+  std::vector<uint8_t> file = fileOf(s, true);
+  rt::TargetFile f;
+  std::string error;
+  ASSERT_TRUE(f.open(file.data(), file.size(), &error)) << error;
+  std::vector<uint64_t> scratch((f.scratchBytes() + 7) / 8);
+  std::mt19937 rng(4);
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<float> w(s.targets.size());
+    for (float& x : w) x = (rng() % 3 == 0) ? 0.0f : float(rng() % 1000) / 500.0f - 1.0f;
+    std::vector<float> out(500 * 3, 0.0f), want(500 * 3, 0.0f);
+    ASSERT_TRUE(f.accumulate(0, rt::kPosition, w.data(), out.data(), scratch.data(), scratch.size() * 8, &error)) << error;
+    for (size_t t = 0; t < s.targets.size(); ++t) {
+      if (s.targets[t].base != 0 || w[t] == 0.0f) continue;
+      const Channel& c = s.targets[t].channels[0];
+      for (size_t e = 0; e < c.entryCount(500); ++e)
+        for (uint32_t k = 0; k < 3; ++k) {
+          float v = c.storage == Storage::kSparseQuantized ? float(c.quantized[e * 3 + k]) * (w[t] * c.step)
+                                                           : w[t] * c.values[e * 3 + k];
+          want[c.vertexOf(e) * 3 + k] += v;
+        }
+    }
+    ASSERT_EQ(out, want) << "trial " << trial;
+  }
+  // Base 1 has one target; too little scratch is refused.
+  std::vector<float> w(s.targets.size(), 1.0f), out(40 * 3, 0.0f);
+  ASSERT_TRUE(f.accumulate(1, rt::kPosition, w.data(), out.data(), scratch.data(), scratch.size() * 8, &error));
+  EXPECT_EQ(out[39 * 3 + 2], -3.0f);
+  EXPECT_FALSE(f.accumulate(0, rt::kPosition, w.data(), out.data(), scratch.data(), f.scratchBytes() - 4, &error));
+  EXPECT_EQ(error, "scratch is too small");
+}
+
+TEST(Runtime, RejectsCorruptedFilesAndPayloadsSafely) {
+  std::vector<uint8_t> file = fileOf(rig(), true);
+  rt::TargetFile f;
+  std::string error;
+  for (size_t n = 0; n < file.size(); n += 5) {
+    std::vector<uint8_t> cut(file.begin(), file.begin() + long(n));
+    EXPECT_FALSE(f.open(cut.data(), cut.size(), &error)) << n;
+  }
+  std::vector<uint8_t> bad = file;
+  bad[bad.size() - 3] ^= 0x40;
+  EXPECT_FALSE(f.open(bad.data(), bad.size(), &error));
+  EXPECT_NE(error.find("checksum mismatch"), std::string::npos) << error;
+
+  // Corrupt payload bytes and repair the section checksum: decoding must fail cleanly or stay
+  // within the declared shape, never read or write out of bounds.
+  ASSERT_TRUE(f.open(file.data(), file.size(), &error));
+  const uint8_t* chan = f.channel(2).payload;
+  size_t off = size_t(chan - file.data());
+  size_t len = f.channel(2).payload_size;
+  std::mt19937 rng(6);
+  int rejected = 0;
+  for (int i = 0; i < 300; ++i) {
+    std::vector<uint8_t> b = file;
+    b[off + rng() % len] ^= uint8_t(1 + rng() % 255);
+    // Section 4 is channel 2's payload (BASE, TGTS, then one CHAN per channel).
+    uint32_t crc = crc32(b.data() + off, len);
+    std::memcpy(&b[32 + 24 * 4 + 4], &crc, 4);
+    uint32_t sections;
+    std::memcpy(&sections, &b[12], 4);
+    uint32_t tcrc = crc32(b.data() + 32, 24 * size_t(sections), crc32(b.data(), 24));
+    std::memcpy(&b[24], &tcrc, 4);
+    rt::TargetFile g;
+    if (!g.open(b.data(), b.size(), &error)) { ++rejected; continue; }
+    std::vector<uint64_t> scratch((g.scratchBytes() + 7) / 8);
+    std::vector<uint32_t> idx(g.channel(2).entries);
+    std::vector<float> d(size_t(g.channel(2).entries) * 3);
+    if (!g.decodeChannel(2, idx.data(), d.data(), scratch.data(), scratch.size() * 8, &error)) { ++rejected; continue; }
+    for (uint32_t v : idx) ASSERT_LT(v, 500u);
+  }
+  EXPECT_GT(rejected, 150);
+}
+
+TEST(Runtime, DocumentedExampleRunsAndMatchesTheDocs) {
+  TargetSet s = rig();
+  std::vector<uint8_t> file = fileOf(s, true);
+  std::vector<float> w(s.targets.size(), 0.0f);
+  w[1] = 1.0f;
+  testing::internal::CaptureStdout();
+  std::vector<float> out = blendPositions(file, w);
+  std::string printed = testing::internal::GetCapturedStdout();
+  EXPECT_NE(printed.find("target 6 'other' base 1\n"), std::string::npos) << printed;
+  ASSERT_EQ(out.size(), 500u * 3);
+  const Channel& c = s.targets[1].channels[0];
+  EXPECT_EQ(out[c.indices[0] * 3], float(c.quantized[0]) * c.step);
+
+  // docs/runtime.md shows this very program.
+  std::ifstream doc(std::string(MORPHPACK_TESTDATA) + "/../docs/runtime.md");
+  std::ifstream src(std::string(MORPHPACK_TESTDATA) + "/../tests/runtime/example.cpp");
+  std::stringstream d, e;
+  d << doc.rdbuf();
+  e << src.rdbuf();
+  ASSERT_FALSE(e.str().empty());
+  EXPECT_NE(d.str().find(e.str()), std::string::npos) << "docs/runtime.md must quote tests/runtime/example.cpp verbatim";
+}
