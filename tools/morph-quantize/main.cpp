@@ -28,14 +28,21 @@ int main(int argc, char** argv) {
                  "Also quantize colour, texcoord and custom deltas within this bound (0: keep float)")
       ->capture_default_str();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
-  if (!app.count("--max-error") && !app.count("--bits")) return tool.usage("give --max-error E or --bits N");
-  if (app.count("--max-error") && !(opt.max_error > 0))
+  bool by_error = app.count("--max-error") > 0;
+  if (!by_error && !app.count("--bits")) return tool.usage("give --max-error E or --bits N");
+  if (by_error && !(opt.max_error > 0))
     return tool.usage("--max-error must be > 0, got " + formatFloat(opt.max_error));
-  if (app.count("--max-error") && !std::isfinite(opt.max_error))
+  if (by_error && !std::isfinite(opt.max_error))
     return tool.usage("--max-error must be finite, got " + formatFloat(opt.max_error));
-  if (opt.relative && !app.count("--max-error")) return tool.usage("--relative applies to --max-error only");
-  if (app.count("--bits") && (opt.bits < 2 || opt.bits > 24))
+  if (opt.relative && !by_error) return tool.usage("--relative applies to --max-error only");
+  if (!by_error && (opt.bits < 2 || opt.bits > 24))
     return tool.usage("--bits must be in 2..24, got " + std::to_string(opt.bits));
+  for (auto [flag, v] : {std::pair<const char*, double>{"--normal-max-error", opt.normal_max_error},
+                         {"--tangent-max-error", opt.tangent_max_error},
+                         {"--other-max-error", opt.other_max_error}})
+    if (!(v >= 0) || !std::isfinite(v))
+      return tool.usage(std::string(flag) + (v >= 0 ? " must be finite" : " must be >= 0") +
+                        ", got " + formatFloat(v));
 
   Result<TargetSet> in = tool.readTargets(input);
   if (!in) return tool.fail(input, in.status());
