@@ -347,6 +347,9 @@ Result<Gltf> loadGltf(const std::string& path, const std::vector<uint8_t>& bytes
       std::string name = decodeUri(uri->string);
       if (path == "-")
         return unsupported(where + ": external buffer '" + name + "' cannot be read when the glTF comes from stdin");
+      size_t colon = name.find(':'), slash = name.find_first_of("/\\");
+      if (colon != std::string::npos && colon > 1 && (slash == std::string::npos || colon < slash))
+        return unsupported(where + ": external buffer '" + name + "' is a URL; only local files are read");
       if (!options.allow_external) {
         std::string problem = externalUriProblem(name);
         if (!problem.empty())
@@ -804,7 +807,7 @@ Result<TargetSet> readGltfTargets(const std::string& path, const std::vector<uin
           if (a.components < kind.min_components || a.components > kind.max_components)
             return invalidInput(tlabel + ": attribute " + kv.first + " has " + std::to_string(a.components) + " components");
           if (a.count != vc)
-            return invalidInput(tlabel + ": attribute " + kv.first + " has " + std::to_string(a.count) + " elements, POSITION has " + std::to_string(vc));
+            return invalidInput(tlabel + ": attribute " + kv.first + " has " + std::to_string(a.count) + " elements, the base POSITION has " + std::to_string(vc));
           Channel ch;
           ch.semantic = kind.semantic;
           ch.set = kind.set;

@@ -1,0 +1,368 @@
+#!/usr/bin/env python3
+"""Writes the small glTF/GLB test files in testdata/gltf/ (python3 standard library only).
+
+Each file exercises one reading feature or one error of morphpack's glTF reader; the lit tests in
+tests/lit/gltf/ state what is expected of each. Run from anywhere:
+    python3 scripts/make-gltf-testdata.py [OUTDIR]
+and review `git diff testdata/gltf`.
+"""
+import base64
+import json
+import math
+import os
+import struct
+import sys
+
+OUT = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "testdata", "gltf")
+
+FLOAT, BYTE, UBYTE, SHORT, USHORT, UINT = 5126, 5120, 5121, 5122, 5123, 5125
+FMT = {FLOAT: "f", BYTE: "b", UBYTE: "B", SHORT: "h", USHORT: "H", UINT: "I"}
+SIZE = {FLOAT: 4, BYTE: 1, UBYTE: 1, SHORT: 2, USHORT: 2, UINT: 4}
+NCOMP = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
+
+
+class Builder:
+    """Collects buffer views and accessors over one binary buffer."""
+
+    def __init__(self):
+        self.bin = bytearray()
+        self.views = []
+        self.accessors = []
+
+    def align(self, n=4):
+        while len(self.bin) % n:
+            self.bin.append(0)
+
+    def view(self, data, stride=None, target=None):
+        self.align()
+        v = {"buffer": 0, "byteOffset": len(self.bin), "byteLength": len(data)}
+        if stride:
+            v["byteStride"] = stride
+        if target:
+            v["target"] = target
+        self.bin += data
+        self.views.append(v)
+        return len(self.views) - 1
+
+    @staticmethod
+    def pack(values, ctype, type_, stride=None):
+        n = NCOMP[type_]
+        elem = SIZE[ctype] * n
+        stride = stride or elem
+        out = bytearray()
+        for i in range(0, len(values), n):
+            e = struct.pack("<%d%s" % (n, FMT[ctype]), *values[i:i + n])
+            out += e + bytes(stride - elem)
+        return bytes(out)
+
+    def accessor(self, values, ctype=FLOAT, type_="VEC3", normalized=False, stride=None,
+                 target=None, minmax=False):
+        """One accessor in its own buffer view (padded to `stride` bytes per element)."""
+        view = self.view(self.pack(values, ctype, type_, stride), stride, target)
+        n = NCOMP[type_]
+        a = {"bufferView": view, "componentType": ctype, "count": len(values) // n, "type": type_}
+        if normalized:
+            a["normalized"] = True
+        if minmax:
+            a["min"] = [min(values[k::n]) for k in range(n)]
+            a["max"] = [max(values[k::n]) for k in range(n)]
+        self.accessors.append(a)
+        return len(self.accessors) - 1
+
+    def raw_accessor(self, a):
+        self.accessors.append(a)
+        return len(self.accessors) - 1
+
+    def gltf(self, meshes, extra=None, uri="data"):
+        doc = {"asset": {"version": "2.0", "generator": "morphpack make-gltf-testdata.py"},
+               "scene": 0, "scenes": [{"nodes": list(range(len(meshes)))}],
+               "nodes": [{"mesh": i} for i in range(len(meshes))], "meshes": meshes,
+               "accessors": self.accessors, "bufferViews": self.views}
+        self.align()
+        buf = {"byteLength": len(self.bin)}
+        if uri == "data":
+            buf["uri"] = "data:application/octet-stream;base64," + base64.b64encode(bytes(self.bin)).decode()
+        elif uri is not None:
+            buf["uri"] = uri
+        doc["buffers"] = [buf]
+        if extra:
+            doc.update(extra)
+        return doc
+
+
+def write_json(name, doc):
+    with open(os.path.join(OUT, name), "w", newline="\n") as f:
+        json.dump(doc, f, indent=1, sort_keys=True)
+        f.write("\n")
+
+
+def write_glb(name, doc, binary):
+    js = json.dumps(doc, sort_keys=True, separators=(",", ":")).encode()
+    js += b" " * (-len(js) % 4)
+    binary = bytes(binary) + bytes(-len(binary) % 4)
+    chunks = struct.pack("<II", len(js), 0x4E4F534A) + js
+    if binary:
+        chunks += struct.pack("<II", len(binary), 0x004E4942) + binary
+    with open(os.path.join(OUT, name), "wb") as f:
+        f.write(struct.pack("<III", 0x46546C67, 2, 12 + len(chunks)) + chunks)
+
+
+# A unit quad in the xy plane: 4 vertices, 2 triangles.
+QUAD = [0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0]
+QUAD_IDX = [0, 1, 2, 0, 2, 3]
+
+
+def prim(attributes, indices=None, targets=None, mode=None):
+    p = {"attributes": attributes}
+    if indices is not None:
+        p["indices"] = indices
+    if targets:
+        p["targets"] = targets
+    if mode is not None:
+        p["mode"] = mode
+    return p
+
+
+def quad_builder(index_type=USHORT):
+    b = Builder()
+    pos = b.accessor(QUAD, minmax=True, target=34962)
+    idx = b.accessor(QUAD_IDX, index_type, "SCALAR", target=34963)
+    return b, pos, idx
+
+
+def make_quantized():
+    """KHR_mesh_quantization: integer base attributes and integer target deltas."""
+    b = Builder()
+    # Base: u16 positions (non-normalized), i8 normalized normals, u16 normalized texcoords.
+    pos = b.accessor([0, 0, 0, 100, 0, 0, 100, 100, 0, 0, 100, 0], USHORT, "VEC3", stride=8, minmax=True)
+    nrm = b.accessor([0, 0, 127] * 4, BYTE, "VEC3", normalized=True, stride=4)
+    uv = b.accessor([0, 0, 65535, 0, 65535, 65535, 0, 65535], USHORT, "VEC2", normalized=True)
+    idx = b.accessor(QUAD_IDX, UBYTE, "SCALAR")
+    # Target 0: i8 normalized (-128 clamps to -1; 1 is 1/127).
+    t0 = b.accessor([-128, 127, 1, -127, 0, 0, 0, 0, 0, 64, -64, 0], BYTE, "VEC3", normalized=True, stride=4)
+    # Target 1: i16 normalized (-32768 clamps to -1; 1 is 1/32767).
+    t1 = b.accessor([0, 0, 0, -32768, 32767, 1, 0, 0, 0, 0, 0, 0], SHORT, "VEC3", normalized=True, stride=8)
+    # Target 2: i8 as plain integers, with i8 normalized normal deltas.
+    t2 = b.accessor([0, 0, 0, 0, 0, 0, -5, 7, 127, 0, 0, 0], BYTE, "VEC3", stride=4)
+    t2n = b.accessor([0, 0, 0, 0, 0, 0, 127, -127, 0, 0, 0, 0], BYTE, "VEC3", normalized=True, stride=4)
+    # Target 3: i16 as plain integers, u16 normalized... no: i16 normalized texcoord deltas.
+    t3 = b.accessor([-300, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 32767], SHORT, "VEC3", stride=8)
+    t3uv = b.accessor([0, 0, 16384, -16384, 0, 0, 0, 0], SHORT, "VEC2", normalized=True)
+    mesh = {"name": "quantized",
+            "primitives": [prim({"POSITION": pos, "NORMAL": nrm, "TEXCOORD_0": uv}, idx,
+                                [{"POSITION": t0}, {"POSITION": t1}, {"POSITION": t2, "NORMAL": t2n},
+                                 {"POSITION": t3, "TEXCOORD_0": t3uv}])],
+            "extras": {"targetNames": ["i8n", "i16n", "i8", "i16"]}}
+    ext = ["KHR_mesh_quantization"]
+    write_json("quantized.gltf", b.gltf([mesh], {"extensionsUsed": ext, "extensionsRequired": ext}))
+
+
+def make_sparse():
+    """Sparse target accessors: without a bufferView (implicit zeros) and over one."""
+    b, pos, idx = quad_builder()
+    # Target 0: no bufferView, 2 sparse values with u8 indices.
+    i0 = b.view(bytes([1, 3]))
+    v0 = b.view(Builder.pack([0.25, 0, 0, 0, -0.5, 0], FLOAT, "VEC3"))
+    t0 = b.raw_accessor({"componentType": FLOAT, "count": 4, "type": "VEC3",
+                         "sparse": {"count": 2, "indices": {"bufferView": i0, "componentType": UBYTE},
+                                    "values": {"bufferView": v0}}})
+    # Target 1: a bufferView giving every vertex (0.5, 0, 0); sparse (u16 indices) sets vertex 0
+    # back to zero (so it is not stored) and vertex 2 to (0, 2, 0).
+    dense = b.view(Builder.pack([0.5, 0, 0] * 4, FLOAT, "VEC3"))
+    i1 = b.view(Builder.pack([0, 2], USHORT, "SCALAR"))
+    v1 = b.view(Builder.pack([0, 0, 0, 0, 2, 0], FLOAT, "VEC3"))
+    t1 = b.raw_accessor({"bufferView": dense, "componentType": FLOAT, "count": 4, "type": "VEC3",
+                         "sparse": {"count": 2, "indices": {"bufferView": i1, "componentType": USHORT},
+                                    "values": {"bufferView": v1}}})
+    # Target 2: u32 sparse indices with a byteOffset into their view.
+    i2 = b.view(Builder.pack([99, 2], UINT, "SCALAR"))
+    v2 = b.view(Builder.pack([0, 0, 1], FLOAT, "VEC3"))
+    t2 = b.raw_accessor({"componentType": FLOAT, "count": 4, "type": "VEC3",
+                         "sparse": {"count": 1, "indices": {"bufferView": i2, "byteOffset": 4, "componentType": UINT},
+                                    "values": {"bufferView": v2}}})
+    mesh = {"name": "sparse", "primitives": [prim({"POSITION": pos}, idx, [{"POSITION": t0}, {"POSITION": t1}, {"POSITION": t2}])],
+            "extras": {"targetNames": ["no-view", "over-view", "u32-indices"]}}
+    write_json("sparse.gltf", b.gltf([mesh]))
+
+
+def make_interleaved():
+    """POSITION and NORMAL interleaved in one view (byteStride 24), base and target alike."""
+    b = Builder()
+    normals = [0, 0, 1] * 4
+    inter = []
+    for v in range(4):
+        inter += QUAD[3 * v:3 * v + 3] + normals[3 * v:3 * v + 3]
+    view = b.view(Builder.pack(inter, FLOAT, "VEC3"), stride=24, target=34962)
+    pos = b.raw_accessor({"bufferView": view, "byteOffset": 0, "componentType": FLOAT, "count": 4, "type": "VEC3",
+                          "min": [0, 0, 0], "max": [1, 1, 0]})
+    nrm = b.raw_accessor({"bufferView": view, "byteOffset": 12, "componentType": FLOAT, "count": 4, "type": "VEC3"})
+    tinter = [0, 0, 0, 0, 0, 0,  0, 0, 0.125, 0, 0, 0,  0, 0, 0, 0.5, 0, -0.5,  0, 0, 0.75, 0.25, 0, 0]
+    tview = b.view(Builder.pack(tinter, FLOAT, "VEC3"), stride=24, target=34962)
+    tpos = b.raw_accessor({"bufferView": tview, "byteOffset": 0, "componentType": FLOAT, "count": 4, "type": "VEC3"})
+    tnrm = b.raw_accessor({"bufferView": tview, "byteOffset": 12, "componentType": FLOAT, "count": 4, "type": "VEC3"})
+    idx = b.accessor(QUAD_IDX, UINT, "SCALAR", target=34963)
+    mesh = {"name": "interleaved", "primitives": [prim({"POSITION": pos, "NORMAL": nrm}, idx, [{"POSITION": tpos, "NORMAL": tnrm}])],
+            "extras": {"targetNames": ["bulge"]}}
+    write_json("interleaved.gltf", b.gltf([mesh]))
+
+
+def make_custom():
+    """COLOR_0, TEXCOORD_1, TANGENT and a custom _PRESSURE in base and targets; repeated names."""
+    b, pos, idx = quad_builder()
+    col = b.accessor([1, 1, 1, 1] * 4, FLOAT, "VEC4")
+    uv1 = b.accessor([0, 0, 1, 0, 1, 1, 0, 1], FLOAT, "VEC2")
+    tan = b.accessor([1, 0, 0, 1] * 4, FLOAT, "VEC4")
+    prs = b.accessor([0.5, 0.5, 0.5, 0.5], FLOAT, "SCALAR")
+    joints = b.accessor([0, 0, 0, 0] * 4, UBYTE, "VEC4")
+    weights = b.accessor([1, 0, 0, 0] * 4, FLOAT, "VEC4")
+    targets = []
+    for k in range(3):
+        s = k + 1
+        targets.append({"POSITION": b.accessor([0, 0, 0.125 * s] + [0] * 9),
+                        "COLOR_0": b.accessor([0] * 4 + [-0.5, 0, 0, 0] + [0] * 8, FLOAT, "VEC4"),
+                        "TEXCOORD_1": b.accessor([0] * 6 + [0.25 * s, 0], FLOAT, "VEC2"),
+                        "TANGENT": b.accessor([0] * 9 + [0, 0.5, 0]),
+                        "_PRESSURE": b.accessor([0, 0, 0.125 * s, 0], FLOAT, "SCALAR")})
+    mesh = {"name": "custom",
+            "primitives": [prim({"POSITION": pos, "COLOR_0": col, "TEXCOORD_1": uv1, "TANGENT": tan,
+                                 "_PRESSURE": prs, "JOINTS_0": joints, "WEIGHTS_0": weights}, idx, targets)],
+            "extras": {"targetNames": ["smile", "smile", "blink"]}}
+    write_json("custom.gltf", b.gltf([mesh]))
+
+
+def make_multi():
+    """GLB: mesh 0 'Body' with a morphed and an unmorphed primitive, mesh 1 unnamed and morphed."""
+    b, pos, idx = quad_builder()
+    t_body = b.accessor([0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0])
+    tri = b.accessor([0, 0, 0, 2, 0, 0, 0, 2, 0], minmax=True)
+    t_tri_a = b.accessor([0, 0, 0, 0.5, 0, 0, 0, 0, 0])
+    t_tri_b = b.accessor([0, 0, 0, 0, 0, 0, 0, -0.5, 0])
+    meshes = [{"name": "Body", "primitives": [prim({"POSITION": pos}, idx, [{"POSITION": t_body}]),
+                                              prim({"POSITION": pos}, idx)],
+               "extras": {"targetNames": ["lift"]}},
+              {"primitives": [prim({"POSITION": tri}, None, [{"POSITION": t_tri_a}, {"POSITION": t_tri_b}])]}]
+    doc = b.gltf(meshes, uri=None)
+    write_glb("multi.glb", doc, b.bin)
+
+
+def make_plain_pair():
+    """A base and a target shape as two glTF files without morph targets (one file per shape)."""
+    for name, moved in (("plain-base.gltf", QUAD), ("plain-smile.gltf", QUAD[:6] + [1, 1.25, 0] + QUAD[9:])):
+        b = Builder()
+        pos = b.accessor(moved, minmax=True)
+        nrm = b.accessor([0, 0, 1] * 4)
+        idx = b.accessor(QUAD_IDX, USHORT, "SCALAR")
+        write_json(name, b.gltf([{"name": "face", "primitives": [prim({"POSITION": pos, "NORMAL": nrm}, idx)]}]))
+
+
+def make_external():
+    """An external .bin beside the .gltf (allowed) and the same buffer named in forbidden ways."""
+    b, pos, idx = quad_builder()
+    t = b.accessor([0, 0, 0, 0, 0, 0, 0, 0, 0.5, 0, 0, 0])
+    mesh = [{"name": "external", "primitives": [prim({"POSITION": pos}, idx, [{"POSITION": t}])]}]
+    b.align()
+    with open(os.path.join(OUT, "external.bin"), "wb") as f:
+        f.write(b.bin)
+    write_json("external.gltf", b.gltf(mesh, uri="external.bin"))
+    write_json("bad-missing-buffer.gltf", b.gltf(mesh, uri="missing.bin"))
+    write_json("bad-parent-buffer.gltf", b.gltf(mesh, uri="../gltf/external.bin"))
+    write_json("bad-absolute-buffer.gltf", b.gltf(mesh, uri="/etc/passwd"))
+    write_json("bad-url-buffer.gltf", b.gltf(mesh, uri="https://example.com/external.bin"))
+
+
+def simple(targets_values=None, mode=None, extra=None, name="simple", position=None):
+    b, pos, idx = quad_builder()
+    if position is not None:
+        b.accessors[pos] = dict(b.accessors[pos], bufferView=b.view(Builder.pack(position, FLOAT, "VEC3")))
+        b.accessors[pos].pop("min"), b.accessors[pos].pop("max")
+    targets = [{"POSITION": b.accessor(v)} for v in (targets_values or [])]
+    mesh = {"name": name, "primitives": [prim({"POSITION": pos}, idx, targets, mode)]}
+    return b, b.gltf([mesh], extra)
+
+
+def make_errors_and_extensions():
+    nan, inf = float("nan"), float("inf")
+    _, doc = simple([[0] * 12], extra={"extensionsUsed": ["EXT_morphpack_imaginary"],
+                                       "extensionsRequired": ["EXT_morphpack_imaginary"]})
+    write_json("bad-required-extension.gltf", doc)
+    _, doc = simple([[0] * 12], extra={"extensionsUsed": ["KHR_draco_mesh_compression"],
+                                       "extensionsRequired": ["KHR_draco_mesh_compression"]})
+    write_json("bad-draco-required.gltf", doc)
+    _, doc = simple([[0] * 12], mode=0)
+    write_json("bad-points.gltf", doc)
+    _, doc = simple([[0] * 12], mode=5)
+    write_json("bad-strip.gltf", doc)
+    _, doc = simple([[0, 0, 0, nan, 0, 0] + [0] * 6])
+    write_json("bad-nan-target.gltf", doc)
+    _, doc = simple([[0] * 12], position=[0, 0, 0, 1, 0, 0, 1, inf, 0, 0, 1, 0])
+    write_json("bad-inf-position.gltf", doc)
+    _, doc = simple([])
+    write_json("no-targets.gltf", doc)
+    _, doc = simple([[0] * 9])
+    write_json("bad-target-count.gltf", doc)
+    b, doc = simple([[0] * 12])
+    doc["bufferViews"][1] = dict(doc["bufferViews"][1], byteLength=4)  # indices view too short
+    write_json("bad-short-view.gltf", doc)
+    b, pos, idx = quad_builder()
+    bad_idx = b.accessor([0, 1, 9], USHORT, "SCALAR")
+    write_json("bad-index.gltf", b.gltf([{"primitives": [prim({"POSITION": pos}, bad_idx, [{"POSITION": b.accessor([0] * 12)}])]}]))
+    _, doc = simple([[0] * 12])
+    doc["asset"]["version"] = "1.0"
+    write_json("bad-version.gltf", doc)
+    _, doc = simple([[0] * 12])
+    text = json.dumps(doc)
+    with open(os.path.join(OUT, "bad-json.gltf"), "w") as f:
+        f.write(text[: len(text) // 2] + "\n")
+    # A GLB cut in the middle of its BIN chunk.
+    b, doc = simple([[0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0]])
+    del doc["buffers"][0]["uri"]
+    write_glb("good-small.glb", doc, b.bin)
+    with open(os.path.join(OUT, "good-small.glb"), "rb") as f:
+        whole = f.read()
+    with open(os.path.join(OUT, "bad-truncated.glb"), "wb") as f:
+        f.write(whole[:-16])
+    # Geometry-irrelevant required extensions must not fail the load: a KTX2 texture (bogus bytes,
+    # never decoded) under KHR_texture_basisu, KHR_texture_transform and a KHR_materials_* one.
+    _, doc = simple([[0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0]])
+    exts = ["KHR_texture_basisu", "KHR_texture_transform", "KHR_materials_emissive_strength"]
+    doc.update({"extensionsUsed": exts, "extensionsRequired": exts,
+                "images": [{"uri": "data:image/ktx2;base64," + base64.b64encode(b"\xabKTX 20\xbb not really").decode()}],
+                "textures": [{"extensions": {"KHR_texture_basisu": {"source": 0}}}],
+                "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0, "extensions": {"KHR_texture_transform": {"scale": [2, 2]}}}},
+                               "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 2}}}]})
+    doc["meshes"][0]["primitives"][0]["material"] = 0
+    write_json("textures-ignored.gltf", doc)
+    # Meshopt: a fallback buffer read by a view that is not compressed; a corrupt compressed view;
+    # a compressed view in a codec version meshoptimizer 0.18 cannot decode.
+    for name, payload, compressed in (("bad-meshopt-plain-view.glb", b"", False),
+                                      ("bad-meshopt-corrupt.glb", b"\xa0" + b"\xff" * 11, True),
+                                      ("bad-meshopt-version.glb", b"\xa1" + b"\x00" * 63, True)):
+        b, pos, idx = quad_builder()
+        comp = b.view(payload or b"\0\0\0\0")
+        target = b.raw_accessor({"bufferView": len(b.views), "componentType": FLOAT, "count": 4, "type": "VEC3"})
+        view = {"buffer": 1, "byteOffset": 0, "byteLength": 48, "byteStride": 12}
+        if compressed:
+            view["extensions"] = {"EXT_meshopt_compression": {"buffer": 0, "byteOffset": b.views[comp]["byteOffset"],
+                                                              "byteLength": len(payload), "byteStride": 12,
+                                                              "count": 4, "mode": "ATTRIBUTES"}}
+        b.views.append(view)
+        doc = b.gltf([{"primitives": [prim({"POSITION": pos}, idx, [{"POSITION": target}])]}], uri=None,
+                     extra={"extensionsUsed": ["EXT_meshopt_compression"], "extensionsRequired": ["EXT_meshopt_compression"]})
+        doc["buffers"].append({"byteLength": 48, "extensions": {"EXT_meshopt_compression": {"fallback": True}}})
+        write_glb(name, doc, b.bin)
+
+
+def main():
+    os.makedirs(OUT, exist_ok=True)
+    make_quantized()
+    make_sparse()
+    make_interleaved()
+    make_custom()
+    make_multi()
+    make_plain_pair()
+    make_external()
+    make_errors_and_extensions()
+
+
+if __name__ == "__main__":
+    main()
