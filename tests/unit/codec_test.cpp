@@ -346,3 +346,37 @@ TEST(Codec, RejectsBadPayloadsWithNamedReasons) {
   EXPECT_EQ(decode({0x02, 1, 0, 0, 0, 0, 0}, 1), "reference channel is missing");
   EXPECT_EQ(decode({0x00, 0, 0}, 1), "packed payload has a malformed entropy-coded stream");
 }
+
+namespace {
+std::vector<uint8_t> slurp(const std::string& path) {
+  std::vector<uint8_t> b;
+  if (FILE* f = std::fopen(path.c_str(), "rb")) {
+    uint8_t buf[4096];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) b.insert(b.end(), buf, buf + n);
+    std::fclose(f);
+  }
+  return b;
+}
+}  // namespace
+
+TEST(Codec, GoldenPackedFilesDecodeExactly) {
+  // testdata/golden/face.NAME.v1.mtp is morph-pack of face.NAME.v1.mtf (scripts/regen-packed-goldens.sh).
+  for (const char* name : {"diff", "threshold", "quantize"}) {
+    std::string dir = std::string(MORPHPACK_TESTDATA) + "/golden/face." + name;
+    std::vector<uint8_t> packed = slurp(dir + ".v1.mtp");
+    std::vector<uint8_t> plain = slurp(dir + ".v1.mtf");
+    ASSERT_FALSE(packed.empty()) << dir;
+    ASSERT_FALSE(plain.empty()) << dir;
+    auto set = readTargetFile(packed.data(), packed.size());
+    ASSERT_TRUE(set.isOk()) << name << ": " << set.status().message();
+    auto unpacked = writeTargetFile(*set, WriteOptions{false});
+    ASSERT_TRUE(unpacked.isOk());
+    EXPECT_EQ(*unpacked, plain) << name << ": unpacking the golden does not give the plain golden";
+    auto from_plain = readTargetFile(plain.data(), plain.size());
+    ASSERT_TRUE(from_plain.isOk());
+    auto repacked = writeTargetFile(*from_plain, WriteOptions{true});
+    ASSERT_TRUE(repacked.isOk());
+    EXPECT_EQ(*repacked, packed) << name << ": packing the plain golden does not give the packed golden";
+  }
+}

@@ -1,0 +1,22 @@
+#!/bin/sh
+# Regenerates the packed golden files testdata/golden/face.*.v1.mtp from the plain goldens
+# beside them (morph-pack of one file each) and prints their sizes. Review
+# `git diff --stat testdata/golden` before committing: a changed .mtp means the packed
+# encoding the tools write has changed (tests/lit/morph-pack/golden.test and the unit test
+# Codec.GoldenPackedFilesDecodeExactly check both directions).
+#
+# Usage: scripts/regen-packed-goldens.sh [BIN_DIR]   (default: $MORPHPACK_BIN, else build/bin)
+set -eu
+export LC_ALL=C
+root=$(cd "$(dirname "$0")/.." && pwd)
+bin=${1:-${MORPHPACK_BIN:-$root/build/bin}}
+if [ ! -x "$bin/morph-pack" ]; then
+  echo "regen-packed-goldens: error: '$bin/morph-pack' is missing (build first, or pass BIN_DIR)" >&2
+  exit 2
+fi
+cd "$root/testdata/golden"
+for name in diff threshold quantize; do
+  "$bin/morph-pack" face.$name.v1.mtf -o face.$name.v1.mtp
+  printf '%-24s %7s -> %7s bytes\n' face.$name.v1.mtp "$(wc -c < face.$name.v1.mtf | tr -d ' ')" \
+    "$(wc -c < face.$name.v1.mtp | tr -d ' ')"
+done
