@@ -215,7 +215,7 @@ Table chooseTable(const uint32_t* hist) {
   if (nsym <= 1) {  // unused, or symbol 0 only: "no symbols", decodes symbol 0 for free
     best.nsym = 0;
     best.freq[0] = 1;
-    best.bits = 7;
+    best.bits = 1;
     return best;
   }
   best.bits = 1e300;
@@ -226,7 +226,7 @@ Table chooseTable(const uint32_t* hist) {
     if (!normalize(hist, nsym, pb, t.freq)) continue;
     t.imax = 0;
     for (uint32_t s = 1; s < nsym; ++s) if (t.freq[s] > t.freq[t.imax]) t.imax = s;
-    double bits = 7 + 4 + 7;
+    double bits = 1 + 7 + 4 + 7;
     for (uint32_t s = 0; s < nsym; ++s) {
       if (s != t.imax) bits += gammaBits(t.freq[s] + 1);
       if (hist[s]) bits += double(hist[s]) * (pb - std::log2(double(t.freq[s])));
@@ -241,8 +241,9 @@ Table chooseTable(const uint32_t* hist) {
 }
 
 void writeTable(BitWriter& w, const Table& t) {
-  w.put(t.nsym, 7);
+  w.put(t.nsym != 0, 1);
   if (t.nsym == 0) return;
+  w.put(t.nsym, 7);
   w.put(t.pb, 4);
   w.put(t.imax, 7);
   for (uint32_t s = 0; s < t.nsym; ++s)

@@ -137,13 +137,13 @@ struct RansContext {
 /// hold 2^12 words). Returns nullptr or an error message.
 inline const char* readTable(BitReader& br, uint32_t* slots, RansContext* ctx) {
   uint32_t freq[kTokenCount];
-  uint32_t nsym = br.read(7);
+  uint32_t nsym = br.read(1) ? br.read(7) : 0;
   uint32_t pb = 0;
   if (nsym == 0) {
     freq[0] = 1;
     nsym = 1;
   } else {
-    if (nsym > kTokenCount) return "frequency table has more symbols than the token alphabet";
+    if (nsym < 2 || nsym > kTokenCount) return "frequency table symbol count is not in 2..72";
     pb = br.read(4);
     if (pb > kProbBits) return "frequency table precision is above 12 bits";
     uint32_t imax = br.read(7);
