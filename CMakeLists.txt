@@ -71,3 +71,6 @@ endif()
 if(MORPHPACK_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# Install and packaging: libraries, headers, CMake package, pkg-config file, man pages.
+include(cmake/install.cmake)

@@ -46,6 +46,9 @@ def escape(text):
             out.append(r"\-")
         elif ch in GLYPHS:
             out.append(GLYPHS[ch])
+        elif ord(ch) > 126:
+            # Any other non-ASCII character as a groff Unicode escape (no preconv needed).
+            out.append("\\[u%04X]" % ord(ch))
         else:
             out.append(ch)
     return "".join(out)

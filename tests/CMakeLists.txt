@@ -18,3 +18,6 @@ add_test(NAME lit
   COMMAND ${Python3_EXECUTABLE} ${LIT_PY} -sv --param site=${CMAKE_CURRENT_BINARY_DIR}/lit.site.cfg.py
           ${CMAKE_CURRENT_SOURCE_DIR}/lit)
 set_tests_properties(lit PROPERTIES TIMEOUT 1800)
+
+# Build-system integration, install and packaging tests (tests/integration, tests/install).
+add_subdirectory(integration)

@@ -146,4 +146,19 @@ expect_steps "MAX_ERROR.$third changed" "$want"
   || { echo "make-incremental: FAIL: no error bound in $third" >&2; exit 1; }
 run_make "$work/a" "MAX_ERROR.$third=7e-4"
 expect_steps "same setting again" ""
+# 5. The gate fails the build when the limit is below the errors, and leaves no report behind.
+if [[ $gate == stats ]]; then
+  : > "$log"
+  if make -j2 --no-print-directory -C "$work/a" -f "$root/examples/make/Makefile" SRC="$src" BASE_NAME="$base" \
+       OUT=out GATE=$gate MORPH_BIN="$bin" GATE_MAX_ERROR=1e-5 "MAX_ERROR.$third=7e-4" > "$work/gate.out" 2>&1; then
+    cat "$work/gate.out" >&2; echo "make-incremental: FAIL: the gate passed with GATE_MAX_ERROR=1e-5" >&2; exit 1
+  fi
+  grep -q "^make: \*\*\* .*face.stats.txt\] Error 6" "$work/gate.out" \
+    || { cat "$work/gate.out" >&2; echo "make-incremental: FAIL: the gate did not exit 6" >&2; exit 1; }
+  grep -q "^morph-stats: error: 'out/face.mtp': target '.*' position max error .* exceeds 1e-05" "$work/gate.out" \
+    || { cat "$work/gate.out" >&2; echo "make-incremental: FAIL: no gate message" >&2; exit 1; }
+  [[ ! -e "$work/a/out/face.stats.txt" ]] || { echo "make-incremental: FAIL: a failed gate left its report" >&2; exit 1; }
+  run_make "$work/a" "MAX_ERROR.$third=7e-4"
+  expect_steps "gate limit back" "morph-stats out/face.stats.txt"
+fi
 echo "make-incremental: PASS"

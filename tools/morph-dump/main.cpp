@@ -109,5 +109,6 @@ int main(int argc, char** argv) {
   }
   std::printf("total: bases=%zu targets=%zu channels=%zu entries=%zu payload-bytes=%" PRIu64 "\n",
               set->bases.size(), set->targets.size(), channels, entries, payload_bytes);
+  if (Status s = tool.writeDepfile("-"); !s) return tool.fail("", s);  // stdout: needs --depfile-target
   return 0;
 }
