@@ -328,5 +328,68 @@ TEST(StatsGates, BoundaryAndSources) {
   EXPECT_EQ(checkGates(file, &*r, g).size(), 1u);
 }
 
+TEST(StatsGates, BlendLimitScalesWithWeightSum) {
+  // Two targets whose errors point the same way at vertex 1: each is 0.5 off, "all" is 1.0 off.
+  TargetSet ref = oneBase();
+  ref.targets.push_back(target("a", {sparse(Semantic::kPosition, {1}, {1, 0, 0})}));
+  ref.targets.push_back(target("b", {sparse(Semantic::kPosition, {1}, {0, 1, 0})}));
+  TargetSet file = oneBase();
+  file.targets.push_back(target("a", {sparse(Semantic::kPosition, {1}, {1, 0, 0.5f}, 0.5)}));
+  file.targets.push_back(target("b", {sparse(Semantic::kPosition, {1}, {0, 1, 0.5f}, 0.25)}));
+  ErrorOptions eo;
+  eo.samples = 0;
+  auto r = measureErrors(file, ref, eo);
+  ASSERT_TRUE(r.isOk());
+  ASSERT_EQ(r->blends.size(), 1u);
+  const BlendChannelError& all = r->blends[0].channels[0];
+  EXPECT_DOUBLE_EQ(all.max_error, 1.0);
+  EXPECT_DOUBLE_EQ(*all.bound, 0.75);
+  EXPECT_TRUE(all.bound_exceeded);  // b's recorded bound 0.25 is a lie (measured 0.5)
+  GateOptions g;
+  g.max_error = 0.5;  // per target 0.5 passes; "all" may be 0.5 x 2 = 1.0: passes
+  EXPECT_TRUE(checkGates(file, &*r, g).empty());
+  g.max_error = 0.4999;
+  auto f = checkGates(file, &*r, g);
+  ASSERT_EQ(f.size(), 3u);
+  EXPECT_EQ(f[2].message, "blend 'all' position max error 1 exceeds 0.9998 (0.4999 x weight sum 2)");
+  GateOptions b;
+  b.blend_max_error = 0.9;
+  f = checkGates(file, &*r, b);
+  ASSERT_EQ(f.size(), 1u);
+  EXPECT_EQ(f[0].message, "blend 'all' position max error 1 exceeds 0.9");
+  GateOptions c;
+  c.check_bounds = true;
+  f = checkGates(file, &*r, c);
+  ASSERT_EQ(f.size(), 2u);
+  EXPECT_EQ(f[0].message, "target 'b' position max error 0.5 exceeds its recorded bound 0.25");
+  EXPECT_EQ(f[1].message, "blend 'all' position max error 1 exceeds its worst-case bound 0.75");
+}
+
+TEST(StatsErrors, ReferenceOnlyChannelsAndTargets) {
+  TargetSet ref = oneBase();
+  Channel n = sparse(Semantic::kNormal, {0}, {0, 0.6f, 0.8f});
+  ref.targets.push_back(target("a", {sparse(Semantic::kPosition, {1}, {1, 0, 0}), n}));
+  ref.targets.push_back(target("extra", {sparse(Semantic::kPosition, {1}, {1, 0, 0})}));
+  TargetSet file = oneBase();
+  file.targets.push_back(target("a", {sparse(Semantic::kPosition, {1}, {1, 0, 0})}));
+  auto r = measureErrors(file, ref);
+  ASSERT_TRUE(r.isOk());
+  ASSERT_EQ(r->targets[0].channels.size(), 2u);
+  const ChannelError& c = r->targets[0].channels[1];
+  EXPECT_EQ(c.label, "normal");
+  EXPECT_FALSE(c.in_file);
+  EXPECT_TRUE(c.in_reference);
+  EXPECT_FALSE(c.recorded_bound.has_value());
+  EXPECT_DOUBLE_EQ(c.max_error, std::sqrt(double(0.6f) * 0.6f + double(0.8f) * 0.8f));
+  EXPECT_EQ(r->reference_only, std::vector<std::string>{"extra"});
+  // The blend of a channel the file lacks has no bound.
+  for (const BlendSample& s : r->blends)
+    for (const BlendChannelError& b : s.channels) {
+      if (b.label == "normal") {
+        EXPECT_FALSE(b.bound.has_value());
+      }
+    }
+}
+
 }  // namespace
 }  // namespace morphpack
