@@ -75,7 +75,7 @@ Status diffValues(const float* b, const float* t, uint32_t vertex_count, uint32_
                             " has a non-finite " + what);
       d[c] = tv[c] - bv[c];
       if (!std::isfinite(d[c]))
-        return invalidInput("vertex " + std::to_string(v) + ": the " + what +
+        return invalidInput("vertex " + std::to_string(v) + " " + what +
                             " delta overflows float32");
       if (d[c] != 0.0f) nonzero = true;
     }

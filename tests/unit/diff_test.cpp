@@ -157,7 +157,7 @@ TEST(Diff, NonFiniteValuesAndOverflowNameTheVertex) {
   t = quad();
   b.positions[3] = -3e38f;
   t.positions[3] = 3e38f;
-  EXPECT_EQ(diffError(b, t), "vertex 1: the position delta overflows float32");
+  EXPECT_EQ(diffError(b, t), "vertex 1 position delta overflows float32");
   b = quad();
   b.attributes.push_back(normals(5));
   t = b;

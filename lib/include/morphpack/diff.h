@@ -41,7 +41,8 @@ Status checkDiffChannels(const Mesh& base, const DiffOptions& options);
 ///   "face 17 differs: the base has 3 vertices (1 2 3), the target has (1 2 4)".
 /// An attribute present in only one mesh, or with other component counts, is an error naming
 /// it ("has no normal attribute, the base has one"). NaN or Inf in either mesh, or a delta that
-/// overflows float32, is an error naming the vertex ("vertex 5 has a non-finite position").
+/// overflows float32, is an error naming the vertex ("vertex 5 has a non-finite position",
+/// "vertex 5 position delta overflows float32").
 Result<Target> diffMeshes(const Mesh& base, const Mesh& target, const std::string& name,
                           const DiffOptions& options);
 
