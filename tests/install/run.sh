@@ -41,6 +41,13 @@ if grep -rl "$build\|$root" "$prefix/$libdir/cmake" "$prefix/$libdir/pkgconfig" 
   cat "$work/leaks" >&2; fail "installed package files name the build or source tree"
 fi
 echo "install-test: ok: tools, libraries, headers, package files and man pages are in place"
+# Every public header compiles on its own with only the installed include folder.
+for h in $(cd "$prefix/include" && find morphpack -name '*.h' | sort); do
+  printf '#include <%s>\n#include <%s>\n' "$h" "$h" > "$work/h.cpp"
+  c++ -std=c++17 -fsyntax-only -Wall -Wextra -I"$prefix/include" "$work/h.cpp" 2> "$work/h.err" \
+    || { cat "$work/h.err" >&2; fail "installed header $h does not compile on its own"; }
+done
+echo "install-test: ok: every installed header compiles on its own"
 
 # A target file to read, made by the installed tools (from a copy of the face test data).
 cp "$root/testdata/face/base.obj" "$root/testdata/face/jawOpen.obj" "$root/testdata/face/smile_L.obj" "$work/"
@@ -92,4 +99,14 @@ grep -q "$prefix/bin/morph-diff " "$work/rig/build.ninja" || fail "the example d
 got=$("$work/consumer/count-targets" "$work/rig/face.mtp" | head -1)
 [[ "$got" == "bases=1 targets=6" ]] || fail "the example's pack: $got"
 echo "install-test: ok: examples/cmake-ninja with the installed tools: $got"
+# 4. cpack -G TGZ: the same tree as an archive.
+(cd "$work" && cpack -G TGZ --config "$build/CPackConfig.cmake" -B "$work/pkg" > "$work/cpack.log" 2>&1) \
+  || { cat "$work/cpack.log" >&2; fail "cpack -G TGZ"; }
+tgz=$(ls "$work"/pkg/morphpack-*.tar.gz)
+tar tzf "$tgz" | sed 's|^[^/]*/||' | sort > "$work/tgz.list"
+for f in bin/morph-diff "$libdir/libmorphpack_formats.a" "$libdir/cmake/morphpack/morphpackConfig.cmake" \
+         "$libdir/pkgconfig/morphpack.pc" include/morphpack/formats/target_file.h share/man/man1/morph-pack.1; do
+  grep -qx "$f" "$work/tgz.list" || fail "$(basename "$tgz") has no $f"
+done
+echo "install-test: ok: $(basename "$tgz")"
 echo "install-test: PASS"
