@@ -12,6 +12,7 @@ option(MORPHPACK_WERROR "Treat warnings as errors" OFF)
 option(MORPHPACK_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(MORPHPACK_BUILD_TESTS "Build the tests" ON)
 option(MORPHPACK_BUILD_BENCH "Build the benchmarks (needs libbenchmark-dev)" OFF)
+option(MORPHPACK_FUZZ "Build the libFuzzer targets in tests/fuzz (needs clang)" OFF)
 
 # Deterministic floating point: no fused multiply-add contraction.
 add_compile_options(-ffp-contract=off -Wall -Wextra -Wno-unused-parameter)
@@ -70,6 +71,9 @@ if(MORPHPACK_BUILD_TESTS)
 endif()
 if(MORPHPACK_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(MORPHPACK_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Install and packaging: libraries, headers, CMake package, pkg-config file, man pages.

@@ -1,0 +1,31 @@
+// Writes the sample target sets (sample_sets.h) as plain and packed target files into a folder:
+// the generated part of fuzz_target_file's seed corpus (scripts/fuzz.sh).
+#include <cstdio>
+#include <string>
+
+#include "morphpack/formats/file_io.h"
+#include "morphpack/formats/target_file.h"
+#include "sample_sets.h"
+
+using namespace morphpack;
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: make_fuzz_seeds DIR\n");
+    return 1;
+  }
+  for (const auto& [name, set] : samples::sampleSets())
+    for (bool packed : {false, true}) {
+      Result<std::vector<uint8_t>> bytes = writeTargetFile(set, WriteOptions{packed});
+      if (!bytes) {
+        std::fprintf(stderr, "make_fuzz_seeds: error: %s: %s\n", name.c_str(), bytes.status().message().c_str());
+        return int(bytes.status().code());
+      }
+      std::string path = std::string(argv[1]) + "/" + name + (packed ? ".packed" : ".plain") + ".mtp";
+      if (Status s = writeOutput(path, bytes->data(), bytes->size()); !s) {
+        std::fprintf(stderr, "make_fuzz_seeds: error: '%s': %s\n", path.c_str(), s.message().c_str());
+        return int(s.code());
+      }
+    }
+  return 0;
+}
