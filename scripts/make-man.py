@@ -87,7 +87,7 @@ def inline(text):
                 target = os.path.basename(url.split("#")[0])
                 stem = target[:-3] if target.endswith(".md") else target
                 if stem.startswith("morph-"):
-                    out.append(label if label == escape(stem) else label + " (" + escape(stem) + "(1))")
+                    out.append(label + "(1)" if label == escape(stem) else label + " (" + escape(stem) + "(1))")
                 else:
                     out.append(label)
         pos = m.end()
