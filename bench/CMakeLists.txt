@@ -2,3 +2,6 @@
 # the ICT-FaceKit expressions against meshopt_decodeVertexBuffer (see docs/format-packed.md).
 add_executable(codec_bench codec_bench.cpp)
 target_link_libraries(codec_bench PRIVATE morphpack_formats meshoptimizer::meshoptimizer)
+
+# Deterministic synthetic rigs (OBJ) for the whole-pipeline benchmark, scripts/bench-pipeline.py.
+add_executable(make_synthetic_rig make_synthetic_rig.cpp)

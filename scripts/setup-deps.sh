@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libdraco-dev libtinygltf-dev libglm-dev libcli11-dev libmeshoptimizer-dev libstb-dev
-  libgtest-dev libbenchmark-dev llvm-14-tools python3 xz-utils
+  libgtest-dev libbenchmark-dev llvm-14-tools python3 xz-utils time
 )
 # Optional extras for the fuzz and sanitizer runs (clang's runtime) and the glTF client tests.
 if [[ "${MORPHPACK_WITH_EXTRAS:-1}" == 1 ]]; then

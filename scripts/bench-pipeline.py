@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""Times whole tool runs of the pipeline and prints one table (wall time and peak RSS per stage).
+
+Usage: scripts/bench-pipeline.py [--build DIR] [--work DIR] [--sizes 10000x100,50000x300,...]
+                                 [--no-ict] [--repeat N]
+
+Rows: ICT-FaceKit (57 expressions from ../shared/corpus, unpacked into the work dir) and the
+synthetic rigs made by bench/make_synthetic_rig (built with -DMORPHPACK_BUILD_BENCH=ON).
+Each stage is one process; wall time is the best of --repeat runs, RSS is that run's peak.
+"""
+import argparse
+import os
+import subprocess
+import sys
+import tarfile
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def run(cmd):
+    """Runs cmd under GNU time, returns (wall seconds, peak RSS in MiB)."""
+    out = subprocess.run(["/usr/bin/time", "-f", "@@ %e %M"] + cmd, stdout=subprocess.DEVNULL,
+                         stderr=subprocess.PIPE, text=True)
+    if out.returncode != 0:
+        sys.exit("bench-pipeline: %s failed:\n%s" % (" ".join(cmd[:3]), out.stderr))
+    line = [l for l in out.stderr.splitlines() if l.startswith("@@ ")][-1].split()
+    return float(line[1]), int(line[2]) / 1024.0
+
+
+def best(cmd, repeat):
+    runs = [run(cmd) for _ in range(repeat)]
+    return min(runs, key=lambda r: r[0])
+
+
+def pipeline(bin_dir, base, targets, work, tag, repeat):
+    os.makedirs(work, exist_ok=True)
+    rsp = os.path.join(work, tag + ".rsp")
+    with open(rsp, "w") as f:
+        f.write("\n".join(targets) + "\n")
+    d, t, q, p = (os.path.join(work, tag + s) for s in (".diff.mtf", ".thr.mtf", ".q.mtf", ".mtp"))
+    b = lambda tool: os.path.join(bin_dir, tool)
+    stages = [
+        ("diff", [b("morph-diff"), base, "@" + rsp, "-o", d]),
+        ("threshold", [b("morph-threshold"), d, "--position", "1e-4", "-o", t]),
+        ("quantize", [b("morph-quantize"), t, "--max-error", "1e-3", "-o", q]),
+        ("pack", [b("morph-pack"), q, "-o", p]),
+    ]
+    row = {}
+    for name, cmd in stages:
+        row[name] = best(cmd, repeat)
+    obj_bytes = sum(os.path.getsize(x) for x in targets) + os.path.getsize(base)
+    row["obj_mb"] = obj_bytes / 1e6
+    row["packed_kb"] = os.path.getsize(p) / 1e3
+    return row
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--build", default=os.path.join(ROOT, "build-bench"))
+    ap.add_argument("--work", default="/tmp/morphpack-bench")
+    ap.add_argument("--sizes", default="10000x100,50000x300,100000x300,100000x1000")
+    ap.add_argument("--no-ict", action="store_true")
+    ap.add_argument("--repeat", type=int, default=1)
+    a = ap.parse_args()
+    bin_dir = os.path.join(a.build, "bin")
+    rows = []
+    if not a.no_ict:
+        corpus = os.path.join(ROOT, "..", "shared", "corpus", "ict-facekit")
+        tar = os.path.join(corpus, "FaceXModel_neutral_expressions.tar.xz")
+        if not os.path.exists(tar):
+            print("bench-pipeline: SKIPPING ICT-FaceKit: %s is absent" % tar, file=sys.stderr)
+        else:
+            ict = os.path.join(a.work, "ict")
+            if not os.path.isdir(os.path.join(ict, "FaceXModel")):
+                os.makedirs(ict, exist_ok=True)
+                with tarfile.open(tar) as tf:
+                    tf.extractall(ict)
+            fx = os.path.join(ict, "FaceXModel")
+            base = os.path.join(fx, "generic_neutral_mesh.obj")
+            targets = sorted(os.path.join(fx, f) for f in os.listdir(fx)
+                             if f.endswith(".obj") and f != "generic_neutral_mesh.obj")
+            rows.append(("ICT-FaceKit 26719 x %d" % len(targets),
+                         pipeline(bin_dir, base, targets, a.work, "ict", a.repeat)))
+    gen = os.path.join(a.build, "bench", "make_synthetic_rig")
+    for size in filter(None, a.sizes.split(",")):
+        v, t = (int(x) for x in size.split("x"))
+        rig = os.path.join(a.work, "rig-%dx%d" % (v, t))
+        if not os.path.exists(os.path.join(rig, "done")):
+            os.makedirs(rig, exist_ok=True)
+            subprocess.run([gen, str(v), str(t), rig], check=True)
+            open(os.path.join(rig, "done"), "w").close()
+        targets = sorted(os.path.join(rig, f) for f in os.listdir(rig)
+                         if f.startswith("shape") and f.endswith(".obj"))
+        rows.append(("synthetic %d x %d" % (v, t),
+                     pipeline(bin_dir, os.path.join(rig, "base.obj"), targets, a.work, "rig-%s" % size, a.repeat)))
+    stages = ("diff", "threshold", "quantize", "pack")
+    head = "| input | OBJ MB | " + " | ".join("%s s / MiB" % s for s in stages) + " | total s | peak MiB | diff MB/s | packed KB |"
+    print(head)
+    print("|" + "---|" * (head.count("|") - 1))
+    for name, r in rows:
+        total = sum(r[s][0] for s in stages)
+        peak = max(r[s][1] for s in stages)
+        cells = " | ".join("%.3f / %.0f" % r[s] for s in stages)
+        print("| %s | %.1f | %s | %.3f | %.0f | %.0f | %.1f |" % (
+            name, r["obj_mb"], cells, total, peak, r["obj_mb"] / r["diff"][0], r["packed_kb"]))
+
+
+if __name__ == "__main__":
+    main()
