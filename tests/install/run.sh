@@ -33,8 +33,9 @@ for t in "$build"/bin/morph-*; do [[ -x "$prefix/bin/$(basename "$t")" ]] || fai
 for p in "$root"/docs/tools/morph-*.md; do
   m=$prefix/share/man/man1/$(basename "$p" .md).1
   [[ -f "$m" ]] || fail "no man page for $(basename "$p")"
-  MANWIDTH=80 man -l "$m" 2> "$work/man.err" | grep -q "^NAME" || fail "$m does not render with a NAME section"
-  [[ ! -s "$work/man.err" ]] || { cat "$work/man.err" >&2; fail "$m: warnings from man"; }
+  groff -t -man -Tascii -P-cbou -ww "$m" > "$work/man.txt" 2> "$work/man.err" || fail "groff $m"
+  grep -q "^NAME" "$work/man.txt" || fail "$m does not render with a NAME section"
+  [[ ! -s "$work/man.err" ]] || { cat "$work/man.err" >&2; fail "$m: warnings from groff"; }
 done
 # No build-tree path leaks into the installed package files.
 if grep -rl "$build\|$root" "$prefix/$libdir/cmake" "$prefix/$libdir/pkgconfig" > "$work/leaks"; then
