@@ -261,17 +261,24 @@ std::string renderText(const StatsView& v) {
   out += "(ratio = baseline bytes / file bytes)\n";
 
   std::vector<Row> rows = buildRows(v);
+  // With several bases, a "base" column tells same-named targets apart.
+  const bool multi = set.bases.size() > 1;
+  auto withBase = [&](std::vector<std::string> cells, const Row* r) {
+    if (multi) cells.insert(cells.begin() + 1, r ? std::to_string(r->base) : std::string("base"));
+    return cells;
+  };
+  auto kinds = [&](std::string k) { return multi ? k.substr(0, 1) + "n" + k.substr(1) : k; };
   out += "\nsizes per target and channel\n";
-  Table sizes({"target", "channel", "storage", "entries", "bytes", "index", "values", "dense-f32",
-               "sparse-f32", "bound"},
-              "---nnnnnnn");
+  Table sizes(withBase({"target", "channel", "storage", "entries", "bytes", "index", "values", "dense-f32",
+                        "sparse-f32", "bound"}, nullptr),
+              kinds("---nnnnnnn"));
   for (const Row& r : rows) {
     if (!r.size) continue;
     const ChannelSize& c = *r.size;
-    sizes.add({r.target_name, r.label, storageText(r), u64(c.entries), u64(c.payload_bytes),
-               c.index_bytes ? u64(*c.index_bytes) : "-", c.value_bytes ? u64(*c.value_bytes) : "-",
-               u64(c.dense_float_bytes), u64(c.sparse_float_bytes),
-               r.recorded_bound ? g6(*r.recorded_bound) : "-"});
+    sizes.add(withBase({r.target_name, r.label, storageText(r), u64(c.entries), u64(c.payload_bytes),
+                        c.index_bytes ? u64(*c.index_bytes) : "-", c.value_bytes ? u64(*c.value_bytes) : "-",
+                        u64(c.dense_float_bytes), u64(c.sparse_float_bytes),
+                        r.recorded_bound ? g6(*r.recorded_bound) : "-"}, &r));
   }
   out += sizes.str("  ");
   if (s.packed) out += "  (packed payloads: the codec does not separate index and value bytes)\n";
@@ -279,16 +286,17 @@ std::string renderText(const StatsView& v) {
   if (v.errors) {
     const ErrorReport& e = *v.errors;
     out += "\nerrors against reference '" + v.reference_path + "' (Euclidean, over every vertex of the base)\n";
-    Table errs({"target", "channel", "bound", "max", "rms", "mean", "worst-vertex", "max-angle",
-                "mean-angle", "check"},
-               "--nnnnnnn-");
+    Table errs(withBase({"target", "channel", "bound", "max", "rms", "mean", "worst-vertex", "max-angle",
+                         "mean-angle", "check"}, nullptr),
+               kinds("--nnnnnnn-"));
     for (const Row& r : rows) {
       const ChannelError& c = *r.error;
       std::string check = checkText(c);
       if (!c.in_file) check = "only-in-reference";
-      errs.add({r.target_name, r.label, c.recorded_bound ? g6(*c.recorded_bound) : "-",
-                g6(c.max_error), g6(c.rms_error), g6(c.mean_error), u64(c.worst_vertex),
-                c.max_angle ? g6(*c.max_angle) : "-", c.mean_angle ? g6(*c.mean_angle) : "-", check});
+      errs.add(withBase({r.target_name, r.label, c.recorded_bound ? g6(*c.recorded_bound) : "-",
+                         g6(c.max_error), g6(c.rms_error), g6(c.mean_error), u64(c.worst_vertex),
+                         c.max_angle ? g6(*c.max_angle) : "-", c.mean_angle ? g6(*c.mean_angle) : "-", check},
+                        &r));
     }
     out += errs.str("  ");
     out += e.angles_measured ? "  (angles in degrees, blended normals at weight 1)\n"
