@@ -22,7 +22,8 @@ int main(int argc, char** argv) {
   app.add_option("inputs", inputs, "BASE then TARGET... meshes ('-' = stdin, at most once)")
       ->required();
   app.add_option("-o,--output", output, "Output target file ('-' = stdout)")->required();
-  app.add_option("--name", names, "Target name, once per TARGET in order (default: file stems)");
+  app.add_option("--name", names, "Target name, once per TARGET in order (default: file stems)")
+      ->allow_extra_args(false);
   app.add_option("--channels", channels,
                  "Channels to diff: all, or a comma list of position, normal, tangent, "
                  "texcoordN, colorN, custom:NAME")
