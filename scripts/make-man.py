@@ -15,6 +15,7 @@ import argparse
 import os
 import re
 import sys
+import unicodedata
 
 # Characters the pages use that roff spells with a named glyph.
 GLYPHS = {
@@ -34,6 +35,28 @@ GLYPHS = {
     "\u201c": r"\(lq",
     "\u201d": r"\(rq",
 }
+
+
+# ASCII stand-ins for terminals without the glyph (groff -Tascii under the C locale): declared
+# with .fchar, which applies only where the output device lacks the character.
+FALLBACKS = {
+    "md": "|", "em": "\\-\\-", "en": "\\-", "->": "\\->", "<-": "<\\-", "mu": "x",
+    "<=": "<=", ">=": ">=", "~~": "~", "+-": "+\\-", "oq": "`", "cq": "'", "lq": "\"",
+    "rq": "\"",
+}
+
+
+def fallback_for(name):
+    """The .fchar stand-in for a glyph name ("md", "u03A3") or None."""
+    if name in FALLBACKS:
+        return FALLBACKS[name]
+    if name.startswith("u"):
+        try:
+            words = unicodedata.name(chr(int(name[1:], 16))).split()
+        except (ValueError, OverflowError):
+            return "?"
+        return words[-1].capitalize() if words[-1].isalpha() else "?"
+    return None
 
 
 def escape(text):
@@ -295,6 +318,12 @@ class Converter:
                     "; do not edit.")
         head.append('.TH "' + escape(name.upper()) + '" "1" "" "morphpack ' + escape(self.version) +
                     '" "morphpack manual"')
+        body = "\n".join(self.out[body_start:])
+        used = sorted(set(re.findall(r"\\\((..)", body)) | set(re.findall(r"\\\[(u[0-9A-F]{4,6})\]", body)))
+        for g in used:
+            stand_in = fallback_for(g)
+            if stand_in is not None:
+                head.append(".fchar " + ("\\(" + g if len(g) == 2 else "\\[" + g + "]") + " " + stand_in)
         head.append(".nh")  # no hyphenation: flags must read as typed
         head.append(".ad l")
         self.out[body_start:body_start] = head

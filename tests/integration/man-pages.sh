@@ -23,6 +23,7 @@ for p in "${pages[@]}"; do
   [[ -f "$m" ]] || fail "no $name.1"
   # groff: -t for tables, -ww all warnings, -z no output; any message is a failure.
   groff -t -man -Tutf8 -ww -z "$m" > "$work/groff.err" 2>&1 || true
+  groff -t -man -Tascii -ww -z "$m" >> "$work/groff.err" 2>&1 || true  # man under LANG=C
   [[ ! -s "$work/groff.err" ]] || { cat "$work/groff.err" >&2; fail "$name.1: groff warnings"; }
   text=$(groff -t -man -Tascii -P-cbou "$m" 2>/dev/null)
   for section in NAME SYNOPSIS DESCRIPTION OPTIONS "EXIT STATUS" EXAMPLES; do
