@@ -29,7 +29,7 @@ namespace {
 
 using gltf_json::Value;
 
-constexpr size_t kMaxElements = size_t(1) << 28;
+constexpr size_t kMaxElements = size_t(1) << 26;  // components per accessor (bounds memory)
 constexpr uint32_t kGlbMagic = 0x46546C67;  // "glTF"
 constexpr uint32_t kChunkJson = 0x4E4F534A;
 constexpr uint32_t kChunkBin = 0x004E4942;

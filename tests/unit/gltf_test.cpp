@@ -338,4 +338,60 @@ TEST(GltfMesh, SimpleMorphIsNonIndexed) {
   EXPECT_EQ(mesh->face_indices, (std::vector<uint32_t>{0, 1, 2}));
 }
 
+TEST(GltfMesh, BaseAttributesOfTheSyntheticFiles) {
+  auto mesh = meshOf(kData + "/custom.gltf");
+  ASSERT_TRUE(mesh.isOk()) << mesh.status().message();
+  ASSERT_EQ(mesh->attributes.size(), 4u);  // COLOR_0, TANGENT, TEXCOORD_1, _PRESSURE (no JOINTS/WEIGHTS)
+  const VertexAttribute* colour = mesh->findAttribute(Semantic::kColor, 0);
+  const VertexAttribute* tangent = mesh->findAttribute(Semantic::kTangent);
+  const VertexAttribute* uv1 = mesh->findAttribute(Semantic::kTexCoord, 1);
+  const VertexAttribute* pressure = mesh->findAttribute(Semantic::kCustom, 0, "_PRESSURE");
+  ASSERT_TRUE(colour && tangent && uv1 && pressure);
+  EXPECT_EQ(colour->components, 4u);
+  EXPECT_EQ(tangent->components, 3u);  // xyz of the VEC4 tangent
+  EXPECT_EQ(tangent->values, (std::vector<float>{1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0}));
+  EXPECT_EQ(uv1->values, (std::vector<float>{0, 0, 1, 0, 1, 1, 0, 1}));
+  EXPECT_EQ(pressure->components, 1u);
+
+  auto q = meshOf(kData + "/quantized.gltf");
+  ASSERT_TRUE(q.isOk()) << q.status().message();
+  EXPECT_EQ(q->positions, (std::vector<float>{0, 0, 0, 100, 0, 0, 100, 100, 0, 0, 100, 0}));
+  EXPECT_EQ(q->face_indices, (std::vector<uint32_t>{0, 1, 2, 0, 2, 3}));
+  const VertexAttribute* n = q->findAttribute(Semantic::kNormal);
+  ASSERT_NE(n, nullptr);
+  EXPECT_EQ(n->values, (std::vector<float>{0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1}));  // int8 127 / 127
+  const VertexAttribute* uv = q->findAttribute(Semantic::kTexCoord, 0);
+  ASSERT_NE(uv, nullptr);
+  EXPECT_EQ(uv->values, (std::vector<float>{0, 0, 1, 0, 1, 1, 0, 1}));  // uint16 65535 / 65535
+}
+
+TEST(GltfMesh, OptionsSelectAndReportErrors) {
+  auto bytes = readInput(kData + "/multi.glb");
+  ASSERT_TRUE(bytes.isOk());
+  MeshReadOptions o;
+  o.mesh_index = 1;
+  auto tri = readMesh("multi.glb", *bytes, "", o);
+  ASSERT_TRUE(tri.isOk()) << tri.status().message();
+  EXPECT_EQ(tri->vertexCount(), 3u);
+  o.mesh_index = 7;
+  auto bad = readMesh("multi.glb", *bytes, "", o);
+  ASSERT_FALSE(bad.isOk());
+  EXPECT_EQ(bad.status().code(), ErrorCode::kUsage);
+  EXPECT_EQ(bad.status().message(), "mesh index 7 out of range (the file has 2 meshes)");
+  // The same bytes under another name still read as GLB (by magic).
+  EXPECT_TRUE(readMesh("multi.gltf", *bytes).isOk());
+  // Warnings are collected when asked for.
+  auto custom = readInput(kData + "/custom.gltf");
+  ASSERT_TRUE(custom.isOk());
+  std::vector<std::string> warnings;
+  MeshReadOptions w;
+  w.warnings = &warnings;
+  auto set = readEmbeddedTargets(kData + "/custom.gltf", *custom, "", w);
+  ASSERT_TRUE(set.isOk()) << set.status().message();
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_EQ(warnings[0], "mesh 0 primitive 0: target 1 'smile' repeats a name; renamed to 'smile_2'");
+  // Formats without targets refuse.
+  EXPECT_EQ(readEmbeddedTargets("a.obj", {}).status().code(), ErrorCode::kUnsupported);
+}
+
 }  // namespace
