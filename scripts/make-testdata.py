@@ -305,7 +305,7 @@ def make_obj_traps(files):
     # CRLF, tabs, comments after statements, blank lines, a continued line, `v x y z w`, vertex
     # colours, and statements the reader ignores.
     t["cube_crlf.obj"] = "\r\n".join([
-        "# CRLF, tabs, continuation, w and colours",
+        "# cube.obj with vertex 3 moved +0.5 in y; CRLF, tabs, continuation, w and colours",
         "mtllib cube.mtl",
         "o cube",
         "",
@@ -352,9 +352,9 @@ def make_obj_traps(files):
     moved = list(ngon_v)
     moved[6] = "5 4 0.25"
     moved[9] = "1 4.125 0"
-    t["ngon_moved.obj"] = lines("# n-gons, vertices 7 and 10 moved", *["v " + v for v in moved],
+    t["ngon_moved.obj"] = lines("# ngon.obj with vertices 7 and 10 moved", *["v " + v for v in moved],
                                 *["f " + f for f in ngon_f])
-    t["ngon_quad.obj"] = lines("# the pentagon written as a quad (vertex 5 left out)",
+    t["ngon_quad.obj"] = lines("# ngon.obj with the pentagon written as a quad (vertex 5 left out)",
                                *["v " + v for v in ngon_v],
                                "f 1 2 3 4", "f 3 6 7 8 9 4", "f 4 9 10")
     # Normals. Base: 6 face normals (flat cube); the first corner that uses a vertex decides its
@@ -376,7 +376,7 @@ def make_obj_traps(files):
     cube_t = list(CUBE_V)
     cube_t[6] = "1 1 1.25"
     t["normals_target.obj"] = lines(
-        "# the cube with smooth-ish top normals: 2 vn, f v//vn and v/vt/vn mixed",
+        "# normals_base.obj with vertex 7 moved and tilted top normals: 2 vn, corner forms mixed",
         *["v " + v for v in cube_t],
         "vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1",
         "vn 0.6 0 0.8", "vn 0 0 -1",
@@ -386,38 +386,52 @@ def make_obj_traps(files):
         "f 2 3 7 6",
         "f 3/1/-2 4/2/-2 8/3/-2 7/4/-2",
         "f 4 1 5 8")
-    t["normals_none.obj"] = lines("# the flat cube without normals", *["v " + v for v in CUBE_V],
+    t["normals_none.obj"] = lines("# normals_base.obj without normals", *["v " + v for v in CUBE_V],
                                   "vt 0 0", "vt 1 0", "vt 1 1", "vt 0 1",
                                   "f 1/1 4/4 3/3 2/2", "f 5/1 6/2 7/3 8/4", "f 1/1 2/2 6/3 5/4",
                                   "f 2/1 3/2 7/3 6/4", "f 3/1 4/2 8/3 7/4", "f 4/1 1/2 5/3 8/4")
     # Bad inputs (line numbers matter: the golden tests check them).
     wrong = list(CUBE_F)
     wrong[3] = "2 3 7 5"
-    t["wrong_topology.obj"] = lines("# face 4 (index 3) uses vertex 5 instead of 6",
+    t["wrong_topology.obj"] = lines("# cube.obj whose face 4 (index 3) uses vertex 5 instead of 6",
                                     *["v " + v for v in CUBE_V], *["f " + f for f in wrong])
-    t["wrong_count.obj"] = lines("# a 9th vertex", *["v " + v for v in CUBE_V], "v 2 2 2",
+    t["wrong_count.obj"] = lines("# cube.obj with a 9th vertex", *["v " + v for v in CUBE_V], "v 2 2 2",
                                  *["f " + f for f in CUBE_F])
-    t["few_faces.obj"] = lines("# the last face is missing", *["v " + v for v in CUBE_V],
+    t["few_faces.obj"] = lines("# cube.obj without its last face", *["v " + v for v in CUBE_V],
                                *["f " + f for f in CUBE_F[:5]])
     nan_v = list(CUBE_V)
     nan_v[4] = "0 nan 1"
-    t["nan.obj"] = lines("# line 6: vertex 5 is NaN", *["v " + v for v in nan_v],
+    t["nan.obj"] = lines("# a NaN coordinate (vertex 5, line 6)", *["v " + v for v in nan_v],
                          *["f " + f for f in CUBE_F])
     bad_v = list(CUBE_V)
     bad_v[1] = "1 abc 0"
-    t["bad_number.obj"] = lines("# line 3: 'abc'", *["v " + v for v in bad_v],
+    t["bad_number.obj"] = lines("# a bad number ('abc' on line 3)", *["v " + v for v in bad_v],
                                 *["f " + f for f in CUBE_F])
     oor_f = list(CUBE_F)
     oor_f[2] = "1 2 40 5"
-    t["out_of_range.obj"] = lines("# line 12: index 40", *["v " + v for v in CUBE_V],
+    t["out_of_range.obj"] = lines("# a face index out of range (40 on line 12)", *["v " + v for v in CUBE_V],
                                   *["f " + f for f in oor_f])
-    t["zero_index.obj"] = lines("# line 10: index 0", *["v " + v for v in CUBE_V],
+    t["zero_index.obj"] = lines("# face index 0 (line 10)", *["v " + v for v in CUBE_V],
                                 "f 0 1 2", *["f " + f for f in CUBE_F])
-    t["short_face.obj"] = lines("# line 10: a face of 2 vertices", *["v " + v for v in CUBE_V],
+    t["short_face.obj"] = lines("# a face of 2 vertices (line 10)", *["v " + v for v in CUBE_V],
                                 "f 1 2", *["f " + f for f in CUBE_F])
     t["no_vertices.obj"] = lines("# nothing but comments and groups", "o empty", "g nothing")
     for name, text in t.items():
         files["testdata/obj/" + name] = text
+    readme = [
+        "# testdata/obj",
+        "",
+        "Small hand-written OBJ files for the golden tests (tests/lit/morph-diff/), written by",
+        "`scripts/make-testdata.py` byte for byte (do not edit by hand). Each file's first line says",
+        "what it holds.",
+        "",
+        "| file | what it is |",
+        "|---|---|",
+    ]
+    for name in sorted(t):
+        first = t[name].split("\n", 1)[0].rstrip("\r")
+        readme.append("| %s | %s |" % (name, first[2:] if first.startswith("# ") else first))
+    files["testdata/obj/README.md"] = "\n".join(readme) + "\n"
 
 
 def main():
