@@ -48,11 +48,15 @@ int main(int argc, char** argv) {
   if (!in) return tool.fail(input, in.status());
   Result<TargetSet> out = quantizeDeltas(*in, opt);
   if (!out) return tool.fail(input, out.status());
-  for (const Target& t : out->targets)
-    for (const Channel& c : t.channels)
-      if (c.storage == Storage::kSparseQuantized)
-        tool.note("target '" + t.name + "' " + c.label() + ": step " + formatFloat(c.step) +
-                  ", bound " + formatFloat(c.error_bound));
+  for (size_t ti = 0; ti < out->targets.size(); ++ti)
+    for (size_t ci = 0; ci < out->targets[ti].channels.size(); ++ci) {
+      const Channel& c = out->targets[ti].channels[ci];
+      if (in->targets[ti].channels[ci].storage == Storage::kSparseQuantized)
+        tool.note("target '" + out->targets[ti].name + "' " + c.label() + ": already quantized");
+      else if (c.storage == Storage::kSparseQuantized)
+        tool.note("target '" + out->targets[ti].name + "' " + c.label() + ": step " +
+                  formatFloat(c.step) + ", bound " + formatFloat(c.error_bound));
+    }
   if (Status s = tool.writeTargets(output, *out); !s) return tool.fail(output, s);
   return 0;
 }
