@@ -45,7 +45,12 @@ Result<TargetSet> thresholdDeltas(const TargetSet& in, const ThresholdOptions& o
     nt.base = t.base;
     uint32_t vc = in.bases[t.base].vertex_count;
     for (const Channel& c : t.channels) {
-      double eps = thresholdFor(c, options, in.bases[t.base].diagonal());
+      double diagonal = in.bases[t.base].diagonal();
+      if (c.semantic == Semantic::kPosition && options.relative && options.position > 0 &&
+          !(diagonal > 0))
+        return invalidInput("threshold: target '" + t.name + "' channel " + c.label() +
+                            ": --relative needs a base with a non-empty bounding box");
+      double eps = thresholdFor(c, options, diagonal);
       Channel n;
       n.semantic = c.semantic;
       n.set = c.set;

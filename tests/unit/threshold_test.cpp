@@ -114,6 +114,22 @@ TEST(Threshold, RelativeUsesTheBaseDiagonal) {
   EXPECT_TRUE(out->targets[0].channels[0].indices.empty());
 }
 
+TEST(Threshold, RelativeOnAFlatBaseIsAnError) {
+  TargetSet in = oneTarget({sparse(Semantic::kPosition, {0}, {1, 0, 0})});
+  in.bases[0].bbox_max[0] = in.bases[0].bbox_max[1] = 0;
+  ThresholdOptions o;
+  o.position = 0.01;
+  o.relative = true;
+  Result<TargetSet> out = thresholdDeltas(in, o);
+  ASSERT_FALSE(out.isOk());
+  EXPECT_EQ(out.status().code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(out.status().message(),
+            "threshold: target 'smile' channel position: --relative needs a base with a "
+            "non-empty bounding box");
+  o.position = 0;  // nothing to scale: drops exact zeros as without --relative
+  EXPECT_TRUE(thresholdDeltas(in, o).isOk());
+}
+
 TEST(Threshold, EachSemanticHasItsOwnThreshold) {
   Channel normal = sparse(Semantic::kNormal, {0, 1}, {0.1f, 0, 0, 0.3f, 0, 0});
   Channel tangent = sparse(Semantic::kTangent, {0, 1}, {0.1f, 0, 0, 0.3f, 0, 0});

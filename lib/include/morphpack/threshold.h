@@ -21,7 +21,8 @@ struct ThresholdOptions {
 /// channel's error bound grows by the longest delta removed (rounded up), so it stays sound.
 /// Lengths are Euclidean over the components, computed in double from the float32 (or
 /// dequantized) deltas. Channels are kept even when every entry is dropped. With `relative`,
-/// the position threshold is `position * bases[target.base].diagonal()`. Fails with kUsage
+/// the position threshold is `position * bases[target.base].diagonal()` (kInvalidInput when
+/// that diagonal is 0 and `position` > 0). Fails with kUsage
 /// ("threshold: position must be finite and >= 0, got -1") on a negative or non-finite option.
 Result<TargetSet> thresholdDeltas(const TargetSet& in, const ThresholdOptions& options);
 
