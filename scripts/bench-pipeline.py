@@ -2,14 +2,22 @@
 """Times whole tool runs of the pipeline and prints one table (wall time and peak RSS per stage).
 
 Usage: scripts/bench-pipeline.py [--build DIR] [--work DIR] [--sizes 10000x100,50000x300,...]
-                                 [--no-ict] [--repeat N]
+                                 [--no-ict] [--repeat N] [--threads N] [--delete-rigs]
 
 Rows: ICT-FaceKit (57 expressions from ../shared/corpus, unpacked into the work dir) and the
 synthetic rigs made by bench/make_synthetic_rig (built with -DMORPHPACK_BUILD_BENCH=ON).
-Each stage is one process; wall time is the best of --repeat runs, RSS is that run's peak.
+Each stage is one process; wall time is the best of --repeat runs, RSS and CPU time (user + sys)
+are that run's. On a loaded machine wall time mostly measures the wait for a core; CPU time
+does not.
+"entries" is the number of stored position deltas after morph-threshold (from morph-dump), the
+quantity peak memory and time should grow with. The machine (nproc, CPU model, memory) and its
+load (uptime, before and after) are printed above the table, since the numbers mean little
+without them. --delete-rigs removes each synthetic rig's OBJ files once it has been measured.
 """
 import argparse
 import os
+import re
+import shutil
 import subprocess
 import sys
 import tarfile
@@ -18,13 +26,13 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
 def run(cmd):
-    """Runs cmd under GNU time, returns (wall seconds, peak RSS in MiB)."""
-    out = subprocess.run(["/usr/bin/time", "-f", "@@ %e %M"] + cmd, stdout=subprocess.DEVNULL,
+    """Runs cmd under GNU time, returns (wall seconds, peak RSS in MiB, CPU seconds)."""
+    out = subprocess.run(["/usr/bin/time", "-f", "@@ %e %M %U %S"] + cmd, stdout=subprocess.DEVNULL,
                          stderr=subprocess.PIPE, text=True)
     if out.returncode != 0:
         sys.exit("bench-pipeline: %s failed:\n%s" % (" ".join(cmd[:3]), out.stderr))
     line = [l for l in out.stderr.splitlines() if l.startswith("@@ ")][-1].split()
-    return float(line[1]), int(line[2]) / 1024.0
+    return float(line[1]), int(line[2]) / 1024.0, float(line[3]) + float(line[4])
 
 
 def best(cmd, repeat):
@@ -32,7 +40,34 @@ def best(cmd, repeat):
     return min(runs, key=lambda r: r[0])
 
 
-def pipeline(bin_dir, base, targets, work, tag, repeat):
+def machine():
+    """One line: cores, CPU model, memory."""
+    model = "?"
+    try:
+        for l in open("/proc/cpuinfo"):
+            if l.startswith("model name"):
+                model = l.split(":", 1)[1].strip()
+                break
+        mem = [l for l in open("/proc/meminfo") if l.startswith("MemTotal")][0].split()[1]
+        mem = "%.1f GiB" % (int(mem) / 1024.0 / 1024.0)
+    except OSError:
+        mem = "?"
+    return "nproc %d, %s, %s RAM" % (os.cpu_count() or 0, model, mem)
+
+
+def load():
+    return subprocess.run(["uptime"], stdout=subprocess.PIPE, text=True).stdout.strip()
+
+
+def entries(bin_dir, path):
+    """Total stored entries of a target file (morph-dump's total line)."""
+    out = subprocess.run([os.path.join(bin_dir, "morph-dump"), path], stdout=subprocess.PIPE,
+                         stderr=subprocess.DEVNULL, text=True).stdout
+    m = re.search(r"^total:.* entries=(\d+)", out, re.M)
+    return int(m.group(1)) if m else -1
+
+
+def pipeline(bin_dir, base, targets, work, tag, repeat, threads=None):
     os.makedirs(work, exist_ok=True)
     rsp = os.path.join(work, tag + ".rsp")
     with open(rsp, "w") as f:
@@ -40,7 +75,8 @@ def pipeline(bin_dir, base, targets, work, tag, repeat):
     d, t, q, p = (os.path.join(work, tag + s) for s in (".diff.mtf", ".thr.mtf", ".q.mtf", ".mtp"))
     b = lambda tool: os.path.join(bin_dir, tool)
     stages = [
-        ("diff", [b("morph-diff"), base, "@" + rsp, "-o", d]),
+        ("diff", [b("morph-diff"), base, "@" + rsp, "-o", d] +
+                 ([] if threads is None else ["--threads", str(threads)])),
         ("threshold", [b("morph-threshold"), d, "--position", "1e-4", "-o", t]),
         ("quantize", [b("morph-quantize"), t, "--max-error", "1e-3", "-o", q]),
         ("pack", [b("morph-pack"), q, "-o", p]),
@@ -51,6 +87,9 @@ def pipeline(bin_dir, base, targets, work, tag, repeat):
     obj_bytes = sum(os.path.getsize(x) for x in targets) + os.path.getsize(base)
     row["obj_mb"] = obj_bytes / 1e6
     row["packed_kb"] = os.path.getsize(p) / 1e3
+    row["entries"] = entries(bin_dir, t)
+    for f in (d, t, q, p):
+        os.remove(f)
     return row
 
 
@@ -61,7 +100,11 @@ def main():
     ap.add_argument("--sizes", default="10000x100,50000x300,100000x300,100000x1000")
     ap.add_argument("--no-ict", action="store_true")
     ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--threads", type=int, default=None, help="morph-diff --threads (default: its own)")
+    ap.add_argument("--delete-rigs", action="store_true")
     a = ap.parse_args()
+    print("machine: " + machine())
+    print("load before: " + load())
     bin_dir = os.path.join(a.build, "bin")
     rows = []
     if not a.no_ict:
@@ -80,7 +123,7 @@ def main():
             targets = sorted(os.path.join(fx, f) for f in os.listdir(fx)
                              if f.endswith(".obj") and f != "generic_neutral_mesh.obj")
             rows.append(("ICT-FaceKit 26719 x %d" % len(targets),
-                         pipeline(bin_dir, base, targets, a.work, "ict", a.repeat)))
+                         pipeline(bin_dir, base, targets, a.work, "ict", a.repeat, a.threads)))
     gen = os.path.join(a.build, "bench", "make_synthetic_rig")
     for size in filter(None, a.sizes.split(",")):
         v, t = (int(x) for x in size.split("x"))
@@ -92,17 +135,28 @@ def main():
         targets = sorted(os.path.join(rig, f) for f in os.listdir(rig)
                          if f.startswith("shape") and f.endswith(".obj"))
         rows.append(("synthetic %d x %d" % (v, t),
-                     pipeline(bin_dir, os.path.join(rig, "base.obj"), targets, a.work, "rig-%s" % size, a.repeat)))
+                     pipeline(bin_dir, os.path.join(rig, "base.obj"), targets, a.work, "rig-%s" % size,
+                              a.repeat, a.threads)))
+        if a.delete_rigs:
+            shutil.rmtree(rig)
+    print("load after: " + load())
     stages = ("diff", "threshold", "quantize", "pack")
-    head = "| input | OBJ MB | " + " | ".join("%s s / MiB" % s for s in stages) + " | total s | peak MiB | diff MB/s | packed KB |"
+    head = ("| input | OBJ MB | entries | " + " | ".join("%s s / MiB" % s for s in stages) +
+            " | total s | total CPU s | peak MiB | diff MB/s | diff MB/CPU-s | packed KB |")
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
     for name, r in rows:
         total = sum(r[s][0] for s in stages)
+        cpu = sum(r[s][2] for s in stages)
         peak = max(r[s][1] for s in stages)
-        cells = " | ".join("%.3f / %.0f" % r[s] for s in stages)
-        print("| %s | %.1f | %s | %.3f | %.0f | %.0f | %.1f |" % (
-            name, r["obj_mb"], cells, total, peak, r["obj_mb"] / r["diff"][0], r["packed_kb"]))
+        cells = " | ".join("%.3f / %.0f" % r[s][:2] for s in stages)
+        print("| %s | %.1f | %d | %s | %.3f | %.3f | %.0f | %.0f | %.0f | %.1f |" % (
+            name, r["obj_mb"], r["entries"], cells, total, cpu, peak, r["obj_mb"] / r["diff"][0],
+            r["obj_mb"] / max(r["diff"][2], 1e-3), r["packed_kb"]))
+    print()
+    print("CPU seconds per stage (user + sys):")
+    for name, r in rows:
+        print("  %s: %s" % (name, ", ".join("%s %.3f" % (s, r[s][2]) for s in stages)))
 
 
 if __name__ == "__main__":

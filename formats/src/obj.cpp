@@ -77,6 +77,58 @@ Status ObjParser::parseFloat(const char*& p, const char* e, uint32_t line, float
   p = skipSpace(p, e);
   found = false;
   if (p >= e || *p == '#') return Status::ok();
+  if (*p != '+') {
+    // Fast paths, each taken only when it gives exactly what the general path below gives.
+    // 1. A plain decimal ([-]DIGITS[.DIGITS], at most 9 digits, value < 2^24 before scaling,
+    //    at most 10 fraction digits) ending at a space or the line end: m / 10^k in float is
+    //    one correctly rounded IEEE division of two exact operands, i.e. the nearest float,
+    //    which is what from_chars returns.
+    {
+      const char* q = p;
+      bool neg = *q == '-';
+      if (neg) ++q;
+      uint32_t m = 0;
+      int digits = 0, frac = 0;
+      const char* d0 = q;
+      while (q < e && static_cast<unsigned>(*q - '0') <= 9 && digits < 10) {
+        m = m * 10 + static_cast<uint32_t>(*q - '0');
+        ++digits;
+        ++q;
+      }
+      bool ok = q > d0;
+      if (ok && q < e && *q == '.') {
+        ++q;
+        const char* f0 = q;
+        while (q < e && static_cast<unsigned>(*q - '0') <= 9 && digits < 10) {
+          m = m * 10 + static_cast<uint32_t>(*q - '0');
+          ++digits;
+          ++q;
+        }
+        frac = static_cast<int>(q - f0);
+        ok = frac > 0;
+      }
+      if (ok && digits <= 9 && m <= (1u << 24) && frac <= 10 && (q == e || isSpace(*q))) {
+        static const float kPow10[11] = {1e0f, 1e1f, 1e2f, 1e3f, 1e4f, 1e5f,
+                                         1e6f, 1e7f, 1e8f, 1e9f, 1e10f};
+        float v = static_cast<float>(m) / kPow10[frac];
+        out = neg ? -v : v;
+        found = true;
+        p = q;
+        return Status::ok();
+      }
+    }
+    // 2. from_chars straight from p: when the number ends exactly where the token ends it is
+    //    the whole token. Anything else (a '+', range errors, trailing junk) takes the general
+    //    path, which gives the same value or the same message as before.
+    float v = 0.0f;
+    std::from_chars_result r = std::from_chars(p, e, v, std::chars_format::general);
+    if (r.ec == std::errc() && r.ptr != p && (r.ptr == e || isSpace(*r.ptr))) {
+      out = v;
+      found = true;
+      p = r.ptr;
+      return Status::ok();
+    }
+  }
   const char* te = tokenEnd(p, e);
   const char* b = p;
   if (*b == '+' && te - b > 1 && b[1] != '-' && b[1] != '+') ++b;  // from_chars takes no '+'
@@ -195,6 +247,46 @@ Status ObjParser::parseFace(const char* p, const char* e, uint32_t line) {
   for (;;) {
     p = skipSpace(p, e);
     if (p >= e || *p == '#') break;
+    // Fast path: V, V/T, V//N or V/T/N of plain decimal indices already read (1..count), up
+    // to a space or the line end. It has no side effects until it commits, and anything else
+    // (signs, 0, forward or out-of-range references, junk) takes the general path below.
+    {
+      const char* q = p;
+      uint32_t idx[3] = {0, 0, 0};
+      bool has[3] = {false, false, false};
+      bool ok = true;
+      for (int part = 0; part < 3 && ok; ++part) {
+        const char* d0 = q;
+        uint32_t v = 0;
+        while (q < e && static_cast<unsigned>(*q - '0') <= 9 && q - d0 < 9) {
+          v = v * 10 + static_cast<uint32_t>(*q - '0');
+          ++q;
+        }
+        if (q > d0) {
+          has[part] = true;
+          idx[part] = v;
+        } else if (part != 1) {
+          ok = false;  // V and N must have digits (an empty T is "V//N")
+          break;
+        }
+        if (q < e && *q == '/' && part < 2) {
+          ++q;
+          continue;
+        }
+        if (part == 1 && !has[1]) ok = false;  // "V/" with nothing after it
+        break;
+      }
+      if (ok && (q == e || isSpace(*q)) && has[0] && idx[0] >= 1 &&
+          idx[0] <= mesh_.vertexCount() &&
+          (!has[1] || (idx[1] >= 1 && idx[1] <= texcoord_count_)) &&
+          (!has[2] || (idx[2] >= 1 && idx[2] <= normals_.size() / 3))) {
+        face_pos_.push_back(idx[0] - 1);
+        face_nrm_.push_back(has[2] ? idx[2] - 1 : kNoNormal);
+        if (has[2]) face_has_normal = true;
+        p = q;
+        continue;
+      }
+    }
     const char* te = tokenEnd(p, e);
     // Split the corner at up to two slashes: v, v/vt, v//vn, v/vt/vn.
     const char* s1 = static_cast<const char*>(std::memchr(p, '/', static_cast<size_t>(te - p)));

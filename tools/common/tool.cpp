@@ -143,6 +143,10 @@ Result<std::vector<uint8_t>> Tool::readFile(const std::string& path) const {
   return readInput(path);
 }
 
+void Tool::recordInput(const std::string& path) const {
+  if (path != "-") inputs_.push_back(path);
+}
+
 Status Tool::writeFile(const std::string& path, const void* data, size_t size, bool binary) const {
   OutputOptions o;
   o.binary = binary;

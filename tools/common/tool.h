@@ -48,6 +48,9 @@ class Tool {
 
   /// Reads a whole input file ("-" = stdin) and records it for --depfile.
   Result<std::vector<uint8_t>> readFile(const std::string& path) const;
+  /// Records `path` for --depfile as readFile does, for inputs read elsewhere (e.g. by worker
+  /// threads with readInput). Not thread-safe: call it from the main thread.
+  void recordInput(const std::string& path) const;
   /// Writes an output atomically (see writeOutput) and then the --depfile, if one was asked for.
   Status writeFile(const std::string& path, const void* data, size_t size, bool binary) const;
   /// Writes the --depfile (if asked for) naming `target` as depending on every input read so

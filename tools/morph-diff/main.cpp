@@ -1,9 +1,15 @@
 // morph-diff: diff target meshes against their base into one plain target file.
+#include <algorithm>
+#include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "morphpack/diff.h"
-#include "morphpack/formats/file_io.h"  // pathStem, sameFile
+#include "morphpack/formats/file_io.h"  // pathStem, sameFile, readInput
 #include "morphpack/formats/mesh_io.h"
 #include "tool.h"
 
@@ -11,6 +17,15 @@ using namespace morphpack;
 
 namespace {
 std::string shownPath(const std::string& p) { return p == "-" ? "<stdin>" : p; }
+
+/// One target's outcome, filled by a worker: the sparse Target (the parsed mesh is dropped at
+/// once), or the failing status, plus the reader's warnings.
+struct Slot {
+  bool done = false;
+  Status status = Status::ok();
+  std::optional<Target> target;
+  std::vector<std::string> warnings;
+};
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -43,6 +58,12 @@ int main(int argc, char** argv) {
                  "extracting targets: every primitive)")
       ->capture_default_str()
       ->check(CLI::Range(-1, 1 << 30));
+  unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+  app.add_option("--threads", threads,
+                 "Targets read and diffed in parallel (0 = all cores; output is the same for "
+                 "any value)")
+      ->capture_default_str()
+      ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
   DiffOptions opt;
@@ -99,20 +120,77 @@ int main(int argc, char** argv) {
     set.bases.push_back(fingerprintMesh(*base));
     opt.base_name = shownPath(base_path);
 
-    for (size_t i = 0; i < targets.size(); ++i) {
-      Result<std::vector<uint8_t>> bytes = tool.readFile(targets[i]);
-      if (!bytes) return tool.fail(shownPath(targets[i]), bytes.status());
-      Result<Mesh> mesh = readMesh(targets[i], *bytes, format, read_options);
-      flushWarnings(targets[i]);
-      if (!mesh) return tool.fail(shownPath(targets[i]), mesh.status());
-      Result<Target> t = diffMeshes(*base, *mesh, names[i], opt);
-      if (!t) return tool.fail(shownPath(targets[i]), t.status());
-      for (const Channel& c : t->channels)
-        tool.note("target '" + t->name + "' " + c.label() + ": " + std::to_string(c.indices.size()) +
+    // Workers take target indices in turn; each reads, parses and diffs one target and keeps
+    // only the sparse result in its slot. The main thread consumes the slots in input order
+    // (warnings, notes, progress, the first error), so output does not depend on --threads.
+    if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+    size_t n = targets.size();
+    size_t workers = std::min<size_t>(threads, n);
+    std::vector<Slot> slots(n);
+    std::atomic<size_t> next{0};
+    std::atomic<bool> stop{false};
+    std::mutex mu;
+    std::condition_variable cv;
+    auto work = [&]() {
+      for (;;) {
+        size_t i = next.fetch_add(1);
+        if (i >= n || stop.load()) return;
+        Slot local;
+        MeshReadOptions ro = read_options;
+        ro.warnings = &local.warnings;
+        Result<std::vector<uint8_t>> bytes = readInput(targets[i]);
+        if (!bytes) {
+          local.status = bytes.status();
+        } else {
+          Result<Mesh> mesh = readMesh(targets[i], *bytes, format, ro);
+          bytes = std::vector<uint8_t>();
+          if (!mesh) {
+            local.status = mesh.status();
+          } else {
+            Result<Target> t = diffMeshes(*base, *mesh, names[i], opt);
+            if (!t) local.status = t.status();
+            else local.target = std::move(*t);
+          }
+        }
+        // Every index below i is taken already and will be finished, so the first failure in
+        // input order is still found; nothing after it is started.
+        if (!local.status) stop = true;
+        std::lock_guard<std::mutex> lock(mu);
+        slots[i] = std::move(local);
+        slots[i].done = true;
+        cv.notify_all();
+      }
+    };
+    std::vector<std::thread> pool;
+    if (workers > 1)
+      for (size_t w = 0; w < workers; ++w) pool.emplace_back(work);
+    else
+      work();  // --threads 1: no extra thread
+    auto joinAll = [&]() {
+      stop = true;
+      for (std::thread& t : pool) t.join();
+    };
+    for (size_t i = 0; i < n; ++i) {
+      Slot slot;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        cv.wait(lock, [&] { return slots[i].done; });
+        slot = std::move(slots[i]);
+      }
+      tool.recordInput(targets[i]);
+      for (const std::string& w : slot.warnings) tool.warn("'" + shownPath(targets[i]) + "': " + w);
+      if (!slot.status) {
+        joinAll();
+        return tool.fail(shownPath(targets[i]), slot.status);
+      }
+      const Target& t = *slot.target;
+      for (const Channel& c : t.channels)
+        tool.note("target '" + t.name + "' " + c.label() + ": " + std::to_string(c.indices.size()) +
                   " of " + std::to_string(base->vertexCount()) + " vertices differ");
-      set.targets.push_back(std::move(*t));
-      if (targets.size() > 1) tool.progress("diffing", i + 1, targets.size());
+      set.targets.push_back(std::move(*slot.target));
+      if (n > 1) tool.progress("diffing", i + 1, n);
     }
+    joinAll();
   }
 
   if (Status s = tool.writeTargets(output, set); !s) return tool.fail(shownPath(output), s);
