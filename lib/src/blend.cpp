@@ -67,6 +67,54 @@ struct Destination {
 
 }  // namespace
 
+bool parseWeightValue(const std::string& text, float* weight) {
+  char* end = nullptr;
+  double d = std::strtod(text.c_str(), &end);
+  if (text.empty() || *end != '\0') return false;
+  *weight = static_cast<float>(d);
+  return true;
+}
+
+void setWeight(std::vector<std::pair<std::string, float>>& weights, const std::string& name, float weight) {
+  for (auto& [n, v] : weights)
+    if (n == name) {
+      v = weight;
+      return;
+    }
+  weights.emplace_back(name, weight);
+}
+
+Result<std::vector<std::pair<std::string, float>>> parseWeightsText(const std::string& text) {
+  std::vector<std::pair<std::string, float>> out;
+  std::vector<int> first_line;
+  size_t pos = 0;
+  for (int line = 1; pos < text.size(); ++line) {
+    size_t eol = text.find('\n', pos);
+    std::string l = text.substr(pos, eol == std::string::npos ? std::string::npos : eol - pos);
+    pos = eol == std::string::npos ? text.size() : eol + 1;
+    if (size_t hash = l.find('#'); hash != std::string::npos) l.erase(hash);
+    std::vector<std::string> words;
+    for (size_t i = 0; i < l.size();) {
+      size_t b = l.find_first_not_of(" \t\r", i);
+      if (b == std::string::npos) break;
+      size_t e = l.find_first_of(" \t\r", b);
+      words.push_back(l.substr(b, e == std::string::npos ? std::string::npos : e - b));
+      i = e == std::string::npos ? l.size() : e;
+    }
+    if (words.empty()) continue;
+    float w = 0;
+    if (words.size() != 2 || !parseWeightValue(words[1], &w))
+      return invalidInput("line " + std::to_string(line) + ": expected 'name weight'");
+    for (size_t i = 0; i < out.size(); ++i)
+      if (out[i].first == words[0])
+        return usageError("line " + std::to_string(line) + ": weight of '" + words[0] +
+                          "' given twice (first on line " + std::to_string(first_line[i]) + ")");
+    out.emplace_back(words[0], w);
+    first_line.push_back(line);
+  }
+  return out;
+}
+
 std::vector<std::string> suggestNames(const std::string& name,
                                       const std::vector<std::string>& candidates, size_t limit) {
   std::vector<std::pair<size_t, size_t>> scored;  // (distance, candidate index)

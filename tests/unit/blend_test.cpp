@@ -442,3 +442,23 @@ TEST(WriteGltf, TargetsShareTheUnionOfAttributes) {
   other.positions.resize(9);
   EXPECT_EQ(writeGltfWithTargets(other, set, 0, false).status().code(), ErrorCode::kInvalidInput);
 }
+
+TEST(Weights, ParsesTextAndValues) {
+  float w = 0;
+  EXPECT_TRUE(parseWeightValue("-1e-3", &w));
+  EXPECT_EQ(w, -1e-3f);
+  EXPECT_FALSE(parseWeightValue("0.5x", &w));
+  EXPECT_FALSE(parseWeightValue("", &w));
+  Result<std::vector<std::pair<std::string, float>>> r =
+      parseWeightsText("# header\nsmile 0.5  # half\r\n\n\tjaw\t1\nblink 2");
+  ASSERT_TRUE(r.isOk()) << r.status().message();
+  EXPECT_EQ(*r, (std::vector<std::pair<std::string, float>>{{"smile", 0.5f}, {"jaw", 1.0f}, {"blink", 2.0f}}));
+  EXPECT_EQ(parseWeightsText("a 1\nb\n").status().message(), "line 2: expected 'name weight'");
+  EXPECT_EQ(parseWeightsText("a 1\nb 1 2\n").status().code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(parseWeightsText("a 1\nb 2\na 3\n").status().message(), "line 3: weight of 'a' given twice (first on line 1)");
+  EXPECT_EQ(parseWeightsText("a 1\na 3\n").status().code(), ErrorCode::kUsage);
+  std::vector<std::pair<std::string, float>> list = {{"a", 1}};
+  setWeight(list, "b", 2);
+  setWeight(list, "a", 3);
+  EXPECT_EQ(list, (std::vector<std::pair<std::string, float>>{{"a", 3.0f}, {"b", 2.0f}}));
+}

@@ -1,5 +1,4 @@
 // morph-apply: evaluate a blend of targets over their base mesh and write the result.
-#include <cstdlib>
 #include <map>
 #include <string>
 #include <utility>
@@ -13,59 +12,7 @@
 
 using namespace morphpack;
 
-namespace {
-
 using Weights = std::vector<std::pair<std::string, float>>;
-
-bool parseWeight(const std::string& text, float* w) {
-  char* end = nullptr;
-  double d = std::strtod(text.c_str(), &end);
-  if (text.empty() || *end != '\0') return false;
-  *w = static_cast<float>(d);
-  return true;
-}
-
-/// Sets `name` to `w` in `out`, replacing an earlier source's value.
-void setWeight(Weights& out, const std::string& name, float w) {
-  for (auto& [n, v] : out)
-    if (n == name) { v = w; return; }
-  out.emplace_back(name, w);
-}
-
-/// Parses `name weight` lines ('#' starts a comment) into `out`.
-Status parseWeightsFile(const std::vector<uint8_t>& bytes, Weights& out) {
-  std::string text(bytes.begin(), bytes.end());
-  std::map<std::string, int> seen;
-  size_t pos = 0;
-  for (int line = 1; pos < text.size(); ++line) {
-    size_t eol = text.find('\n', pos);
-    std::string l = text.substr(pos, eol == std::string::npos ? std::string::npos : eol - pos);
-    pos = eol == std::string::npos ? text.size() : eol + 1;
-    if (size_t hash = l.find('#'); hash != std::string::npos) l.erase(hash);
-    while (!l.empty() && (l.back() == ' ' || l.back() == '\t' || l.back() == '\r')) l.pop_back();
-    std::vector<std::string> words;
-    for (size_t i = 0; i < l.size();) {
-      size_t b = l.find_first_not_of(" \t", i);
-      if (b == std::string::npos) break;
-      size_t e = l.find_first_of(" \t", b);
-      words.push_back(l.substr(b, e == std::string::npos ? std::string::npos : e - b));
-      i = e == std::string::npos ? l.size() : e;
-    }
-    if (words.empty()) continue;
-    float w = 0;
-    if (words.size() != 2 || !parseWeight(words[1], &w))
-      return invalidInput("line " + std::to_string(line) + ": expected 'name weight'");
-    const std::string& name = words[0];
-    if (seen.count(name))
-      return usageError("line " + std::to_string(line) + ": weight of '" + name + "' given twice (first on line " +
-                        std::to_string(seen[name]) + ")");
-    seen[name] = line;
-    setWeight(out, name, w);
-  }
-  return Status::ok();
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   Tool tool("morph-apply", "Blend targets over their base mesh with the given weights and write the mesh.");
@@ -125,13 +72,15 @@ int main(int argc, char** argv) {
   if (!weights_file.empty()) {
     Result<std::vector<uint8_t>> bytes = tool.readFile(weights_file);
     if (!bytes) return tool.fail(weights_file, bytes.status());
-    if (Status s = parseWeightsFile(*bytes, weights); !s) return tool.fail(weights_file, s);
+    Result<Weights> from_file = parseWeightsText(std::string(bytes->begin(), bytes->end()));
+    if (!from_file) return tool.fail(weights_file, from_file.status());
+    for (const auto& [name, w] : *from_file) setWeight(weights, name, w);
   }
   std::map<std::string, bool> flagged;
   for (const std::string& arg : weight_args) {
     size_t eq = arg.rfind('=');
     float w = 0;
-    if (eq == std::string::npos || eq == 0 || !parseWeight(arg.substr(eq + 1), &w))
+    if (eq == std::string::npos || eq == 0 || !parseWeightValue(arg.substr(eq + 1), &w))
       return tool.usage("--weight '" + arg + "': expected NAME=WEIGHT");
     std::string name = arg.substr(0, eq);
     if (flagged[name]) return tool.usage("--weight: weight of '" + name + "' given twice");

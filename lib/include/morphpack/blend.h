@@ -74,6 +74,19 @@ Result<BlendResult> blendTargets(const Mesh& base, const TargetSet& set, uint32_
 Result<uint32_t> selectBase(const Mesh& mesh, const TargetSet& set, int64_t requested = -1,
                             const std::string& file_label = "the target file");
 
+/// Parses a weight written as a decimal or exponent number ("0.5", "-1e-3", "2"); false for
+/// an empty string or trailing text. The value is rounded to float.
+bool parseWeightValue(const std::string& text, float* weight);
+
+/// Parses the text of a weights file: one `name weight` pair a line, separated by spaces or
+/// tabs; `#` starts a comment; blank lines and CR line ends are fine. Pairs in file order.
+/// Errors: kInvalidInput "line 3: expected 'name weight'", kUsage "line 5: weight of 'a' given
+/// twice (first on line 1)".
+Result<std::vector<std::pair<std::string, float>>> parseWeightsText(const std::string& text);
+
+/// Sets the weight of `name` in `weights` (replacing an earlier value, else appending).
+void setWeight(std::vector<std::pair<std::string, float>>& weights, const std::string& name, float weight);
+
 /// Names among `candidates` close to `name`: case-insensitive Levenshtein distance at most
 /// L / 2 (rounded down), L the longer of the two lengths. Closest first, ties in candidate order; at most
 /// `limit` names.
