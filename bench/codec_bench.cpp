@@ -132,6 +132,18 @@ int main(int argc, char** argv) {
     for (auto& p : *enc) { rt::PayloadHeader h; rt::readPayloadHeader(p.data(), p.size(), 2, 3, &h); raw += h.raw_size; }
     std::printf("indices only (values zeroed): %zu bytes; raw bit streams (tables + extra bits): %zu bytes\n", zb, raw);
   }
+  {
+    // Without cross-target prediction: each target packed on its own.
+    size_t alone = 0;
+    for (const Target& t : q->targets) {
+      TargetSet one;
+      one.bases = q->bases;
+      one.targets.push_back(t);
+      auto e = encodePackedChannels(one);
+      if (e) alone += (*e)[0].size();
+    }
+    std::printf("packed without cross-target prediction: %zu bytes (%.1f KB)\n", alone, alone / 1024.0);
+  }
   // Decode everything with the runtime decoder (through decodePackedChannels' logic).
   std::vector<ByteSpan> spans;
   std::vector<uint32_t> counts;

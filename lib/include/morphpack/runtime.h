@@ -20,7 +20,7 @@ namespace rt {
 // ---------------------------------------------------------------------------------------------
 // Packed payload constants (docs/format-packed.md).
 
-constexpr uint32_t kProbBits = 12;                  ///< largest table precision (bits)
+constexpr uint32_t kProbBits = 10;                  ///< largest table precision (bits)
 constexpr uint32_t kRansLow = 1u << 23;             ///< rANS state lower bound
 constexpr uint32_t kTokenCount = 72;                ///< token alphabet size
 constexpr uint32_t kDirectTokens = 16;              ///< tokens 0..15 are the value itself
@@ -134,7 +134,7 @@ struct RansContext {
 };
 
 /// Reads one frequency table (docs/format-packed.md, "Tables") and fills `slots` (which must
-/// hold 2^12 words). Returns nullptr or an error message.
+/// hold 2^kProbBits words). Returns nullptr or an error message.
 inline const char* readTable(BitReader& br, uint32_t* slots, RansContext* ctx) {
   uint32_t freq[kTokenCount];
   uint32_t nsym = br.read(1) ? br.read(7) : 0;
@@ -145,7 +145,7 @@ inline const char* readTable(BitReader& br, uint32_t* slots, RansContext* ctx) {
   } else {
     if (nsym < 2 || nsym > kTokenCount) return "frequency table symbol count is not in 2..72";
     pb = br.read(4);
-    if (pb > kProbBits) return "frequency table precision is above 12 bits";
+    if (pb > kProbBits) return "frequency table precision is above 10 bits";
     uint32_t imax = br.read(7);
     if (imax >= nsym) return "frequency table names a symbol outside its range";
     uint32_t total = 1u << pb, sum = 0;
