@@ -207,6 +207,79 @@ TEST(GltfRoundTrip, FloatTargetsAreBitExact) {
   EXPECT_GT(checked, 0u);
 }
 
+// Every float target accessor (no sparse, no compression) of the corpus files with a .bin or a GLB
+// BIN chunk: the extracted channel equals the bytes read here, bit for bit.
+TEST(GltfRoundTrip, EveryFloatTargetOfTheCorpusIsBitExact) {
+  struct Source {
+    const char* gltf;
+    const char* bin;  // nullptr = GLB
+  };
+  const Source sources[] = {
+      {"khronos-morph-samples/AnimatedMorphSphere/glTF/AnimatedMorphSphere.gltf",
+       "khronos-morph-samples/AnimatedMorphSphere/glTF/AnimatedMorphSphere.bin"},
+      {"khronos-morph-samples/MorphStressTest/glTF/MorphStressTest.gltf",
+       "khronos-morph-samples/MorphStressTest/glTF/MorphStressTest.bin"},
+      {"khronos-morph-samples/MorphPrimitivesTest/glTF/MorphPrimitivesTest.gltf",
+       "khronos-morph-samples/MorphPrimitivesTest/glTF/MorphPrimitivesTest.bin"},
+      {"threejs-robotexpressive/RobotExpressive.glb", nullptr},
+      {"threejs-flamingo/Flamingo.glb", nullptr},
+  };
+  for (const Source& src : sources) {
+    SCOPED_TRACE(src.gltf);
+    const std::string path = kCorpus + "/" + src.gltf;
+    REQUIRE_FILE(path);
+    Value doc;
+    std::vector<uint8_t> bin;
+    if (src.bin) {
+      doc = parseJsonFile(path);
+      bin = slurp(kCorpus + "/" + src.bin);
+    } else {
+      std::vector<uint8_t> glb = slurp(path);
+      uint32_t json_len;
+      std::memcpy(&json_len, &glb[12], 4);
+      auto parsed = gltf_json::parseJson(reinterpret_cast<const char*>(&glb[20]), json_len);
+      ASSERT_TRUE(parsed.isOk());
+      doc = *parsed;
+      bin.assign(glb.begin() + 28 + json_len, glb.end());
+    }
+    auto set = targetsOf(path);
+    ASSERT_TRUE(set.isOk()) << set.status().message();
+    size_t base = 0, target = 0, compared = 0;
+    const auto& meshes = doc.find("meshes")->array;
+    for (const Value& mesh : meshes) {
+      for (const Value& prim : mesh.find("primitives")->array) {
+        const Value* targets = prim.find("targets");
+        if (!targets || targets->array.empty()) continue;
+        uint32_t vc = set->bases[base].vertex_count;
+        for (const Value& t : targets->array) {
+          const Target& got_target = set->targets[target];
+          EXPECT_EQ(got_target.base, base);
+          EXPECT_EQ(got_target.channels.size(), t.object.size());
+          for (const auto& kv : t.object) {
+            Semantic s = kv.first == "POSITION" ? Semantic::kPosition
+                         : kv.first == "NORMAL" ? Semantic::kNormal : Semantic::kTangent;
+            const Channel* ch = got_target.findChannel(s);
+            ASSERT_NE(ch, nullptr) << kv.first;
+            std::vector<float> want = handReadVec3(doc, static_cast<size_t>(kv.second.number), bin);
+            std::vector<float> got = denseDeltas(*ch, vc);
+            ASSERT_EQ(got.size(), want.size());
+            for (size_t i = 0; i < want.size(); ++i) {
+              if (want[i] == 0 && got[i] == 0) continue;
+              expectBitEqual(got[i], want[i], kv.first + " " + std::to_string(i));
+              ++compared;
+            }
+          }
+          ++target;
+        }
+        ++base;
+      }
+    }
+    EXPECT_EQ(base, set->bases.size());
+    EXPECT_EQ(target, set->targets.size());
+    EXPECT_GT(compared, 0u);
+  }
+}
+
 TEST(GltfRoundTrip, SparseWithoutBufferViewIsExact) {
   const std::string path = kCorpus + "/tinygltf-sparse-morph/singleBlendshapeCube_sparse.glb";
   REQUIRE_FILE(path);
