@@ -94,12 +94,21 @@ Status writeOutput(const std::string& path, const void* data, size_t size,
     if (::close(fd) != 0 && s) s = ioError(lowerFirst(osReason(errno)));
     return s;
   }
+  // An output that is a symbolic link to an existing file: replace the file it points to (in
+  // its own folder, so that the rename stays atomic), not the link.
+  std::string real = path;
+  if (::lstat(path.c_str(), &st) == 0 && S_ISLNK(st.st_mode)) {
+    if (char* resolved = ::realpath(path.c_str(), nullptr)) {
+      real = resolved;
+      std::free(resolved);
+    }
+  }
   std::string dir = ".";
-  std::string base = path;
-  size_t slash = path.find_last_of('/');
+  std::string base = real;
+  size_t slash = real.find_last_of('/');
   if (slash != std::string::npos) {
-    dir = slash == 0 ? "/" : path.substr(0, slash);
-    base = path.substr(slash + 1);
+    dir = slash == 0 ? "/" : real.substr(0, slash);
+    base = real.substr(slash + 1);
   }
   std::string tmpl = dir + "/." + base + ".tmp.XXXXXX";
   std::vector<char> name(tmpl.begin(), tmpl.end());
@@ -108,7 +117,7 @@ Status writeOutput(const std::string& path, const void* data, size_t size,
   if (fd < 0) return ioError(lowerFirst(osReason(errno)));
   // Keep the permissions an existing output had; new files get 0666 & ~umask like fopen.
   mode_t mode;
-  if (::stat(path.c_str(), &st) == 0) {
+  if (::stat(real.c_str(), &st) == 0) {
     mode = st.st_mode & 07777;
   } else {
     mode_t mask = umask(0);
@@ -120,7 +129,7 @@ Status writeOutput(const std::string& path, const void* data, size_t size,
   if (s && fsync(fd) != 0 && errno != EINVAL && errno != EROFS)
     s = ioError(lowerFirst(osReason(errno)));
   if (::close(fd) != 0 && s) s = ioError(lowerFirst(osReason(errno)));
-  if (s && ::rename(name.data(), path.c_str()) != 0) s = ioError(lowerFirst(osReason(errno)));
+  if (s && ::rename(name.data(), real.c_str()) != 0) s = ioError(lowerFirst(osReason(errno)));
   if (!s) ::unlink(name.data());
   return s;
 }

@@ -255,12 +255,6 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
                                          : "header says " + std::to_string(file_size) +
                                                " bytes, file has " + std::to_string(size) +
                                                " (trailing data)");
-  if ((info.flags & ~kFlagPacked) != 0)
-    return unsupported("unknown header flags 0x" + [&] {
-      char b[16];
-      std::snprintf(b, sizeof b, "%x", info.flags & ~kFlagPacked);
-      return std::string(b);
-    }());
   if (reserved != 0) return invalidInput("reserved header field is not zero");
   if (section_count > kMaxSections || uint64_t(section_count) * kSectionEntrySize > size - kHeaderSize)
     return invalidInput("section table of " + std::to_string(section_count) +
@@ -268,6 +262,13 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   uint32_t crc = crc32(data, 24);
   crc = crc32(data + kHeaderSize, kSectionEntrySize * size_t(section_count), crc);
   if (crc != table_crc) return invalidInput("header checksum mismatch");
+  // After the checksum, so that a corrupted flag reads as corruption, not as a newer feature.
+  if ((info.flags & ~kFlagPacked) != 0)
+    return unsupported("unknown header flags 0x" + [&] {
+      char b[16];
+      std::snprintf(b, sizeof b, "%x", info.flags & ~kFlagPacked);
+      return std::string(b);
+    }());
   info.file_size = size;
 
   std::vector<ByteSpan> spans(section_count);
@@ -282,6 +283,10 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
     if (off < prev_end || off > size || len > size - off || (off & 7) != 0)
       return invalidInput("section " + std::to_string(i) + " ('" + name +
                           "') lies outside the file or overlaps another");
+    // The padding before a section is covered by no checksum: it must be zero.
+    for (uint64_t k = prev_end; k < off; ++k)
+      if (data[k] != 0)
+        return invalidInput("padding before section " + std::to_string(i) + " ('" + name + "') is not zero");
     prev_end = off + len;
     if (crc32(data + off, len) != scrc)
       return invalidInput("checksum mismatch in section " + std::to_string(i) + " ('" + name + "')");
@@ -317,7 +322,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
         return unsupported("base declares " + std::to_string(b.vertex_count) +
                            " vertices, more than the format's limit of " + std::to_string(kMaxVertexCount));
       for (int c = 0; c < 3; ++c)
-        if (!std::isfinite(b.bbox_min[c]) && b.vertex_count > 0)
+        if ((!std::isfinite(b.bbox_min[c]) || !std::isfinite(b.bbox_max[c])) && b.vertex_count > 0)
           return invalidInput("'BASE' section: bounding box is not finite");
     }
     if (r.remaining() != 0) return invalidInput("'BASE' section has trailing bytes");
