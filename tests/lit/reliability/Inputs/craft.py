@@ -7,6 +7,7 @@ reliability tests: files whose counts claim more than they hold, and large input
                                      a base claiming 2^26 vertices and a channel claiming
                                      2^26 entries, with a 48-byte payload
   craft.py huge-targets OUT          a TGTS section claiming 2^32-1 targets
+  craft.py huge-base OUT             a valid file: a base of 2^26 vertices, a 2-entry sparse channel
   craft.py large OUT --vertices N    a valid file with one dense position channel of N vertices
 """
 import argparse
@@ -67,7 +68,7 @@ def container(sections, packed=False):
 
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("kind", choices=["small", "huge-claim", "huge-targets", "large"])
+    p.add_argument("kind", choices=["small", "huge-claim", "huge-targets", "huge-base", "large"])
     p.add_argument("out")
     p.add_argument("--packed", action="store_true")
     p.add_argument("--storage", choices=sorted(KIND), default="dense")
@@ -82,6 +83,10 @@ def main():
         step = 0.5 if a.storage == "quantized" else 0.0
         payload = bytes(48)
         data = container([(b"BASE", base_section(n)), (b"TGTS", targets_section([(a.storage, n, step)])),
+                          (b"CHAN", payload)], a.packed)
+    elif a.kind == "huge-base":
+        payload = struct.pack("<II6f", 1, 3, 0.5, 0, 0, -1, 2, 3)
+        data = container([(b"BASE", base_section(1 << 26)), (b"TGTS", targets_section([("sparse", 2, 0.0)])),
                           (b"CHAN", payload)], a.packed)
     elif a.kind == "huge-targets":
         data = container([(b"BASE", base_section(4)),
