@@ -3,6 +3,8 @@
 #include <draco/compression/decode.h>
 #include <draco/core/decoder_buffer.h>
 #include <draco/io/ply_decoder.h>
+#include <draco/io/ply_property_reader.h>
+#include <draco/io/ply_reader.h>
 #include <draco/mesh/mesh.h>
 #include <draco/point_cloud/point_cloud.h>
 
@@ -108,7 +110,37 @@ Result<Mesh> convertPointCloud(const draco::PointCloud& pc, const draco::Mesh* d
 
 }  // namespace
 
+// draco::PlyDecoder trusts the face lists (an index past the vertex count makes it read out of
+// bounds), so tokenize the file with draco::PlyReader first and check every face corner.
+Status checkPlyFaces(const std::vector<uint8_t>& bytes) {
+  draco::DecoderBuffer buffer;
+  buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  draco::PlyReader reader;
+  draco::Status s = reader.Read(&buffer);
+  if (!s.ok()) return invalidInput(dracoMessage(s));
+  const draco::PlyElement* vertex = reader.GetElementByName("vertex");
+  if (!vertex) return invalidInput("ply: no vertex element");
+  const int64_t vertices = vertex->num_entries();
+  const draco::PlyElement* face = reader.GetElementByName("face");
+  if (!face) return Status::ok();
+  const draco::PlyProperty* list = face->GetPropertyByName("vertex_indices");
+  if (!list) list = face->GetPropertyByName("vertex_index");
+  if (!list || !list->is_list()) return Status::ok();
+  draco::PlyPropertyReader<int64_t> values(list);
+  for (int f = 0; f < face->num_entries(); ++f) {
+    int64_t offset = list->GetListEntryOffset(f), count = list->GetListEntryNumValues(f);
+    if (offset < 0 || count < 0) return invalidInput("ply: face " + std::to_string(f) + " has a bad vertex list");
+    for (int64_t k = 0; k < count; ++k) {
+      int64_t v = values.ReadValue(static_cast<int>(offset + k));
+      if (v < 0 || v >= vertices)
+        return invalidInput("ply: face " + std::to_string(f) + " refers to vertex " + std::to_string(v) + " of " + std::to_string(vertices));
+    }
+  }
+  return Status::ok();
+}
+
 Result<Mesh> readPly(const std::vector<uint8_t>& bytes) {
+  MORPHPACK_RETURN_IF_ERROR(checkPlyFaces(bytes));
   draco::DecoderBuffer buffer;
   buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   draco::Mesh dm;

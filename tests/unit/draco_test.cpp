@@ -165,6 +165,10 @@ TEST(PlyDrc, BadInputIsInvalid) {
     ASSERT_FALSE(m.isOk()) << name;
     EXPECT_EQ(m.status().code(), ErrorCode::kInvalidInput) << name << ": " << m.status().message();
   }
+  // A fuzzer find: face indices past the vertex count used to crash draco::PlyDecoder.
+  auto segv = meshOf(std::string(MORPHPACK_TESTDATA) + "/fuzz-regressions/fuzz_ply/xfail-draco-ply-decoder-segv.ply");
+  ASSERT_FALSE(segv.isOk());
+  EXPECT_EQ(segv.status().message(), "ply: face 0 refers to vertex 1820548670 of 114");
   EXPECT_FALSE(readDrc({}).isOk());
   EXPECT_FALSE(readPly({}).isOk());
 }
