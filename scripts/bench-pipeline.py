@@ -84,6 +84,8 @@ def pipeline(bin_dir, base, targets, work, tag, repeat, threads=None):
     row = {}
     for name, cmd in stages:
         row[name] = best(cmd, repeat)
+        print("  %s %s: %.3f s wall, %.3f CPU s, %.0f MiB" % (tag, name, row[name][0], row[name][2],
+                                                              row[name][1]), file=sys.stderr, flush=True)
     obj_bytes = sum(os.path.getsize(x) for x in targets) + os.path.getsize(base)
     row["obj_mb"] = obj_bytes / 1e6
     row["packed_kb"] = os.path.getsize(p) / 1e3
