@@ -83,6 +83,10 @@ Status diffValues(const float* b, const float* t, uint32_t vertex_count, uint32_
     out.indices.push_back(v);
     out.values.insert(out.values.end(), d, d + components);
   }
+  // Drop the growth slack (up to half of the capacity): a tool keeps every target's channels
+  // until it writes them, so the slack would be most of its peak memory.
+  out.indices.shrink_to_fit();
+  out.values.shrink_to_fit();
   return Status::ok();
 }
 
