@@ -350,12 +350,36 @@ void fitScales(const Channel& c, const Channel& ref, uint32_t predictor, int32_t
 
 }  // namespace
 
+namespace {
+
+// How many of the nearest earlier channels the encoder tries as references.
+constexpr size_t kReferenceWindow = 8;
+
+// The name of a target's mirror twin ("smile_L" <-> "smile_R", "browLeft" <-> "browRight"), or ""
+// when the name has no side marker.
+std::string twinName(const std::string& name) {
+  static const std::pair<const char*, const char*> kSides[] = {
+      {"_L", "_R"}, {"_l", "_r"}, {"Left", "Right"}, {"left", "right"}, {"_Left", "_Right"}};
+  for (const auto& [a, b] : kSides) {
+    for (const auto& [from, to] : {std::pair{a, b}, std::pair{b, a}}) {
+      std::string f(from);
+      size_t pos = name.rfind(f);
+      if (pos != std::string::npos && (pos + f.size() == name.size() || f[0] != '_' || name[pos + f.size()] == '.'))
+        return name.substr(0, pos) + to + name.substr(pos + f.size());
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set) {
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
   std::vector<std::vector<uint8_t>> out;
   struct Earlier {
     const Channel* channel;
     uint32_t base;
+    const std::string* target_name;
   };
   std::vector<Earlier> earlier;  // every channel so far, in file order
   Symbols s;
@@ -378,11 +402,24 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
       p.predictor = rt::kPredictPrevious;
       consider(p);
       if (c.storage == Storage::kSparseQuantized && !c.indices.empty()) {
-        for (size_t r = 0; r < earlier.size(); ++r) {
+        // Reference candidates: the kReferenceWindow nearest eligible earlier channels, plus the
+        // left/right twin by name wherever it is. Bounding the candidates keeps packing linear
+        // in the number of targets (trying every earlier channel is quadratic).
+        std::vector<size_t> candidates;
+        const std::string twin = twinName(t.name);
+        for (size_t r = earlier.size(); r-- > 0;) {
           const Channel& rc = *earlier[r].channel;
           if (earlier[r].base != t.base || rc.storage != Storage::kSparseQuantized ||
-              rc.components != c.components || rc.semantic != c.semantic || rc.indices.empty())
+              rc.components != c.components || rc.semantic != c.semantic || rc.set != c.set ||
+              rc.name != c.name || rc.indices.empty())
             continue;
+          bool near = candidates.size() < kReferenceWindow;
+          if (near || (!twin.empty() && *earlier[r].target_name == twin)) candidates.push_back(r);
+          else if (twin.empty()) break;
+        }
+        std::sort(candidates.begin(), candidates.end());
+        for (size_t r : candidates) {
+          const Channel& rc = *earlier[r].channel;
           for (uint32_t pred : {uint32_t(rt::kPredictReference), uint32_t(rt::kPredictReferenceGradient)}) {
             PredictorChoice q;
             q.predictor = pred;
@@ -394,7 +431,7 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
         }
       }
       out.push_back(assemble(c, vc, best, s));
-      earlier.push_back({&c, t.base});
+      earlier.push_back({&c, t.base, &t.name});
     }
   }
   return out;
