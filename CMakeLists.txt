@@ -37,6 +37,11 @@ add_library(morphpack STATIC ${MORPHPACK_LIB_SOURCES})
 target_include_directories(morphpack PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/lib/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(morphpack PUBLIC Threads::Threads)
+if(MORPHPACK_SANITIZE)
+  # A sanitized static library needs the sanitizer runtimes wherever it is linked, also in
+  # programs built against the installed package.
+  target_link_options(morphpack INTERFACE -fsanitize=address,undefined)
+endif()
 
 # formats/: one reader/writer per file format; the only code that sees tinygltf and Draco.
 file(GLOB MORPHPACK_FORMAT_SOURCES CONFIGURE_DEPENDS formats/src/*.cpp)

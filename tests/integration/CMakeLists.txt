@@ -13,8 +13,15 @@ add_test(NAME integration.cmake-ninja
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cmake-ninja.sh --bin ${CMAKE_BINARY_DIR}/bin)
 add_test(NAME integration.man-pages
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/man-pages.sh --build ${CMAKE_BINARY_DIR})
-add_test(NAME integration.install
-  COMMAND bash ${PROJECT_SOURCE_DIR}/tests/install/run.sh ${CMAKE_BINARY_DIR})
+if(MORPHPACK_SANITIZE)
+  # The consumer builds against plain pkg-config flags, which cannot carry the sanitizer
+  # runtimes; the plain build runs this test.
+  add_test(NAME integration.install
+    COMMAND sh -c "echo 'SKIPPED integration.install: sanitizer build (the plain build runs it)'; exit 77")
+else()
+  add_test(NAME integration.install
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/install/run.sh ${CMAKE_BINARY_DIR})
+endif()
 set_tests_properties(integration.make-face integration.make-ict-facekit integration.cmake-ninja
                      integration.man-pages integration.install
   PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1200)
