@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "morphpack/diff.h"
+#include "morphpack/normals.h"
 #include "morphpack/formats/file_io.h"  // pathStem, sameFile, readInput
 #include "morphpack/formats/mesh_io.h"
 #include "tool.h"
@@ -31,7 +32,7 @@ struct Slot {
 int main(int argc, char** argv) {
   Tool tool("morph-diff", "Diff target meshes against their base mesh into one target file.");
   std::vector<std::string> inputs, names;
-  std::string output, channels = "all", format;
+  std::string output, channels = "all", format, normals = "file";
   MeshReadOptions read_options;
   CLI::App& app = tool.app();
   app.add_option("inputs", inputs, "BASE then TARGET... meshes ('-' = stdin, at most once)")
@@ -42,6 +43,11 @@ int main(int argc, char** argv) {
   app.add_option("--channels", channels,
                  "Channels to diff: all, or a comma list of position, normal, tangent, "
                  "texcoordN, colorN, custom:NAME")
+      ->capture_default_str();
+  app.add_option("--normals", normals,
+                 "Normals: 'file' (as the files carry them) or 'recompute' (area-weighted face "
+                 "normals from each mesh's geometry, for files without normals)")
+      ->check(CLI::IsMember({"file", "recompute"}))
       ->capture_default_str();
   app.add_option("--format", format, "Format of every input (default: each file's extension; "
                                      "required for '-')")
@@ -116,6 +122,14 @@ int main(int argc, char** argv) {
     Result<Mesh> base = readMesh(base_path, *base_bytes, format, read_options);
     flushWarnings(base_path);
     if (!base) return tool.fail(shownPath(base_path), base.status());
+    const bool recompute = normals == "recompute";
+    if (recompute) {
+      size_t degenerate = recomputeNormals(*base);
+      if (degenerate > 0)
+        tool.warn("'" + shownPath(base_path) + "': " + std::to_string(degenerate) +
+                  (degenerate == 1 ? " vertex has" : " vertices have") +
+                  " no face of non-zero area; its recomputed normal is (0, 0, 0)");
+    }
     if (Status s = checkDiffChannels(*base, opt); !s) return tool.fail(shownPath(base_path), s);
     set.bases.push_back(fingerprintMesh(*base));
     opt.base_name = shownPath(base_path);
@@ -144,6 +158,7 @@ int main(int argc, char** argv) {
         } else {
           Result<Mesh> mesh = readMesh(targets[i], *bytes, format, ro);
           bytes = std::vector<uint8_t>();
+          if (mesh && recompute) recomputeNormals(*mesh);
           if (!mesh) {
             local.status = mesh.status();
           } else {
