@@ -8,6 +8,7 @@
 #include <draco/mesh/mesh.h>
 #include <draco/point_cloud/point_cloud.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -150,7 +151,103 @@ Result<Mesh> readPly(const std::vector<uint8_t>& bytes) {
   return convertPointCloud(dm, &dm);
 }
 
+namespace {
+
+// Draco's decoders size their tables by the counts in the connectivity header before reading
+// the data behind them (a 353-byte file can claim 790 million faces: a 6 GB reserve). Read the
+// header the way Draco does (bitstream versions 1.x and 2.x; the metadata block, if flagged, is
+// skipped) and refuse counts no file of this size can hold: Draco needs far more than one byte
+// per 1024 faces or vertices even for the most regular mesh.
+constexpr uint64_t kMaxElementsPerByte = 1024;
+
+struct DracoCursor {
+  const uint8_t* p;
+  const uint8_t* end;
+  bool ok = true;
+  size_t remaining() const { return size_t(end - p); }
+  uint32_t byte() {
+    if (p == end) { ok = false; return 0; }
+    return *p++;
+  }
+  uint32_t u32() {  // little-endian
+    uint32_t v = 0;
+    for (int i = 0; i < 4; ++i) v |= byte() << (8 * i);
+    return v;
+  }
+  uint32_t varint() {  // LEB128, at most 5 bytes
+    uint32_t v = 0;
+    for (int shift = 0; shift < 35; shift += 7) {
+      uint32_t b = byte();
+      v |= (b & 0x7f) << shift;
+      if (!(b & 0x80)) return v;
+    }
+    ok = false;
+    return 0;
+  }
+  void skip(size_t n) {
+    if (n > remaining()) { ok = false; p = end; } else { p += n; }
+  }
+};
+
+Status checkDracoCounts(const std::vector<uint8_t>& bytes) {
+  DracoCursor c{bytes.data(), bytes.data() + bytes.size()};
+  c.skip(5);  // "DRACO"; the decoder checks the magic and the version itself
+  uint32_t major = c.byte(), minor = c.byte();
+  uint32_t type = c.byte(), method = c.byte();
+  uint32_t flags = c.byte();
+  flags |= c.byte() << 8;
+  if (!c.ok || type != 1) return Status::ok();  // point clouds: no connectivity to size
+  const uint32_t version = major * 256 + minor;
+  auto field = [&](uint32_t varint_from) { return version < varint_from ? c.u32() : c.varint(); };
+  if (flags & 0x8000) {
+    // Geometry metadata: per attribute (id + tree), then the geometry's own tree.
+    uint32_t attributes = c.varint();
+    auto skipTree = [&]() {
+      uint64_t nodes = 1;
+      bool root = true;
+      while (nodes > 0 && c.ok) {
+        --nodes;
+        if (!root) c.skip(c.byte());
+        root = false;
+        uint32_t entries = c.varint();
+        for (uint32_t e = 0; e < entries && c.ok; ++e) {
+          c.skip(c.byte());
+          c.skip(c.varint());
+        }
+        uint32_t children = c.varint();
+        if (children > c.remaining()) c.ok = false;
+        nodes += children;
+      }
+    };
+    for (uint32_t a = 0; a < attributes && c.ok; ++a) {
+      c.varint();
+      skipTree();
+    }
+    skipTree();
+  }
+  uint64_t faces = 0, vertices = 0;
+  if (method == 0) {  // sequential
+    faces = field(0x0202);
+    vertices = field(0x0202);
+  } else if (method == 1) {  // edgebreaker: traversal decoder type, then the counts
+    c.byte();
+    if (version < 0x0202) vertices = field(0x0200);  // new vertices (older streams)
+    vertices = std::max<uint64_t>(vertices, field(0x0200));
+    faces = field(0x0200);
+  }
+  if (!c.ok) return Status::ok();  // too short to say: Draco reports it
+  const uint64_t cap = kMaxElementsPerByte * bytes.size();
+  if (faces > cap || vertices > cap)
+    return invalidInput("draco: the connectivity header claims " + std::to_string(faces) +
+                        " faces and " + std::to_string(vertices) + " vertices, more than a " +
+                        std::to_string(bytes.size()) + "-byte file can hold");
+  return Status::ok();
+}
+
+}  // namespace
+
 Result<Mesh> readDrc(const std::vector<uint8_t>& bytes) {
+  MORPHPACK_RETURN_IF_ERROR(checkDracoCounts(bytes));
   draco::DecoderBuffer buffer;
   buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   auto type = draco::Decoder::GetEncodedGeometryType(&buffer);

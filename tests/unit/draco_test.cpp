@@ -166,9 +166,17 @@ TEST(PlyDrc, BadInputIsInvalid) {
     EXPECT_EQ(m.status().code(), ErrorCode::kInvalidInput) << name << ": " << m.status().message();
   }
   // A fuzzer find: face indices past the vertex count used to crash draco::PlyDecoder.
-  auto segv = meshOf(std::string(MORPHPACK_TESTDATA) + "/fuzz-regressions/fuzz_ply/xfail-draco-ply-decoder-segv.ply");
+  auto segv = meshOf(std::string(MORPHPACK_TESTDATA) + "/fuzz-regressions/fuzz_ply/draco-ply-decoder-segv.ply");
   ASSERT_FALSE(segv.isOk());
   EXPECT_EQ(segv.status().message(), "ply: face 0 refers to vertex 1820548670 of 114");
+  // A fuzzer find: a 353-byte .drc whose edgebreaker header claims 791 million faces made Draco
+  // reserve more than 2 GB before reading any of them.
+  auto huge = meshOf(std::string(MORPHPACK_TESTDATA) + "/fuzz-regressions/fuzz_drc/draco-edgebreaker-huge-reserve.drc");
+  ASSERT_FALSE(huge.isOk());
+  EXPECT_EQ(huge.status().code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(huge.status().message(),
+            "draco: the connectivity header claims 791621423 faces and 791621423 vertices, more than a "
+            "353-byte file can hold");
   EXPECT_FALSE(readDrc({}).isOk());
   EXPECT_FALSE(readPly({}).isOk());
 }
