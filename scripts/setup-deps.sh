@@ -8,9 +8,10 @@ packages=(
   libdraco-dev libtinygltf-dev libglm-dev libcli11-dev libmeshoptimizer-dev libstb-dev
   libgtest-dev libbenchmark-dev llvm-14-tools python3 xz-utils time
 )
-# Optional extras for the fuzz and sanitizer runs (clang's runtime) and the glTF client tests.
+# Optional extras for the fuzz and sanitizer runs (clang's runtime), the glTF client tests and
+# the morph-stats HTML report test (headless chromium).
 if [[ "${MORPHPACK_WITH_EXTRAS:-1}" == 1 ]]; then
-  packages+=(clang libclang-rt-14-dev nodejs npm)
+  packages+=(clang libclang-rt-14-dev nodejs npm chromium)
 fi
 
 missing=()

@@ -525,4 +525,71 @@ std::vector<GateFailure> checkGates(const TargetSet& file, const ErrorReport* er
   return out;
 }
 
+std::vector<double> positionDeltaLengths(const TargetSet& file, uint32_t target) {
+  const Target& t = file.targets[target];
+  const uint32_t vc = file.bases[t.base].vertex_count;
+  std::vector<double> out(vc, 0.0);
+  const Channel* c = t.findChannel(Semantic::kPosition);
+  if (!c) return out;
+  const size_t n = c->entryCount(vc);
+  for (size_t e = 0; e < n; ++e) {
+    double l2 = 0;
+    for (uint32_t k = 0; k < c->components; ++k) {
+      const double d = c->delta(e, k);
+      l2 += d * d;
+    }
+    out[c->vertexOf(e)] = std::sqrt(l2);
+  }
+  return out;
+}
+
+Result<std::vector<double>> positionErrors(const TargetSet& file, uint32_t target, const TargetSet& reference) {
+  const Target& t = file.targets[target];
+  const int rb = matchBase(file.bases[t.base], reference);
+  if (rb < 0) return invalidInput("base " + std::to_string(t.base) + " matches no base of the reference");
+  const Target* rt = findTarget(reference, t.name, uint32_t(rb));
+  if (!rt) return invalidInput("target '" + t.name + "' is not in the reference");
+  const uint32_t vc = file.bases[t.base].vertex_count;
+  const Channel* fc = t.findChannel(Semantic::kPosition);
+  const Channel* rc = rt->findChannel(Semantic::kPosition);
+  std::vector<double> out(vc, 0.0);
+  if (!fc && !rc) return out;
+  ChannelError unused;
+  MORPHPACK_ASSIGN_OR_RETURN(DiffField f, diffChannel(t, fc, rc, vc, unused));
+  for (uint32_t v = 0; v < vc; ++v) {
+    double e2 = 0;
+    for (uint32_t k = 0; k < f.components; ++k) {
+      const double d = f.diff[size_t(v) * f.components + k];
+      e2 += d * d;
+    }
+    out[v] = std::sqrt(e2);
+  }
+  return out;
+}
+
+std::vector<std::string> uniqueFileStems(const std::vector<std::string>& names) {
+  std::vector<std::string> out;
+  std::vector<std::string> seen;  // lower-cased stems handed out so far
+  auto lower = [](std::string s) {
+    for (char& c : s)
+      if (c >= 'A' && c <= 'Z') c = char(c - 'A' + 'a');
+    return s;
+  };
+  for (const std::string& name : names) {
+    std::string stem;
+    for (char c : name) {
+      const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' || c == '_';
+      stem += ok ? c : '_';
+      if (stem.size() == 64) break;
+    }
+    if (stem.empty()) stem = "target";
+    std::string candidate = stem;
+    for (uint32_t i = 2; std::find(seen.begin(), seen.end(), lower(candidate)) != seen.end(); ++i)
+      candidate = stem + "-" + std::to_string(i);
+    seen.push_back(lower(candidate));
+    out.push_back(candidate);
+  }
+  return out;
+}
+
 }  // namespace morphpack

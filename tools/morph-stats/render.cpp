@@ -90,37 +90,6 @@ std::vector<Row> buildRows(const StatsView& v) {
   return rows;
 }
 
-// An aligned table: text columns left-aligned, number columns right-aligned.
-class Table {
- public:
-  Table(std::vector<std::string> header, std::string numeric) : numeric_(std::move(numeric)) {
-    rows_.push_back(std::move(header));
-  }
-  void add(std::vector<std::string> row) { rows_.push_back(std::move(row)); }
-  std::string str(const std::string& indent) const {
-    std::vector<size_t> w(rows_[0].size(), 0);
-    for (const auto& r : rows_)
-      for (size_t i = 0; i < r.size(); ++i) w[i] = std::max(w[i], r[i].size());
-    std::string out;
-    for (const auto& r : rows_) {
-      std::string line = indent;
-      for (size_t i = 0; i < r.size(); ++i) {
-        if (i) line += "  ";
-        std::string pad(w[i] - r[i].size(), ' ');
-        bool num = i < numeric_.size() && numeric_[i] == 'n';
-        line += num ? pad + r[i] : r[i] + (i + 1 < r.size() ? pad : "");
-      }
-      while (!line.empty() && line.back() == ' ') line.pop_back();
-      out += line + "\n";
-    }
-    return out;
-  }
-
- private:
-  std::string numeric_;
-  std::vector<std::vector<std::string>> rows_;
-};
-
 std::string storageText(const Row& r) { return r.size ? storageName(r.size->storage) : "(reference only)"; }
 
 std::string checkText(const ChannelError& e) {
@@ -217,48 +186,36 @@ void jsonChannelErrors(Json& j, const ChannelError& e) {
 
 }  // namespace
 
-std::string renderText(const StatsView& v) {
+ReportTables buildTables(const StatsView& v) {
   const SizeReport& s = *v.sizes;
   const TargetSet& set = *v.set;
-  size_t channels = 0;
-  for (const Target& t : set.targets) channels += t.channels.size();
-  std::string out;
-  out += "file '" + v.path + "': " + u64(s.file_size) + " bytes, format " +
-         std::to_string(v.version_major) + "." + std::to_string(v.version_minor) + ", " +
-         (s.packed ? "packed" : "plain") + ", " + std::to_string(set.bases.size()) + " base(s), " +
-         std::to_string(set.targets.size()) + " target(s), " + std::to_string(channels) +
-         " channel(s)\n\n";
-
-  Table parts({"part", "bytes", "share"}, "-nn");
+  ReportTables t;
+  t.parts = Table({"part", "bytes", "share"}, "-nn");
   auto share = [&](uint64_t b) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.1f%%", s.file_size ? 100.0 * double(b) / double(s.file_size) : 0.0);
     return std::string(buf);
   };
-  parts.add({"header+table", u64(s.header_table_bytes), share(s.header_table_bytes)});
-  parts.add({"BASE section", u64(s.base_section_bytes), share(s.base_section_bytes)});
-  parts.add({"TGTS section", u64(s.targets_section_bytes), share(s.targets_section_bytes)});
-  parts.add({"channel payloads", u64(s.payload_bytes), share(s.payload_bytes)});
-  parts.add({"other sections", u64(s.other_section_bytes), share(s.other_section_bytes)});
-  parts.add({"padding", u64(s.padding_bytes), share(s.padding_bytes)});
-  parts.add({"total", u64(s.file_size), share(s.file_size)});
-  out += parts.str("");
-  out += "\n";
+  t.parts.add({"header+table", u64(s.header_table_bytes), share(s.header_table_bytes)});
+  t.parts.add({"BASE section", u64(s.base_section_bytes), share(s.base_section_bytes)});
+  t.parts.add({"TGTS section", u64(s.targets_section_bytes), share(s.targets_section_bytes)});
+  t.parts.add({"channel payloads", u64(s.payload_bytes), share(s.payload_bytes)});
+  t.parts.add({"other sections", u64(s.other_section_bytes), share(s.other_section_bytes)});
+  t.parts.add({"padding", u64(s.padding_bytes), share(s.padding_bytes)});
+  t.parts.add({"total", u64(s.file_size), share(s.file_size)});
 
-  Table base({"baseline", "bytes", "ratio"}, "-nn");
-  base.add({"dense float32", u64(s.dense_float_bytes), ratio(s.dense_float_bytes, s.file_size)});
-  base.add({std::string("sparse float32 (") + (s.sparse_from_reference ? "reference" : "file") + " entries)",
-            u64(s.sparse_float_bytes), ratio(s.sparse_float_bytes, s.file_size)});
+  t.baselines = Table({"baseline", "bytes", "ratio"}, "-nn");
+  t.baselines.add({"dense float32", u64(s.dense_float_bytes), ratio(s.dense_float_bytes, s.file_size)});
+  t.baselines.add({std::string("sparse float32 (") + (s.sparse_from_reference ? "reference" : "file") + " entries)",
+                   u64(s.sparse_float_bytes), ratio(s.sparse_float_bytes, s.file_size)});
   if (!v.reference_path.empty())
-    base.add({"reference '" + v.reference_path + "'", u64(v.reference_size), ratio(v.reference_size, s.file_size)});
+    t.baselines.add({"reference '" + v.reference_path + "'", u64(v.reference_size), ratio(v.reference_size, s.file_size)});
   uint64_t in_total = 0;
   for (const auto& [p, n] : v.inputs) {
-    base.add({"input '" + p + "'", u64(n), ratio(n, s.file_size)});
+    t.baselines.add({"input '" + p + "'", u64(n), ratio(n, s.file_size)});
     in_total += n;
   }
-  if (v.inputs.size() > 1) base.add({"inputs total", u64(in_total), ratio(in_total, s.file_size)});
-  out += base.str("");
-  out += "(ratio = baseline bytes / file bytes)\n";
+  if (v.inputs.size() > 1) t.baselines.add({"inputs total", u64(in_total), ratio(in_total, s.file_size)});
 
   std::vector<Row> rows = buildRows(v);
   // With several bases, a "base" column tells same-named targets apart.
@@ -268,37 +225,93 @@ std::string renderText(const StatsView& v) {
     return cells;
   };
   auto kinds = [&](std::string k) { return multi ? k.substr(0, 1) + "n" + k.substr(1) : k; };
-  out += "\nsizes per target and channel\n";
-  Table sizes(withBase({"target", "channel", "storage", "entries", "bytes", "index", "values", "dense-f32",
-                        "sparse-f32", "bound"}, nullptr),
-              kinds("---nnnnnnn"));
+  t.sizes = Table(withBase({"target", "channel", "storage", "entries", "bytes", "index", "values", "dense-f32",
+                            "sparse-f32", "bound"}, nullptr),
+                  kinds("---nnnnnnn"));
   for (const Row& r : rows) {
     if (!r.size) continue;
     const ChannelSize& c = *r.size;
-    sizes.add(withBase({r.target_name, r.label, storageText(r), u64(c.entries), u64(c.payload_bytes),
-                        c.index_bytes ? u64(*c.index_bytes) : "-", c.value_bytes ? u64(*c.value_bytes) : "-",
-                        u64(c.dense_float_bytes), u64(c.sparse_float_bytes),
-                        r.recorded_bound ? g6(*r.recorded_bound) : "-"}, &r));
+    t.sizes.add(withBase({r.target_name, r.label, storageText(r), u64(c.entries), u64(c.payload_bytes),
+                          c.index_bytes ? u64(*c.index_bytes) : "-", c.value_bytes ? u64(*c.value_bytes) : "-",
+                          u64(c.dense_float_bytes), u64(c.sparse_float_bytes),
+                          r.recorded_bound ? g6(*r.recorded_bound) : "-"}, &r));
   }
-  out += sizes.str("  ");
-  if (s.packed) out += "  (packed payloads: the codec does not separate index and value bytes)\n";
 
   if (v.errors) {
-    const ErrorReport& e = *v.errors;
-    out += "\nerrors against reference '" + v.reference_path + "' (Euclidean, over every vertex of the base)\n";
-    Table errs(withBase({"target", "channel", "bound", "max", "rms", "mean", "worst-vertex", "max-angle",
-                         "mean-angle", "check"}, nullptr),
-               kinds("--nnnnnnn-"));
+    t.errors = Table(withBase({"target", "channel", "bound", "max", "rms", "mean", "worst-vertex", "max-angle",
+                               "mean-angle", "check"}, nullptr),
+                     kinds("--nnnnnnn-"));
     for (const Row& r : rows) {
       const ChannelError& c = *r.error;
       std::string check = checkText(c);
       if (!c.in_file) check = "only-in-reference";
-      errs.add(withBase({r.target_name, r.label, c.recorded_bound ? g6(*c.recorded_bound) : "-",
-                         g6(c.max_error), g6(c.rms_error), g6(c.mean_error), u64(c.worst_vertex),
-                         c.max_angle ? g6(*c.max_angle) : "-", c.mean_angle ? g6(*c.mean_angle) : "-", check},
-                        &r));
+      t.errors->add(withBase({r.target_name, r.label, c.recorded_bound ? g6(*c.recorded_bound) : "-",
+                              g6(c.max_error), g6(c.rms_error), g6(c.mean_error), u64(c.worst_vertex),
+                              c.max_angle ? g6(*c.max_angle) : "-", c.mean_angle ? g6(*c.mean_angle) : "-", check},
+                             &r));
     }
-    out += errs.str("  ");
+    if (!v.errors->blends.empty()) {
+      t.blends = Table({"blend", "targets", "weight-sum", "channel", "max", "bound", "worst-base", "worst-vertex",
+                        "check"}, "-nn-nnnn-");
+      for (const BlendSample& b : v.errors->blends)
+        for (const BlendChannelError& c : b.channels)
+          t.blends->add({b.name, std::to_string(b.targets.size()), g6(c.weight_sum), c.label, g6(c.max_error),
+                         c.bound ? g6(*c.bound) : "-", std::to_string(c.worst_base), std::to_string(c.worst_vertex),
+                         !c.bound ? "no-bound" : c.bound_exceeded ? "OVER-BOUND" : "ok"});
+    }
+  }
+  return t;
+}
+
+std::string fileSummary(const StatsView& v) {
+  size_t channels = 0;
+  for (const Target& t : v.set->targets) channels += t.channels.size();
+  return "file '" + v.path + "': " + u64(v.sizes->file_size) + " bytes, format " + std::to_string(v.version_major) +
+         "." + std::to_string(v.version_minor) + ", " + (v.sizes->packed ? "packed" : "plain") + ", " +
+         std::to_string(v.set->bases.size()) + " base(s), " + std::to_string(v.set->targets.size()) +
+         " target(s), " + std::to_string(channels) + " channel(s)";
+}
+
+std::string errorsTitle(const StatsView& v) {
+  return "errors against reference '" + v.reference_path + "' (Euclidean, over every vertex of the base)";
+}
+
+std::string blendsTitle(const StatsView& v) {
+  return "blends (" + std::to_string(v.samples) + " random samples, seed " + u64(v.seed) +
+         "; bound = sum |w_i| * bound_i)";
+}
+
+std::vector<std::string> gateLines(const StatsView& v) {
+  std::vector<std::string> out;
+  if (!v.gate_requested) return out;
+  std::string head = "gate (" + gateSource(v) + "):";
+  if (v.gate.max_error)
+    head += " --max-error " + formatFloat(*v.gate.max_error) + (v.gate.relative ? " --relative" : "");
+  if (v.gate.blend_max_error) head += " --blend-max-error " + formatFloat(*v.gate.blend_max_error);
+  if (v.gate.max_angle) head += " --max-angle " + formatFloat(*v.gate.max_angle);
+  if (v.gate.check_bounds) head += " --check-bounds";
+  head += v.failures.empty() ? ": pass" : ": FAIL (" + std::to_string(v.failures.size()) + " check(s))";
+  out.push_back(head);
+  for (const GateFailure& f : v.failures) out.push_back(f.message);
+  return out;
+}
+
+std::string renderText(const StatsView& v) {
+  const SizeReport& s = *v.sizes;
+  ReportTables t = buildTables(v);
+  std::string out = fileSummary(v) + "\n\n";
+  out += t.parts.str("");
+  out += "\n";
+  out += t.baselines.str("");
+  out += "(ratio = baseline bytes / file bytes)\n";
+  out += "\nsizes per target and channel\n";
+  out += t.sizes.str("  ");
+  if (s.packed) out += "  (packed payloads: the codec does not separate index and value bytes)\n";
+
+  if (v.errors) {
+    const ErrorReport& e = *v.errors;
+    out += "\n" + errorsTitle(v) + "\n";
+    out += t.errors->str("  ");
     out += e.angles_measured ? "  (angles in degrees, blended normals at weight 1)\n"
                              : "  (angle errors not measured: " + e.angles_note + ")\n";
     if (!e.reference_only.empty()) {
@@ -306,30 +319,14 @@ std::string renderText(const StatsView& v) {
       for (const std::string& n : e.reference_only) out += " '" + n + "'";
       out += "\n";
     }
-    if (!e.blends.empty()) {
-      out += "\nblends (" + std::to_string(v.samples) + " random samples, seed " + u64(v.seed) +
-             "; bound = sum |w_i| * bound_i)\n";
-      Table bl({"blend", "targets", "weight-sum", "channel", "max", "bound", "worst-base", "worst-vertex", "check"},
-               "-nn-nnnn-");
-      for (const BlendSample& b : e.blends)
-        for (const BlendChannelError& c : b.channels)
-          bl.add({b.name, std::to_string(b.targets.size()), g6(c.weight_sum), c.label, g6(c.max_error),
-                  c.bound ? g6(*c.bound) : "-", std::to_string(c.worst_base), std::to_string(c.worst_vertex),
-                  !c.bound ? "no-bound" : c.bound_exceeded ? "OVER-BOUND" : "ok"});
-      out += bl.str("  ");
+    if (t.blends) {
+      out += "\n" + blendsTitle(v) + "\n";
+      out += t.blends->str("  ");
     }
   }
 
-  if (v.gate_requested) {
-    out += "\ngate (" + gateSource(v) + "):";
-    if (v.gate.max_error)
-      out += " --max-error " + formatFloat(*v.gate.max_error) + (v.gate.relative ? " --relative" : "");
-    if (v.gate.blend_max_error) out += " --blend-max-error " + formatFloat(*v.gate.blend_max_error);
-    if (v.gate.max_angle) out += " --max-angle " + formatFloat(*v.gate.max_angle);
-    if (v.gate.check_bounds) out += " --check-bounds";
-    out += v.failures.empty() ? ": pass\n" : ": FAIL (" + std::to_string(v.failures.size()) + " check(s))\n";
-    for (const GateFailure& f : v.failures) out += "  " + f.message + "\n";
-  }
+  std::vector<std::string> gate = gateLines(v);
+  for (size_t i = 0; i < gate.size(); ++i) out += (i ? "  " : "\n") + gate[i] + "\n";
   return out;
 }
 

@@ -218,6 +218,26 @@ struct GateFailure {
 std::vector<GateFailure> checkGates(const TargetSet& file, const ErrorReport* errors,
                                     const GateOptions& options);
 
+/// The length |d| of target `target`'s position delta at every vertex of its base (0 where
+/// nothing is stored, all 0 without a position channel); what morph-stats --heatmap colours as
+/// the delta magnitude. `target` must be a valid index into file.targets.
+std::vector<double> positionDeltaLengths(const TargetSet& file, uint32_t target);
+
+/// The Euclidean position error |file delta - reference delta| of target `target` at every
+/// vertex of its base, against the reference target measureErrors pairs it with (same name,
+/// base of the same geometry); a side without a position channel counts as 0. What
+/// morph-stats --heatmap colours as the error; its maximum is that channel's max_error.
+/// kInvalidInput (as measureErrors) when no reference base or target matches.
+Result<std::vector<double>> positionErrors(const TargetSet& file, uint32_t target,
+                                           const TargetSet& reference);
+
+/// File name stems for `names` (e.g. target names), one each, safe on every file system and
+/// distinct even where case is ignored: characters other than ASCII letters, digits, '-' and
+/// '_' become '_' (so no '/', '\\', '.' or ".."), runs of '_' are kept, at most 64
+/// characters; an empty result becomes "target". A stem seen before (ignoring case) gets "-2",
+/// "-3", ... appended. Deterministic: depends only on the names and their order.
+std::vector<std::string> uniqueFileStems(const std::vector<std::string>& names);
+
 /// The random blend samples measureErrors draws: `samples` weight vectors over `target_count`
 /// targets, each with min(target_count, 3 + r % 6) distinct targets and weights uniform in
 /// [0, 1], from splitmix64 seeded with `seed`. Exposed for tests.

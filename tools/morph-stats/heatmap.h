@@ -1,0 +1,45 @@
+// morph-stats --heatmap / --html: pictures of the base mesh coloured per target.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "morphpack/mesh.h"
+#include "morphpack/raster.h"
+#include "morphpack/status.h"
+#include "morphpack/target_set.h"
+
+namespace morphpack {
+
+/// One rendered picture of one target.
+struct Picture {
+  uint32_t target = 0;   ///< index into the file's targets
+  std::string kind;      ///< "error" or "delta"
+  std::string file;      ///< file name in the heatmap folder: "<stem>.<kind>.png"
+  double max = 0;        ///< largest value over the target's vertices (model units)
+  double scale = 0;      ///< the value drawn red (the colour scale's top)
+  uint32_t width = 0;
+  uint32_t height = 0;
+  std::vector<uint8_t> png;
+};
+
+/// The pictures of every target on the base `mesh` matches, in file order: "delta" (the length
+/// of the position delta, scaled to the target's own maximum) and, with a reference, "error"
+/// (the position error against it, scaled to the largest error of any target so that the
+/// pictures compare). Targets of other bases are listed in `skipped`. kInvalidInput when the
+/// mesh matches no base of the file.
+Result<std::vector<Picture>> renderHeatmaps(const TargetSet& file, const TargetSet* reference, const Mesh& mesh,
+                                            const RasterOptions& options, std::vector<std::string>* skipped);
+
+/// "--view" values: "auto" (the base's thinnest axis) or one of viewAxisName().
+/// Returns false for an unknown name.
+bool parseView(const std::string& name, const Mesh& mesh, ViewAxis* out);
+
+class Tool;
+/// Creates `dir` (and its parents) if needed and writes every picture there, each atomically.
+/// Returns the failed path and status, or an empty path on success.
+Status writePictures(const Tool& tool, const std::string& dir, const std::vector<Picture>& pictures,
+                     std::string* failed_path);
+
+}  // namespace morphpack
