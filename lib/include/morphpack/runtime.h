@@ -6,6 +6,7 @@
 // Everything that reads the file is bounds-checked and validated: corrupted or truncated input
 // makes a function return false with a message, never read out of bounds or loop forever.
 // Decoding and accumulating take caller-provided scratch memory and do not allocate.
+
 #pragma once
 
 #include <cstddef>
@@ -126,17 +127,9 @@ struct BitReader {
   uint64_t bitsRead() const { return total; }
 };
 
-/// A decoding context: a slot table of 2^shift entries (symbol | bias << 7 | freq << 19).
-struct RansContext {
-  const uint32_t* slots = nullptr;
-  uint32_t shift = 0;
-  uint32_t mask = 0;
-};
-
-/// Reads one frequency table (docs/format-packed.md, "Tables") and fills `slots` (which must
-/// hold 2^kProbBits words). Returns nullptr or an error message.
-inline const char* readTable(BitReader& br, uint32_t* slots, RansContext* ctx) {
-  uint32_t freq[kTokenCount];
+/// Reads one frequency table (docs/format-packed.md, "Frequency tables"): `freq` receives the
+/// frequencies of symbols 0..*nsym-1, which sum to 2^*pb. Returns nullptr or an error message.
+inline const char* readFrequencies(BitReader& br, uint16_t* freq, uint32_t* nsym_out, uint32_t* pb_out) {
   uint32_t nsym = br.read(1) ? br.read(7) : 0;
   uint32_t pb = 0;
   if (nsym == 0) {
@@ -156,27 +149,81 @@ inline const char* readTable(BitReader& br, uint32_t* slots, RansContext* ctx) {
       if (z > kProbBits + 1) return "frequency table has a malformed frequency code";
       uint32_t v = ((1u << z) | br.read(z)) - 1;
       if (v > total - sum) return "frequency table frequencies exceed the table total";
-      freq[s] = v;
+      freq[s] = uint16_t(v);
       sum += v;
     }
     if (sum >= total) return "frequency table leaves no room for its largest symbol";
-    freq[imax] = total - sum;
+    freq[imax] = uint16_t(total - sum);
   }
-  uint32_t cum = 0;
-  for (uint32_t s = 0; s < nsym; ++s)
-    for (uint32_t j = 0; j < freq[s]; ++j) slots[cum++] = s | (j << 7) | (freq[s] << 19);
-  ctx->slots = slots;
-  ctx->shift = pb;
-  ctx->mask = (1u << pb) - 1;
+  *nsym_out = nsym;
+  *pb_out = pb;
   return nullptr;
 }
 
-/// Two interleaved rANS states over one byte stream.
-struct RansDecoder {
+// Decoding tables. Each context has a table of 2^pb slots, one word a slot: the symbol (bits
+// 0-6), j = slot - c[symbol] (7-16), its frequency (17-27) and `aux` (28-31), what the next
+// context depends on. A context is one word too: the offset of its table in the scratch (bits
+// 0-15), 2^pb - 1 (16-25) and pb (26-29), so that finding a slot is one load.
+
+/// aux of a value token: twice its class level (valueClass(t, 0, 0)); the level of
+/// max(prev, left) is the larger of the two levels, so class = max of the auxes + gap bit.
+inline uint32_t valueAux(uint32_t t) { return valueClass(t, 0, 0); }
+/// aux of a gap token: its gap context (bits 0-1) and whether it is not zero (bit 2).
+inline uint32_t gapAux(uint32_t t) { return gapContext(t) | uint32_t(t != 0) << 2; }
+
+/// Fills the 2^pb slots of one context from its frequencies.
+inline void buildTable(const uint16_t* freq, uint32_t nsym, bool gap, uint32_t* slots) {
+  uint32_t cum = 0;
+  for (uint32_t s = 0; s < nsym; ++s) {
+    const uint32_t f = freq[s];
+    const uint32_t head = s | f << 17 | (gap ? gapAux(s) : valueAux(s)) << 28;
+    for (uint32_t j = 0; j < f; ++j) slots[cum + j] = head | j << 7;
+    cum += f;
+  }
+}
+inline uint32_t slotAux(uint32_t e) { return e >> 28; }
+
+/// The value of a token without its extra bits, and its count of extra bits.
+struct TokenTable {
+  uint32_t base[kTokenCount];
+  uint8_t extra[kTokenCount];
+};
+constexpr TokenTable makeTokenTable() {
+  TokenTable t{};
+  for (uint32_t s = 0; s < kTokenCount; ++s) {
+    uint32_t n = s < kDirectTokens ? 0 : (s - kDirectTokens) / 2 + 4;
+    t.base[s] = s < kDirectTokens ? s : (1u << n) | ((s & 1) << (n - 1));
+    t.extra[s] = uint8_t(s < kDirectTokens ? 0 : n - 1);
+  }
+  return t;
+}
+inline constexpr TokenTable kTokens = makeTokenTable();
+
+/// Little-endian load of 8 bytes.
+inline uint64_t load64(const uint8_t* p) {
+  uint64_t w;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  std::memcpy(&w, p, 8);
+#else
+  w = 0;
+  for (int i = 0; i < 8; ++i) w |= uint64_t(p[i]) << (8 * i);
+#endif
+  return w;
+}
+
+/// Two interleaved rANS states over the entropy-coded stream, and the raw bit stream of the
+/// extra bits (read past its end as zero bits, which the final checks detect).
+struct SymbolReader {
   const uint8_t* p = nullptr;
   const uint8_t* end = nullptr;
   uint32_t x0 = 0, x1 = 0;
   bool overrun = false;
+  const uint8_t* raw = nullptr;
+  size_t raw_size = 0;
+  size_t raw_pos = 0;  ///< bytes of the raw stream moved into `buf` (may pass raw_size)
+  uint64_t buf = 0;    ///< the next `count` bits of the raw stream, first bit lowest
+  uint32_t count = 0;
+
   bool init(const uint8_t* data, size_t size) {
     if (size < 8) return false;
     x0 = uint32_t(data[0]) | uint32_t(data[1]) << 8 | uint32_t(data[2]) << 16 | uint32_t(data[3]) << 24;
@@ -185,19 +232,62 @@ struct RansDecoder {
     end = data + size;
     return x0 >= kRansLow && x0 < (kRansLow << 8) && x1 >= kRansLow && x1 < (kRansLow << 8);
   }
-  /// Decodes a symbol with state 0 and swaps the states (symbols alternate between them).
-  uint32_t decode(const RansContext& c) {
+  /// Starts the raw stream at bit `bit`.
+  void initBits(const uint8_t* data, size_t size, uint64_t bit) {
+    raw = data;
+    raw_size = size;
+    raw_pos = size_t(bit >> 3);
+    buf = 0;
+    count = 0;
+    refill();
+    buf >>= bit & 7;
+    count -= uint32_t(bit & 7);
+  }
+  /// Tops `buf` up to at least 56 bits.
+  void refill() {
+    if (raw_pos + 8 <= raw_size) {
+      buf |= load64(raw + raw_pos) << count;
+      raw_pos += (63 - count) >> 3;
+      count |= 56;
+    } else {
+      for (; count <= 56; count += 8, ++raw_pos) buf |= uint64_t(raw_pos < raw_size ? raw[raw_pos] : 0) << count;
+    }
+  }
+  /// Bits of the raw stream consumed.
+  uint64_t bitsRead() const { return uint64_t(raw_pos) * 8 - count; }
+  /// Decodes a symbol with state 0 in `context` (a context word, its table in `tables`), swaps
+  /// the states (symbols alternate between them) and returns the symbol's slot. `safe`: the
+  /// stream may end within the next two bytes.
+  uint32_t decode(bool safe, const uint32_t* tables, uint32_t context) {
     uint32_t x = x0;
-    uint32_t e = c.slots[x & c.mask];
-    x = (e >> 19) * (x >> c.shift) + ((e >> 7) & 0xfff);
-    for (int i = 0; i < 4 && x < kRansLow; ++i) {
-      uint32_t b = 0;
-      if (p < end) b = *p++; else overrun = true;
-      x = (x << 8) | b;
+    const uint32_t e = tables[(context & 0xffff) + (x & ((context >> 16) & 0x3ff))];
+    x = (e >> 17 & 0x7ff) * (x >> (context >> 26)) + ((e >> 7) & 0x3ff);
+    // x >= 2^23 before the step, so x >= 2^13 after it: at most two bytes renormalize it.
+    if (!safe) {
+      const uint32_t n = uint32_t(x < kRansLow) + uint32_t(x < (kRansLow >> 8));
+      const uint64_t b = uint64_t(x) << 16 | uint32_t(p[0]) << 8 | p[1];
+      x = uint32_t(b >> (16 - 8 * n));
+      p += n;
+    } else {
+      while (x < kRansLow) {
+        uint32_t b = 0;
+        if (p < end) b = *p++; else overrun = true;
+        x = (x << 8) | b;
+      }
     }
     x0 = x1;
     x1 = x;
-    return e & 0x7f;
+    return e;
+  }
+  /// The value of the token in slot `e`, with its extra bits.
+  uint32_t value(uint32_t e) {
+    const uint32_t s = e & 0x7f;
+    const uint32_t n = kTokens.extra[s];
+    if (count < n) refill();
+    const uint32_t v = kTokens.base[s] + uint32_t(buf & ((uint64_t(1) << n) - 1));
+    buf >>= n;
+    count -= n;
+    return v;
   }
   /// True when the stream was consumed exactly and both states are back at their start.
   bool finished() const { return !overrun && p == end && x0 == kRansLow && x1 == kRansLow; }
@@ -248,6 +338,104 @@ inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t 
   return nullptr;
 }
 
+namespace detail {
+/// The decoding tables of one payload.
+struct PayloadTables {
+  const uint32_t* slots = nullptr;
+  uint32_t context[kMaxContexts];  ///< context words (gap contexts first)
+};
+
+/// Low 32 bits of scaleValue(scale, v) (an arithmetic shift is a floor division, and the bits
+/// that the shift fills in lie above bit 31).
+inline uint32_t scaleValueLow(int64_t scale, int64_t v) {
+  return uint32_t((uint64_t(scale * v) + (uint64_t(1) << (kScaleBits - 1))) >> kScaleBits);
+}
+
+/// The entry loop of decodePayload for predictor kP, `kC` components (0: `components`),
+/// sparse or dense storage. Returns nullptr or an error message.
+template <uint32_t kP, uint32_t kC, bool kSparse>
+inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tables, const PayloadHeader& h,
+                                 uint32_t components, bool quantized, uint32_t entries,
+                                 uint32_t vertex_count, const uint32_t* ref_indices,
+                                 const int32_t* ref_values, uint32_t ref_entries,
+                                 uint32_t* indices, uint32_t* values) {
+  // Local copies: the output stores could otherwise alias the decoder state.
+  SymbolReader sr = reader;
+  const PayloadTables t = tables;
+  const int64_t scale[4] = {h.scale[0], h.scale[1], h.scale[2], h.scale[3]};
+  const uint32_t nc = kC ? kC : components;
+  const uint32_t base_pred = quantized ? 0u : 0x80000000u;  // 0 or the order of +0.0f
+  uint32_t prev[4] = {base_pred, base_pred, base_pred, base_pred};
+  uint32_t aux_prev[4] = {0, 0, 0, 0};  // value aux of each component's previous token
+  int64_t ref_prev[4] = {0, 0, 0, 0};
+  uint32_t gap_aux = 0;  // aux of the previous gap token
+  uint32_t rp = 0;
+  uint64_t index = 0;
+  // Entries whose symbols surely have their renormalization bytes in the stream (two a symbol)
+  // skip the end-of-stream checks.
+  const size_t safe_bytes = 2 * size_t(nc + 1);
+  for (uint32_t e = 0; e < entries; ++e) {
+    const bool safe = size_t(sr.end - sr.p) < safe_bytes;
+    sr.refill();
+    uint32_t gap_bit = 0;
+    if (kSparse) {
+      const uint32_t g = sr.decode(safe, t.slots, t.context[gap_aux & 3]);
+      gap_aux = slotAux(g);
+      gap_bit = gap_aux >> 2;
+      index = (e == 0 ? 0 : index + 1) + sr.value(g);
+      if (index >= vertex_count) return "index gap runs past the vertex count";
+      indices[e] = uint32_t(index);
+    } else {
+      index = e;
+      if (indices) indices[e] = e;
+    }
+    const int32_t* rv = nullptr;
+    if (kP >= kPredictReference) {
+      while (rp < ref_entries && ref_indices[rp] < index) ++rp;
+      if (rp < ref_entries && ref_indices[rp] == index) rv = ref_values + size_t(rp) * nc;
+    }
+    uint32_t* out = values + size_t(e) * nc;
+    uint32_t left = 0;
+    for (uint32_t k = 0; k < nc; ++k) {
+      const uint32_t cls = (aux_prev[k] > left ? aux_prev[k] : left) + gap_bit;
+      const uint32_t s = sr.decode(safe, t.slots, t.context[kGapContexts + k * kValueClasses + cls]);
+      left = aux_prev[k] = slotAux(s);
+      const uint32_t z = sr.value(s);
+      uint32_t pred;
+      if (kP == kPredictZero) {
+        pred = base_pred;
+      } else if (kP == kPredictPrevious) {
+        pred = prev[k];
+      } else if (kP == kPredictReference) {
+        pred = scaleValueLow(scale[k], rv ? rv[k] : 0);
+      } else {
+        const int64_t r = rv ? rv[k] : 0;
+        pred = prev[k] + scaleValueLow(scale[k], r - ref_prev[k]);
+        ref_prev[k] = r;
+      }
+      const uint32_t v = pred + unzigzag(z);
+      prev[k] = v;
+      out[k] = quantized ? v : floatUnorder(v);
+    }
+  }
+  reader = sr;
+  return nullptr;
+}
+
+template <uint32_t kP>
+inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, const PayloadHeader& h,
+                                    uint32_t components, bool quantized, uint32_t entries,
+                                    uint32_t vertex_count, const uint32_t* ref_indices,
+                                    const int32_t* ref_values, uint32_t ref_entries,
+                                    uint32_t* indices, uint32_t* values, bool dense) {
+  if (components == 3 && !dense)
+    return decodeEntries<kP, 3, true>(sr, t, h, 3, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values);
+  if (dense)
+    return decodeEntries<kP, 0, false>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values);
+  return decodeEntries<kP, 0, true>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values);
+}
+}  // namespace detail
+
 /// Decodes one packed payload. `storage`/`components`/`entries`/`vertex_count` come from the
 /// channel descriptor. For predictors 2 and 3, `ref_indices`/`ref_values` hold the reference
 /// channel's decoded indices and quantized values (`ref_entries` entries, same components).
@@ -262,93 +450,51 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
   if (storage > kSparseQuantized) return "unknown storage";
   if (components < 1 || components > 4) return "component count not in 1..4";
   if (entries > vertex_count) return "more entries than vertices";
-  bool dense = storage == kDenseFloat;
+  const bool dense = storage == kDenseFloat;
   if (dense && entries != vertex_count) return "dense channel entry count is not the vertex count";
   PayloadHeader h;
   if (const char* err = readPayloadHeader(data, size, storage, components, &h)) return err;
-  bool quantized = storage == kSparseQuantized;
-  bool uses_ref = h.predictor >= kPredictReference;
-  if (uses_ref && (!ref_indices || !ref_values)) return "reference channel is missing";
+  const bool quantized = storage == kSparseQuantized;
+  if (h.predictor >= kPredictReference && (!ref_indices || !ref_values)) return "reference channel is missing";
   if (entries == 0) {
     if (h.rans_size || h.raw_size) return "packed payload of an empty channel has streams";
     return nullptr;
   }
+  // The frequencies of every context, then their tables, one after the other in `tables`.
   BitReader br;
   br.init(h.raw, h.raw_size);
-  RansContext gap_ctx[kGapContexts];
-  RansContext val_ctx[4 * kValueClasses];
-  uint32_t* slot = tables;
-  if (!dense)
-    for (uint32_t c = 0; c < kGapContexts; ++c, slot += 1u << kProbBits)
-      if (const char* err = readTable(br, slot, &gap_ctx[c])) return err;
-  for (uint32_t c = 0; c < components * kValueClasses; ++c, slot += 1u << kProbBits)
-    if (const char* err = readTable(br, slot, &val_ctx[c])) return err;
-  RansDecoder rd;
-  if (!rd.init(h.rans, h.rans_size)) return "packed payload has a malformed entropy-coded stream";
-
-  uint32_t gap_prev = 0;
-  uint32_t tok_prev[4] = {0, 0, 0, 0};
-  uint32_t prev[4];
-  const uint32_t base_pred = quantized ? 0u : 0x80000000u;  // 0 or the order of +0.0f
-  for (uint32_t k = 0; k < 4; ++k) prev[k] = base_pred;
-  int64_t ref_prev[4] = {0, 0, 0, 0};
-  uint32_t rp = 0;
-  uint64_t index = 0;
-  for (uint32_t e = 0; e < entries; ++e) {
-    if (!dense) {
-      uint32_t t = rd.decode(gap_ctx[gapContext(gap_prev)]);
-      gap_prev = t;
-      uint64_t gap = t;
-      if (t >= kDirectTokens) {
-        uint32_t n = (t - kDirectTokens) / 2 + 4;
-        gap = (uint64_t(1) << n) | (uint64_t(t & 1) << (n - 1)) | br.read(n - 1);
-      }
-      index = (e == 0 ? 0 : index + 1) + gap;
-      if (index >= vertex_count) return "index gap runs past the vertex count";
-      indices[e] = uint32_t(index);
-    } else {
-      index = e;
-      if (indices) indices[e] = e;
-    }
-    const int32_t* rv = nullptr;
-    if (uses_ref) {
-      while (rp < ref_entries && ref_indices[rp] < index) ++rp;
-      if (rp < ref_entries && ref_indices[rp] == index) rv = ref_values + size_t(rp) * components;
-    }
-    uint32_t* out = values + size_t(e) * components;
-    uint32_t left = 0;
-    for (uint32_t k = 0; k < components; ++k) {
-      uint32_t t = rd.decode(val_ctx[k * kValueClasses + valueClass(tok_prev[k], left, gap_prev)]);
-      tok_prev[k] = t;
-      left = t;
-      uint32_t z = t;
-      if (t >= kDirectTokens) {
-        uint32_t n = (t - kDirectTokens) / 2 + 4;
-        z = (1u << n) | ((t & 1) << (n - 1)) | br.read(n - 1);
-      }
-      uint32_t pred;
-      switch (h.predictor) {
-        case kPredictZero: pred = base_pred; break;
-        case kPredictPrevious: pred = prev[k]; break;
-        case kPredictReference: pred = uint32_t(scaleValue(h.scale[k], rv ? rv[k] : 0)); break;
-        default: {
-          int64_t r = rv ? rv[k] : 0;
-          pred = prev[k] + uint32_t(scaleValue(h.scale[k], r - ref_prev[k]));
-          ref_prev[k] = r;
-          break;
-        }
-      }
-      uint32_t v = pred + unzigzag(z);
-      prev[k] = v;
-      out[k] = quantized ? v : floatUnorder(v);
-    }
+  uint16_t freq[kMaxContexts][kTokenCount];
+  uint32_t nsym[kMaxContexts], pb[kMaxContexts];
+  const uint32_t first = dense ? kGapContexts : 0;  // contexts 0..2 are the gap contexts
+  const uint32_t count = kGapContexts + components * kValueClasses;
+  for (uint32_t c = first; c < count; ++c)
+    if (const char* err = readFrequencies(br, freq[c], &nsym[c], &pb[c])) return err;
+  detail::PayloadTables t;
+  t.slots = tables;
+  uint32_t offset = 0;
+  for (uint32_t c = first; c < count; ++c) {
+    buildTable(freq[c], nsym[c], c < kGapContexts, tables + offset);
+    t.context[c] = offset | ((1u << pb[c]) - 1) << 16 | pb[c] << 26;
+    offset += 1u << pb[c];
   }
-  if (!rd.finished()) return "entropy-coded stream does not end where it should (corrupted)";
-  uint64_t bits = br.bitsRead();
+  SymbolReader sr;
+  if (!sr.init(h.rans, h.rans_size)) return "packed payload has a malformed entropy-coded stream";
+  sr.initBits(h.raw, h.raw_size, br.bitsRead());
+  const char* err;
+  switch (h.predictor) {
+    case kPredictZero: err = detail::decodeEntriesFor<kPredictZero>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
+    case kPredictPrevious: err = detail::decodeEntriesFor<kPredictPrevious>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
+    case kPredictReference: err = detail::decodeEntriesFor<kPredictReference>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
+    default: err = detail::decodeEntriesFor<kPredictReferenceGradient>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
+  }
+  if (err) return err;
+  if (!sr.finished()) return "entropy-coded stream does not end where it should (corrupted)";
+  const uint64_t bits = sr.bitsRead();
   if ((bits + 7) / 8 != h.raw_size) return "raw bit stream length does not match its contents";
   if (bits % 8 && (h.raw[h.raw_size - 1] >> (bits % 8)) != 0) return "raw bit stream padding is not zero";
   return nullptr;
 }
+
 
 // ---------------------------------------------------------------------------------------------
 // The container (docs/format.md).
