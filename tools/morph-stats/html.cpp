@@ -114,7 +114,7 @@ const char kStyle[] =
     "figure{margin:0;border:1px solid #ddd;padding:6px;background:#fafafa}"
     "figure img{display:block;width:256px;height:auto;image-rendering:auto}"
     "figcaption{font-weight:600;margin-bottom:4px}"
-    ".pair{display:flex;gap:6px}.cap{font-size:12px;color:#555}"
+    ".pair{display:flex;gap:6px}.pair>div{width:256px}.cap{font-size:12px;color:#555}"
     ".legend{display:inline-block;width:240px;height:12px;vertical-align:middle;border:1px solid #999}"
     "table{border-collapse:collapse;font-size:13px}th,td{border:1px solid #ccc;padding:2px 6px;text-align:left}"
     "th{background:#eee}td.n,th.n{text-align:right;font-variant-numeric:tabular-nums}"
@@ -155,16 +155,15 @@ std::string renderHtml(const StatsView& v, const HtmlPictures& pictures) {
       const uint32_t target = pictures.pictures[i].target;
       out += "<figure id=\"target-" + std::to_string(target) + "\">\n<figcaption>" +
              escape(v.set->targets[target].name) + "</figcaption>\n<div class=\"pair\">\n";
-      std::string caps;
       for (; i < pictures.pictures.size() && pictures.pictures[i].target == target; ++i) {
         const Picture& p = pictures.pictures[i];
-        out += "<img alt=\"" + escape(v.set->targets[target].name + " " + p.kind) + "\" width=\"" +
-               std::to_string(p.width) + "\" height=\"" + std::to_string(p.height) +
-               "\" src=\"data:image/png;base64," + base64(p.png) + "\">\n";
-        caps += "<div class=\"cap\">" + p.kind + ": max " + escape(formatFloat(p.max)) + ", scale " +
-                escape(formatFloat(p.scale)) + "</div>\n";
+        out += "<div><div class=\"cap\"><b>" + p.kind + "</b> max " + escape(formatFloat(p.max)) + ", scale " +
+               escape(formatFloat(p.scale)) + "</div>\n<img alt=\"" +
+               escape(v.set->targets[target].name + " " + p.kind) + "\" width=\"" + std::to_string(p.width) +
+               "\" height=\"" + std::to_string(p.height) + "\" src=\"data:image/png;base64," + base64(p.png) +
+               "\">\n</div>\n";
       }
-      out += "</div>\n" + caps + "</figure>\n";
+      out += "</div>\n</figure>\n";
     }
     out += "</div>\n";
   }

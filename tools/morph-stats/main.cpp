@@ -7,6 +7,8 @@
 
 #include "morphpack/formats/mesh_io.h"
 #include "morphpack/stats.h"
+#include "heatmap.h"
+#include "html.h"
 #include "render.h"
 #include "tool.h"
 
@@ -15,7 +17,7 @@ using namespace morphpack;
 int main(int argc, char** argv) {
   Tool tool("morph-stats", "Report the sizes of a target file and, against a reference, its "
                            "measured errors; optionally fail (exit 6) when an error exceeds a limit.");
-  std::string input, reference, base_path, output, sort = "file";
+  std::string input, reference, base_path, output, sort = "file", heatmap_dir, html_path, view_name = "+z";
   std::vector<std::string> inputs;
   bool json = false, csv = false;
   double max_error = 0, max_angle = 0, blend_max_error = 0;
@@ -25,7 +27,7 @@ int main(int argc, char** argv) {
   app.add_option("file", input, "Target file to report on ('-' = stdin)")->required();
   app.add_option("--reference", reference, "Target file to measure errors against (normally the "
                  "float output of morph-diff over the same bases)");
-  app.add_option("--base", base_path, "Base mesh with normals, for normal angle errors (needs --reference)");
+  app.add_option("--base", base_path, "Base mesh: its normals for angle errors (with --reference), its faces for pictures");
   app.add_option("--input", inputs, "A file to compare the size with (repeatable; e.g. the source meshes)");
   auto* j = app.add_flag("--json", json, "Print JSON (schema morphpack-stats/1, docs/stats-schema.json)");
   auto* c = app.add_flag("--csv", csv, "Print CSV, one row per target and channel");
@@ -41,6 +43,12 @@ int main(int argc, char** argv) {
   app.add_option("--samples", eo.samples, "Random sparse blend samples (0..1000000)")->capture_default_str();
   app.add_option("--seed", eo.seed, "Seed of the blend sample generator")->capture_default_str();
   app.add_option("-o,--output", output, "Write the report here instead of stdout");
+  app.add_option("--heatmap", heatmap_dir, "Write PNG pictures of the base per target into this folder (needs --base)");
+  app.add_option("--html", html_path, "Also write the report as one self-contained HTML page (pictures with --base)");
+  app.add_option("--view", view_name, "Side the pictures look from ('auto' = the base's thinnest axis)")
+      ->check(CLI::IsMember({"auto", "+x", "-x", "+y", "-y", "+z", "-z"}))->capture_default_str();
+  RasterOptions ro;
+  app.add_option("--heatmap-size", ro.size, "Pixels along the longer side of a picture (16..4096)")->capture_default_str();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
   auto positive = [&](const char* flag, double v) {
@@ -50,7 +58,13 @@ int main(int argc, char** argv) {
                          {"--max-angle", max_angle}, {"--blend-max-error", blend_max_error}})
     if (positive(flag, v)) return tool.usage(std::string(flag) + " must be > 0, got " + formatFloat(v));
   if (gate.relative && !app.count("--max-error")) return tool.usage("--relative needs --max-error");
-  if (!base_path.empty() && reference.empty()) return tool.usage("--base needs --reference");
+  const bool pictures = !heatmap_dir.empty() || !html_path.empty();
+  if (!base_path.empty() && reference.empty() && !pictures)
+    return tool.usage("--base needs --reference, --heatmap or --html");
+  if (!heatmap_dir.empty() && base_path.empty()) return tool.usage("--heatmap needs --base (the mesh to draw)");
+  if ((app.count("--view") || app.count("--heatmap-size")) && base_path.empty())
+    return tool.usage("--view and --heatmap-size need --base");
+  if (ro.size < 16 || ro.size > 4096) return tool.usage("--heatmap-size must be in 16..4096, got " + std::to_string(ro.size));
   if (app.count("--max-angle") && base_path.empty()) return tool.usage("--max-angle needs --reference and --base");
   if (app.count("--blend-max-error") && reference.empty()) return tool.usage("--blend-max-error needs --reference");
   if ((app.count("--samples") || app.count("--seed")) && reference.empty())
@@ -89,13 +103,13 @@ int main(int argc, char** argv) {
     if (!ref) return tool.fail(reference, ref.status());
     view.reference_path = reference;
     view.reference_size = ref_info.file_size;
-    if (!base_path.empty()) {
-      Result<std::vector<uint8_t>> bytes = tool.readFile(base_path);
-      if (!bytes) return tool.fail(base_path, bytes.status());
-      mesh = readMesh(base_path, *bytes);
-      if (!mesh) return tool.fail(base_path, mesh.status());
-      eo.base_mesh = &*mesh;
-    }
+  }
+  if (!base_path.empty()) {
+    Result<std::vector<uint8_t>> bytes = tool.readFile(base_path);
+    if (!bytes) return tool.fail(base_path, bytes.status());
+    mesh = readMesh(base_path, *bytes);
+    if (!mesh) return tool.fail(base_path, mesh.status());
+    if (ref) eo.base_mesh = &*mesh;
   }
 
   SizeOptions so;
@@ -124,6 +138,18 @@ int main(int argc, char** argv) {
   view.gate_requested = gate.max_error || gate.max_angle || gate.blend_max_error || gate.check_bounds;
   view.failures = checkGates(*set, view.errors, gate);
 
+  HtmlPictures pics;
+  pics.note = "no pictures: --base not given";
+  if (mesh) {
+    std::vector<std::string> skipped;
+    parseView(view_name, *mesh, &ro.view);
+    Result<std::vector<Picture>> drawn = renderHeatmaps(*set, ref ? &*ref : nullptr, *mesh, ro, &skipped);
+    if (!drawn) return tool.fail(base_path, drawn.status());
+    pics.pictures = std::move(*drawn);
+    pics.view = viewAxisName(ro.view);
+    pics.note = skipped.empty() ? "" : std::to_string(skipped.size()) + " target(s) of other bases are not drawn";
+    if (!skipped.empty() && !heatmap_dir.empty()) tool.warn("'" + base_path + "': " + pics.note);
+  }
   std::string text = json ? renderJson(view) : csv ? renderCsv(view) : renderText(view);
   if (output.empty() || output == "-") {
     std::fwrite(text.data(), 1, text.size(), stdout);
@@ -131,6 +157,13 @@ int main(int argc, char** argv) {
     if (Status s = tool.writeDepfile("-"); !s) return tool.fail("", s);
   } else if (Status s = tool.writeFile(output, text.data(), text.size(), false); !s) {
     return tool.fail(output, s);
+  }
+  std::string failed;
+  if (!heatmap_dir.empty())
+    if (Status s = writePictures(tool, heatmap_dir, pics.pictures, &failed); !s) return tool.fail(failed, s);
+  if (!html_path.empty()) {
+    std::string page = renderHtml(view, pics);
+    if (Status s = tool.writeFile(html_path, page.data(), page.size(), false); !s) return tool.fail(html_path, s);
   }
   for (const GateFailure& f : view.failures) tool.fail(input, Status(ErrorCode::kCheckFailed, f.message));
   return view.failures.empty() ? 0 : static_cast<int>(ErrorCode::kCheckFailed);
