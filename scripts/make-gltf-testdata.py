@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""Writes the small glTF/GLB test files in testdata/gltf/ (python3 standard library only).
+"""Writes the small glTF/GLB test files in testdata/gltf/ (python3 standard library; the
+KHR_draco_mesh_compression files also need g++ and Debian's libdraco-dev, for the helper
+scripts/draco-gltf-helper.cpp that compresses with Draco's encoder API).
 
 Each file exercises one reading feature or one error of morphpack's glTF reader; the lit tests in
 tests/lit/gltf/ state what is expected of each. Run from anywhere:
@@ -11,7 +13,9 @@ import json
 import math
 import os
 import struct
+import subprocess
 import sys
+import tempfile
 
 OUT = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "testdata", "gltf")
 
@@ -285,9 +289,6 @@ def make_errors_and_extensions():
     _, doc = simple([[0] * 12], extra={"extensionsUsed": ["EXT_morphpack_imaginary"],
                                        "extensionsRequired": ["EXT_morphpack_imaginary"]})
     write_json("bad-required-extension.gltf", doc)
-    _, doc = simple([[0] * 12], extra={"extensionsUsed": ["KHR_draco_mesh_compression"],
-                                       "extensionsRequired": ["KHR_draco_mesh_compression"]})
-    write_json("bad-draco-required.gltf", doc)
     _, doc = simple([[0] * 12], mode=0)
     write_json("bad-points.gltf", doc)
     _, doc = simple([[0] * 12], mode=5)
@@ -336,20 +337,115 @@ def make_errors_and_extensions():
     # a compressed view in a codec version meshoptimizer 0.18 cannot decode.
     for name, payload, compressed in (("bad-meshopt-plain-view.glb", b"", False),
                                       ("bad-meshopt-corrupt.glb", b"\xa0" + b"\xff" * 11, True),
-                                      ("bad-meshopt-version.glb", b"\xa1" + b"\x00" * 63, True)):
+                                      ("bad-meshopt-version.glb", b"\xa1" + b"\x00" * 63, True),
+                                      ("bad-meshopt-color.glb", b"\xa0" + b"\x00" * 63, True)):
+        ext = "KHR_meshopt_compression" if "color" in name else "EXT_meshopt_compression"
         b, pos, idx = quad_builder()
         comp = b.view(payload or b"\0\0\0\0")
         target = b.raw_accessor({"bufferView": len(b.views), "componentType": FLOAT, "count": 4, "type": "VEC3"})
         view = {"buffer": 1, "byteOffset": 0, "byteLength": 48, "byteStride": 12}
         if compressed:
-            view["extensions"] = {"EXT_meshopt_compression": {"buffer": 0, "byteOffset": b.views[comp]["byteOffset"],
-                                                              "byteLength": len(payload), "byteStride": 12,
-                                                              "count": 4, "mode": "ATTRIBUTES"}}
+            view["extensions"] = {ext: {"buffer": 0, "byteOffset": b.views[comp]["byteOffset"],
+                                        "byteLength": len(payload), "byteStride": 12,
+                                        "count": 4, "mode": "ATTRIBUTES"}}
+            if "color" in name:  # KHR_meshopt_compression's COLOR filter (meshoptimizer 0.25+)
+                view["extensions"][ext]["filter"] = "COLOR"
         b.views.append(view)
         doc = b.gltf([{"primitives": [prim({"POSITION": pos}, idx, [{"POSITION": target}])]}], uri=None,
-                     extra={"extensionsUsed": ["EXT_meshopt_compression"], "extensionsRequired": ["EXT_meshopt_compression"]})
-        doc["buffers"].append({"byteLength": 48, "extensions": {"EXT_meshopt_compression": {"fallback": True}}})
+                     extra={"extensionsUsed": [ext], "extensionsRequired": [ext]})
+        doc["buffers"].append({"byteLength": 48, "extensions": {ext: {"fallback": True}}})
         write_glb(name, doc, b.bin)
+
+
+def draco_helper(method, points, faces, attributes):
+    """Compresses a mesh with scripts/draco-gltf-helper.cpp and returns what it decoded again.
+
+    attributes: (name, kind, components, quantization bits, Draco unique id, values) tuples."""
+    src = os.path.join(os.path.dirname(os.path.abspath(__file__)), "draco-gltf-helper.cpp")
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = os.path.join(tmp, "draco-gltf-helper")
+        subprocess.run([os.environ.get("CXX", "g++"), "-std=c++17", "-O1", src, "-o", exe, "-ldraco"], check=True)
+        lines = ["method %s points %d faces %d attributes %d" % (method, points, len(faces) // 3, len(attributes))]
+        for name, kind, comps, bits, uid, values in attributes:
+            lines.append("%s %s %d %d %d %s" % (name, kind, comps, bits, uid, " ".join(repr(float(v)) for v in values)))
+        lines.append(" ".join(str(i) for i in faces))
+        out = subprocess.run([exe], input="\n".join(lines) + "\n", capture_output=True, text=True, check=True).stdout
+    return json.loads(out)
+
+
+def make_draco():
+    """KHR_draco_mesh_compression: a 4x4-vertex grid compressed with Draco's edgebreaker (which
+    reorders vertices) and quantization, with two uncompressed morph targets and an uncompressed
+    custom attribute written in the decoded vertex order; the same primitive uncompressed (from the
+    decoded data, as the extension asks of generators); and two broken variants."""
+    n = 4
+    pos, nrm, uv, prs = [], [], [], []
+    for j in range(n):
+        for i in range(n):
+            pos += [0.5 * i, 0.5 * j, 0.125 if i in (1, 2) and j in (1, 2) else 0.0]
+            nrm += [0.0, 0.0, 1.0]
+            uv += [0.25 * i, 0.25 * j]
+            prs.append(0.125 * (i + j))
+    faces = []
+    for j in range(n - 1):
+        for i in range(n - 1):
+            a = j * n + i
+            faces += [a, a + 1, a + n + 1, a, a + n + 1, a + n]
+    raise_pos = [0.0] * 48
+    raise_nrm = [0.0] * 48
+    for v, dz in ((5, 0.5), (6, 0.25), (10, -0.125)):
+        raise_pos[3 * v + 2] = dz
+        raise_nrm[3 * v] = 0.0625
+    slide = [0.0] * 48
+    for j in range(n):
+        slide[3 * (j * n + 3)] = 0.75
+    # Unique ids chosen out of order, so that reading them by position would fail; ORIGINAL_ID is
+    # in the Draco data only (not listed by the extension) and tells the decoded order.
+    dec = draco_helper("edgebreaker", n * n, faces,
+                       [("POSITION", "position", 3, 14, 4, pos), ("NORMAL", "normal", 3, 10, 2, nrm),
+                        ("TEXCOORD_0", "texcoord", 2, 12, 7, uv), ("ORIGINAL_ID", "generic", 1, 0, 9, range(n * n))])
+    count = dec["points"]
+    perm = [int(v) for v in dec["attributes"]["ORIGINAL_ID"]]  # decoded vertex -> source vertex
+
+    def reorder(values, comps):
+        return [values[perm[p] * comps + c] for p in range(count) for c in range(comps)]
+
+    names = {"targetNames": ["raise", "slide"]}
+    dpos, dnrm, duv = (dec["attributes"][k] for k in ("POSITION", "NORMAL", "TEXCOORD_0"))
+
+    def compressed(position_count=count, payload=bytes(dec["draco"])):
+        b = Builder()
+        view = b.view(payload)
+        minmax = {"min": [min(dpos[k::3]) for k in range(3)], "max": [max(dpos[k::3]) for k in range(3)]}
+        attrs = {"POSITION": b.raw_accessor(dict({"componentType": FLOAT, "count": position_count, "type": "VEC3"}, **minmax)),
+                 "NORMAL": b.raw_accessor({"componentType": FLOAT, "count": count, "type": "VEC3"}),
+                 "TEXCOORD_0": b.raw_accessor({"componentType": FLOAT, "count": count, "type": "VEC2"}),
+                 "_PRESSURE": b.accessor(reorder(prs, 1), FLOAT, "SCALAR")}
+        idx = b.raw_accessor({"componentType": USHORT, "count": len(dec["faces"]), "type": "SCALAR"})
+        targets = [{"POSITION": b.accessor(reorder(raise_pos, 3)), "NORMAL": b.accessor(reorder(raise_nrm, 3))},
+                   {"POSITION": b.accessor(reorder(slide, 3))}]
+        p = prim(attrs, idx, targets)
+        p["extensions"] = {"KHR_draco_mesh_compression": {"bufferView": view,
+                                                          "attributes": {"POSITION": 4, "NORMAL": 2, "TEXCOORD_0": 7}}}
+        ext = ["KHR_draco_mesh_compression"]
+        return b, b.gltf([{"name": "draco", "primitives": [p], "extras": names}], uri=None,
+                         extra={"extensionsUsed": ext, "extensionsRequired": ext})
+
+    b, doc = compressed()
+    write_glb("draco.glb", doc, b.bin)
+    b, doc = compressed(position_count=count - 1)
+    write_glb("bad-draco-count.glb", doc, b.bin)
+    b, doc = compressed(payload=bytes(dec["draco"])[: len(dec["draco"]) // 2])
+    write_glb("bad-draco-corrupt.glb", doc, b.bin)
+
+    b = Builder()
+    attrs = {"POSITION": b.accessor(dpos, minmax=True), "NORMAL": b.accessor(dnrm),
+             "TEXCOORD_0": b.accessor(duv, FLOAT, "VEC2"), "_PRESSURE": b.accessor(reorder(prs, 1), FLOAT, "SCALAR")}
+    idx = b.accessor(dec["faces"], USHORT, "SCALAR")
+    targets = [{"POSITION": b.accessor(reorder(raise_pos, 3)), "NORMAL": b.accessor(reorder(raise_nrm, 3))},
+               {"POSITION": b.accessor(reorder(slide, 3))}]
+    doc = b.gltf([{"name": "draco", "primitives": [prim(attrs, idx, targets)], "extras": names}], uri=None)
+    write_glb("draco-uncompressed.glb", doc, b.bin)
 
 
 def main():
@@ -362,6 +458,7 @@ def main():
     make_plain_pair()
     make_external()
     make_errors_and_extensions()
+    make_draco()
 
 
 if __name__ == "__main__":

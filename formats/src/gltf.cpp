@@ -1,5 +1,6 @@
 // glTF 2.0 / GLB reader on top of tinygltf (JSON, data URIs, GLB chunks) with our own accessor
-// decoding (quantized, sparse, interleaved) and EXT/KHR_meshopt_compression decoding.
+// decoding (quantized, sparse, interleaved), EXT/KHR_meshopt_compression decoding and
+// KHR_draco_mesh_compression primitives through Draco's decoder.
 //
 // tinygltf 2.7 copies the GLB BIN chunk into every buffer without a `uri` and refuses one whose
 // byteLength exceeds the chunk, so meshopt fallback buffers (no data, only a byteLength) would
@@ -9,6 +10,7 @@
 #include "morphpack/formats/gltf.h"
 
 #include <dlfcn.h>
+#include <draco/mesh/mesh.h>
 #include <meshoptimizer.h>
 #include <tiny_gltf.h>
 
@@ -17,9 +19,11 @@
 #include <cstdint>
 #include <cstring>
 #include <map>
+#include <memory>
 #include <set>
 #include <tuple>
 
+#include "draco_decode.h"
 #include "gltf_json.h"
 #include "morphpack/formats/file_io.h"
 
@@ -33,6 +37,11 @@ constexpr size_t kMaxElements = size_t(1) << 26;  // components per accessor (bo
 constexpr uint32_t kGlbMagic = 0x46546C67;  // "glTF"
 constexpr uint32_t kChunkJson = 0x4E4F534A;
 constexpr uint32_t kChunkBin = 0x004E4942;
+
+// "0.18" from MESHOPTIMIZER_VERSION 180, for messages about what this build cannot decode.
+std::string meshoptVersion() {
+  return std::to_string(MESHOPTIMIZER_VERSION / 1000) + "." + std::to_string(MESHOPTIMIZER_VERSION / 10 % 100);
+}
 
 uint32_t readU32(const uint8_t* p) {
   return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
@@ -54,7 +63,8 @@ bool isGeometryIrrelevantExtension(const std::string& name) {
 
 bool isSupportedExtension(const std::string& name) {
   return name == "KHR_mesh_quantization" || name == "EXT_meshopt_compression" ||
-         name == "KHR_meshopt_compression" || isGeometryIrrelevantExtension(name);
+         name == "KHR_meshopt_compression" || name == "KHR_draco_mesh_compression" ||
+         isGeometryIrrelevantExtension(name);
 }
 
 const Value* meshoptExtension(const Value* extensions) {
@@ -195,13 +205,21 @@ Status decodeMeshoptView(Gltf* g, size_t view_index, const Value& ext) {
       bv.byteOffset > dst.size() || bv.byteLength > dst.size() - bv.byteOffset)
     return invalidInput(where + "count * byteStride does not fit the buffer view");
   const unsigned char* data = src.data() + src_offset;
+  // What the installed meshoptimizer lacks (Debian's 0.18 has neither the vertex codec v1 of
+  // KHR_meshopt_compression, meshoptimizer 0.23+, nor its COLOR filter, 0.25+): exit 5, named.
+  if (filter == "COLOR")
+    return unsupported(where + "filter 'COLOR' is not supported: the installed meshoptimizer " +
+                       meshoptVersion() + " has no colour filter decoder (meshoptimizer 0.25 and newer)");
+  if (filter != "NONE" && filter != "OCTAHEDRAL" && filter != "QUATERNION" && filter != "EXPONENTIAL")
+    return unsupported(where + "filter '" + filter + "' is not supported");
   std::vector<unsigned char> out(count * stride);
   int rc = 0;
   if (mode == "ATTRIBUTES") {
     if (stride % 4 != 0) return invalidInput(where + "byteStride must be a multiple of 4");
     if (src_length > 0 && (data[0] & 0xF0) == 0xA0 && (data[0] & 0x0F) != 0)
       return unsupported(where + "vertex codec version " + std::to_string(data[0] & 0x0F) +
-                         " is not supported by this meshoptimizer (0.18 decodes version 0)");
+                         " is not supported: the installed meshoptimizer " + meshoptVersion() +
+                         " decodes only version 0 (version 1 needs meshoptimizer 0.23 or newer)");
     rc = meshopt_decodeVertexBuffer(out.data(), count, stride, data, src_length);
   } else if (mode == "TRIANGLES" || mode == "INDICES") {
     if (stride != 2 && stride != 4) return invalidInput(where + "index byteStride must be 2 or 4");
@@ -224,8 +242,6 @@ Status decodeMeshoptView(Gltf* g, size_t view_index, const Value& ext) {
     meshopt_decodeFilterQuat(out.data(), count, stride);
   } else if (filter == "EXPONENTIAL") {
     meshopt_decodeFilterExp(out.data(), count, stride);
-  } else if (filter != "NONE") {
-    return unsupported(where + "filter '" + filter + "' is not supported");
   }
   if (!out.empty()) std::memcpy(dst.data() + bv.byteOffset, out.data(), out.size());
   g->view_readable[view_index] = true;
@@ -301,10 +317,41 @@ Result<Gltf> loadGltf(const std::string& path, const std::vector<uint8_t>& bytes
     if (!req->isArray()) return invalidInput("extensionsRequired is not an array");
     for (const Value& e : req->array) {
       if (!e.isString()) return invalidInput("extensionsRequired holds a non-string");
-      if (e.string == "KHR_draco_mesh_compression")
-        return unsupported("required extension 'KHR_draco_mesh_compression' is not supported (Draco-compressed glTF primitives)");
       if (!isSupportedExtension(e.string))
         return unsupported("required extension '" + e.string + "' is not supported");
+    }
+  }
+
+  // tinygltf 2.7 (built without Draco) insists that an `indices` accessor has a bufferView, which
+  // that of a KHR_draco_mesh_compression primitive need not have: hand it the JSON without those
+  // primitives' `indices` (the triangles come from the Draco data; readPrimitive finds the
+  // accessor in g.doc).
+  std::string patched_json;
+  if (const Value* meshes = doc.find("meshes"); meshes && meshes->isArray()) {
+    Value copy;
+    bool patched = false;
+    for (size_t m = 0; m < meshes->array.size(); ++m) {
+      const Value* prims = meshes->array[m].find("primitives");
+      for (size_t p = 0; prims && prims->isArray() && p < prims->array.size(); ++p) {
+        const Value* ext = prims->array[p].find("extensions");
+        if (!ext || !ext->find("KHR_draco_mesh_compression") || !prims->array[p].find("indices")) continue;
+        if (!patched) copy = doc;
+        patched = true;
+        for (auto& kv : copy.object) {
+          if (kv.first != "meshes") continue;
+          auto& members = kv.second.array[m].object;
+          for (auto& mk : members) {
+            if (mk.first != "primitives") continue;
+            auto& pm = mk.second.array[p].object;
+            pm.erase(std::remove_if(pm.begin(), pm.end(), [](const auto& e) { return e.first == "indices"; }), pm.end());
+          }
+        }
+      }
+    }
+    if (patched) {
+      patched_json = gltf_json::writeJson(copy);
+      json = patched_json.data();
+      json_size = patched_json.size();
     }
   }
 
@@ -357,6 +404,9 @@ Result<Gltf> loadGltf(const std::string& path, const std::vector<uint8_t>& bytes
       }
       std::string file = joinPath(base_dir, name);
       if (fs_context.files.count(file)) continue;
+      if (options.files_read &&
+          std::find(options.files_read->begin(), options.files_read->end(), file) == options.files_read->end())
+        options.files_read->push_back(file);
       auto content = readInput(file);
       if (!content)
         return Status(content.status().code(), where + ": external buffer '" + name + "': " + content.status().message());
@@ -586,6 +636,141 @@ std::vector<float> toFloats(const AccessorData& a, uint32_t components) {
   return f;
 }
 
+// ---- KHR_draco_mesh_compression -----------------------------------------------------------
+//
+// The extension's bufferView holds a Draco mesh; its `attributes` map glTF attribute names to
+// Draco unique attribute ids. Those attributes and the indices come from the decoded geometry
+// (the accessors' bufferView and byteOffset are ignored, their count and type must match it);
+// any other attribute, and every morph target (the extension does not compress targets), is
+// read from its accessor as usual, in the decoded vertex order.
+
+struct DracoPrimitive {
+  std::unique_ptr<draco::Mesh> mesh;      // null: the primitive is not Draco-compressed
+  std::map<std::string, uint32_t> ids;    // glTF attribute name -> Draco unique id
+};
+
+// The JSON of mesh m primitive p, or nullptr.
+const Value* primitiveJson(const Gltf& g, size_t m, size_t p) {
+  const Value* meshes = g.doc.find("meshes");
+  if (!meshes || !meshes->isArray() || m >= meshes->array.size()) return nullptr;
+  const Value* prims = meshes->array[m].find("primitives");
+  if (!prims || !prims->isArray() || p >= prims->array.size()) return nullptr;
+  return &prims->array[p];
+}
+
+const Value* dracoExtension(const Gltf& g, size_t m, size_t p) {
+  const Value* prim = primitiveJson(g, m, p);
+  const Value* ext = prim ? prim->find("extensions") : nullptr;
+  return ext ? ext->find("KHR_draco_mesh_compression") : nullptr;
+}
+
+Result<DracoPrimitive> decodeDracoPrimitive(const Gltf& g, const Value& ext, const std::string& label) {
+  const std::string where = label + ": KHR_draco_mesh_compression: ";
+  bool ok = true;
+  size_t view = numberOr(&ext, "bufferView", SIZE_MAX, &ok);
+  const Value* attributes = ext.find("attributes");
+  if (!ext.isObject() || !ok || view == SIZE_MAX || !attributes || !attributes->isObject())
+    return invalidInput(where + "bufferView or attributes missing or malformed");
+  DracoPrimitive out;
+  for (const auto& kv : attributes->object) {
+    const Value& id = kv.second;
+    if (!id.isNumber() || id.number < 0 || id.number != std::floor(id.number) || id.number > 4294967295.0)
+      return invalidInput(where + "the attribute id of " + kv.first + " is not a non-negative integer");
+    out.ids[kv.first] = static_cast<uint32_t>(id.number);
+  }
+  const auto& model = g.model;
+  if (view >= model.bufferViews.size())
+    return invalidInput(where + "buffer view " + std::to_string(view) + " does not exist");
+  if (!g.view_readable[view])
+    return invalidInput(where + "buffer view " + std::to_string(view) + " lies in a meshopt fallback buffer but is not compressed");
+  const tinygltf::BufferView& bv = model.bufferViews[view];
+  if (bv.buffer < 0 || size_t(bv.buffer) >= model.buffers.size())
+    return invalidInput(where + "buffer view " + std::to_string(view) + " refers to a missing buffer");
+  const std::vector<unsigned char>& data = model.buffers[bv.buffer].data;
+  if (bv.byteOffset > data.size() || bv.byteLength > data.size() - bv.byteOffset)
+    return invalidInput(where + "buffer view " + std::to_string(view) + " lies outside buffer " + std::to_string(bv.buffer));
+  auto mesh = decodeDracoMesh(data.data() + bv.byteOffset, bv.byteLength);
+  if (!mesh) return invalidInput(where + mesh.status().message());
+  out.mesh = std::move(mesh).value();
+  return out;
+}
+
+// Little-endian bytes of integer `v` as glTF component type `ct`; false when it does not fit.
+bool encodeInteger(int64_t v, int ct, uint8_t* out) {
+  int64_t lo = 0, hi = 0;
+  switch (ct) {
+    case TINYGLTF_COMPONENT_TYPE_BYTE: lo = INT8_MIN, hi = INT8_MAX; break;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: hi = UINT8_MAX; break;
+    case TINYGLTF_COMPONENT_TYPE_SHORT: lo = INT16_MIN, hi = INT16_MAX; break;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: hi = UINT16_MAX; break;
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: hi = UINT32_MAX; break;
+    default: return false;
+  }
+  if (v < lo || v > hi) return false;
+  uint64_t u = static_cast<uint64_t>(v);
+  for (size_t i = 0; i < componentSize(ct); ++i) out[i] = static_cast<uint8_t>(u >> (8 * i));
+  return true;
+}
+
+// Reads accessor `index` from Draco attribute `id` of `mesh`: the accessor gives the count (which
+// must be the decoded point count), the type and the dequantization of integer data.
+Result<AccessorData> readDracoAttribute(const Gltf& g, const draco::Mesh& mesh, uint32_t id, int index,
+                                        const std::string& what) {
+  const auto& model = g.model;
+  if (index < 0 || size_t(index) >= model.accessors.size())
+    return invalidInput(what + ": accessor " + std::to_string(index) + " does not exist");
+  const tinygltf::Accessor& acc = model.accessors[index];
+  const std::string where = "accessor " + std::to_string(index) + " (" + what + ")";
+  AccessorData out;
+  out.components = componentsOf(acc.type);
+  out.component_type = acc.componentType;
+  if (out.components == 0 || out.components > 4) return invalidInput(where + ": type is not SCALAR or VEC2..4");
+  if (componentSize(acc.componentType) == 0)
+    return invalidInput(where + ": unknown componentType " + std::to_string(acc.componentType));
+  const draco::PointAttribute* att = mesh.GetAttributeByUniqueId(id);
+  if (!att) return invalidInput(where + ": the Draco geometry has no attribute with id " + std::to_string(id));
+  const uint32_t points = mesh.num_points();
+  if (acc.count != points)
+    return invalidInput(where + ": count " + std::to_string(acc.count) + " does not match the " +
+                        std::to_string(points) + " vertices of the Draco geometry");
+  if (uint32_t(att->num_components()) != out.components)
+    return invalidInput(where + ": has " + std::to_string(out.components) + " components, Draco attribute " +
+                        std::to_string(id) + " has " + std::to_string(int(att->num_components())));
+  const bool draco_float = att->data_type() == draco::DT_FLOAT32 || att->data_type() == draco::DT_FLOAT64;
+  const bool accessor_float = acc.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT;
+  if (draco_float != accessor_float)
+    return invalidInput(where + ": componentType " + std::to_string(acc.componentType) + " does not match the " +
+                        (draco_float ? "floating-point" : "integer") + " data of Draco attribute " + std::to_string(id));
+  out.count = points;
+  out.values.assign(size_t(points) * out.components, 0.0);
+  const int8_t n = static_cast<int8_t>(out.components);
+  for (uint32_t p = 0; p < points; ++p) {
+    draco::AttributeValueIndex avi = att->mapped_index(draco::PointIndex(p));
+    double* dst = &out.values[size_t(p) * out.components];
+    bool converted = avi.value() < att->size();
+    if (converted && draco_float) {
+      float v[4] = {0, 0, 0, 0};
+      converted = att->ConvertValue<float>(avi, n, v);
+      for (uint32_t c = 0; converted && c < out.components; ++c) {
+        if (!std::isfinite(v[c])) return invalidInput(where + ": element " + std::to_string(p) + " is not finite");
+        dst[c] = v[c];
+      }
+    } else if (converted) {
+      int64_t v[4] = {0, 0, 0, 0};
+      converted = att->ConvertValue<int64_t>(avi, n, v);
+      for (uint32_t c = 0; converted && c < out.components; ++c) {
+        uint8_t bytes[4];
+        if (!encodeInteger(v[c], acc.componentType, bytes))
+          return invalidInput(where + ": element " + std::to_string(p) + " value " + std::to_string(v[c]) +
+                              " does not fit componentType " + std::to_string(acc.componentType));
+        dst[c] = decodeComponent(bytes, acc.componentType, acc.normalized);
+      }
+    }
+    if (!converted) return invalidInput(where + ": cannot read element " + std::to_string(p) + " of Draco attribute " + std::to_string(id));
+  }
+  return out;
+}
+
 // ---- attributes ---------------------------------------------------------------------------
 
 // "TEXCOORD_3" with prefix "TEXCOORD_" -> 3.
@@ -653,15 +838,50 @@ Result<Mesh> readPrimitive(const Gltf& g, size_t m, size_t p, bool attributes) {
   int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
   if (mode != TINYGLTF_MODE_TRIANGLES)
     return unsupported(label + ": primitive mode " + std::to_string(mode) + " (" + modeName(mode) + ") is not supported, only triangles (4)");
+  DracoPrimitive draco;
+  if (const Value* ext = dracoExtension(g, m, p)) {
+    MORPHPACK_ASSIGN_OR_RETURN(draco, decodeDracoPrimitive(g, *ext, label));
+  }
+  auto readAttribute = [&](const std::string& name, int accessor) -> Result<AccessorData> {
+    if (draco.mesh) {
+      auto it = draco.ids.find(name);
+      if (it != draco.ids.end()) return readDracoAttribute(g, *draco.mesh, it->second, accessor, label + " " + name);
+    }
+    return readAccessor(g, accessor, label + " " + name);
+  };
   auto pos_it = prim.attributes.find("POSITION");
   if (pos_it == prim.attributes.end()) return invalidInput(label + ": has no POSITION attribute");
-  MORPHPACK_ASSIGN_OR_RETURN(AccessorData pos, readAccessor(g, pos_it->second, label + " POSITION"));
+  MORPHPACK_ASSIGN_OR_RETURN(AccessorData pos, readAttribute("POSITION", pos_it->second));
   if (pos.components != 3 || (pos.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
     return invalidInput(label + ": POSITION must be VEC3 of float or (u)int8/16");
   Mesh mesh;
   mesh.positions = toFloats(pos, 3);
   const uint32_t vc = pos.count;
-  if (prim.indices >= 0) {
+  if (draco.mesh) {
+    const draco::Mesh& dm = *draco.mesh;
+    const size_t corners = size_t(dm.num_faces()) * 3;
+    bool ok = true;
+    size_t indices = numberOr(primitiveJson(g, m, p), "indices", SIZE_MAX, &ok);  // not in g.model (see loadGltf)
+    if (!ok) return invalidInput(label + ": indices is not an accessor index");
+    if (indices != SIZE_MAX) {
+      if (indices >= g.model.accessors.size())
+        return invalidInput(label + " indices: accessor " + std::to_string(indices) + " does not exist");
+      size_t count = g.model.accessors[indices].count;
+      if (count != corners)
+        return invalidInput(label + ": indices accessor " + std::to_string(indices) + " has count " + std::to_string(count) +
+                            ", the Draco geometry has " + std::to_string(dm.num_faces()) + " triangles (" + std::to_string(corners) + " indices)");
+    }
+    mesh.face_indices.reserve(corners);
+    for (uint32_t f = 0; f < dm.num_faces(); ++f) {
+      const draco::Mesh::Face& face = dm.face(draco::FaceIndex(f));
+      for (int k = 0; k < 3; ++k) {
+        uint32_t v = face[k].value();
+        if (v >= vc)
+          return invalidInput(label + ": Draco triangle " + std::to_string(f) + " refers to vertex " + std::to_string(v) + " (" + std::to_string(vc) + " vertices)");
+        mesh.face_indices.push_back(v);
+      }
+    }
+  } else if (prim.indices >= 0) {
     MORPHPACK_ASSIGN_OR_RETURN(AccessorData idx, readAccessor(g, prim.indices, label + " indices"));
     const tinygltf::Accessor& acc = g.model.accessors[prim.indices];
     if (idx.components != 1 || acc.normalized ||
@@ -686,7 +906,7 @@ Result<Mesh> readPrimitive(const Gltf& g, size_t m, size_t p, bool attributes) {
   for (const auto& kv : prim.attributes) {  // std::map: sorted by name, deterministic
     AttributeKind kind;
     if (kv.first == "POSITION" || !classifyAttribute(kv.first, false, &kind)) continue;
-    MORPHPACK_ASSIGN_OR_RETURN(AccessorData a, readAccessor(g, kv.second, label + " " + kv.first));
+    MORPHPACK_ASSIGN_OR_RETURN(AccessorData a, readAttribute(kv.first, kv.second));
     if (a.components < kind.min_components || a.components > kind.max_components)
       return invalidInput(label + ": attribute " + kv.first + " has " + std::to_string(a.components) + " components");
     if (a.count != vc)
@@ -768,6 +988,8 @@ Result<TargetSet> readGltfTargets(const std::string& path, const std::vector<uin
   MORPHPACK_ASSIGN_OR_RETURN(Gltf g, loadGltf(path, bytes, options));
   MORPHPACK_RETURN_IF_ERROR(checkSelection(g.model, options));
   const auto& meshes = g.model.meshes;
+  const std::vector<std::string>& wanted = options.target_channels;
+  std::set<std::string> found;  // the wanted labels some target carries
   TargetSet set;
   for (size_t m = 0; m < meshes.size(); ++m) {
     if (options.mesh_index >= 0 && size_t(options.mesh_index) != m) continue;
@@ -798,9 +1020,18 @@ Result<TargetSet> readGltfTargets(const std::string& path, const std::vector<uin
         const std::string tlabel = label + " target " + std::to_string(t);
         for (const auto& kv : prim.targets[t]) {
           AttributeKind kind;
+          bool known = true;
           if (kv.first == "POSITION") {
             kind = {Semantic::kPosition, 0, "", 3, 3, 3};
-          } else if (!classifyAttribute(kv.first, true, &kind)) {
+          } else {
+            known = classifyAttribute(kv.first, true, &kind);
+          }
+          if (!wanted.empty()) {  // a channel list: skip what it does not name, unread
+            if (!known) continue;
+            std::string channel_label = channelLabel(kind.semantic, kind.set, kind.name);
+            if (std::find(wanted.begin(), wanted.end(), channel_label) == wanted.end()) continue;
+            found.insert(channel_label);
+          } else if (!known) {
             return unsupported(tlabel + ": target attribute '" + kv.first + "' is not supported");
           }
           MORPHPACK_ASSIGN_OR_RETURN(AccessorData a, readAccessor(g, kv.second, tlabel + " " + kv.first));
@@ -835,6 +1066,8 @@ Result<TargetSet> readGltfTargets(const std::string& path, const std::vector<uin
     return invalidInput(options.mesh_index >= 0 || options.primitive_index >= 0
                             ? "the selected mesh primitives have no morph targets"
                             : "no mesh primitive has morph targets");
+  for (const std::string& w : wanted)
+    if (!found.count(w)) return invalidInput("no morph target has a " + w + " channel (asked for by the channel list)");
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
   return set;
 }

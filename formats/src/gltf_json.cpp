@@ -1,5 +1,7 @@
 #include "gltf_json.h"
 
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
@@ -232,6 +234,69 @@ Result<Value> parseJson(const char* data, size_t size) {
   Parser parser(data, size);
   MORPHPACK_RETURN_IF_ERROR(parser.parseDocument(&v));
   return v;
+}
+
+namespace {
+
+void writeString(const std::string& s, std::string* out) {
+  out->push_back('"');
+  for (char ch : s) {
+    unsigned char c = static_cast<unsigned char>(ch);
+    if (c == '"' || c == '\\') {
+      out->push_back('\\');
+      out->push_back(ch);
+    } else if (c < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      *out += buf;
+    } else {
+      out->push_back(ch);
+    }
+  }
+  out->push_back('"');
+}
+
+void writeValue(const Value& v, std::string* out) {
+  switch (v.type) {
+    case Value::Type::kNull: *out += "null"; break;
+    case Value::Type::kBool: *out += v.boolean ? "true" : "false"; break;
+    case Value::Type::kNumber: {
+      char buf[40];
+      if (v.number == std::floor(v.number) && std::fabs(v.number) < 9007199254740992.0)
+        std::snprintf(buf, sizeof buf, "%.0f", v.number);
+      else
+        std::snprintf(buf, sizeof buf, "%.17g", v.number);
+      *out += buf;
+      break;
+    }
+    case Value::Type::kString: writeString(v.string, out); break;
+    case Value::Type::kArray:
+      out->push_back('[');
+      for (size_t i = 0; i < v.array.size(); ++i) {
+        if (i) out->push_back(',');
+        writeValue(v.array[i], out);
+      }
+      out->push_back(']');
+      break;
+    case Value::Type::kObject:
+      out->push_back('{');
+      for (size_t i = 0; i < v.object.size(); ++i) {
+        if (i) out->push_back(',');
+        writeString(v.object[i].first, out);
+        out->push_back(':');
+        writeValue(v.object[i].second, out);
+      }
+      out->push_back('}');
+      break;
+  }
+}
+
+}  // namespace
+
+std::string writeJson(const Value& value) {
+  std::string out;
+  writeValue(value, &out);
+  return out;
 }
 
 }  // namespace gltf_json

@@ -36,5 +36,10 @@ struct Value {
 /// naming the byte offset on malformed text.
 Result<Value> parseJson(const char* data, size_t size);
 
+/// Writes `value` as compact JSON text that parseJson reads back to an equal Value (numbers that
+/// are integers below 2^53 without a fraction, others with 17 significant digits; strings keep
+/// their UTF-8 bytes, with '"', '\\' and control characters escaped).
+std::string writeJson(const Value& value);
+
 }  // namespace gltf_json
 }  // namespace morphpack

@@ -13,17 +13,11 @@
 #include <memory>
 #include <string>
 
+#include "draco_decode.h"
+
 namespace morphpack {
 
 namespace {
-
-std::string dracoMessage(const draco::Status& s) {
-  std::string m = s.error_msg_string();
-  if (m.empty()) m = "error code " + std::to_string(int(s.code()));
-  while (!m.empty() && (m.back() == '.' || m.back() == '\n')) m.pop_back();
-  if (!m.empty()) m[0] = static_cast<char>(std::tolower(static_cast<unsigned char>(m[0])));
-  return "draco: " + m;
-}
 
 // Reads one attribute for every point; false when Draco cannot convert a value.
 Status readAttribute(const draco::PointAttribute& att, uint32_t points, uint32_t components,
@@ -189,8 +183,8 @@ struct DracoCursor {
   }
 };
 
-Status checkDracoCounts(const std::vector<uint8_t>& bytes) {
-  DracoCursor c{bytes.data(), bytes.data() + bytes.size()};
+Status checkDracoCounts(const uint8_t* data, size_t size) {
+  DracoCursor c{data, data + size};
   c.skip(5);  // "DRACO"; the decoder checks the magic and the version itself
   uint32_t major = c.byte(), minor = c.byte();
   uint32_t type = c.byte(), method = c.byte();
@@ -236,18 +230,31 @@ Status checkDracoCounts(const std::vector<uint8_t>& bytes) {
     faces = field(0x0200);
   }
   if (!c.ok) return Status::ok();  // too short to say: Draco reports it
-  const uint64_t cap = kMaxElementsPerByte * bytes.size();
+  const uint64_t cap = kMaxElementsPerByte * size;
   if (faces > cap || vertices > cap)
     return invalidInput("draco: the connectivity header claims " + std::to_string(faces) +
                         " faces and " + std::to_string(vertices) + " vertices, more than a " +
-                        std::to_string(bytes.size()) + "-byte file can hold");
+                        std::to_string(size) + "-byte file can hold");
   return Status::ok();
 }
 
 }  // namespace
 
+Result<std::unique_ptr<draco::Mesh>> decodeDracoMesh(const uint8_t* data, size_t size) {
+  MORPHPACK_RETURN_IF_ERROR(checkDracoCounts(data, size));
+  draco::DecoderBuffer buffer;
+  buffer.Init(reinterpret_cast<const char*>(data), size);
+  auto type = draco::Decoder::GetEncodedGeometryType(&buffer);
+  if (!type.ok()) return invalidInput(dracoMessage(type.status()));
+  if (type.value() != draco::TRIANGULAR_MESH) return invalidInput("draco: the geometry is not a triangle mesh");
+  draco::Decoder decoder;
+  auto m = decoder.DecodeMeshFromBuffer(&buffer);
+  if (!m.ok()) return invalidInput(dracoMessage(m.status()));
+  return std::move(m).value();
+}
+
 Result<Mesh> readDrc(const std::vector<uint8_t>& bytes) {
-  MORPHPACK_RETURN_IF_ERROR(checkDracoCounts(bytes));
+  MORPHPACK_RETURN_IF_ERROR(checkDracoCounts(bytes.data(), bytes.size()));
   draco::DecoderBuffer buffer;
   buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   auto type = draco::Decoder::GetEncodedGeometryType(&buffer);

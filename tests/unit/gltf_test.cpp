@@ -3,10 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <ostream>
 #include <set>
 #include <string>
 #include <vector>
@@ -15,6 +17,7 @@
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/gltf.h"
 #include "morphpack/formats/mesh_io.h"
+#include "morphpack/formats/target_file.h"
 
 using namespace morphpack;
 
@@ -140,7 +143,20 @@ TEST_P(Corpus, TargetsMatchTheReadme) {
       << "max |delta| " << max_len << " (max component " << max_abs << "), README says " << c.max_delta;
 }
 
-INSTANTIATE_TEST_SUITE_P(Gltf, Corpus, ::testing::ValuesIn(kCases));
+// gtest prints the parameter beside each test name (--gtest_list_tests, failures): its path.
+void PrintTo(const CorpusCase& c, std::ostream* os) { *os << c.path; }
+
+// "AnimatedMorphCube_gltf" for ".../AnimatedMorphCube.gltf": the file name, every character
+// gtest does not allow in a test name replaced by '_' (the names are unique in kCases).
+std::string corpusCaseName(const ::testing::TestParamInfo<CorpusCase>& info) {
+  std::string path = info.param.path;
+  std::string name = path.substr(path.find_last_of('/') + 1);
+  for (char& c : name)
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
+  return name;
+}
+
+INSTANTIATE_TEST_SUITE_P(Gltf, Corpus, ::testing::ValuesIn(kCases), corpusCaseName);
 
 // ---- hand-read accessors ------------------------------------------------------------------
 
@@ -465,6 +481,104 @@ TEST(GltfMesh, OptionsSelectAndReportErrors) {
   EXPECT_EQ(warnings[0], "mesh 0 primitive 0: target 1 'smile' repeats a name; renamed to 'smile_2'");
   // Formats without targets refuse.
   EXPECT_EQ(readEmbeddedTargets("a.obj", {}).status().code(), ErrorCode::kUnsupported);
+}
+
+// ---- channel selection, files read, KHR_draco_mesh_compression --------------------------------
+
+TEST(GltfTargets, ChannelListKeepsOnlyTheListedChannels) {
+  MeshReadOptions o;
+  o.target_channels = {"texcoord1", "position"};
+  auto set = targetsOf(kData + "/custom.gltf", o);
+  ASSERT_TRUE(set.isOk()) << set.status().message();
+  ASSERT_EQ(set->targets.size(), 3u);
+  for (const Target& t : set->targets) {
+    ASSERT_EQ(t.channels.size(), 2u) << t.name;
+    EXPECT_EQ(t.channels[0].label(), "position");
+    EXPECT_EQ(t.channels[1].label(), "texcoord1");
+  }
+  // The kept channels are exactly those read without a list.
+  auto all = targetsOf(kData + "/custom.gltf");
+  ASSERT_TRUE(all.isOk()) << all.status().message();
+  const Channel* uv = all->targets[2].findChannel(Semantic::kTexCoord, 1);
+  ASSERT_NE(uv, nullptr);
+  EXPECT_EQ(set->targets[2].channels[1].indices, uv->indices);
+  EXPECT_EQ(set->targets[2].channels[1].values, uv->values);
+
+  o.target_channels = {"position", "normal"};
+  auto missing = targetsOf(kData + "/custom.gltf", o);
+  ASSERT_FALSE(missing.isOk());
+  EXPECT_EQ(missing.status().code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(missing.status().message(), "no morph target has a normal channel (asked for by the channel list)");
+}
+
+TEST(GltfFiles, ExternalBuffersAreReported) {
+  std::vector<std::string> files;
+  MeshReadOptions o;
+  o.files_read = &files;
+  auto set = targetsOf(kData + "/external.gltf", o);
+  ASSERT_TRUE(set.isOk()) << set.status().message();
+  EXPECT_EQ(files, std::vector<std::string>{kData + "/external.bin"});
+  files.clear();
+  ASSERT_TRUE(meshOf(kData + "/external.gltf", o).isOk());
+  EXPECT_EQ(files, std::vector<std::string>{kData + "/external.bin"});
+  // A missing buffer is still reported (a build must rerun once it appears).
+  files.clear();
+  EXPECT_EQ(meshOf(kData + "/bad-missing-buffer.gltf", o).status().code(), ErrorCode::kIo);
+  EXPECT_EQ(files, std::vector<std::string>{kData + "/missing.bin"});
+  // Embedded buffers open no file.
+  files.clear();
+  ASSERT_TRUE(meshOf(kData + "/multi.glb", o).isOk());
+  EXPECT_TRUE(files.empty());
+}
+
+TEST(GltfDraco, TargetsAndBaseEqualTheUncompressedPrimitive) {
+  auto draco = targetsOf(kData + "/draco.glb");
+  auto plain = targetsOf(kData + "/draco-uncompressed.glb");
+  ASSERT_TRUE(draco.isOk()) << draco.status().message();
+  ASSERT_TRUE(plain.isOk()) << plain.status().message();
+  auto a = writeTargetFile(*draco, {});
+  auto b = writeTargetFile(*plain, {});
+  ASSERT_TRUE(a.isOk() && b.isOk());
+  EXPECT_EQ(*a, *b);
+  ASSERT_EQ(draco->targets.size(), 2u);
+  EXPECT_EQ(draco->targets[0].name, "raise");
+
+  auto dm = meshOf(kData + "/draco.glb");
+  auto pm = meshOf(kData + "/draco-uncompressed.glb");
+  ASSERT_TRUE(dm.isOk()) << dm.status().message();
+  ASSERT_TRUE(pm.isOk()) << pm.status().message();
+  EXPECT_EQ(dm->positions, pm->positions);
+  EXPECT_EQ(dm->face_indices, pm->face_indices);
+  ASSERT_EQ(dm->attributes.size(), pm->attributes.size());
+  for (size_t i = 0; i < dm->attributes.size(); ++i) {
+    const VertexAttribute& x = dm->attributes[i];
+    const VertexAttribute& y = pm->attributes[i];
+    const std::string label = channelLabel(x.semantic, x.set, x.name);
+    EXPECT_EQ(label, channelLabel(y.semantic, y.set, y.name));
+    EXPECT_EQ(x.values, y.values) << label;
+  }
+}
+
+TEST(GltfDraco, DecodedGridIsTheSourceGridWithinTheQuantizationStep) {
+  // scripts/make-gltf-testdata.py: a 4x4 grid x = 0.5 i, y = 0.5 j, z = 0.125 at the four inner
+  // vertices, positions quantized to 14 bits over the 1.5-unit range (step 1.5 / 16383).
+  auto mesh = meshOf(kData + "/draco.glb");
+  ASSERT_TRUE(mesh.isOk()) << mesh.status().message();
+  ASSERT_EQ(mesh->vertexCount(), 16u);
+  EXPECT_EQ(mesh->face_indices.size(), 54u);
+  const double step = 1.5 / 16383;
+  std::set<int> seen;
+  for (uint32_t v = 0; v < 16; ++v) {
+    const float* p = &mesh->positions[3 * v];
+    int i = static_cast<int>(std::lround(p[0] / 0.5)), j = static_cast<int>(std::lround(p[1] / 0.5));
+    ASSERT_TRUE(i >= 0 && i < 4 && j >= 0 && j < 4) << "vertex " << v;
+    double z = (i == 1 || i == 2) && (j == 1 || j == 2) ? 0.125 : 0.0;
+    EXPECT_LE(std::fabs(p[0] - 0.5 * i), step) << "vertex " << v;
+    EXPECT_LE(std::fabs(p[1] - 0.5 * j), step) << "vertex " << v;
+    EXPECT_LE(std::fabs(p[2] - z), step) << "vertex " << v;
+    seen.insert(j * 4 + i);
+  }
+  EXPECT_EQ(seen.size(), 16u);  // every source vertex once
 }
 
 }  // namespace

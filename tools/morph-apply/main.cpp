@@ -57,7 +57,10 @@ int main(int argc, char** argv) {
   Result<std::vector<uint8_t>> base_bytes = tool.readFile(base_path);
   if (!base_bytes) return tool.fail(base_path, base_bytes.status());
   read_options.warnings = &read_warnings;
+  std::vector<std::string> base_files;  // a .gltf's external buffers, for --depfile
+  read_options.files_read = &base_files;
   Result<Mesh> base = readMesh(base_path, *base_bytes, {}, read_options);
+  for (const std::string& f : base_files) tool.recordInput(f);
   for (const std::string& w : read_warnings) tool.warn("'" + base_path + "': " + w);
   if (!base) return tool.fail(base_path, base.status());
   Result<TargetSet> set = tool.readTargets(file_path);

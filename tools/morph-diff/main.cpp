@@ -26,6 +26,7 @@ struct Slot {
   Status status = Status::ok();
   std::optional<Target> target;
   std::vector<std::string> warnings;
+  std::vector<std::string> files_read;  // by the reader itself (a .gltf's external buffers)
 };
 }  // namespace
 
@@ -82,11 +83,14 @@ int main(int argc, char** argv) {
   if (stdin_count > 1) return tool.usage("'-' (stdin) can be given only once");
   if (stdin_count == 1 && format.empty()) return tool.usage("reading '-' (stdin) needs --format");
 
-  std::vector<std::string> warnings;
+  std::vector<std::string> warnings, files_read;
   read_options.warnings = &warnings;
+  read_options.files_read = &files_read;
   auto flushWarnings = [&](const std::string& path) {
     for (const std::string& w : warnings) tool.warn("'" + shownPath(path) + "': " + w);
     warnings.clear();
+    for (const std::string& f : files_read) tool.recordInput(f);
+    files_read.clear();
   };
 
   TargetSet set;
@@ -97,6 +101,10 @@ int main(int argc, char** argv) {
       return tool.usage("no target meshes given (usage: morph-diff BASE TARGET... -o OUT)");
     Result<std::vector<uint8_t>> bytes = tool.readFile(in);
     if (!bytes) return tool.fail(shownPath(in), bytes.status());
+    if (!(opt.positions && opt.attributes && opt.attribute_labels.empty())) {  // not "all"
+      if (opt.positions) read_options.target_channels.push_back("position");
+      for (const std::string& l : opt.attribute_labels) read_options.target_channels.push_back(l);
+    }
     Result<TargetSet> embedded = readEmbeddedTargets(in, *bytes, format, read_options);
     flushWarnings(in);
     if (!embedded) return tool.fail(shownPath(in), embedded.status());
@@ -152,6 +160,7 @@ int main(int argc, char** argv) {
         Slot local;
         MeshReadOptions ro = read_options;
         ro.warnings = &local.warnings;
+        ro.files_read = &local.files_read;
         Result<std::vector<uint8_t>> bytes = readInput(targets[i]);
         if (!bytes) {
           local.status = bytes.status();
@@ -193,6 +202,7 @@ int main(int argc, char** argv) {
         slot = std::move(slots[i]);
       }
       tool.recordInput(targets[i]);
+      for (const std::string& f : slot.files_read) tool.recordInput(f);
       for (const std::string& w : slot.warnings) tool.warn("'" + shownPath(targets[i]) + "': " + w);
       if (!slot.status) {
         joinAll();

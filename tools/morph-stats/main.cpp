@@ -107,7 +107,11 @@ int main(int argc, char** argv) {
   if (!base_path.empty()) {
     Result<std::vector<uint8_t>> bytes = tool.readFile(base_path);
     if (!bytes) return tool.fail(base_path, bytes.status());
-    mesh = readMesh(base_path, *bytes);
+    std::vector<std::string> base_files;  // a .gltf's external buffers, for --depfile
+    MeshReadOptions read_options;
+    read_options.files_read = &base_files;
+    mesh = readMesh(base_path, *bytes, {}, read_options);
+    for (const std::string& f : base_files) tool.recordInput(f);
     if (!mesh) return tool.fail(base_path, mesh.status());
     if (ref) eo.base_mesh = &*mesh;
   }

@@ -5,7 +5,10 @@
 // is not undone either: quantized integer positions are read as their integer values).
 // Accessors may be float or, with KHR_mesh_quantization, (u)int8/(u)int16, normalized or not;
 // sparse accessors (with or without a bufferView), interleaved views (byteStride) and
-// EXT_meshopt_compression / KHR_meshopt_compression buffer views are decoded. Images are never
+// EXT_meshopt_compression / KHR_meshopt_compression buffer views are decoded, and so are
+// KHR_draco_mesh_compression primitives (through Draco's decoder: the attributes the extension
+// lists and the triangles come from the decoded geometry, whose vertex count every accessor of the
+// primitive, morph targets included, must have; targets are never compressed). Images are never
 // decoded. External buffers are read only from the folder of the .gltf file (no absolute path,
 // no `..`) unless MeshReadOptions::allow_external; a file read from stdin may not use any.
 #pragma once

@@ -20,8 +20,17 @@ struct MeshReadOptions {
   /// glTF readMesh: the primitive of that mesh (-1 = the first one with targets, else 0).
   /// readEmbeddedTargets: only this primitive (-1 = every primitive).
   int primitive_index = -1;
+  /// readEmbeddedTargets: the target channels to keep, by channel label ("position", "normal",
+  /// "tangent", "texcoordN", "colorN", "custom:_NAME"; see channelLabel). Empty = every channel.
+  /// A listed label that no extracted target carries is kInvalidInput; target attributes not
+  /// listed are neither decoded nor checked.
+  std::vector<std::string> target_channels;
   /// When set, receives warnings (lowercase, no path), e.g. about renamed duplicate targets.
   std::vector<std::string>* warnings = nullptr;
+  /// When set, receives the path of every file the reader opened itself besides the one whose
+  /// bytes it was given (glTF: external buffers, as `<folder of path>/<uri>`), each once, in the
+  /// order read, also when reading fails later. For build dependency files (--depfile).
+  std::vector<std::string>* files_read = nullptr;
 };
 
 /// Reads one mesh from `bytes` (the content of `path`; "-" = stdin, then `format_hint` names the
