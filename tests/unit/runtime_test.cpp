@@ -8,6 +8,7 @@
 #include <random>
 #include <sstream>
 
+#include "morphpack/blend.h"
 #include "morphpack/formats/target_file.h"
 #include "morphpack/runtime.h"
 
@@ -158,6 +159,105 @@ TEST(Runtime, AccumulatesWeightedDeltasFromPackedData) {
   EXPECT_EQ(out[39 * 3 + 2], -3.0f);
   EXPECT_FALSE(f.accumulate(0, rt::kPosition, w.data(), out.data(), scratch.data(), f.scratchBytes() - 4, &error));
   EXPECT_EQ(error, "scratch is too small");
+}
+
+TEST(Runtime, DecodesTargetsOnceIntoTheSparseFormAndBlendsFromIt) {
+  TargetSet s = rig();
+  for (bool packed : {true, false}) {
+    std::vector<uint8_t> file = fileOf(s, packed);
+    rt::TargetFile f;
+    std::string error;
+    ASSERT_TRUE(f.open(file.data(), file.size(), &error)) << error;
+    std::vector<uint64_t> scratch((f.scratchBytes() + 7) / 8);
+    rt::SparseTargets st;
+    ASSERT_TRUE(f.decodeTargets(0, rt::kPosition, &st, scratch.data(), scratch.size() * 8, &error)) << error;
+    EXPECT_EQ(st.components, 3u);
+    EXPECT_EQ(st.vertex_count, 500u);
+    ASSERT_EQ(st.channels.size(), 6u);  // shape0..4 and the float target; not 'other' (base 1)
+    size_t entries = 0;
+    for (size_t i = 0; i < st.channels.size(); ++i) {
+      const rt::SparseTargets::Channel& sc = st.channels[i];
+      ASSERT_EQ(sc.target, i);
+      const Channel& c = s.targets[i].channels[0];
+      ASSERT_EQ(sc.storage, uint8_t(c.storage));
+      ASSERT_EQ(sc.first, entries);
+      ASSERT_EQ(sc.entries, c.entryCount(500));
+      entries += sc.entries;
+      // Exactly the stored words, and the floats decodeChannel gives.
+      std::vector<uint32_t> idx(sc.entries);
+      std::vector<float> d(sc.entries * 3);
+      ASSERT_TRUE(f.decodeChannel(size_t(f.findChannel(i, rt::kPosition)), idx.data(), d.data(), scratch.data(),
+                                  scratch.size() * 8, &error)) << error;
+      for (uint32_t e = 0; e < sc.entries; ++e) {
+        ASSERT_EQ(st.indices[sc.first + e], c.vertexOf(e));
+        ASSERT_EQ(st.indices[sc.first + e], idx[e]);
+        for (uint32_t k = 0; k < 3; ++k) {
+          uint32_t word = st.values[(size_t(sc.first) + e) * 3 + k];
+          float delta;
+          if (c.storage == Storage::kSparseQuantized) {
+            ASSERT_EQ(int32_t(word), c.quantized[e * 3 + k]);
+            delta = float(int32_t(word)) * sc.step;
+          } else {
+            std::memcpy(&delta, &word, 4);
+          }
+          ASSERT_EQ(0, std::memcmp(&delta, &d[e * 3 + k], 4)) << i << " " << e << " " << k;
+        }
+      }
+    }
+    EXPECT_EQ(st.indices.size(), entries);
+    EXPECT_EQ(st.bytes(), entries * 16 + 6 * sizeof(rt::SparseTargets::Channel));
+
+    // Blending from it gives accumulate's floats bit for bit, and the library's blend (in
+    // double) within float rounding.
+    std::mt19937 rng(8);
+    Mesh base;
+    base.positions.assign(500 * 3, 0.0f);
+    for (int trial = 0; trial < 10; ++trial) {
+      std::vector<float> w(s.targets.size());
+      for (float& x : w) x = (rng() % 3 == 0) ? 0.0f : float(rng() % 1000) / 500.0f - 1.0f;
+      w[5] = 0.0f;  // the float target also has texture coordinates, which `base` lacks
+      std::vector<float> out(500 * 3, 0.0f), want(500 * 3, 0.0f);
+      st.accumulate(w.data(), out.data());
+      ASSERT_TRUE(f.accumulate(0, rt::kPosition, w.data(), want.data(), scratch.data(), scratch.size() * 8, &error));
+      ASSERT_EQ(out, want) << "trial " << trial;
+      std::vector<std::pair<std::string, float>> named;
+      for (size_t t = 0; t < 5; ++t) named.emplace_back(s.targets[t].name, w[t]);
+      Result<BlendResult> lib = blendTargets(base, s, 0, named, BlendOptions{});
+      ASSERT_TRUE(lib.isOk()) << lib.status().message();
+      for (size_t i = 0; i < out.size(); ++i)
+        ASSERT_NEAR(out[i], lib->mesh.positions[i], 1e-6f + 1e-6f * std::fabs(out[i])) << i;
+    }
+    // Decoding again reuses the memory.
+    const uint32_t* before = st.values.data();
+    ASSERT_TRUE(f.decodeTargets(0, rt::kPosition, &st, scratch.data(), scratch.size() * 8, &error));
+    EXPECT_EQ(st.values.data(), before);
+    ASSERT_TRUE(f.decodeTargets(1, rt::kPosition, &st, scratch.data(), scratch.size() * 8, &error));
+    ASSERT_EQ(st.channels.size(), 1u);
+    EXPECT_EQ(st.channels[0].target, 6u);
+    EXPECT_EQ(st.vertex_count, 40u);
+    std::vector<float> w(s.targets.size(), 1.0f), out(40 * 3, 0.0f);
+    st.accumulate(w.data(), out.data());
+    EXPECT_EQ(out[39 * 3 + 2], -3.0f);
+  }
+  std::vector<uint8_t> file = fileOf(s, true);
+  rt::TargetFile f;
+  std::string error;
+  ASSERT_TRUE(f.open(file.data(), file.size(), &error));
+  std::vector<uint64_t> scratch((f.scratchBytes() + 7) / 8);
+  rt::SparseTargets st;
+  EXPECT_FALSE(f.decodeTargets(2, rt::kPosition, &st, scratch.data(), scratch.size() * 8, &error));
+  EXPECT_EQ(error, "no such base");
+  EXPECT_FALSE(f.decodeTargets(0, rt::kPosition, &st, scratch.data(), f.scratchBytes() - 4, &error));
+  EXPECT_EQ(error, "scratch is too small");
+  // Texture coordinates: only the float target has them (2 components, dense).
+  ASSERT_TRUE(f.decodeTargets(0, rt::kTexCoord, &st, scratch.data(), scratch.size() * 8, &error)) << error;
+  ASSERT_EQ(st.channels.size(), 1u);
+  EXPECT_EQ(st.components, 2u);
+  EXPECT_EQ(st.indices.size(), 500u);
+  EXPECT_EQ(st.indices[499], 499u);
+  float uv;
+  std::memcpy(&uv, &st.values[2 * 18], 4);
+  EXPECT_EQ(uv, float(36 % 17) * 0.25f);
 }
 
 TEST(Runtime, RejectsCorruptedFilesAndPayloadsSafely) {

@@ -5,7 +5,8 @@
 //
 // Everything that reads the file is bounds-checked and validated: corrupted or truncated input
 // makes a function return false with a message, never read out of bounds or loop forever.
-// Decoding and accumulating take caller-provided scratch memory and do not allocate.
+// Decoding and accumulating take caller-provided scratch memory and do not allocate (decodeTargets
+// fills a caller-owned SparseTargets, growing its vectors only when the data grows).
 
 #pragma once
 
@@ -546,6 +547,70 @@ struct TargetInfo {
   uint32_t channel_count = 0;
 };
 
+namespace detail {
+/// out[idx[e] * nc + k] += w * delta(e, k) for one decoded channel (`val`: int32 words of a
+/// quantized channel, accumulated as float(q) * (w * step), or float32 bit patterns).
+inline void accumulateChannel(uint8_t storage, uint32_t nc, uint32_t n, const uint32_t* idx,
+                              const uint32_t* val, float w, float step, float* out) {
+  if (storage == kSparseQuantized) {
+    const float ws = w * step;
+    const int32_t* q = reinterpret_cast<const int32_t*>(val);
+    if (nc == 3) {
+      for (uint32_t e = 0; e < n; ++e) {
+        float* o = out + size_t(idx[e]) * 3;
+        o[0] += float(q[e * 3]) * ws;
+        o[1] += float(q[e * 3 + 1]) * ws;
+        o[2] += float(q[e * 3 + 2]) * ws;
+      }
+    } else {
+      for (uint32_t e = 0; e < n; ++e)
+        for (uint32_t k = 0; k < nc; ++k) out[size_t(idx[e]) * nc + k] += float(q[e * nc + k]) * ws;
+    }
+  } else {
+    for (uint32_t e = 0; e < n; ++e)
+      for (uint32_t k = 0; k < nc; ++k) {
+        float f;
+        std::memcpy(&f, &val[e * nc + k], 4);
+        out[size_t(idx[e]) * nc + k] += w * f;
+      }
+  }
+}
+}  // namespace detail
+
+/// The channels of one semantic of the targets of one base, decoded once (by
+/// TargetFile::decodeTargets) into a compact sparse form, to blend them every frame without
+/// entropy decoding: for each channel its vertex indices and its stored words (quantized
+/// integers, or float32 bit patterns for float channels) with its step. Takes 4 bytes per
+/// index plus 4 per component of each stored entry.
+struct SparseTargets {
+  struct Channel {
+    uint32_t target = 0;   ///< the target (the index of its weight)
+    uint8_t storage = 0;   ///< StorageCode
+    uint32_t first = 0;    ///< its first entry in `indices` (its values start at first * components)
+    uint32_t entries = 0;
+    float step = 0;        ///< quantized channels: delta = float(int32(word)) * step
+  };
+  uint32_t components = 0;
+  uint32_t vertex_count = 0;
+  std::vector<Channel> channels;  ///< in file order
+  std::vector<uint32_t> indices;
+  std::vector<uint32_t> values;
+
+  /// out[v * components + k] += sum over channels of weights[target] * delta(v, k); channels
+  /// whose weight is 0 are skipped. The same floats, bit for bit, as TargetFile::accumulate.
+  void accumulate(const float* weights, float* out) const {
+    for (const Channel& c : channels)
+      if (weights[c.target] != 0.0f)
+        detail::accumulateChannel(c.storage, components, c.entries, indices.data() + c.first,
+                                  values.data() + size_t(c.first) * components, weights[c.target],
+                                  c.step, out);
+  }
+  /// Bytes held by the decoded data.
+  size_t bytes() const {
+    return channels.size() * sizeof(Channel) + (indices.size() + values.size()) * 4;
+  }
+};
+
 /// A validated view of a target file held in memory (which must outlive it).
 class TargetFile {
  public:
@@ -584,11 +649,19 @@ class TargetFile {
   bool accumulate(uint32_t base, uint8_t semantic, const float* weights, float* out,
                   void* scratch, size_t scratch_size, std::string* error) const;
 
+  /// Decodes the channel (semantic, set 0) of every target of base `base` into `out`, each once
+  /// and in file order, to blend them with SparseTargets::accumulate. Reuses the memory of
+  /// `out`: it allocates only when the data grows. Fails as `accumulate` does.
+  bool decodeTargets(uint32_t base, uint8_t semantic, SparseTargets* out, void* scratch,
+                     size_t scratch_size, std::string* error) const;
+
  private:
   bool fail(std::string* error, const std::string& m) const { if (error) *error = m; return false; }
-  // Decodes channel `c` into its slot (indices + values words); the chain must be ready.
+  // Decodes channel `c` into indices + values words. Its reference comes from `ref_indices` /
+  // `ref_values` when given, else from its slot, which must be ready.
   const char* decodeRaw(uint32_t c, uint32_t* indices, uint32_t* values, uint32_t* tables,
-                        uint32_t* slots) const;
+                        uint32_t* slots, const uint32_t* ref_indices = nullptr,
+                        const int32_t* ref_values = nullptr) const;
   uint32_t* slotIndices(uint32_t* slots, int32_t s) const { return slots + size_t(s) * slot_words_; }
   const char* decodeChain(uint32_t c, uint32_t* tables, uint32_t* slots) const;
 
@@ -789,7 +862,8 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
 }
 
 inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t* values,
-                                         uint32_t* tables, uint32_t* slots) const {
+                                         uint32_t* tables, uint32_t* slots,
+                                         const uint32_t* ref_indices, const int32_t* ref_values) const {
   const ChannelInfo& ch = channels_[c];
   uint32_t vc = bases_[targets_[ch.target].base].vertex_count;
   if (!packed_) {
@@ -808,8 +882,8 @@ inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t
   uint32_t rn = 0;
   if (ch.ref >= 0) {
     const ChannelInfo& rc = channels_[size_t(ch.ref)];
-    ri = slotIndices(slots, rc.slot);
-    rv = reinterpret_cast<const int32_t*>(ri + max_entries_);
+    ri = ref_indices ? ref_indices : slotIndices(slots, rc.slot);
+    rv = ref_values ? ref_values : reinterpret_cast<const int32_t*>(ri + max_entries_);
     rn = rc.entries;
   }
   return decodePayload(ch.payload, ch.payload_size, ch.storage, ch.components, ch.entries, vc, ri,
@@ -885,32 +959,75 @@ inline bool TargetFile::accumulate(uint32_t base, uint8_t semantic, const float*
     uint32_t* val = tmp_val;
     if (ch.slot >= 0) { idx = slotIndices(slots, ch.slot); val = idx + max_entries_; }
     if (const char* err = decodeRaw(c, idx, val, tables, slots)) return fail(error, err);
-    if (!(needed[c] & 1)) continue;
-    const float w = weights[ch.target];
-    const uint32_t n = ch.entries;
-    const uint32_t nc = ch.components;
-    if (ch.storage == kSparseQuantized) {
-      const float ws = w * ch.step;
-      const int32_t* q = reinterpret_cast<const int32_t*>(val);
-      if (nc == 3) {
-        for (uint32_t e = 0; e < n; ++e) {
-          float* o = out + size_t(idx[e]) * 3;
-          o[0] += float(q[e * 3]) * ws;
-          o[1] += float(q[e * 3 + 1]) * ws;
-          o[2] += float(q[e * 3 + 2]) * ws;
-        }
-      } else {
-        for (uint32_t e = 0; e < n; ++e)
-          for (uint32_t k = 0; k < nc; ++k) out[size_t(idx[e]) * nc + k] += float(q[e * nc + k]) * ws;
-      }
-    } else {
-      for (uint32_t e = 0; e < n; ++e)
-        for (uint32_t k = 0; k < nc; ++k) {
-          float f;
-          std::memcpy(&f, &val[e * nc + k], 4);
-          out[size_t(idx[e]) * nc + k] += w * f;
-        }
+    if (needed[c] & 1)
+      detail::accumulateChannel(ch.storage, ch.components, ch.entries, idx, val, weights[ch.target],
+                                ch.step, out);
+  }
+  return true;
+}
+
+inline bool TargetFile::decodeTargets(uint32_t base, uint8_t semantic, SparseTargets* out,
+                                      void* scratch, size_t scratch_size, std::string* error) const {
+  if (base >= bases_.size()) return fail(error, "no such base");
+  if (scratch_size < scratchBytes() || !scratch) return fail(error, "scratch is too small");
+  uint32_t* tables = static_cast<uint32_t*>(scratch);
+  uint32_t* slots = tables + kTableScratchWords;
+  uint8_t* needed = reinterpret_cast<uint8_t*>(slots + slot_count_ * slot_words_ + max_entries_ * 5);
+  std::memset(needed, 0, channels_.size());
+  out->channels.clear();
+  out->vertex_count = bases_[base].vertex_count;
+  int components = -1;
+  uint32_t total = 0;
+  for (size_t t = 0; t < targets_.size(); ++t) {
+    if (targets_[t].base != base) continue;
+    int32_t c = findChannel(t, semantic);
+    if (c < 0) continue;
+    const ChannelInfo& ch = channels_[size_t(c)];
+    if (components < 0) components = ch.components;
+    if (ch.components != components) return fail(error, "channels disagree on components");
+    needed[c] = 1;
+    SparseTargets::Channel sc;
+    sc.target = uint32_t(t);
+    sc.storage = ch.storage;
+    sc.first = total;
+    sc.entries = ch.entries;
+    sc.step = ch.step;
+    out->channels.push_back(sc);
+    total += ch.entries;
+  }
+  out->components = components < 0 ? 0 : uint32_t(components);
+  out->indices.resize(total);
+  out->values.resize(size_t(total) * out->components);
+  for (size_t c = channels_.size(); c-- > 0;)
+    if (needed[c] && channels_[c].ref >= 0) needed[size_t(channels_[c].ref)] |= 2;
+  // Channels of `out` decode into it (and are read there as references); the others, needed
+  // only as references, into their slots.
+  auto place = [&](uint32_t c, uint32_t** idx, uint32_t** val) {
+    const SparseTargets::Channel* sc = out->channels.data();
+    size_t lo = 0, hi = out->channels.size();
+    while (hi - lo > 1) {
+      size_t mid = (lo + hi) / 2;
+      (sc[mid].target <= channels_[c].target ? lo : hi) = mid;
     }
+    *idx = out->indices.data() + sc[lo].first;
+    *val = out->values.data() + size_t(sc[lo].first) * out->components;
+  };
+  for (uint32_t c = 0; c < channels_.size(); ++c) {
+    if (!needed[c]) continue;
+    const ChannelInfo& ch = channels_[c];
+    uint32_t* idx;
+    uint32_t* val;
+    if (needed[c] & 1) {
+      place(c, &idx, &val);
+    } else {
+      idx = slotIndices(slots, ch.slot);
+      val = idx + max_entries_;
+    }
+    uint32_t* ri = nullptr;
+    uint32_t* rv = nullptr;
+    if (ch.ref >= 0 && (needed[size_t(ch.ref)] & 1)) place(uint32_t(ch.ref), &ri, &rv);
+    if (const char* err = decodeRaw(c, idx, val, tables, slots, ri, reinterpret_cast<const int32_t*>(rv)))
+      return fail(error, err);
   }
   return true;
 }
