@@ -1,22 +1,28 @@
-// codec_bench: packed sizes and decode speed of the ICT-FaceKit expressions, side by side with
+// codec_bench: packed sizes of the ICT-FaceKit expressions, and (Google Benchmark, one core,
+// one run) decoding and blending them with the runtime side by side with
 // meshopt_decodeVertexBuffer on the same quantized values.
 //
-//   codec_bench <dir with generic_neutral_mesh.obj and the 57 expression OBJs> [repeats]
+//   codec_bench [benchmark flags] [<dir with generic_neutral_mesh.obj and the expression OBJs>]
 //
-// Reads the OBJ `v` lines itself (so that it depends on nothing but lib/), thresholds the
-// position deltas at 1e-4, quantizes them to a max error of 1e-3, packs, and reports.
+// The directory defaults to $MORPHPACK_ICT_DIR, else /tmp/morphpack-bench/ict/FaceXModel (where
+// scripts/bench-pipeline.py unpacks the corpus). Reads the OBJ `v` lines itself (so that it
+// depends on nothing but lib/ and the target file writer), thresholds the position deltas at
+// 1e-4, quantizes them to a max error of 1e-3, packs them into a target file in memory, checks
+// that every decoder gives the quantized values back, prints the sizes, runs the benchmarks and
+// ends with a table of their times relative to meshopt's.
+#include <benchmark/benchmark.h>
 #include <meshoptimizer.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <dirent.h>
-#include <time.h>
 #include <string>
 #include <vector>
 
 #include "morphpack/codec.h"
+#include "morphpack/formats/target_file.h"
 #include "morphpack/quantize.h"
 #include "morphpack/runtime.h"
 #include "morphpack/threshold.h"
@@ -24,6 +30,7 @@
 using namespace morphpack;
 
 namespace {
+
 std::vector<float> readObjPositions(const std::string& path) {
   std::vector<float> v;
   FILE* f = std::fopen(path.c_str(), "r");
@@ -43,26 +50,24 @@ std::vector<float> readObjPositions(const std::string& path) {
   return v;
 }
 
-// Thread CPU time: the benchmark machine is shared, wall time would measure the neighbours.
-double now() {
-  timespec ts;
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return double(ts.tv_sec) + 1e-9 * double(ts.tv_nsec);
-}
-}  // namespace
+// Everything the benchmarks share, built once before they run.
+struct Corpus {
+  TargetSet q;                       // quantized position deltas
+  std::vector<uint8_t> file;         // the packed target file
+  rt::TargetFile packed;             // a view of `file`
+  std::vector<uint64_t> scratch;     // packed.scratchBytes()
+  std::vector<ByteSpan> payloads;    // each channel's payload, for decodePackedChannels
+  std::vector<uint32_t> counts;
+  std::vector<std::vector<unsigned char>> meshopt;  // per target: {index, qx, qy, qz} int32
+  size_t max_entries = 0;
+  std::vector<float> weights;        // all non-zero
+};
+Corpus corpus;
 
-int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: codec_bench <FaceXModel dir> [repeats]\n");
-    return 1;
-  }
-  std::string dir = argv[1];
-  int repeats = argc > 2 ? std::atoi(argv[2]) : 20;
+// Builds `corpus` from the OBJ directory; returns an error message or "".
+std::string loadCorpus(const std::string& dir) {
   std::vector<float> base = readObjPositions(dir + "/generic_neutral_mesh.obj");
-  if (base.empty()) {
-    std::fprintf(stderr, "cannot read %s/generic_neutral_mesh.obj\n", dir.c_str());
-    return 2;
-  }
+  if (base.empty()) return "cannot read " + dir + "/generic_neutral_mesh.obj";
   std::vector<std::string> names;
   if (DIR* d = opendir(dir.c_str())) {
     while (dirent* e = readdir(d)) {
@@ -89,159 +94,233 @@ int main(int argc, char** argv) {
     t.channels.push_back(std::move(c));
     set.targets.push_back(std::move(t));
   }
+  if (set.targets.empty()) return "no expression OBJs in " + dir;
   ThresholdOptions to;
   to.position = 1e-4;
   Result<TargetSet> th = thresholdDeltas(set, to);
+  if (!th) return "threshold: " + th.status().message();
   QuantizeOptions qo;
   qo.max_error = 1e-3;
   Result<TargetSet> q = quantizeDeltas(*th, qo);
-  if (!q) {
-    std::fprintf(stderr, "quantize: %s\n", q.status().message().c_str());
-    return 3;
+  if (!q) return "quantize: " + q.status().message();
+  Corpus& c = corpus;
+  c.q = std::move(*q);
+  Result<std::vector<uint8_t>> file = writeTargetFile(c.q, WriteOptions{true});
+  if (!file) return "pack: " + file.status().message();
+  c.file = std::move(*file);
+  std::string error;
+  if (!c.packed.open(c.file.data(), c.file.size(), &error)) return "runtime: " + error;
+  c.scratch.resize((c.packed.scratchBytes() + 7) / 8);
+  for (size_t i = 0; i < c.packed.channelCount(); ++i) {
+    c.payloads.push_back({c.packed.channel(i).payload, c.packed.channel(i).payload_size});
+    c.counts.push_back(c.packed.channel(i).entries);
   }
-  size_t entries = 0;
-  for (const Target& t : q->targets) entries += t.channels[0].indices.size();
-  size_t raw_bytes = entries * 16;
-  double t0 = now();
-  auto enc = encodePackedChannels(*q);
-  double t1 = now();
-  if (!enc) {
-    std::fprintf(stderr, "encode: %s\n", enc.status().message().c_str());
-    return 4;
-  }
-  size_t packed = 0;
-  int predictors[4] = {0, 0, 0, 0};
-  for (const auto& p : *enc) {
-    packed += p.size();
-    predictors[p[0] & 3]++;
-  }
-  std::printf("targets %zu, vertices %u, stored entries %zu (plain %zu bytes)\n", q->targets.size(),
-              b.vertex_count, entries, raw_bytes);
-  std::printf("packed payloads: %zu bytes (%.1f KB, %.2f bits/entry), encode %.2f s\n", packed,
-              packed / 1024.0, packed * 8.0 / entries, t1 - t0);
-  std::printf("predictors: zero %d, previous %d, reference %d, reference-gradient %d\n",
-              predictors[0], predictors[1], predictors[2], predictors[3]);
-
-  if (getenv("BREAKDOWN")) {
-    TargetSet z = *q;
-    for (Target& t : z.targets) std::fill(t.channels[0].quantized.begin(), t.channels[0].quantized.end(), 0);
-    auto ez = encodePackedChannels(z);
-    size_t zb = 0;
-    for (auto& p : *ez) zb += p.size();
-    size_t raw = 0;
-    for (auto& p : *enc) { rt::PayloadHeader h; rt::readPayloadHeader(p.data(), p.size(), 2, 3, &h); raw += h.raw_size; }
-    std::printf("indices only (values zeroed): %zu bytes; raw bit streams (tables + extra bits): %zu bytes\n", zb, raw);
-  }
-  {
-    // Without cross-target prediction: each target packed on its own.
-    size_t alone = 0;
-    for (const Target& t : q->targets) {
-      TargetSet one;
-      one.bases = q->bases;
-      one.targets.push_back(t);
-      auto e = encodePackedChannels(one);
-      if (e) alone += (*e)[0].size();
-    }
-    std::printf("packed without cross-target prediction: %zu bytes (%.1f KB)\n", alone, alone / 1024.0);
-  }
-  // Decode everything with the runtime decoder (through decodePackedChannels' logic).
-  std::vector<ByteSpan> spans;
-  std::vector<uint32_t> counts;
-  for (size_t i = 0; i < enc->size(); ++i) {
-    spans.push_back({(*enc)[i].data(), (*enc)[i].size()});
-    counts.push_back(uint32_t(q->targets[i].channels[0].indices.size()));
-  }
-  TargetSet shell;
-  double best_ours = 1e9;
-  for (int r = 0; r < repeats; ++r) {
-    shell.bases = q->bases;
-    shell.targets.clear();
-    for (const Target& t : q->targets) {
-      Target s;
-      s.name = t.name;
-      Channel c = t.channels[0];
-      c.indices.clear();
-      c.quantized.clear();
-      s.channels.push_back(c);
-      shell.targets.push_back(s);
-    }
-    double a = now();
-    Status st = decodePackedChannels(shell, spans, counts);
-    double d = now() - a;
-    if (!st) {
-      std::fprintf(stderr, "decode: %s\n", st.message().c_str());
-      return 5;
-    }
-    best_ours = std::min(best_ours, d);
-  }
-  for (size_t i = 0; i < q->targets.size(); ++i)
-    if (shell.targets[i].channels[0].indices != q->targets[i].channels[0].indices ||
-        shell.targets[i].channels[0].quantized != q->targets[i].channels[0].quantized) {
-      std::fprintf(stderr, "MISMATCH in target %zu\n", i);
-      return 6;
-    }
-
-  // meshopt on the same values: per target a vertex buffer of {index, qx, qy, qz} int32.
-  std::vector<std::vector<unsigned char>> mo;
-  size_t mo_bytes = 0, max_n = 0;
-  for (const Target& t : q->targets) {
-    const Channel& c = t.channels[0];
-    size_t n = c.indices.size();
-    max_n = std::max(max_n, n);
+  for (const Target& t : c.q.targets) {
+    const Channel& ch = t.channels[0];
+    size_t n = ch.indices.size();
+    c.max_entries = std::max(c.max_entries, n);
     std::vector<int32_t> vb(n * 4);
     for (size_t e = 0; e < n; ++e) {
-      vb[e * 4] = int32_t(c.indices[e]);
-      for (int k = 0; k < 3; ++k) vb[e * 4 + 1 + k] = c.quantized[e * 3 + k];
+      vb[e * 4] = int32_t(ch.indices[e]);
+      for (int k = 0; k < 3; ++k) vb[e * 4 + 1 + k] = ch.quantized[e * 3 + k];
     }
     std::vector<unsigned char> buf(meshopt_encodeVertexBufferBound(n, 16));
     buf.resize(meshopt_encodeVertexBuffer(buf.data(), buf.size(), vb.data(), n, 16));
-    mo_bytes += buf.size();
-    mo.push_back(std::move(buf));
+    c.meshopt.push_back(std::move(buf));
   }
-  std::vector<int32_t> out(max_n * 4);
-  double best_mo = 1e9;
-  for (int r = 0; r < repeats; ++r) {
-    double a = now();
-    for (size_t i = 0; i < mo.size(); ++i) {
-      size_t n = q->targets[i].channels[0].indices.size();
-      if (meshopt_decodeVertexBuffer(out.data(), n, 16, mo[i].data(), mo[i].size()) != 0) return 7;
-    }
-    best_mo = std::min(best_mo, now() - a);
-  }
-  std::printf("meshopt vertex codec on {index,qx,qy,qz} int32: %zu bytes (%.1f KB)\n", mo_bytes, mo_bytes / 1024.0);
-  std::printf("decode all targets: morphpack %.3f ms, meshopt_decodeVertexBuffer %.3f ms (best of %d)\n",
-              best_ours * 1e3, best_mo * 1e3, repeats);
+  c.weights.assign(c.q.targets.size(), 0.0f);
+  for (size_t t = 0; t < c.weights.size(); ++t) c.weights[t] = 0.25f + float(t % 7) * 0.125f;
 
-  // Runtime: write a minimal packed file in memory is the formats library's job; here time the
-  // blend loop of the runtime decoder directly on the payloads (all 57 weights non-zero).
-  std::vector<uint32_t> tables(rt::kTableScratchWords);
-  std::vector<uint32_t> idx(max_n), val(max_n * 3);
-  std::vector<float> acc(size_t(b.vertex_count) * 3);
-  double best_blend = 1e9;
-  for (int r = 0; r < repeats; ++r) {
-    std::fill(acc.begin(), acc.end(), 0.0f);
-    double a = now();
-    // Reference channels are kept decoded in `shell` (as a runtime keeps them in scratch slots).
-    for (size_t i = 0; i < spans.size(); ++i) {
-      rt::PayloadHeader h;
-      rt::readPayloadHeader(spans[i].data, spans[i].size, 2, 3, &h);
-      const Channel* ref = h.predictor >= 2 ? &shell.targets[i - h.ref_distance].channels[0] : nullptr;
-      const char* err = rt::decodePayload(spans[i].data, spans[i].size, 2, 3, counts[i], b.vertex_count,
-                                          ref ? ref->indices.data() : nullptr,
-                                          ref ? ref->quantized.data() : nullptr,
-                                          ref ? uint32_t(ref->indices.size()) : 0, idx.data(),
-                                          val.data(), tables.data());
-      if (err) return 8;
-      float ws = 0.5f * q->targets[i].channels[0].step;
-      for (uint32_t e = 0; e < counts[i]; ++e) {
-        float* o = &acc[size_t(idx[e]) * 3];
-        o[0] += float(int32_t(val[e * 3])) * ws;
-        o[1] += float(int32_t(val[e * 3 + 1])) * ws;
-        o[2] += float(int32_t(val[e * 3 + 2])) * ws;
-      }
-    }
-    best_blend = std::min(best_blend, now() - a);
+  // Every decoder must give the quantized values back.
+  rt::SparseTargets st;
+  if (!c.packed.decodeTargets(0, rt::kPosition, &st, c.scratch.data(), c.scratch.size() * 8, &error))
+    return "decodeTargets: " + error;
+  for (size_t i = 0; i < c.q.targets.size(); ++i) {
+    const Channel& ch = c.q.targets[i].channels[0];
+    const rt::SparseTargets::Channel& sc = st.channels[i];
+    if (sc.entries != ch.indices.size() ||
+        !std::equal(ch.indices.begin(), ch.indices.end(), st.indices.begin() + sc.first) ||
+        std::memcmp(ch.quantized.data(), &st.values[size_t(sc.first) * 3], ch.quantized.size() * 4) != 0)
+      return "decodeTargets: target " + std::to_string(i) + " differs";
   }
-  std::printf("blend all %zu targets from packed payloads: %.3f ms\n", spans.size(), best_blend * 1e3);
+  std::vector<int32_t> out(c.max_entries * 4);
+  for (size_t i = 0; i < c.meshopt.size(); ++i) {
+    const Channel& ch = c.q.targets[i].channels[0];
+    size_t n = ch.indices.size();
+    if (meshopt_decodeVertexBuffer(out.data(), n, 16, c.meshopt[i].data(), c.meshopt[i].size()) != 0)
+      return "meshopt_decodeVertexBuffer failed";
+    for (size_t e = 0; e < n; ++e)
+      if (out[e * 4] != int32_t(ch.indices[e]) || std::memcmp(&out[e * 4 + 1], &ch.quantized[e * 3], 12) != 0)
+        return "meshopt: target " + std::to_string(i) + " differs";
+  }
+  return "";
+}
+
+void printSizes() {
+  const Corpus& c = corpus;
+  size_t entries = 0, packed = 0, mo = 0;
+  int predictors[4] = {0, 0, 0, 0};
+  for (const Target& t : c.q.targets) entries += t.channels[0].indices.size();
+  for (const ByteSpan& p : c.payloads) {
+    packed += p.size;
+    predictors[p.data[0] & 3]++;
+  }
+  for (const auto& m : c.meshopt) mo += m.size();
+  size_t alone = 0;  // each target packed on its own (no cross-target prediction)
+  for (const Target& t : c.q.targets) {
+    TargetSet one;
+    one.bases = c.q.bases;
+    one.targets.push_back(t);
+    auto e = encodePackedChannels(one);
+    if (e) alone += (*e)[0].size();
+  }
+  std::printf("targets %zu, vertices %u, stored entries %zu (plain %zu bytes)\n", c.q.targets.size(),
+              c.q.bases[0].vertex_count, entries, entries * 16);
+  std::printf("packed payloads: %zu bytes (%.2f bits/entry); each target alone: %zu bytes\n", packed,
+              packed * 8.0 / double(entries), alone);
+  std::printf("predictors: zero %d, previous %d, reference %d, reference-gradient %d\n", predictors[0],
+              predictors[1], predictors[2], predictors[3]);
+  std::printf("meshopt_encodeVertexBuffer of {index,qx,qy,qz} int32: %zu bytes\n", mo);
+  std::printf("runtime: scratch %zu bytes; SparseTargets of all targets %zu bytes\n\n",
+              c.packed.scratchBytes(), [&] {
+                rt::SparseTargets st;
+                std::string error;
+                c.packed.decodeTargets(0, rt::kPosition, &st, const_cast<uint64_t*>(c.scratch.data()),
+                                       c.scratch.size() * 8, &error);
+                return st.bytes();
+              }());
+}
+
+// --- The benchmarks: each iteration handles all the targets. ---------------------------------
+
+// Every target into its own part of one buffer (all kept, as rt_decodeTargets keeps them).
+void meshoptDecode(benchmark::State& state) {
+  const Corpus& c = corpus;
+  size_t total = 0;
+  for (uint32_t n : c.counts) total += n;
+  std::vector<int32_t> out(total * 4);
+  for (auto _ : state) {
+    int32_t* o = out.data();
+    for (size_t i = 0; i < c.meshopt.size(); o += size_t(c.counts[i]) * 4, ++i)
+      if (meshopt_decodeVertexBuffer(o, c.counts[i], 16, c.meshopt[i].data(), c.meshopt[i].size()) != 0)
+        state.SkipWithError("meshopt_decodeVertexBuffer failed");
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+
+// Every target into indices + quantized integers (what meshopt decodes to), each once.
+void runtimeDecodeTargets(benchmark::State& state) {
+  Corpus& c = corpus;
+  rt::SparseTargets st;
+  std::string error;
+  for (auto _ : state) {
+    if (!c.packed.decodeTargets(0, rt::kPosition, &st, c.scratch.data(), c.scratch.size() * 8, &error))
+      state.SkipWithError(error.c_str());
+    benchmark::DoNotOptimize(st.values.data());
+  }
+}
+
+// The library's reader: into the vectors of a TargetSet (allocating them).
+void libraryDecodePackedChannels(benchmark::State& state) {
+  const Corpus& c = corpus;
+  TargetSet shell;
+  shell.bases = c.q.bases;
+  for (auto _ : state) {
+    state.PauseTiming();
+    shell.targets.clear();
+    for (const Target& t : c.q.targets) {
+      Target s;
+      s.name = t.name;
+      Channel ch = t.channels[0];
+      ch.indices.clear();
+      ch.quantized.clear();
+      s.channels.push_back(std::move(ch));
+      shell.targets.push_back(std::move(s));
+    }
+    state.ResumeTiming();
+    Status st = decodePackedChannels(shell, c.payloads, c.counts);
+    if (!st) state.SkipWithError(st.message().c_str());
+  }
+}
+
+// Blend straight from the packed data: decode and accumulate every frame.
+void runtimeAccumulatePacked(benchmark::State& state) {
+  Corpus& c = corpus;
+  std::vector<float> out(size_t(c.q.bases[0].vertex_count) * 3);
+  std::string error;
+  for (auto _ : state) {
+    std::fill(out.begin(), out.end(), 0.0f);
+    if (!c.packed.accumulate(0, rt::kPosition, c.weights.data(), out.data(), c.scratch.data(),
+                             c.scratch.size() * 8, &error))
+      state.SkipWithError(error.c_str());
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+
+// Blend per frame from the form decoded once (decodeTargets outside the loop).
+void runtimeAccumulateSparse(benchmark::State& state) {
+  Corpus& c = corpus;
+  rt::SparseTargets st;
+  std::string error;
+  if (!c.packed.decodeTargets(0, rt::kPosition, &st, c.scratch.data(), c.scratch.size() * 8, &error))
+    state.SkipWithError(error.c_str());
+  std::vector<float> out(size_t(c.q.bases[0].vertex_count) * 3);
+  for (auto _ : state) {
+    std::fill(out.begin(), out.end(), 0.0f);
+    st.accumulate(c.weights.data(), out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+
+// Console output plus, at the end, each benchmark's minimum CPU time over the repetitions
+// next to meshopt's.
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    ConsoleReporter::ReportRuns(runs);
+    for (const Run& r : runs)
+      if (r.run_type == Run::RT_Aggregate && r.aggregate_name == "min")
+        min_ms_.emplace_back(r.run_name.function_name, r.GetAdjustedCPUTime());  // ms (the unit)
+  }
+  void Finalize() override {
+    ConsoleReporter::Finalize();
+    if (min_ms_.size() < 2 || min_ms_[0].first != "meshopt_decodeVertexBuffer") return;
+    std::printf("\nall %zu targets, one core, CPU time (min over the repetitions):\n",
+                corpus.q.targets.size());
+    for (const auto& [name, ms] : min_ms_)
+      std::printf("  %-28s %8.3f ms  %6.2f x meshopt\n", name.c_str(), ms, ms / min_ms_[0].second);
+  }
+
+ private:
+  std::vector<std::pair<std::string, double>> min_ms_;  // in the order they ran
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  const char* env = std::getenv("MORPHPACK_ICT_DIR");
+  std::string dir = argc > 1 ? argv[1] : env ? env : "/tmp/morphpack-bench/ict/FaceXModel";
+  std::string err = loadCorpus(dir);
+  if (!err.empty()) {
+    std::fprintf(stderr, "codec_bench: error: %s\n", err.c_str());
+    return 2;
+  }
+  printSizes();
+  auto min = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
+  for (auto [name, fn] : std::vector<std::pair<const char*, void (*)(benchmark::State&)>>{
+           {"meshopt_decodeVertexBuffer", meshoptDecode},
+           {"rt_decodeTargets", runtimeDecodeTargets},
+           {"decodePackedChannels", libraryDecodePackedChannels},
+           {"rt_accumulate_packed", runtimeAccumulatePacked},
+           {"SparseTargets_accumulate", runtimeAccumulateSparse}})
+    benchmark::RegisterBenchmark(name, fn)
+        ->Unit(benchmark::kMillisecond)
+        ->Repetitions(5)
+        ->ComputeStatistics("min", min)
+        ->ReportAggregatesOnly(true);
+  RatioReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::Shutdown();
   return 0;
 }
