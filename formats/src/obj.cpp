@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -18,6 +19,7 @@ constexpr uint32_t kNoNormal = 0xffffffffu;
 inline bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\v' || c == '\f'; }
 
 inline const char* skipSpace(const char* p, const char* e) {
+  if (p < e && *p == ' ') ++p;  // the usual single separator, then whatever else there is
   while (p < e && isSpace(*p)) ++p;
   return p;
 }
@@ -25,6 +27,69 @@ inline const char* skipSpace(const char* p, const char* e) {
 inline const char* tokenEnd(const char* p, const char* e) {
   while (p < e && !isSpace(*p)) ++p;
   return p;
+}
+
+/// Reads the decimal digits at `p` (stopping at `e`), adding them to `m` (m = m * 10 + digit,
+/// wrapping; callers reject what has too many digits) and counting them in `count`.
+inline const char* scanDigits(const char* p, const char* e, uint64_t& m, int& count) {
+  while (p < e && static_cast<unsigned>(*p - '0') <= 9) {
+    m = m * 10 + static_cast<uint64_t>(*p - '0');
+    ++count;
+    ++p;
+  }
+  return p;
+}
+
+/// Recognizes [-]DIGITS[.DIGITS] with at most 15 digits in all (leading zeros included),
+/// ending at `e` or a space: its digits as one integer `m`, `frac` of them after the point.
+/// On success `end` is where it stops; false for anything else (nothing is read then).
+inline bool scanDecimal(const char* p, const char* e, bool& neg, uint64_t& m, int& frac,
+                        const char*& end) {
+  const char* q = p;
+  neg = *q == '-';
+  if (neg) ++q;
+  m = 0;
+  int digits = 0;
+  q = scanDigits(q, e, m, digits);
+  if (digits == 0) return false;
+  frac = 0;
+  if (q < e && *q == '.') {
+    ++q;
+    q = scanDigits(q, e, m, frac);
+    if (frac == 0) return false;
+    digits += frac;
+  }
+  if (digits > 15 || (q != e && !isSpace(*q))) return false;
+  end = q;
+  return true;
+}
+
+/// The correctly rounded float of a number scanDecimal recognizes: false (nothing read) for
+/// the rare values this cannot round exactly, which the caller's general path decides.
+///
+/// m / 10^k in double is one correctly rounded division of exact operands (m < 2^53,
+/// 10^k <= 10^15), so it is the double nearest the decimal value x. Rounding that double to
+/// float gives the float nearest x unless the double is exactly halfway between two floats
+/// (x itself may lie on either side of that tie); ties, and results in float's subnormal
+/// range, are left to the general path.
+inline bool fastDecimal(const char*& p, const char* e, float& out) {
+  static const double kPow10[16] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                    1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
+  bool neg;
+  uint64_t m;
+  int frac;
+  const char* q;
+  if (!scanDecimal(p, e, neg, m, frac, q)) return false;
+  double v = static_cast<double>(m) / kPow10[frac];
+  uint64_t bits;
+  std::memcpy(&bits, &v, 8);
+  // Below float precision (the low 29 of double's 52 fraction bits): exactly 1000...0 is a tie.
+  if ((bits & 0x1fffffffull) == 0x10000000ull) return false;
+  float f = static_cast<float>(v);
+  if (m != 0 && f < std::numeric_limits<float>::min()) return false;
+  out = neg ? -f : f;
+  p = q;
+  return true;
 }
 
 /// The token as it appears in a message (quoted by the caller, cut when very long).
@@ -66,8 +131,7 @@ class ObjParser {
   uint32_t texcoord_count_ = 0;
   std::vector<uint32_t> corner_normal_; // per face corner (normal index or kNoNormal), lazily
   bool any_normal_ref_ = false;
-  std::vector<uint32_t> face_pos_;      // scratch: the corners of the face being parsed
-  std::vector<uint32_t> face_nrm_;
+  std::vector<uint32_t> face_nrm_;      // scratch: normal indices of the face being parsed
   std::vector<ForwardRef> forward_;
   std::string joined_;                  // scratch for `\` continued lines
 };
@@ -79,43 +143,10 @@ Status ObjParser::parseFloat(const char*& p, const char* e, uint32_t line, float
   if (p >= e || *p == '#') return Status::ok();
   if (*p != '+') {
     // Fast paths, each taken only when it gives exactly what the general path below gives.
-    // 1. A plain decimal ([-]DIGITS[.DIGITS], at most 9 digits, value < 2^24 before scaling,
-    //    at most 10 fraction digits) ending at a space or the line end: m / 10^k in float is
-    //    one correctly rounded IEEE division of two exact operands, i.e. the nearest float,
-    //    which is what from_chars returns.
-    {
-      const char* q = p;
-      bool neg = *q == '-';
-      if (neg) ++q;
-      uint32_t m = 0;
-      int digits = 0, frac = 0;
-      const char* d0 = q;
-      while (q < e && static_cast<unsigned>(*q - '0') <= 9 && digits < 10) {
-        m = m * 10 + static_cast<uint32_t>(*q - '0');
-        ++digits;
-        ++q;
-      }
-      bool ok = q > d0;
-      if (ok && q < e && *q == '.') {
-        ++q;
-        const char* f0 = q;
-        while (q < e && static_cast<unsigned>(*q - '0') <= 9 && digits < 10) {
-          m = m * 10 + static_cast<uint32_t>(*q - '0');
-          ++digits;
-          ++q;
-        }
-        frac = static_cast<int>(q - f0);
-        ok = frac > 0;
-      }
-      if (ok && digits <= 9 && m <= (1u << 24) && frac <= 10 && (q == e || isSpace(*q))) {
-        static const float kPow10[11] = {1e0f, 1e1f, 1e2f, 1e3f, 1e4f, 1e5f,
-                                         1e6f, 1e7f, 1e8f, 1e9f, 1e10f};
-        float v = static_cast<float>(m) / kPow10[frac];
-        out = neg ? -v : v;
-        found = true;
-        p = q;
-        return Status::ok();
-      }
+    // 1. A plain decimal of at most 15 digits (see fastDecimal).
+    if (fastDecimal(p, e, out)) {
+      found = true;
+      return Status::ok();
     }
     // 2. from_chars straight from p: when the number ends exactly where the token ends it is
     //    the whole token. Anything else (a '+', range errors, trailing junk) takes the general
@@ -241,9 +272,20 @@ inline bool parseInt(const char* b, const char* e, int64_t& out) {
 }
 
 Status ObjParser::parseFace(const char* p, const char* e, uint32_t line) {
-  face_pos_.clear();
+  // The corners go straight into the mesh (an error ends the whole parse, so nothing needs
+  // undoing); their normal indices are kept only once a corner of this face has one.
+  std::vector<uint32_t>& corners = mesh_.face_indices;
+  const size_t start = corners.size();
   face_nrm_.clear();
   bool face_has_normal = false;
+  auto addCorner = [&](uint32_t pos, uint32_t nrm) {
+    if (nrm != kNoNormal && !face_has_normal) {
+      face_has_normal = true;
+      face_nrm_.assign(corners.size() - start, kNoNormal);
+    }
+    corners.push_back(pos);
+    if (face_has_normal) face_nrm_.push_back(nrm);
+  };
   for (;;) {
     p = skipSpace(p, e);
     if (p >= e || *p == '#') break;
@@ -256,15 +298,16 @@ Status ObjParser::parseFace(const char* p, const char* e, uint32_t line) {
       bool has[3] = {false, false, false};
       bool ok = true;
       for (int part = 0; part < 3 && ok; ++part) {
-        const char* d0 = q;
-        uint32_t v = 0;
-        while (q < e && static_cast<unsigned>(*q - '0') <= 9 && q - d0 < 9) {
-          v = v * 10 + static_cast<uint32_t>(*q - '0');
-          ++q;
+        uint64_t v = 0;
+        int nd = 0;
+        q = scanDigits(q, e, v, nd);
+        if (nd > 9) {
+          ok = false;  // the general path gives the message
+          break;
         }
-        if (q > d0) {
+        if (nd > 0) {
           has[part] = true;
-          idx[part] = v;
+          idx[part] = static_cast<uint32_t>(v);
         } else if (part != 1) {
           ok = false;  // V and N must have digits (an empty T is "V//N")
           break;
@@ -280,9 +323,7 @@ Status ObjParser::parseFace(const char* p, const char* e, uint32_t line) {
           idx[0] <= mesh_.vertexCount() &&
           (!has[1] || (idx[1] >= 1 && idx[1] <= texcoord_count_)) &&
           (!has[2] || (idx[2] >= 1 && idx[2] <= normals_.size() / 3))) {
-        face_pos_.push_back(idx[0] - 1);
-        face_nrm_.push_back(has[2] ? idx[2] - 1 : kNoNormal);
-        if (has[2]) face_has_normal = true;
+        addCorner(idx[0] - 1, has[2] ? idx[2] - 1 : kNoNormal);
         p = q;
         continue;
       }
@@ -316,22 +357,23 @@ Status ObjParser::parseFace(const char* p, const char* e, uint32_t line) {
       if (!parseInt(s2 + 1, te, raw))
         return invalidInput(at(line) + "bad face corner '" + shown(p, te) + "'");
       MORPHPACK_RETURN_IF_ERROR(resolve(raw, kNormalKind, line, nrm));
-      face_has_normal = true;
     }
-    face_pos_.push_back(pos);
-    face_nrm_.push_back(nrm);
+    addCorner(pos, nrm);
     p = te;
   }
-  if (face_pos_.size() < 3)
-    return invalidInput(at(line) + "face has " + std::to_string(face_pos_.size()) +
+  const size_t count = corners.size() - start;
+  if (count < 3)
+    return invalidInput(at(line) + "face has " + std::to_string(count) +
                         " vertices, at least 3 are needed");
   if (face_has_normal && !any_normal_ref_) {
     any_normal_ref_ = true;
-    corner_normal_.assign(mesh_.face_indices.size(), kNoNormal);
+    corner_normal_.assign(start, kNoNormal);
   }
-  mesh_.face_sizes.push_back(static_cast<uint32_t>(face_pos_.size()));
-  mesh_.face_indices.insert(mesh_.face_indices.end(), face_pos_.begin(), face_pos_.end());
-  if (any_normal_ref_) corner_normal_.insert(corner_normal_.end(), face_nrm_.begin(), face_nrm_.end());
+  mesh_.face_sizes.push_back(static_cast<uint32_t>(count));
+  if (any_normal_ref_) {
+    if (face_has_normal) corner_normal_.insert(corner_normal_.end(), face_nrm_.begin(), face_nrm_.end());
+    else corner_normal_.resize(corner_normal_.size() + count, kNoNormal);
+  }
   return Status::ok();
 }
 

@@ -2,10 +2,14 @@
 
 #include <sys/stat.h>
 
+#include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <string>
+#include <system_error>
+#include <vector>
 
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/obj.h"
@@ -58,6 +62,67 @@ TEST(ObjReader, FloatsAreCorrectlyRoundedFloat32) {
   EXPECT_EQ(m.positions[6], 1.5f);
   EXPECT_EQ(bits(m.positions[7]), bits(std::numeric_limits<float>::denorm_min()));
   EXPECT_EQ(bits(m.positions[8]), 0u);
+}
+
+// Every plain decimal the reader's fast path takes (up to 15 digits) must give the float
+// std::from_chars gives: random decimals of 1..17 digits at every point position, exact ties
+// between two floats (which round to even) and values just beside them.
+TEST(ObjReader, PlainDecimalsMatchFromCharsBitForBit) {
+  std::vector<std::string> numbers = {
+      "16777216", "16777217", "16777218", "16777219", "16777217.000001", "16777216.999999",
+      "8388608.5", "8388609.5", "8388608.499999", "0.000000", "-0.000000", "0", "-0",
+      "1.00000005960464", "1.00000005960465", "33554435", "33554433", "3.4028234e38",
+      "0.00000000000001", "0.000000000000011", "999999999999999", "-999999999999999.",
+      "123456789012345", "1234567890123456", "12345678901234567", "0.1", "11.838700",
+      "-2.482510", "0.0000001", "0.00000000000000001"};
+  uint64_t s = 99;
+  auto next = [&]() {
+    uint64_t z = (s += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+  };
+  for (int i = 0; i < 60000; ++i) {
+    int digits = 1 + static_cast<int>(next() % 17);
+    std::string d;
+    for (int k = 0; k < digits; ++k) d.push_back(static_cast<char>('0' + next() % 10));
+    int point = static_cast<int>(next() % (digits + 1));
+    std::string t = (next() & 1) ? "-" : "";
+    t += d.substr(0, point);
+    if (point == 0) t += "0";
+    if (point < digits) t += "." + d.substr(point);
+    numbers.push_back(t);
+  }
+  // 2^k + 2^(k-24) for small k: ties whose decimal text is short enough for the fast path.
+  for (int k = 24; k < 40; ++k) {
+    double tie = std::ldexp(1.0, k) + std::ldexp(1.0, k - 24);
+    char b[64];
+    std::snprintf(b, sizeof b, "%.0f", tie);
+    numbers.push_back(b);
+    std::snprintf(b, sizeof b, "%.0f", tie + 1);
+    numbers.push_back(b);
+  }
+  std::string text;
+  for (size_t i = 0; i < numbers.size(); ++i) {
+    text += "v " + numbers[i] + " " + numbers[(i + 1) % numbers.size()] + " 0\n";
+  }
+  text += "vt 0.5 0.25\nf 1/1 2/1 3/1\n";
+  Mesh m = parseOk(text);
+  ASSERT_EQ(m.vertexCount(), numbers.size());
+  size_t checked = 0;
+  for (size_t i = 0; i < numbers.size(); ++i) {
+    const std::string& t = numbers[i];
+    const char* b = t.data();
+    float want = 0;
+    std::from_chars_result r = std::from_chars(b, b + t.size(), want);
+    if (r.ec != std::errc() || r.ptr != b + t.size()) {
+      // Not a complete number for from_chars (e.g. "999999999999999."): nothing to compare.
+      continue;
+    }
+    ASSERT_EQ(bits(m.positions[3 * i]), bits(want)) << "'" << t << "'";
+    ++checked;
+  }
+  EXPECT_GT(checked, numbers.size() - 10);
 }
 
 TEST(ObjReader, IgnoresWAndVertexColours) {

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 #include <limits>
 
 namespace morphpack {
@@ -227,6 +229,138 @@ TEST(Threshold, RejectsNegativeAndNonFiniteThresholds) {
   o.normal = std::numeric_limits<double>::infinity();
   EXPECT_EQ(thresholdDeltas(in, o).status().message(),
             "threshold: normal must be finite and >= 0, got inf");
+}
+
+// A set of `targets` targets over 200 vertices, each with a sparse-float position channel, a
+// dense normal channel and a sparse-quantized texcoord channel of pseudo-random deltas, many
+// of them short.
+TargetSet manyTargets(uint32_t targets) {
+  TargetSet set = baseOnly(200);
+  uint64_t s = 12345;
+  auto rnd = [&]() {  // splitmix64 -> [-1, 1)
+    uint64_t z = (s += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return double((z ^ (z >> 31)) >> 11) * (2.0 / 9007199254740992.0) - 1.0;
+  };
+  for (uint32_t t = 0; t < targets; ++t) {
+    Target tg;
+    tg.name = "t" + std::to_string(t);
+    Channel p = sparse(Semantic::kPosition, {}, {}, 1e-7 * t);
+    for (uint32_t v = 0; v < 200; ++v)
+      if (rnd() > 0.2) {
+        p.indices.push_back(v);
+        double scale = rnd() > 0 ? 1e-5 : 1e-2;
+        for (int k = 0; k < 3; ++k) p.values.push_back(float(scale * rnd()));
+      }
+    Channel n;
+    n.semantic = Semantic::kNormal;
+    n.storage = Storage::kDenseFloat;
+    for (uint32_t v = 0; v < 200 * 3; ++v) n.values.push_back(float(rnd() * 0.02));
+    Channel q = sparse(Semantic::kTexCoord, {}, {}, 0.001, 2);
+    q.storage = Storage::kSparseQuantized;
+    q.step = 0.001f;
+    for (uint32_t v = 0; v < 200; v += 3) {
+      q.indices.push_back(v);
+      for (int k = 0; k < 2; ++k) q.quantized.push_back(int32_t(rnd() * 4));
+    }
+    tg.channels = {p, n, q};
+    set.targets.push_back(tg);
+  }
+  EXPECT_TRUE(validateTargetSet(set).isOk()) << validateTargetSet(set).message();
+  return set;
+}
+
+void expectSameChannels(const TargetSet& a, const TargetSet& b) {
+  ASSERT_EQ(a.targets.size(), b.targets.size());
+  for (size_t t = 0; t < a.targets.size(); ++t) {
+    ASSERT_EQ(a.targets[t].channels.size(), b.targets[t].channels.size());
+    EXPECT_EQ(a.targets[t].name, b.targets[t].name);
+    for (size_t c = 0; c < a.targets[t].channels.size(); ++c) {
+      const Channel& x = a.targets[t].channels[c];
+      const Channel& y = b.targets[t].channels[c];
+      EXPECT_EQ(x.storage, y.storage) << t << " " << c;
+      EXPECT_EQ(x.indices, y.indices) << t << " " << c;
+      EXPECT_EQ(x.values, y.values) << t << " " << c;
+      EXPECT_EQ(x.quantized, y.quantized) << t << " " << c;
+      EXPECT_EQ(x.step, y.step) << t << " " << c;
+      EXPECT_EQ(x.error_bound, y.error_bound) << t << " " << c;
+    }
+  }
+}
+
+TEST(Threshold, InPlaceKeepsExactlyTheLongEntriesForAnyThreadCount) {
+  const TargetSet in = manyTargets(37);
+  ThresholdOptions o;
+  o.position = 1e-4;
+  o.normal = 0.01;
+  o.other = 0.0015;
+  // What must be kept, entry by entry, straight from the definition.
+  size_t kept_total = 0, entries_total = 0;
+  for (const Target& t : in.targets)
+    for (const Channel& c : t.channels) {
+      double eps = c.semantic == Semantic::kPosition ? o.position
+                   : c.semantic == Semantic::kNormal ? o.normal
+                                                     : o.other;
+      for (size_t e = 0; e < c.entryCount(200); ++e) {
+        double len2 = 0;
+        for (uint32_t k = 0; k < c.components; ++k) len2 += double(c.delta(e, k)) * c.delta(e, k);
+        kept_total += std::sqrt(len2) > eps;
+        ++entries_total;
+      }
+    }
+  ASSERT_GT(kept_total, entries_total / 10);
+  ASSERT_LT(kept_total, entries_total * 9 / 10);
+
+  o.threads = 1;
+  Result<TargetSet> copy = thresholdDeltas(in, o);
+  ASSERT_TRUE(copy.isOk());
+  ASSERT_TRUE(validateTargetSet(*copy).isOk());
+  size_t kept = 0;
+  for (const Target& t : copy->targets)
+    for (const Channel& c : t.channels) {
+      kept += c.entryCount(200);
+      EXPECT_NE(c.storage, Storage::kDenseFloat);
+      EXPECT_EQ(c.indices.capacity(), c.indices.size());  // cut to size: no slack held
+    }
+  EXPECT_EQ(kept, kept_total);
+  for (unsigned threads : {1u, 2u, 3u, 8u, 0u}) {
+    SCOPED_TRACE(threads);
+    TargetSet set = in;
+    o.threads = threads;
+    ASSERT_TRUE(thresholdDeltasInPlace(set, o).isOk());
+    expectSameChannels(set, *copy);
+  }
+  // Each entry kept is the input entry of that vertex, unchanged.
+  const Channel& a = in.targets[5].channels[0];
+  const Channel& b = copy->targets[5].channels[0];
+  for (size_t e = 0; e < b.indices.size(); ++e) {
+    size_t i = std::lower_bound(a.indices.begin(), a.indices.end(), b.indices[e]) - a.indices.begin();
+    ASSERT_LT(i, a.indices.size());
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(a.values[3 * i + k], b.values[3 * e + k]);
+  }
+}
+
+TEST(Threshold, InPlaceFailureLeavesTheSetAsItWas) {
+  TargetSet set = manyTargets(4);
+  set.bases[0].bbox_max[0] = set.bases[0].bbox_max[1] = 0;
+  const TargetSet before = set;
+  ThresholdOptions o;
+  o.position = 0.01;
+  o.relative = true;
+  o.threads = 2;
+  Status s = thresholdDeltasInPlace(set, o);
+  EXPECT_EQ(s.code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(s.message(),
+            "threshold: target 't0' channel position: --relative needs a base with a "
+            "non-empty bounding box");
+  expectSameChannels(set, before);
+  o = ThresholdOptions{};
+  o.threads = 1025;
+  s = thresholdDeltasInPlace(set, o);
+  EXPECT_EQ(s.code(), ErrorCode::kUsage);
+  EXPECT_EQ(s.message(), "threshold: threads must be at most 1024, got 1025");
+  expectSameChannels(set, before);
 }
 
 }  // namespace

@@ -1,6 +1,9 @@
 // morph-threshold: drop deltas too small to matter.
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "morphpack/threshold.h"
 #include "tool.h"
@@ -10,6 +13,7 @@ using namespace morphpack;
 int main(int argc, char** argv) {
   Tool tool("morph-threshold", "Drop target entries whose delta is no longer than a threshold.");
   ThresholdOptions opt;
+  opt.threads = std::max(1u, std::thread::hardware_concurrency());
   std::string input, output;
   CLI::App& app = tool.app();
   app.add_option("input", input, "Target file ('-' = stdin)")->required();
@@ -25,6 +29,11 @@ int main(int argc, char** argv) {
   app.add_option("--other", opt.other,
                  "Drop colour, texcoord and custom deltas with length <= EPS")
       ->capture_default_str();
+  app.add_option("--threads", opt.threads,
+                 "Targets thresholded in parallel (0 = all cores; output is the same for any "
+                 "value)")
+      ->capture_default_str()
+      ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   for (auto [flag, v] : {std::pair<const char*, double>{"--position", opt.position},
                          {"--normal", opt.normal}, {"--tangent", opt.tangent}, {"--other", opt.other}})
@@ -32,20 +41,23 @@ int main(int argc, char** argv) {
       return tool.usage(std::string(flag) + (v >= 0 ? " must be finite" : " must be >= 0") +
                         ", got " + formatFloat(v));
 
-  Result<TargetSet> in = tool.readTargets(input);
-  if (!in) return tool.fail(input, in.status());
-  Result<TargetSet> out = thresholdDeltas(*in, opt);
-  if (!out) return tool.fail(input, out.status());
+  // One copy of the deltas: the set is thresholded where it is (the file's bytes are gone once
+  // it is read), then written.
+  Result<TargetSet> set = tool.readTargets(input);
+  if (!set) return tool.fail(input, set.status());
+  std::vector<size_t> before;  // entries per channel, for --verbose
   if (tool.verbose())
-    for (size_t t = 0; t < in->targets.size(); ++t)
-      for (size_t c = 0; c < in->targets[t].channels.size(); ++c) {
-        const Channel& a = in->targets[t].channels[c];
-        const Channel& b = out->targets[t].channels[c];
-        uint32_t vc = in->bases[in->targets[t].base].vertex_count;
-        tool.note("target '" + in->targets[t].name + "' " + a.label() + ": kept " +
-                  std::to_string(b.entryCount(vc)) + " of " + std::to_string(a.entryCount(vc)) +
-                  " entries, bound " + formatFloat(b.error_bound));
-      }
-  if (Status s = tool.writeTargets(output, *out); !s) return tool.fail(output, s);
+    for (const Target& t : set->targets)
+      for (const Channel& c : t.channels) before.push_back(c.entryCount(set->bases[t.base].vertex_count));
+  if (Status s = thresholdDeltasInPlace(*set, opt); !s) return tool.fail(input, s);
+  if (tool.verbose()) {
+    size_t k = 0;
+    for (const Target& t : set->targets)
+      for (const Channel& c : t.channels)
+        tool.note("target '" + t.name + "' " + c.label() + ": kept " +
+                  std::to_string(c.entryCount(set->bases[t.base].vertex_count)) + " of " +
+                  std::to_string(before[k++]) + " entries, bound " + formatFloat(c.error_bound));
+  }
+  if (Status s = tool.writeTargets(output, *set); !s) return tool.fail(output, s);
   return 0;
 }

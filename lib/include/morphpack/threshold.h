@@ -14,6 +14,9 @@ struct ThresholdOptions {
   double normal = 0.0;     ///< drop normal deltas with length <= this (unit-vector units)
   double tangent = 0.0;    ///< drop tangent deltas with length <= this
   double other = 0.0;      ///< colour, texcoord and custom channels (Euclidean over components)
+  /// Targets thresholded in parallel, 0..1024 (0 = all cores). The result is the same for
+  /// any value.
+  unsigned threads = 1;
 };
 
 /// Returns `in` with every sparse or dense channel entry whose delta length is <= its channel's
@@ -25,5 +28,11 @@ struct ThresholdOptions {
 /// that diagonal is 0 and `position` > 0). Fails with kUsage
 /// ("threshold: position must be finite and >= 0, got -1") on a negative or non-finite option.
 Result<TargetSet> thresholdDeltas(const TargetSet& in, const ThresholdOptions& options);
+
+/// As thresholdDeltas, but changes `set` itself: each channel is compacted where it is and
+/// cut to its new size, so no second copy of the deltas is made (what morph-threshold uses
+/// on large rigs). Every option and base is checked before anything changes: on failure
+/// `set` is as it was.
+Status thresholdDeltasInPlace(TargetSet& set, const ThresholdOptions& options);
 
 }  // namespace morphpack
