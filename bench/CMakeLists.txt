@@ -13,3 +13,8 @@ add_executable(make_synthetic_rig make_synthetic_rig.cpp)
 # unpacked by scripts/bench-pipeline.py (see docs/benchmarks.md).
 add_executable(kernels_bench kernels_bench.cpp)
 target_link_libraries(kernels_bench PRIVATE morphpack_formats benchmark::benchmark)
+
+# In-process parts of the rate-distortion benchmark, scripts/bench-rd.py (docs/rate-distortion.md):
+# meshopt's vertex codec on quantized deltas, and the error of a peer's GLB after decoding.
+add_executable(rd_bench rd_bench.cpp)
+target_link_libraries(rd_bench PRIVATE morphpack_formats meshoptimizer::meshoptimizer)
