@@ -393,3 +393,51 @@ TEST(StatsErrors, ReferenceOnlyChannelsAndTargets) {
 
 }  // namespace
 }  // namespace morphpack
+
+// ---- per-vertex fields and file stems for the heatmaps (morph-stats --heatmap) ----
+namespace morphpack {
+namespace {
+
+TEST(StatsHeatmapFields, DeltaLengthsAndErrorsPerVertex) {
+  TargetSet file = oneBase(), ref = oneBase();
+  // Vertex 1: file (3, 4, 0) vs reference (3, 4, 0.5): error 0.5; vertex 2 only in the
+  // reference: error |(0, 0, 2)| = 2; vertex 3 only in the file: error |(0, 0, 1)| = 1.
+  file.targets.push_back(target("t", {sparse(Semantic::kPosition, {1, 3}, {3, 4, 0, 0, 0, 1})}));
+  ref.targets.push_back(target("t", {sparse(Semantic::kPosition, {1, 2}, {3, 4, 0.5f, 0, 0, 2})}));
+  EXPECT_EQ(positionDeltaLengths(file, 0), (std::vector<double>{0, 5, 0, 1}));
+  Result<std::vector<double>> e = positionErrors(file, 0, ref);
+  ASSERT_TRUE(e) << e.status().message();
+  EXPECT_EQ(*e, (std::vector<double>{0, 0.5, 2, 1}));
+  // Its maximum is what measureErrors reports.
+  Result<ErrorReport> r = measureErrors(file, ref);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->targets[0].channels[0].max_error, 2.0);
+  // Without a position channel on either side: all zero, same length.
+  TargetSet nf = oneBase(), nr = oneBase();
+  nf.targets.push_back(target("n", {sparse(Semantic::kNormal, {0}, {0, 1, 0})}));
+  nr.targets.push_back(target("n", {}));
+  EXPECT_EQ(positionDeltaLengths(nf, 0), std::vector<double>(4, 0.0));
+  EXPECT_EQ(*positionErrors(nf, 0, nr), std::vector<double>(4, 0.0));
+  // A target the reference lacks.
+  nr.targets[0].name = "other";
+  Result<std::vector<double>> missing = positionErrors(nf, 0, nr);
+  ASSERT_FALSE(missing);
+  EXPECT_EQ(missing.status().code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(missing.status().message(), "target 'n' is not in the reference");
+}
+
+TEST(StatsHeatmapFields, UniqueFileStemsAreSafeAndDistinct) {
+  std::vector<std::string> names = {"jawOpen", "../../etc/passwd", "a/b", "A/B", "", ".", "smile L", "a_b",
+                                    "a\\b", std::string(70, 'x'), "jawopen"};
+  std::vector<std::string> want = {"jawOpen", "______etc_passwd", "a_b", "A_B-2", "target", "_", "smile_L",
+                                   "a_b-3", "a_b-4", std::string(64, 'x'), "jawopen-2"};
+  EXPECT_EQ(uniqueFileStems(names), want);
+  for (const std::string& s : uniqueFileStems(names)) {
+    EXPECT_EQ(s.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_"),
+              std::string::npos) << s;
+  }
+  EXPECT_TRUE(uniqueFileStems({}).empty());
+}
+
+}  // namespace
+}  // namespace morphpack
