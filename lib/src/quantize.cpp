@@ -29,15 +29,29 @@ double addUp(double a, double b) {
 /// `sqrt(x)` rounded up (x >= 0), so that a length computed from it is an upper bound.
 double sqrtUp(double x) { return x > 0 ? std::nextafter(std::sqrt(x), kInf) : 0.0; }
 
+/// Squared Euclidean length of the entry at `v` (k components), in double.
+double lengthSquared(const float* v, uint32_t k) {
+  double m2 = 0;
+  for (uint32_t j = 0; j < k; ++j) m2 += static_cast<double>(v[j]) * static_cast<double>(v[j]);
+  return m2;
+}
+
 /// Quantizes `v` (entries of `k` components) with `step` the way readers reconstruct it,
 /// float(q) * step in float32, and returns the largest squared Euclidean error of an entry.
 /// Stops early with +inf as soon as an entry exceeds `limit2` or a value does not fit the
-/// integer range. Writes the integers to `q` when given.
+/// integer range. Writes the integers to `q` when given. Entries whose squared length is at
+/// most `skip2` are not measured (the rate choice drops them, see chooseEntries).
+/// The squared length up to which the rate choice drops an entry (reconstructs it as 0, an
+/// error of its own length). Squares and sums of squares in double carry a relative rounding
+/// error far below 1e-9, so an entry dropped under bound^2 * (1 - 1e-9) is truly within it.
+double dropLimitSquared(double bound) { return bound * bound * (1 - 1e-9); }
+
 double measureSquared(const std::vector<float>& v, uint32_t k, float step, double limit2,
-                      int32_t* q) {
+                      int32_t* q, double skip2 = -1) {
   const double inv = 1.0 / static_cast<double>(step);
   double worst2 = 0;
   for (size_t i = 0; i < v.size(); i += k) {
+    if (lengthSquared(&v[i], k) <= skip2) continue;
     double err2 = 0;
     for (uint32_t j = 0; j < k; ++j) {
       double x = static_cast<double>(v[i + j]) * inv;
@@ -58,8 +72,11 @@ double measureSquared(const std::vector<float>& v, uint32_t k, float step, doubl
 }
 
 /// Measured error (rounded up) of `step`, or +inf when some entry exceeds `bound`.
-double measure(const std::vector<float>& v, uint32_t k, float step, double bound) {
-  double e2 = measureSquared(v, k, step, bound * bound * (1 + 1e-9), nullptr);
+/// With `skip_droppable`, entries no longer than the bound are not measured.
+double measure(const std::vector<float>& v, uint32_t k, float step, double bound,
+               bool skip_droppable) {
+  double e2 = measureSquared(v, k, step, bound * bound * (1 + 1e-9), nullptr,
+                             skip_droppable ? dropLimitSquared(bound) : -1);
   double e = std::isfinite(e2) ? sqrtUp(e2) : kInf;
   return e <= bound ? e : kInf;
 }
@@ -78,14 +95,14 @@ double maxAbsComponent(const std::vector<float>& v) {
 /// looks for a larger step that is still measured within the bound. Every step returned has
 /// been measured.
 Result<float> stepForBound(const std::vector<float>& v, uint32_t k, double bound,
-                           const std::string& where) {
+                           bool skip_droppable, const std::string& where) {
   const double hi_limit = 2.0 * bound;
   double s = 2.0 * bound / std::sqrt(static_cast<double>(k));
   float good = 0;
   for (int i = 0; i < 64 && good == 0; ++i) {
     float f = static_cast<float>(s);
     if (!(f > 0) || !std::isfinite(f)) break;
-    if (std::isfinite(measure(v, k, f, bound))) good = f;
+    if (std::isfinite(measure(v, k, f, bound, skip_droppable))) good = f;
     else s *= i < 16 ? 0.999 : 0.9;
   }
   if (good == 0)
@@ -96,7 +113,7 @@ Result<float> stepForBound(const std::vector<float>& v, uint32_t k, double bound
     double mid = 0.5 * (lo + hi);
     float f = static_cast<float>(mid);
     if (f <= good) break;
-    if (std::isfinite(measure(v, k, f, bound))) {
+    if (std::isfinite(measure(v, k, f, bound, skip_droppable))) {
       lo = mid;
       good = f;
     } else {
@@ -104,6 +121,88 @@ Result<float> stepForBound(const std::vector<float>& v, uint32_t k, double bound
     }
   }
   return good;
+}
+
+/// Estimated bits of a residual r (a smooth stand-in for the packed token cost: 0 for r = 0,
+/// growing with log2 |r|).
+double residualCost(int64_t r) { return std::log2(1.0 + 2.0 * static_cast<double>(r < 0 ? -r : r)); }
+
+/// The rate choice of `--max-error` (QuantizeOptions::rounding = kRate). Any reconstruction
+/// within `bound` of the input is valid, so for each entry, in index order:
+///  - an entry no longer than the bound is dropped (it reconstructs to 0, an error of its own
+///    length);
+///  - otherwise, of the lattice points float(q) * step within the bound (each component q_j is
+///    one of nearest - 1, nearest, nearest + 1), the one closest in estimated coded bits to the
+///    previous stored entry (what the packed encoding predicts from, 0 before the first) is
+///    kept; ties go to the smaller error, then to the first in lexicographic order.
+/// Every candidate's error is measured in float32 reconstruction exactly as measureSquared
+/// does, and the nearest point is always a candidate (the step was measured with it), so the
+/// bound holds. Returns the largest squared error of any entry, stored or dropped, or +inf
+/// when a value does not fit the integer range.
+double chooseEntries(const std::vector<float>& v, uint32_t k, float step, double bound,
+                     const Channel& c, std::vector<uint32_t>& indices, std::vector<int32_t>& quantized) {
+  const double inv = 1.0 / static_cast<double>(step);
+  const double drop2 = dropLimitSquared(bound);
+  const double limit2 = bound * bound * (1 + 1e-9);
+  double worst2 = 0;
+  int32_t prev[4] = {0, 0, 0, 0};
+  for (size_t e = 0, i = 0; i < v.size(); ++e, i += k) {
+    double m2 = lengthSquared(&v[i], k);
+    if (m2 <= drop2) {
+      worst2 = std::fmax(worst2, m2);
+      continue;
+    }
+    // Per component: up to three candidate integers and their squared errors.
+    int32_t cand[4][3];
+    double cerr[4][3];
+    uint32_t count[4];
+    for (uint32_t j = 0; j < k; ++j) {
+      double x = static_cast<double>(v[i + j]) * inv;
+      if (!(std::fabs(x) <= kMaxQuantized)) return kInf;
+      int32_t n = static_cast<int32_t>((x + kRoundMagic) - kRoundMagic);
+      count[j] = 0;
+      for (int32_t q : {n, n - 1, n + 1}) {
+        float rec = static_cast<float>(q) * step;
+        double d = static_cast<double>(rec) - static_cast<double>(v[i + j]);
+        if (d * d > limit2 && q != n) continue;
+        cand[j][count[j]] = q;
+        cerr[j][count[j]] = d * d;
+        ++count[j];
+      }
+    }
+    // Enumerate the combinations (at most 3^4); the nearest point (index 0 everywhere) is
+    // within the bound because the step was measured with it.
+    uint32_t pick[4] = {0, 0, 0, 0}, best[4] = {0, 0, 0, 0};
+    double best_cost = kInf, best_err2 = kInf;
+    for (;;) {
+      double err2 = 0, cost = 0;
+      for (uint32_t j = 0; j < k; ++j) {
+        err2 += cerr[j][pick[j]];
+        cost += residualCost(int64_t(cand[j][pick[j]]) - prev[j]);
+      }
+      bool all_nearest = true;
+      for (uint32_t j = 0; j < k; ++j) all_nearest = all_nearest && pick[j] == 0;
+      if ((err2 <= drop2 || all_nearest) &&
+          (cost < best_cost || (cost == best_cost && err2 < best_err2))) {
+        best_cost = cost;
+        best_err2 = err2;
+        std::copy(pick, pick + k, best);
+      }
+      uint32_t j = 0;
+      while (j < k && ++pick[j] == count[j]) pick[j++] = 0;
+      if (j == k) break;
+    }
+    bool zero = true;
+    for (uint32_t j = 0; j < k; ++j) {
+      prev[j] = cand[j][best[j]];
+      zero = zero && prev[j] == 0;
+    }
+    worst2 = std::fmax(worst2, best_err2);
+    if (zero) continue;  // cannot happen for an entry longer than the bound; kept for safety
+    indices.push_back(c.vertexOf(e));
+    quantized.insert(quantized.end(), prev, prev + k);
+  }
+  return worst2;
 }
 
 /// The step for `bits`: the largest absolute component `m` maps to at most 2^(bits-1)-1.
@@ -159,10 +258,12 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
       std::string where = "target '" + t.name + "' channel " + c.label();
       const std::vector<float>& v = c.values;
       float step = 0;
+      bool rate = false;
+      double bound = 0;
       if (c.semantic == Semantic::kPosition && !by_error) {
         step = stepForBits(v, options.bits);
       } else {
-        double bound = boundFor(c, options, base.diagonal());
+        bound = boundFor(c, options, base.diagonal());
         if (bound <= 0) {
           if (c.semantic == Semantic::kPosition)  // only --relative on a flat base gets here
             return invalidInput("quantize: " + where +
@@ -170,13 +271,9 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
           nt.channels.push_back(c);
           continue;
         }
-        MORPHPACK_ASSIGN_OR_RETURN(step, stepForBound(v, c.components, bound, where));
+        rate = options.rounding == Rounding::kRate;
+        MORPHPACK_ASSIGN_OR_RETURN(step, stepForBound(v, c.components, bound, rate, where));
       }
-      std::vector<int32_t> q(v.size());
-      double err2 = measureSquared(v, c.components, step, kInf, q.data());
-      if (!std::isfinite(err2))
-        return invalidInput("quantize: " + where +
-                            ": deltas too large for the integer range at step " + text(step));
       Channel n;
       n.semantic = c.semantic;
       n.set = c.set;
@@ -184,16 +281,26 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
       n.components = c.components;
       n.storage = Storage::kSparseQuantized;
       n.step = step;
-      n.error_bound = addUp(c.error_bound, sqrtUp(err2));
-      size_t entries = c.entryCount(vc);
-      for (size_t e = 0; e < entries; ++e) {
-        const int32_t* qe = q.data() + e * c.components;
-        bool zero = true;
-        for (uint32_t k = 0; k < c.components; ++k) zero = zero && qe[k] == 0;
-        if (zero) continue;  // reconstructs to 0 whether stored or not
-        n.indices.push_back(c.vertexOf(e));
-        n.quantized.insert(n.quantized.end(), qe, qe + c.components);
+      double err2 = 0;
+      if (rate) {
+        err2 = chooseEntries(v, c.components, step, bound, c, n.indices, n.quantized);
+      } else {
+        std::vector<int32_t> q(v.size());
+        err2 = measureSquared(v, c.components, step, kInf, q.data());
+        size_t entries = std::isfinite(err2) ? c.entryCount(vc) : 0;
+        for (size_t e = 0; e < entries; ++e) {
+          const int32_t* qe = q.data() + e * c.components;
+          bool zero = true;
+          for (uint32_t k = 0; k < c.components; ++k) zero = zero && qe[k] == 0;
+          if (zero) continue;  // reconstructs to 0 whether stored or not
+          n.indices.push_back(c.vertexOf(e));
+          n.quantized.insert(n.quantized.end(), qe, qe + c.components);
+        }
       }
+      if (!std::isfinite(err2))
+        return invalidInput("quantize: " + where +
+                            ": deltas too large for the integer range at step " + text(step));
+      n.error_bound = addUp(c.error_bound, sqrtUp(err2));
       nt.channels.push_back(std::move(n));
     }
     out.targets.push_back(std::move(nt));

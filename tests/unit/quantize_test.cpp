@@ -5,9 +5,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <random>
+
+#include "morphpack/codec.h"
+#include "morphpack/formats/target_file.h"
 
 namespace morphpack {
 namespace {
@@ -84,6 +88,120 @@ TEST(Quantize, EveryReconstructedDeltaLiesWithinMaxError) {
       EXPECT_LE(q.error_bound - 1e-6 - err, 1e-15);
     }
   }
+}
+
+QuantizeOptions rateMaxError(double e) {
+  QuantizeOptions o = maxError(e);
+  o.rounding = Rounding::kRate;
+  return o;
+}
+
+double lengthOf(const Channel& c, size_t e) {
+  double m2 = 0;
+  for (uint32_t k = 0; k < c.components; ++k) m2 += double(c.values[e * c.components + k]) * double(c.values[e * c.components + k]);
+  return std::sqrt(m2);
+}
+
+// Checks the rate choice of `in` at `e`: every reconstructed delta within e (dropped ones
+// included), every dropped entry no longer than e, every kept one longer, the recorded bound
+// the input bound plus the measured error. Returns the quantized channel.
+Channel checkRate(const Channel& in, uint32_t vc, double e) {
+  Result<TargetSet> out = quantizeDeltas(oneTarget({in}, vc), rateMaxError(e));
+  EXPECT_TRUE(out.isOk()) << out.status().message();
+  if (!out.isOk()) return {};
+  EXPECT_TRUE(validateTargetSet(*out).isOk()) << validateTargetSet(*out).message();
+  const Channel& q = out->targets[0].channels[0];
+  double err = measuredError(in, q, vc);
+  EXPECT_LE(err, e) << "max error " << e;
+  EXPECT_GE(q.error_bound, in.error_bound + err);
+  EXPECT_LE(q.error_bound - in.error_bound - err, 1e-15);
+  size_t kept = 0;
+  for (size_t i = 0; i < in.indices.size(); ++i) {
+    bool stored = kept < q.indices.size() && q.indices[kept] == in.indices[i];
+    if (stored) ++kept;
+    if (stored) EXPECT_GT(lengthOf(in, i), e * (1 - 1e-9)) << "kept entry " << i;
+    else EXPECT_LE(lengthOf(in, i), e) << "dropped entry " << i;
+  }
+  EXPECT_EQ(kept, q.indices.size()) << "stored an entry the input does not have";
+  return q;
+}
+
+TEST(Quantize, RateRoundingStaysWithinTheBoundOnRandomInputs) {
+  // Deltas of the order of E, so that many entries are dropped and most have a choice of
+  // lattice points; every component count, several bounds and seeds.
+  const uint32_t vc = 3000;
+  for (uint32_t components = 1; components <= 4; ++components)
+    for (double e : {1e-1, 1e-3, 1e-5})
+      for (unsigned seed = 1; seed <= 3; ++seed) {
+        SCOPED_TRACE("components " + std::to_string(components) + " e " + std::to_string(e) +
+                     " seed " + std::to_string(seed));
+        Channel in = randomChannel(vc, 1, float(e * 3), seed * 17 + components, Semantic::kCustom,
+                                   components);
+        in.name = "w";
+        in.error_bound = 2e-7;
+        QuantizeOptions o = rateMaxError(1);  // positions: none in this set
+        o.other_max_error = e;                 // custom channels take their own bound
+        Result<TargetSet> out = quantizeDeltas(oneTarget({in}, vc), o);
+        ASSERT_TRUE(out.isOk()) << out.status().message();
+        const Channel& q = out->targets[0].channels[0];
+        EXPECT_LE(measuredError(in, q, vc), e);
+        if (components == 3) {
+          in.semantic = Semantic::kPosition;
+          in.name.clear();
+          Channel p = checkRate(in, vc, e);
+          EXPECT_LT(p.indices.size(), in.indices.size());  // some entries were dropped
+        }
+      }
+}
+
+TEST(Quantize, RateRoundingStaysWithinTheBoundOnTheFaceRig) {
+  // testdata/golden/face.diff.v1.mtf (morph-diff of testdata/face, noise included) at bounds
+  // from coarse to below the float32 resolution of the smallest deltas.
+  std::string path = std::string(MORPHPACK_TESTDATA) + "/golden/face.diff.v1.mtf";
+  std::vector<uint8_t> bytes;
+  if (FILE* f = std::fopen(path.c_str(), "rb")) {
+    uint8_t buf[4096];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) bytes.insert(bytes.end(), buf, buf + n);
+    std::fclose(f);
+  }
+  ASSERT_FALSE(bytes.empty()) << path;
+  Result<TargetSet> set = readTargetFile(bytes.data(), bytes.size());
+  ASSERT_TRUE(set.isOk()) << set.status().message();
+  const uint32_t vc = set->bases[0].vertex_count;
+  for (const Target& t : set->targets)
+    for (double e : {5e-2, 1e-3, 1e-4, 1e-6}) {
+      SCOPED_TRACE(t.name + " e " + std::to_string(e));
+      checkRate(t.channels[0], vc, e);
+    }
+}
+
+TEST(Quantize, RateRoundingPacksSmallerThanNearest) {
+  // A smooth field along the vertex order (what the previous-entry predictor sees in real
+  // rigs): picking the lattice point closest to the previous entry shrinks the residuals.
+  const uint32_t vc = 20000;
+  Channel in;
+  std::mt19937 rng(5);
+  std::normal_distribution<float> nd(0, 1e-3f);
+  float walk[3] = {0.05f, -0.03f, 0.02f};
+  for (uint32_t v = 0; v < vc; ++v) {
+    in.indices.push_back(v);
+    for (float& w : walk) {
+      w += nd(rng);
+      in.values.push_back(w);
+    }
+  }
+  auto packedSize = [&](const QuantizeOptions& o) {
+    Result<TargetSet> q = quantizeDeltas(oneTarget({in}, vc), o);
+    EXPECT_TRUE(q.isOk());
+    EXPECT_LE(measuredError(in, q->targets[0].channels[0], vc), o.max_error);
+    auto payloads = encodePackedChannels(*q);
+    EXPECT_TRUE(payloads.isOk());
+    return (*payloads)[0].size();
+  };
+  size_t nearest = packedSize(maxError(1e-3));
+  size_t rate = packedSize(rateMaxError(1e-3));
+  EXPECT_LT(double(rate), 0.95 * double(nearest)) << "rate " << rate << " nearest " << nearest;
 }
 
 TEST(Quantize, StepIsAtLeastTheGuaranteedStep) {

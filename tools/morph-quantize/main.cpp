@@ -27,7 +27,14 @@ int main(int argc, char** argv) {
   app.add_option("--other-max-error", opt.other_max_error,
                  "Also quantize colour, texcoord and custom deltas within this bound (0: keep float)")
       ->capture_default_str();
+  std::string rounding = opt.rounding == Rounding::kRate ? "rate" : "nearest";
+  app.add_option("--rounding", rounding,
+                 "How --max-error picks the integers: 'rate' drops entries within the bound and "
+                 "picks the cheapest lattice point within it, 'nearest' rounds each component")
+      ->check(CLI::IsMember({"rate", "nearest"}))
+      ->capture_default_str();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
+  opt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;
   bool by_error = app.count("--max-error") > 0;
   if (!by_error && !app.count("--bits")) return tool.usage("give --max-error E or --bits N");
   if (by_error && !(opt.max_error > 0))

@@ -6,6 +6,14 @@
 
 namespace morphpack {
 
+/// How `max_error` picks each entry's integers.
+enum class Rounding : uint8_t {
+  kNearest,  ///< the nearest lattice point of every component; every entry not all-zero is kept
+  kRate,     ///< spend the error ball: drop entries no longer than the bound, and pick, among
+             ///< the lattice points within the bound, the one cheapest to code after the
+             ///< previous stored entry
+};
+
 /// What to quantize and how finely. Exactly one of `max_error` and `bits` drives positions.
 struct QuantizeOptions {
   double max_error = 0.0;     ///< > 0: every reconstructed position delta lies within this
@@ -17,14 +25,21 @@ struct QuantizeOptions {
   double normal_max_error = 0.0;   ///< > 0: quantize normal deltas to this bound as well
   double tangent_max_error = 0.0;  ///< > 0: quantize tangent deltas to this bound as well
   double other_max_error = 0.0;    ///< > 0: quantize colour/texcoord/custom deltas as well
+  Rounding rounding = Rounding::kNearest;  ///< how bounded channels choose their integers;
+                                           ///< `bits` always rounds to nearest
 };
 
 /// Quantizes the selected channels to sparse-quantized storage with one step per channel of
-/// each target (dequantized as float(q) * step in float32, q = nearest integer to delta/step).
+/// each target (dequantized as float(q) * step in float32).
 /// With `max_error` the step starts at 2 * E / sqrt(components), which bounds the rounding
 /// error of every entry, and a short bisection up to 2 * E looks for a larger step that is
-/// still *measured* within E for every entry (about 12 passes over the entries); with `bits`
-/// the step follows from the largest component. Entries whose integers are all 0 are dropped.
+/// still *measured* within E for every entry (about 12 passes over the entries; with
+/// Rounding::kRate entries no longer than E are not measured, they are dropped). Then, with
+/// kRate, each entry longer than E takes the lattice point within E (each component the nearest
+/// integer to delta/step or one next to it, the error measured in float32) that is closest to
+/// the previous stored entry in estimated coded bits; with kNearest (and with `bits`, whose
+/// step follows from the largest component) q = nearest integer to delta/step and entries
+/// whose integers are all 0 are dropped.
 /// The channel error bound grows by the measured quantization error (rounded up), so it stays
 /// sound. Channels already quantized are left as they are, and so are channels whose bound is
 /// 0. Fails with kUsage on options out of range and kInvalidInput when a delta cannot be
