@@ -302,6 +302,55 @@ TEST(Runtime, RejectsCorruptedFilesAndPayloadsSafely) {
   EXPECT_GT(rejected, 150);
 }
 
+// Every kind of payload (quantized with and without a reference, sparse float, dense
+// 2-component float, another base), corrupted with its checksums repaired: decodeChannel,
+// accumulate and decodeTargets fail cleanly or stay within the declared shape (run under
+// -DMORPHPACK_SANITIZE=ON to check the memory accesses too).
+TEST(Runtime, EveryPayloadKindSurvivesCorruption) {
+  std::vector<uint8_t> file = fileOf(rig(), true);
+  rt::TargetFile f;
+  std::string error;
+  ASSERT_TRUE(f.open(file.data(), file.size(), &error)) << error;
+  std::mt19937 rng(10);
+  for (size_t c = 0; c < f.channelCount(); ++c) {
+    const size_t off = size_t(f.channel(c).payload - file.data());
+    const size_t len = f.channel(c).payload_size;
+    const uint32_t base = f.target(f.channel(c).target).base;
+    int rejected = 0;
+    for (int i = 0; i < 150; ++i) {
+      std::vector<uint8_t> b = file;
+      b[off + rng() % len] ^= uint8_t(1 + rng() % 255);
+      uint32_t crc = crc32(b.data() + off, len);
+      std::memcpy(&b[32 + 24 * (2 + c) + 4], &crc, 4);  // section 2 + c is channel c's payload
+      uint32_t sections;
+      std::memcpy(&sections, &b[12], 4);
+      uint32_t tcrc = crc32(b.data() + 32, 24 * size_t(sections), crc32(b.data(), 24));
+      std::memcpy(&b[24], &tcrc, 4);
+      rt::TargetFile g;
+      if (!g.open(b.data(), b.size(), &error)) { ++rejected; continue; }
+      const rt::ChannelInfo& ci = g.channel(c);
+      const uint32_t vc = g.base(base).vertex_count;
+      std::vector<uint64_t> scratch((g.scratchBytes() + 7) / 8);
+      std::vector<uint32_t> idx(ci.entries);
+      std::vector<float> d(size_t(ci.entries) * ci.components);
+      bool ok = g.decodeChannel(c, idx.data(), d.data(), scratch.data(), scratch.size() * 8, &error);
+      if (ok && ci.storage != rt::kDenseFloat)
+        for (uint32_t v : idx) ASSERT_LT(v, vc) << c;
+      rt::SparseTargets st;
+      bool ok2 = g.decodeTargets(base, ci.semantic, &st, scratch.data(), scratch.size() * 8, &error);
+      EXPECT_EQ(ok, ok2) << "channel " << c << " try " << i << ": " << error;
+      if (ok2)
+        for (uint32_t v : st.indices) ASSERT_LT(v, vc) << c;
+      std::vector<float> w(g.targetCount(), 1.0f), out(size_t(vc) * ci.components, 0.0f);
+      EXPECT_EQ(ok, g.accumulate(base, ci.semantic, w.data(), out.data(), scratch.data(), scratch.size() * 8, &error));
+      rejected += !ok;
+    }
+    // Flipped extra bits of float values decode to other valid floats, so float payloads are
+    // rejected less often; every kind must still catch some.
+    EXPECT_GT(rejected, 5) << "channel " << c;
+  }
+}
+
 TEST(Runtime, DocumentedExampleRunsAndMatchesTheDocs) {
   TargetSet s = rig();
   std::vector<uint8_t> file = fileOf(s, true);
