@@ -13,11 +13,13 @@
 //     and PEER.glb must each have one primitive with targets; M is the 3x4 world matrix
 //     (row-major) of the peer's node, which carries the dequantization of KHR_mesh_quantization
 //     positions. Peers may reorder and deduplicate vertices, so every input vertex is matched to
-//     the peer vertex nearest to it after M (ties within 1e-6 x diagonal broken by the nearest
-//     normal and texcoord0); targets correspond by order. For every target and input vertex the
-//     error is |L * peer_delta - input_delta| (L = the linear part of M), in double.
-//     Prints {"targets", "vertices", "max", "rms", "match_max_distance", "ties", "ambiguous"}
-//     where "ambiguous" counts ties whose candidates carry different deltas.
+//     the peer vertex nearest to it after M (ties within 1e-6 x diagonal broken by the
+//     neighbours' positions, then by the nearest normal and texcoord0); targets correspond by order. For every target and input vertex the
+//     error is |L * peer_delta - input_delta| (L = the linear part of M), in double. Input
+//     vertices that no face uses are invisible (and peers drop them): they are left out.
+//     Prints {"targets", "vertices" (measured), "peer_vertices", "max", "rms",
+//     "match_max_distance", "ties", "ambiguous", "unused"} where "ambiguous" counts ties whose
+//     candidates carry different deltas.
 //
 //   rd_bench meshopt-part FILE OFFSET LENGTH COUNT STRIDE FIRST:END[,FIRST:END...]
 //     For a meshopt ATTRIBUTES stream (LENGTH bytes at OFFSET of FILE, COUNT elements of STRIDE
@@ -124,6 +126,21 @@ std::vector<double> densePositions(const Target& t, uint32_t vertex_count) {
   return d;
 }
 
+// Vertex neighbours over the polygon edges.
+std::vector<std::vector<uint32_t>> neighbours(const Mesh& m) {
+  std::vector<std::vector<uint32_t>> nb(m.vertexCount());
+  size_t at = 0;
+  for (uint32_t size : m.face_sizes) {
+    for (uint32_t c = 0; c < size; ++c) {
+      uint32_t a = m.face_indices[at + c], b = m.face_indices[at + (c + 1) % size];
+      nb[a].push_back(b);
+      nb[b].push_back(a);
+    }
+    at += size;
+  }
+  return nb;
+}
+
 double attributeDistance(const Mesh& a, uint32_t i, const Mesh& b, uint32_t j) {
   double s = 0;
   for (Semantic sem : {Semantic::kNormal, Semantic::kTexCoord}) {
@@ -171,11 +188,17 @@ int runPeerError(const std::string& input_path, const std::string& peer_path, co
   std::vector<std::vector<double>> in_d, peer_d;
   for (const Target& t : in.targets.targets) in_d.push_back(densePositions(t, n));
   for (const Target& t : peer.targets.targets) peer_d.push_back(densePositions(t, pn));
+  // Vertices no face uses are invisible, and peers drop them: they are not measured.
+  std::vector<bool> used(n, in.mesh.faceCount() == 0);
+  for (uint32_t v : in.mesh.face_indices) used[v] = true;
+  size_t unused = size_t(std::count(used.begin(), used.end(), false));
+  const std::vector<std::vector<uint32_t>> in_nb = neighbours(in.mesh), peer_nb = neighbours(peer.mesh);
   std::vector<uint32_t> match(n);
   double match_max = 0;
   size_t ties = 0, ambiguous = 0;
   const double tie = 1e-6 * diag;
   for (uint32_t i = 0; i < n; ++i) {
+    if (!used[i]) continue;
     const float* p = &in.mesh.positions[size_t(i) * 3];
     std::vector<std::pair<double, uint32_t>> cand;
     // Points outside the cells within `ring` of p's cell are more than ring * cell away, so a
@@ -205,16 +228,36 @@ int runPeerError(const std::string& input_path, const std::string& peer_path, co
     uint32_t best = cand[0].second;
     if (k > 1) {
       ++ties;
-      double best_a = 1e300;
-      bool differ = false;
+      // Coincident vertices (seams, separate sub-meshes) are told apart by their neighbours:
+      // the sum over the input vertex's neighbours of the distance to the nearest neighbour of
+      // the candidate, then by normal and texcoord0.
+      std::vector<std::pair<double, double>> score(k);
       for (size_t c = 0; c < k; ++c) {
         uint32_t j = cand[c].second;
-        double a = attributeDistance(in.mesh, i, peer.mesh, j);
-        if (a < best_a) best_a = a, best = j;
-        for (const auto& d : peer_d)
-          for (int x = 0; x < 3; ++x) differ = differ || d[size_t(j) * 3 + x] != d[size_t(cand[0].second) * 3 + x];
+        double sum = 0;
+        for (uint32_t a : in_nb[i]) {
+          double nearest = 1e300;
+          for (uint32_t b : peer_nb[j])
+            nearest = std::min(nearest, std::hypot(q[b * 3] - in.mesh.positions[a * 3], q[b * 3 + 1] - in.mesh.positions[a * 3 + 1],
+                                                   q[b * 3 + 2] - in.mesh.positions[a * 3 + 2]));
+          sum += std::min(nearest, diag);
+        }
+        score[c] = {sum, attributeDistance(in.mesh, i, peer.mesh, j)};
       }
-      if (differ) ++ambiguous;
+      size_t pick = size_t(std::min_element(score.begin(), score.end()) - score.begin());
+      best = cand[pick].second;
+      // Ambiguous: another candidate scores the same (within the tie distance per neighbour)
+      // but carries other deltas.
+      for (size_t c = 0; c < k; ++c) {
+        if (c == pick || score[c].first > score[pick].first + tie * double(in_nb[i].size() + 1)) continue;
+        bool differ = false;
+        for (const auto& d : peer_d)
+          for (int x = 0; x < 3; ++x) differ = differ || d[size_t(cand[c].second) * 3 + x] != d[size_t(best) * 3 + x];
+        if (differ) {
+          ++ambiguous;
+          break;
+        }
+      }
     }
     match[i] = best;
     match_max = std::max(match_max, cand[0].first);
@@ -222,6 +265,7 @@ int runPeerError(const std::string& input_path, const std::string& peer_path, co
   double max_err = 0, sum_sq = 0;
   for (size_t t = 0; t < in_d.size(); ++t)
     for (uint32_t i = 0; i < n; ++i) {
+      if (!used[i]) continue;
       const double* pd = &peer_d[t][size_t(match[i]) * 3];
       double e2 = 0;
       for (int r = 0; r < 3; ++r) {
@@ -231,11 +275,11 @@ int runPeerError(const std::string& input_path, const std::string& peer_path, co
       max_err = std::max(max_err, std::sqrt(e2));
       sum_sq += e2;
     }
-  double count = double(in_d.size()) * n;
+  double count = double(in_d.size()) * double(n - unused);
   std::printf("{\"targets\": %zu, \"vertices\": %u, \"peer_vertices\": %u, \"max\": %.9g, \"rms\": %.9g, "
-              "\"match_max_distance\": %.9g, \"ties\": %zu, \"ambiguous\": %zu}\n",
-              in_d.size(), n, pn, max_err, count > 0 ? std::sqrt(sum_sq / count) : 0.0, match_max, ties,
-              ambiguous);
+              "\"match_max_distance\": %.9g, \"ties\": %zu, \"ambiguous\": %zu, \"unused\": %zu}\n",
+              in_d.size(), uint32_t(n - unused), pn, max_err, count > 0 ? std::sqrt(sum_sq / count) : 0.0, match_max, ties,
+              ambiguous, unused);
   return 0;
 }
 

@@ -269,6 +269,9 @@ def main():
     ap.add_argument("--markdown", help="also write the table (and notes) to this file")
     ap.add_argument("--only", help="comma-separated input names (ICT-FaceKit, facecap, Flamingo, ...)")
     ap.add_argument("--no-peers", action="store_true", help="leave the peer columns empty")
+    ap.add_argument("--reuse-peers", action="store_true",
+                    help="take the peer results of an earlier run from WORK/<input>/peers.json (they do not "
+                         "depend on morphpack's codec; the inputs must be the same)")
     args = ap.parse_args()
     bench = Bench(args)
     if not os.path.isdir(args.corpus):
@@ -291,7 +294,13 @@ def main():
         if only and name not in only:
             continue
         d, ref, mesh_path, bases = bench.reference(name, spec)
-        peers = [] if args.no_peers else bench.peer_configs(d, ref, mesh_path, bases)
+        cache = os.path.join(d, "peers.json")
+        if args.no_peers:
+            peers = []
+        elif args.reuse_peers and os.path.exists(cache):
+            peers = json.load(open(cache))
+        else:
+            peers = bench.peer_configs(d, ref, mesh_path, bases)
         # ICT-FaceKit also at the absolute goal bound, 1e-3 model units.
         for bound in BOUNDS + (["1e-3 abs"] if spec == "ict" else []):
             o = bench.ours(d, ref, bound)
@@ -316,7 +325,7 @@ def main():
                 cells[0], cells[1], cells[2], cells[3], ratios[0], ratios[1]))
             print(lines[-1], flush=True)
         if not args.no_peers:
-            with open(os.path.join(d, "peers.json"), "w") as f:
+            with open(cache, "w") as f:
                 json.dump(peers, f, indent=1)
     if not only or "facecap" in only:
         lines += [""] + facecap_rows(bench, args)
