@@ -549,21 +549,30 @@ struct AccessorData {
   std::vector<double> values;  // count * components
 };
 
+// Buffer view `view`, checked to exist, be readable and lie inside its buffer; messages start
+// with `prefix`.
+Result<const tinygltf::BufferView*> checkedView(const Gltf& g, int view, const std::string& prefix) {
+  const auto& model = g.model;
+  if (view < 0 || size_t(view) >= model.bufferViews.size())
+    return invalidInput(prefix + "buffer view " + std::to_string(view) + " does not exist");
+  if (!g.view_readable[view])
+    return invalidInput(prefix + "buffer view " + std::to_string(view) + " lies in a meshopt fallback buffer but is not compressed");
+  const tinygltf::BufferView& bv = model.bufferViews[view];
+  if (bv.buffer < 0 || size_t(bv.buffer) >= model.buffers.size())
+    return invalidInput(prefix + "buffer view " + std::to_string(view) + " refers to a missing buffer");
+  const std::vector<unsigned char>& data = model.buffers[bv.buffer].data;
+  if (bv.byteOffset > data.size() || bv.byteLength > data.size() - bv.byteOffset)
+    return invalidInput(prefix + "buffer view " + std::to_string(view) + " lies outside buffer " + std::to_string(bv.buffer));
+  return &bv;
+}
+
 // Reads `count` elements of `components` components from buffer view `view` at `offset`.
 Status readElements(const Gltf& g, int view, size_t offset, size_t count, int component_type,
                     bool normalized, uint32_t components, bool strided, double* out,
                     const std::string& where) {
-  const auto& model = g.model;
-  if (view < 0 || size_t(view) >= model.bufferViews.size())
-    return invalidInput(where + ": buffer view " + std::to_string(view) + " does not exist");
-  if (!g.view_readable[view])
-    return invalidInput(where + ": buffer view " + std::to_string(view) + " lies in a meshopt fallback buffer but is not compressed");
-  const tinygltf::BufferView& bv = model.bufferViews[view];
-  if (bv.buffer < 0 || size_t(bv.buffer) >= model.buffers.size())
-    return invalidInput(where + ": buffer view " + std::to_string(view) + " refers to a missing buffer");
-  const std::vector<unsigned char>& data = model.buffers[bv.buffer].data;
-  if (bv.byteOffset > data.size() || bv.byteLength > data.size() - bv.byteOffset)
-    return invalidInput(where + ": buffer view " + std::to_string(view) + " lies outside buffer " + std::to_string(bv.buffer));
+  MORPHPACK_ASSIGN_OR_RETURN(const tinygltf::BufferView* bvp, checkedView(g, view, where + ": "));
+  const tinygltf::BufferView& bv = *bvp;
+  const std::vector<unsigned char>& data = g.model.buffers[bv.buffer].data;
   size_t csize = componentSize(component_type);
   size_t elem = csize * components;
   size_t stride = strided && bv.byteStride != 0 ? bv.byteStride : elem;
@@ -579,18 +588,28 @@ Status readElements(const Gltf& g, int view, size_t offset, size_t count, int co
   return Status::ok();
 }
 
-Result<AccessorData> readAccessor(const Gltf& g, int index, const std::string& what) {
+// Accessor `index`, checked to exist with a known type and componentType; sets `where` (how
+// messages name it) and out->components / component_type.
+Result<const tinygltf::Accessor*> checkedAccessor(const Gltf& g, int index, const std::string& what,
+                                                  std::string* where, AccessorData* out) {
   const auto& model = g.model;
   if (index < 0 || size_t(index) >= model.accessors.size())
     return invalidInput(what + ": accessor " + std::to_string(index) + " does not exist");
   const tinygltf::Accessor& acc = model.accessors[index];
-  const std::string where = "accessor " + std::to_string(index) + " (" + what + ")";
-  AccessorData out;
-  out.components = componentsOf(acc.type);
-  out.component_type = acc.componentType;
-  if (out.components == 0) return invalidInput(where + ": unknown type");
+  *where = "accessor " + std::to_string(index) + " (" + what + ")";
+  out->components = componentsOf(acc.type);
+  out->component_type = acc.componentType;
+  if (out->components == 0) return invalidInput(*where + ": unknown type");
   if (componentSize(acc.componentType) == 0)
-    return invalidInput(where + ": unknown componentType " + std::to_string(acc.componentType));
+    return invalidInput(*where + ": unknown componentType " + std::to_string(acc.componentType));
+  return &acc;
+}
+
+Result<AccessorData> readAccessor(const Gltf& g, int index, const std::string& what) {
+  std::string where;
+  AccessorData out;
+  MORPHPACK_ASSIGN_OR_RETURN(const tinygltf::Accessor* accp, checkedAccessor(g, index, what, &where, &out));
+  const tinygltf::Accessor& acc = *accp;
   if (acc.count > kMaxElements / out.components) return invalidInput(where + ": count " + std::to_string(acc.count) + " is too large");
   out.count = static_cast<uint32_t>(acc.count);
   out.values.assign(acc.count * out.components, 0.0);
@@ -678,18 +697,10 @@ Result<DracoPrimitive> decodeDracoPrimitive(const Gltf& g, const Value& ext, con
       return invalidInput(where + "the attribute id of " + kv.first + " is not a non-negative integer");
     out.ids[kv.first] = static_cast<uint32_t>(id.number);
   }
-  const auto& model = g.model;
-  if (view >= model.bufferViews.size())
-    return invalidInput(where + "buffer view " + std::to_string(view) + " does not exist");
-  if (!g.view_readable[view])
-    return invalidInput(where + "buffer view " + std::to_string(view) + " lies in a meshopt fallback buffer but is not compressed");
-  const tinygltf::BufferView& bv = model.bufferViews[view];
-  if (bv.buffer < 0 || size_t(bv.buffer) >= model.buffers.size())
-    return invalidInput(where + "buffer view " + std::to_string(view) + " refers to a missing buffer");
-  const std::vector<unsigned char>& data = model.buffers[bv.buffer].data;
-  if (bv.byteOffset > data.size() || bv.byteLength > data.size() - bv.byteOffset)
-    return invalidInput(where + "buffer view " + std::to_string(view) + " lies outside buffer " + std::to_string(bv.buffer));
-  auto mesh = decodeDracoMesh(data.data() + bv.byteOffset, bv.byteLength);
+  if (view > size_t(INT32_MAX)) return invalidInput(where + "buffer view " + std::to_string(view) + " does not exist");
+  MORPHPACK_ASSIGN_OR_RETURN(const tinygltf::BufferView* bv, checkedView(g, static_cast<int>(view), where));
+  const std::vector<unsigned char>& data = g.model.buffers[bv->buffer].data;
+  auto mesh = decodeDracoMesh(data.data() + bv->byteOffset, bv->byteLength);
   if (!mesh) return invalidInput(where + mesh.status().message());
   out.mesh = std::move(mesh).value();
   return out;
@@ -716,17 +727,11 @@ bool encodeInteger(int64_t v, int ct, uint8_t* out) {
 // must be the decoded point count), the type and the dequantization of integer data.
 Result<AccessorData> readDracoAttribute(const Gltf& g, const draco::Mesh& mesh, uint32_t id, int index,
                                         const std::string& what) {
-  const auto& model = g.model;
-  if (index < 0 || size_t(index) >= model.accessors.size())
-    return invalidInput(what + ": accessor " + std::to_string(index) + " does not exist");
-  const tinygltf::Accessor& acc = model.accessors[index];
-  const std::string where = "accessor " + std::to_string(index) + " (" + what + ")";
+  std::string where;
   AccessorData out;
-  out.components = componentsOf(acc.type);
-  out.component_type = acc.componentType;
-  if (out.components == 0 || out.components > 4) return invalidInput(where + ": type is not SCALAR or VEC2..4");
-  if (componentSize(acc.componentType) == 0)
-    return invalidInput(where + ": unknown componentType " + std::to_string(acc.componentType));
+  MORPHPACK_ASSIGN_OR_RETURN(const tinygltf::Accessor* accp, checkedAccessor(g, index, what, &where, &out));
+  const tinygltf::Accessor& acc = *accp;
+  if (out.components > 4) return invalidInput(where + ": type is not SCALAR or VEC2..4");
   const draco::PointAttribute* att = mesh.GetAttributeByUniqueId(id);
   if (!att) return invalidInput(where + ": the Draco geometry has no attribute with id " + std::to_string(id));
   const uint32_t points = mesh.num_points();
