@@ -82,6 +82,21 @@ std::vector<uint8_t> fileOf(const TargetSet& s, bool packed) {
   return *bytes;
 }
 
+// `file` with one random byte of channel `c`'s payload (section 2 + c: BASE, TGTS, then one CHAN
+// per channel) changed and the checksums repaired, so that only the payload is corrupt.
+std::vector<uint8_t> corruptPayload(const std::vector<uint8_t>& file, size_t c, size_t off, size_t len,
+                                    std::mt19937& rng) {
+  std::vector<uint8_t> b = file;
+  b[off + rng() % len] ^= uint8_t(1 + rng() % 255);
+  uint32_t crc = crc32(b.data() + off, len);
+  std::memcpy(&b[32 + 24 * (2 + c) + 4], &crc, 4);
+  uint32_t sections;
+  std::memcpy(&sections, &b[12], 4);
+  uint32_t tcrc = crc32(b.data() + 32, 24 * size_t(sections), crc32(b.data(), 24));
+  std::memcpy(&b[24], &tcrc, 4);
+  return b;
+}
+
 }  // namespace
 
 TEST(Runtime, ListsAndDecodesEveryChannelExactly) {
@@ -282,15 +297,7 @@ TEST(Runtime, RejectsCorruptedFilesAndPayloadsSafely) {
   std::mt19937 rng(6);
   int rejected = 0;
   for (int i = 0; i < 300; ++i) {
-    std::vector<uint8_t> b = file;
-    b[off + rng() % len] ^= uint8_t(1 + rng() % 255);
-    // Section 4 is channel 2's payload (BASE, TGTS, then one CHAN per channel).
-    uint32_t crc = crc32(b.data() + off, len);
-    std::memcpy(&b[32 + 24 * 4 + 4], &crc, 4);
-    uint32_t sections;
-    std::memcpy(&sections, &b[12], 4);
-    uint32_t tcrc = crc32(b.data() + 32, 24 * size_t(sections), crc32(b.data(), 24));
-    std::memcpy(&b[24], &tcrc, 4);
+    std::vector<uint8_t> b = corruptPayload(file, 2, off, len, rng);
     rt::TargetFile g;
     if (!g.open(b.data(), b.size(), &error)) { ++rejected; continue; }
     std::vector<uint64_t> scratch((g.scratchBytes() + 7) / 8);
@@ -318,14 +325,7 @@ TEST(Runtime, EveryPayloadKindSurvivesCorruption) {
     const uint32_t base = f.target(f.channel(c).target).base;
     int rejected = 0;
     for (int i = 0; i < 150; ++i) {
-      std::vector<uint8_t> b = file;
-      b[off + rng() % len] ^= uint8_t(1 + rng() % 255);
-      uint32_t crc = crc32(b.data() + off, len);
-      std::memcpy(&b[32 + 24 * (2 + c) + 4], &crc, 4);  // section 2 + c is channel c's payload
-      uint32_t sections;
-      std::memcpy(&sections, &b[12], 4);
-      uint32_t tcrc = crc32(b.data() + 32, 24 * size_t(sections), crc32(b.data(), 24));
-      std::memcpy(&b[24], &tcrc, 4);
+      std::vector<uint8_t> b = corruptPayload(file, c, off, len, rng);
       rt::TargetFile g;
       if (!g.open(b.data(), b.size(), &error)) { ++rejected; continue; }
       const rt::ChannelInfo& ci = g.channel(c);
