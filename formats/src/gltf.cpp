@@ -337,15 +337,12 @@ Result<Gltf> loadGltf(const std::string& path, const std::vector<uint8_t>& bytes
         if (!ext || !ext->find("KHR_draco_mesh_compression") || !prims->array[p].find("indices")) continue;
         if (!patched) copy = doc;
         patched = true;
-        for (auto& kv : copy.object) {
-          if (kv.first != "meshes") continue;
-          auto& members = kv.second.array[m].object;
-          for (auto& mk : members) {
-            if (mk.first != "primitives") continue;
-            auto& pm = mk.second.array[p].object;
-            pm.erase(std::remove_if(pm.begin(), pm.end(), [](const auto& e) { return e.first == "indices"; }), pm.end());
-          }
-        }
+        // The members Value::find picks (the first of a repeated name), as found in `doc` above.
+        auto member = [](Value& v, const char* key) -> Value& {
+          return std::find_if(v.object.begin(), v.object.end(), [&](const auto& e) { return e.first == key; })->second;
+        };
+        auto& pm = member(member(copy, "meshes").array[m], "primitives").array[p].object;
+        pm.erase(std::remove_if(pm.begin(), pm.end(), [](const auto& e) { return e.first == "indices"; }), pm.end());
       }
     }
     if (patched) {
