@@ -581,4 +581,24 @@ TEST(GltfDraco, DecodedGridIsTheSourceGridWithinTheQuantizationStep) {
   EXPECT_EQ(seen.size(), 16u);  // every source vertex once
 }
 
+TEST(GltfJson, WriteJsonReadsBackTheSameDocument) {
+  const std::string text =
+      "{\"a\":[1,-2.5,1e300,0.1,9007199254740993,true,false,null],\"s\":\"q\\\"\\\\\\n\\u0001\xc3\xa9\","
+      "\"o\":{},\"e\":[],\"a\":2}";
+  auto v = gltf_json::parseJson(text.data(), text.size());
+  ASSERT_TRUE(v.isOk()) << v.status().message();
+  std::string written = gltf_json::writeJson(*v);
+  auto again = gltf_json::parseJson(written.data(), written.size());
+  ASSERT_TRUE(again.isOk()) << again.status().message() << " in " << written;
+  EXPECT_EQ(gltf_json::writeJson(*again), written);
+  ASSERT_EQ(again->object.size(), 5u);  // a repeated member stays repeated, in order
+  const Value& a = again->object[0].second;
+  ASSERT_EQ(a.array.size(), 8u);
+  EXPECT_EQ(a.array[1].number, -2.5);
+  EXPECT_EQ(a.array[2].number, 1e300);
+  EXPECT_EQ(a.array[3].number, 0.1);  // 17 digits: the same double
+  EXPECT_EQ(again->find("s")->string, std::string("q\"\\\n\x01\xc3\xa9"));
+  EXPECT_EQ(written.substr(0, 5), "{\"a\":");
+}
+
 }  // namespace
