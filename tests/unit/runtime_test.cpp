@@ -334,13 +334,15 @@ TEST(Runtime, EveryPayloadKindSurvivesCorruption) {
       std::vector<uint32_t> idx(ci.entries);
       std::vector<float> d(size_t(ci.entries) * ci.components);
       bool ok = g.decodeChannel(c, idx.data(), d.data(), scratch.data(), scratch.size() * 8, &error);
-      if (ok && ci.storage != rt::kDenseFloat)
+      if (ok && ci.storage != rt::kDenseFloat) {
         for (uint32_t v : idx) ASSERT_LT(v, vc) << c;
+      }
       rt::SparseTargets st;
       bool ok2 = g.decodeTargets(base, ci.semantic, &st, scratch.data(), scratch.size() * 8, &error);
       EXPECT_EQ(ok, ok2) << "channel " << c << " try " << i << ": " << error;
-      if (ok2)
+      if (ok2) {
         for (uint32_t v : st.indices) ASSERT_LT(v, vc) << c;
+      }
       std::vector<float> w(g.targetCount(), 1.0f), out(size_t(vc) * ci.components, 0.0f);
       EXPECT_EQ(ok, g.accumulate(base, ci.semantic, w.data(), out.data(), scratch.data(), scratch.size() * 8, &error));
       rejected += !ok;
