@@ -7,6 +7,7 @@
 #include <cmath>
 #include <set>
 
+#include "morphpack/formats/base64.h"
 #include "morphpack/formats/png.h"
 
 #pragma GCC diagnostic push
@@ -243,6 +244,18 @@ TEST(Png, RejectsMalformedImages) {
   r = encodePng(wrong);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.status().message(), "png: 11 pixel bytes for a 2x2 RGB image");
+}
+
+TEST(Base64, Rfc4648TestVectors) {
+  auto b64 = [](const std::string& s) { return encodeBase64(std::vector<uint8_t>(s.begin(), s.end())); };
+  EXPECT_EQ(b64(""), "");
+  EXPECT_EQ(b64("f"), "Zg==");
+  EXPECT_EQ(b64("fo"), "Zm8=");
+  EXPECT_EQ(b64("foo"), "Zm9v");
+  EXPECT_EQ(b64("foob"), "Zm9vYg==");
+  EXPECT_EQ(b64("fooba"), "Zm9vYmE=");
+  EXPECT_EQ(b64("foobar"), "Zm9vYmFy");
+  EXPECT_EQ(encodeBase64({0xfb, 0xff, 0xfe}), "+//+");
 }
 
 }  // namespace

@@ -80,6 +80,22 @@ Result<std::vector<Picture>> renderHeatmaps(const TargetSet& file, const TargetS
   return out;
 }
 
+Result<PictureSet> drawPictures(const TargetSet& file, const TargetSet* reference, const Mesh* mesh,
+                                const std::string& view, RasterOptions options) {
+  PictureSet out;
+  if (!mesh) {
+    out.note = "no pictures: --base not given";
+    return out;
+  }
+  if (!parseView(view, *mesh, &options.view)) return usageError("unknown --view '" + view + "'");
+  std::vector<std::string> skipped;
+  MORPHPACK_ASSIGN_OR_RETURN(out.pictures, renderHeatmaps(file, reference, *mesh, options, &skipped));
+  out.view = viewAxisName(options.view);
+  out.skipped = skipped.size();
+  if (!skipped.empty()) out.note = std::to_string(skipped.size()) + " target(s) of other bases are not drawn";
+  return out;
+}
+
 Status writePictures(const Tool& tool, const std::string& dir, const std::vector<Picture>& pictures,
                      std::string* failed_path) {
   std::error_code ec;

@@ -32,6 +32,19 @@ struct Picture {
 Result<std::vector<Picture>> renderHeatmaps(const TargetSet& file, const TargetSet* reference, const Mesh& mesh,
                                             const RasterOptions& options, std::vector<std::string>* skipped);
 
+/// The pictures of a run, and what to say about them.
+struct PictureSet {
+  std::vector<Picture> pictures;  ///< grouped by target, file order
+  std::string view;               ///< the view axis, e.g. "+z"
+  std::string note;               ///< why there are none, or which targets have none
+  size_t skipped = 0;             ///< targets on other bases than the mesh's
+};
+
+/// The pictures for morph-stats: none when `mesh` is null (the note says --base is missing),
+/// else renderHeatmaps seen from `view` ("auto" or a viewAxisName()).
+Result<PictureSet> drawPictures(const TargetSet& file, const TargetSet* reference, const Mesh* mesh,
+                                const std::string& view, RasterOptions options);
+
 /// "--view" values: "auto" (the base's thinnest axis) or one of viewAxisName().
 /// Returns false for an unknown name.
 bool parseView(const std::string& name, const Mesh& mesh, ViewAxis* out);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "morphpack/formats/base64.h"
 #include "morphpack/raster.h"
 #include "tool.h"
 
@@ -23,22 +24,6 @@ std::string escape(const std::string& s) {
       case '\'': out += "&#39;"; break;
       default: out += c;
     }
-  }
-  return out;
-}
-
-std::string base64(const std::vector<uint8_t>& data) {
-  static const char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((data.size() + 2) / 3 * 4);
-  for (size_t i = 0; i < data.size(); i += 3) {
-    uint32_t v = uint32_t(data[i]) << 16;
-    if (i + 1 < data.size()) v |= uint32_t(data[i + 1]) << 8;
-    if (i + 2 < data.size()) v |= data[i + 2];
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += i + 1 < data.size() ? kAlphabet[(v >> 6) & 63] : '=';
-    out += i + 2 < data.size() ? kAlphabet[v & 63] : '=';
   }
   return out;
 }
@@ -123,7 +108,7 @@ const char kStyle[] =
 
 }  // namespace
 
-std::string renderHtml(const StatsView& v, const HtmlPictures& pictures) {
+std::string renderHtml(const StatsView& v, const PictureSet& pictures) {
   std::string out = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>morph-stats: " +
                     escape(v.path) + "</title>\n<style>" + kStyle + "</style>\n</head>\n<body>\n";
   out += "<h1>morph-stats report</h1>\n<p>" + escape(fileSummary(v)) + "</p>\n";
@@ -160,7 +145,7 @@ std::string renderHtml(const StatsView& v, const HtmlPictures& pictures) {
         out += "<div><div class=\"cap\"><b>" + p.kind + "</b> max " + escape(formatFloat(p.max)) + ", scale " +
                escape(formatFloat(p.scale)) + "</div>\n<img alt=\"" +
                escape(v.set->targets[target].name + " " + p.kind) + "\" width=\"" + std::to_string(p.width) +
-               "\" height=\"" + std::to_string(p.height) + "\" src=\"data:image/png;base64," + base64(p.png) +
+               "\" height=\"" + std::to_string(p.height) + "\" src=\"data:image/png;base64," + encodeBase64(p.png) +
                "\">\n</div>\n";
       }
       out += "</div>\n</figure>\n";

@@ -107,11 +107,7 @@ int main(int argc, char** argv) {
   if (!base_path.empty()) {
     Result<std::vector<uint8_t>> bytes = tool.readFile(base_path);
     if (!bytes) return tool.fail(base_path, bytes.status());
-    std::vector<std::string> base_files;  // a .gltf's external buffers, for --depfile
-    MeshReadOptions read_options;
-    read_options.files_read = &base_files;
-    mesh = readMesh(base_path, *bytes, {}, read_options);
-    for (const std::string& f : base_files) tool.recordInput(f);
+    mesh = readMesh(base_path, *bytes);
     if (!mesh) return tool.fail(base_path, mesh.status());
     if (ref) eo.base_mesh = &*mesh;
   }
@@ -142,18 +138,9 @@ int main(int argc, char** argv) {
   view.gate_requested = gate.max_error || gate.max_angle || gate.blend_max_error || gate.check_bounds;
   view.failures = checkGates(*set, view.errors, gate);
 
-  HtmlPictures pics;
-  pics.note = "no pictures: --base not given";
-  if (mesh) {
-    std::vector<std::string> skipped;
-    parseView(view_name, *mesh, &ro.view);
-    Result<std::vector<Picture>> drawn = renderHeatmaps(*set, ref ? &*ref : nullptr, *mesh, ro, &skipped);
-    if (!drawn) return tool.fail(base_path, drawn.status());
-    pics.pictures = std::move(*drawn);
-    pics.view = viewAxisName(ro.view);
-    pics.note = skipped.empty() ? "" : std::to_string(skipped.size()) + " target(s) of other bases are not drawn";
-    if (!skipped.empty() && !heatmap_dir.empty()) tool.warn("'" + base_path + "': " + pics.note);
-  }
+  Result<PictureSet> pics = drawPictures(*set, ref ? &*ref : nullptr, mesh ? &*mesh : nullptr, view_name, ro);
+  if (!pics) return tool.fail(base_path, pics.status());
+  if (pics->skipped && !heatmap_dir.empty()) tool.warn("'" + base_path + "': " + pics->note);
   std::string text = json ? renderJson(view) : csv ? renderCsv(view) : renderText(view);
   if (output.empty() || output == "-") {
     std::fwrite(text.data(), 1, text.size(), stdout);
@@ -164,9 +151,9 @@ int main(int argc, char** argv) {
   }
   std::string failed;
   if (!heatmap_dir.empty())
-    if (Status s = writePictures(tool, heatmap_dir, pics.pictures, &failed); !s) return tool.fail(failed, s);
+    if (Status s = writePictures(tool, heatmap_dir, pics->pictures, &failed); !s) return tool.fail(failed, s);
   if (!html_path.empty()) {
-    std::string page = renderHtml(view, pics);
+    std::string page = renderHtml(view, *pics);
     if (Status s = tool.writeFile(html_path, page.data(), page.size(), false); !s) return tool.fail(html_path, s);
   }
   for (const GateFailure& f : view.failures) tool.fail(input, Status(ErrorCode::kCheckFailed, f.message));
