@@ -6,7 +6,7 @@ Usage: scripts/bench-pipeline.py [--build DIR] [--work DIR] [--sizes 10000x100,5
 
 Rows: ICT-FaceKit (57 expressions from ../shared/corpus, unpacked into the work dir) and the
 synthetic rigs made by bench/make_synthetic_rig (built with -DMORPHPACK_BUILD_BENCH=ON).
-Each stage is one process; wall time is the best of --repeat runs, RSS and CPU time (user + sys)
+Each stage is one process (--threads N, when given, goes to every stage whose --help lists it); wall time is the best of --repeat runs, RSS and CPU time (user + sys)
 are that run's. On a loaded machine wall time mostly measures the wait for a core; CPU time
 does not.
 "entries" is the number of stored position deltas after morph-threshold (from morph-dump), the
@@ -67,6 +67,12 @@ def entries(bin_dir, path):
     return int(m.group(1)) if m else -1
 
 
+def has_threads(tool):
+    """Whether the tool takes --threads (its --help says so)."""
+    out = subprocess.run([tool, "--help"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    return "--threads" in out.stdout
+
+
 def pipeline(bin_dir, base, targets, work, tag, repeat, threads=None):
     os.makedirs(work, exist_ok=True)
     rsp = os.path.join(work, tag + ".rsp")
@@ -75,12 +81,13 @@ def pipeline(bin_dir, base, targets, work, tag, repeat, threads=None):
     d, t, q, p = (os.path.join(work, tag + s) for s in (".diff.mtf", ".thr.mtf", ".q.mtf", ".mtp"))
     b = lambda tool: os.path.join(bin_dir, tool)
     stages = [
-        ("diff", [b("morph-diff"), base, "@" + rsp, "-o", d] +
-                 ([] if threads is None else ["--threads", str(threads)])),
+        ("diff", [b("morph-diff"), base, "@" + rsp, "-o", d]),
         ("threshold", [b("morph-threshold"), d, "--position", "1e-4", "-o", t]),
         ("quantize", [b("morph-quantize"), t, "--max-error", "1e-3", "-o", q]),
         ("pack", [b("morph-pack"), q, "-o", p]),
     ]
+    if threads is not None:  # to every stage that takes it
+        stages = [(n, c + ["--threads", str(threads)] if has_threads(c[0]) else c) for n, c in stages]
     row = {}
     for name, cmd in stages:
         row[name] = best(cmd, repeat)
@@ -102,7 +109,8 @@ def main():
     ap.add_argument("--sizes", default="10000x100,50000x300,100000x300,100000x1000")
     ap.add_argument("--no-ict", action="store_true")
     ap.add_argument("--repeat", type=int, default=1)
-    ap.add_argument("--threads", type=int, default=None, help="morph-diff --threads (default: its own)")
+    ap.add_argument("--threads", type=int, default=None,
+                    help="--threads for every stage that takes it (default: each tool's own)")
     ap.add_argument("--delete-rigs", action="store_true")
     a = ap.parse_args()
     print("machine: " + machine())

@@ -80,25 +80,70 @@ struct Reader {
   size_t remaining() const { return n - pos; }
 };
 
-const std::array<uint32_t, 256>& crcTable() {
-  static const std::array<uint32_t, 256> table = [] {
-    std::array<uint32_t, 256> t{};
+/// Tables for CRC-32 eight bytes at a time ("slicing by 8"): t[0] is the bytewise table,
+/// t[k][i] the CRC of byte i followed by k zero bytes.
+const std::array<std::array<uint32_t, 256>, 8>& crcTables() {
+  static const std::array<std::array<uint32_t, 256>, 8> tables = [] {
+    std::array<std::array<uint32_t, 256>, 8> t{};
     for (uint32_t i = 0; i < 256; ++i) {
       uint32_t c = i;
       for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
+      t[0][i] = c;
     }
+    for (int k = 1; k < 8; ++k)
+      for (uint32_t i = 0; i < 256; ++i) t[k][i] = (t[k - 1][i] >> 8) ^ t[0][t[k - 1][i] & 0xff];
     return t;
   }();
-  return table;
+  return tables;
+}
+
+constexpr bool kLittleEndianHost =
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    true;
+#else
+    false;
+#endif
+
+/// Appends n 32-bit words (uint32, int32 or float bits) little-endian: one copy on a
+/// little-endian host.
+template <typename T>
+void putWords(Writer& w, const std::vector<T>& v) {
+  static_assert(sizeof(T) == 4, "32-bit words only");
+  if (kLittleEndianHost) {
+    size_t at = w.b.size();
+    w.b.resize(at + 4 * v.size());
+    if (!v.empty()) std::memcpy(w.b.data() + at, v.data(), 4 * v.size());
+  } else {
+    for (const T& x : v) {
+      uint32_t u;
+      std::memcpy(&u, &x, 4);
+      w.u32(u);
+    }
+  }
+}
+
+/// Reads v.size() 32-bit little-endian words into v (the caller checked that they are there).
+template <typename T>
+void getWords(Reader& r, std::vector<T>& v) {
+  static_assert(sizeof(T) == 4, "32-bit words only");
+  if (kLittleEndianHost && r.remaining() >= 4 * v.size()) {
+    if (!v.empty()) std::memcpy(v.data(), r.p + r.pos, 4 * v.size());
+    r.pos += 4 * v.size();
+  } else {
+    for (T& x : v) {
+      uint32_t u = r.u32();
+      std::memcpy(&x, &u, 4);
+    }
+  }
 }
 
 void putRawChannel(Writer& w, const Channel& c) {
-  for (uint32_t i : c.indices) w.u32(i);
+  w.b.reserve(w.b.size() + 4 * (c.indices.size() + c.quantized.size() + c.values.size()));
+  putWords(w, c.indices);
   if (c.storage == Storage::kSparseQuantized)
-    for (int32_t q : c.quantized) w.u32(static_cast<uint32_t>(q));
+    putWords(w, c.quantized);
   else
-    for (float f : c.values) w.f32(f);
+    putWords(w, c.values);
 }
 
 Status readRawChannel(const ByteSpan& s, Channel& c, size_t entries, uint32_t vertex_count) {
@@ -113,14 +158,14 @@ Status readRawChannel(const ByteSpan& s, Channel& c, size_t entries, uint32_t ve
   Reader r(s.data, s.size);
   if (!dense) {
     c.indices.resize(entries);
-    for (auto& i : c.indices) i = r.u32();
+    getWords(r, c.indices);
   }
   if (c.storage == Storage::kSparseQuantized) {
     c.quantized.resize(entries * c.components);
-    for (auto& q : c.quantized) q = static_cast<int32_t>(r.u32());
+    getWords(r, c.quantized);
   } else {
     c.values.resize(entries * c.components);
-    for (auto& f : c.values) f = r.f32();
+    getWords(r, c.values);
   }
   return Status::ok();
 }
@@ -128,10 +173,17 @@ Status readRawChannel(const ByteSpan& s, Channel& c, size_t entries, uint32_t ve
 }  // namespace
 
 uint32_t crc32(const void* data, size_t size, uint32_t crc) {
-  const auto& t = crcTable();
+  const auto& t = crcTables();
   const auto* p = static_cast<const uint8_t*>(data);
   crc = ~crc;
-  for (size_t i = 0; i < size; ++i) crc = t[(crc ^ p[i]) & 0xff] ^ (crc >> 8);
+  for (; size >= 8; size -= 8, p += 8) {
+    uint32_t lo = crc ^ (uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 |
+                         uint32_t(p[3]) << 24);
+    uint32_t hi = uint32_t(p[4]) | uint32_t(p[5]) << 8 | uint32_t(p[6]) << 16 | uint32_t(p[7]) << 24;
+    crc = t[7][lo & 0xff] ^ t[6][(lo >> 8) & 0xff] ^ t[5][(lo >> 16) & 0xff] ^ t[4][lo >> 24] ^
+          t[3][hi & 0xff] ^ t[2][(hi >> 8) & 0xff] ^ t[1][(hi >> 16) & 0xff] ^ t[0][hi >> 24];
+  }
+  for (; size > 0; --size, ++p) crc = t[0][(crc ^ *p) & 0xff] ^ (crc >> 8);
   return ~crc;
 }
 
@@ -222,6 +274,7 @@ Result<std::vector<uint8_t>> writeTargetFile(const TargetSet& set, const WriteOp
   for (size_t i = 0; i < sections.size(); ++i) {
     out.b.resize(offsets[i], 0);
     out.b.insert(out.b.end(), sections[i].second.begin(), sections[i].second.end());
+    std::vector<uint8_t>().swap(sections[i].second);  // copied: release it (peak memory)
   }
   uint32_t tcrc = crc32(out.b.data(), 24);
   tcrc = crc32(out.b.data() + kHeaderSize, kSectionEntrySize * sections.size(), tcrc);
