@@ -1,5 +1,7 @@
 #include "morphpack/formats/ply_drc.h"
 
+#include "ply_layout.h"
+
 #include <draco/compression/decode.h>
 #include <draco/core/decoder_buffer.h>
 #include <draco/io/ply_decoder.h>
@@ -134,7 +136,8 @@ Status checkPlyFaces(const std::vector<uint8_t>& bytes) {
   return Status::ok();
 }
 
-Result<Mesh> readPly(const std::vector<uint8_t>& bytes) {
+Result<Mesh> readPly(const std::vector<uint8_t>& file) {
+  MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, canonicalizePly(file));
   MORPHPACK_RETURN_IF_ERROR(checkPlyFaces(bytes));
   draco::DecoderBuffer buffer;
   buffer.Init(reinterpret_cast<const char*>(bytes.data()), bytes.size());

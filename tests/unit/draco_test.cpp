@@ -165,10 +165,17 @@ TEST(PlyDrc, BadInputIsInvalid) {
     ASSERT_FALSE(m.isOk()) << name;
     EXPECT_EQ(m.status().code(), ErrorCode::kInvalidInput) << name << ": " << m.status().message();
   }
-  // A fuzzer find: face indices past the vertex count used to crash draco::PlyDecoder.
-  auto segv = meshOf(std::string(MORPHPACK_TESTDATA) + "/fuzz-regressions/fuzz_ply/draco-ply-decoder-segv.ply");
+  // Fuzzer finds: face lists running past the data used to crash draco::PlyDecoder and
+  // draco::PlyReader; readPly walks the layout itself first.
+  const std::string kFuzz = std::string(MORPHPACK_TESTDATA) + "/fuzz-regressions/fuzz_ply/";
+  auto segv = meshOf(kFuzz + "draco-ply-decoder-segv.ply");
   ASSERT_FALSE(segv.isOk());
-  EXPECT_EQ(segv.status().message(), "ply: face 0 refers to vertex 1820548670 of 114");
+  EXPECT_EQ(segv.status().message(), "ply: the data ends inside element 'face' entry 29");
+  auto overread = meshOf(kFuzz + "draco-ply-reader-list-overread.ply");
+  ASSERT_FALSE(overread.isOk());
+  EXPECT_EQ(overread.status().code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(overread.status().message().rfind("ply: header line 26: unexpected 'p", 0), 0u)
+      << overread.status().message();
   // A fuzzer find: a 353-byte .drc whose edgebreaker header claims 791 million faces made Draco
   // reserve more than 2 GB before reading any of them.
   auto huge = meshOf(std::string(MORPHPACK_TESTDATA) + "/fuzz-regressions/fuzz_drc/draco-edgebreaker-huge-reserve.drc");
