@@ -6,7 +6,8 @@
 # repository). Prints one table row per target: CPU seconds, executions, corpus size, findings.
 #
 # Usage: scripts/fuzz.sh [--smoke] [--time SECONDS] [--build DIR] [TARGET...]
-#   --smoke        ~5 s per target (for CI); the same as --time 5
+#   --smoke        ~5 s per target (for CI); the same as --time 5 --seed 1
+#   --seed N       libFuzzer's random seed (default: chosen by libFuzzer)
 #   --time S       seconds of fuzzing per target (default 60)
 #   --build DIR    build folder (default <repo>/build-fuzz)
 #   TARGET         fuzz_target_file, fuzz_target_file_fixcrc, fuzz_obj, fuzz_gltf, fuzz_glb, fuzz_ply, fuzz_drc,
@@ -19,10 +20,12 @@ set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 build=$root/build-fuzz
 seconds=60
+seed=
 targets=()
 while [[ $# -gt 0 ]]; do
   case $1 in
-    --smoke) seconds=5 ;;
+    --smoke) seconds=5; seed=${seed:-1} ;;
+    --seed) seed=$2; shift ;;
     --time) seconds=$2; shift ;;
     --build) build=$2; shift ;;
     -h|--help) sed -n '2,/^set -uo/p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
@@ -109,7 +112,7 @@ for t in "${targets[@]}"; do
   log=$build/$t.log
   # CPU time of the fuzzing process, measured by the kernel (user + system).
   /usr/bin/time -f '%U %S' -o "$build/$t.time" \
-    "$bin/$t" "$work" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=1048576 \
+    "$bin/$t" "$work" ${seed:+-seed="$seed"} -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 -max_len=1048576 \
       -artifact_prefix="$artifacts/" -print_final_stats=1 >"$log" 2>&1
   rc=$?
   after=$(find "$artifacts" -type f | wc -l)

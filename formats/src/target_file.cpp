@@ -420,7 +420,8 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
         if (uint8_t(c.storage) > uint8_t(Storage::kSparseQuantized)) return unsupported(where + ": unknown storage " + std::to_string(int(c.storage)));
         if (c.components < 1 || c.components > 4) return invalidInput(where + ": component count " + std::to_string(c.components) + " not in 1..4");
         if (entries > vc) return invalidInput(where + ": " + std::to_string(entries) + " entries for a base of " + std::to_string(vc) + " vertices");
-        if (c.storage != Storage::kSparseQuantized && c.step != 0.0f) return invalidInput(where + ": float storage with a non-zero step");
+        if (c.storage != Storage::kSparseQuantized && (c.step != 0.0f || std::signbit(c.step)))
+          return invalidInput(where + ": float storage with a step other than +0");
         if (sec < 2 || sec >= section_count || types[sec] != kChan || used[sec])
           return invalidInput(where + ": payload section " + std::to_string(sec) + " is missing or shared");
         used[sec] = true;
