@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <system_error>
 
+#include "morphpack/formats/file_io.h"
 #include "morphpack/formats/png.h"
 #include "morphpack/stats.h"
-#include "tool.h"
 
 namespace morphpack {
 
@@ -96,8 +96,7 @@ Result<PictureSet> drawPictures(const TargetSet& file, const TargetSet* referenc
   return out;
 }
 
-Status writePictures(const Tool& tool, const std::string& dir, const std::vector<Picture>& pictures,
-                     std::string* failed_path) {
+Status writePictures(const std::string& dir, const std::vector<Picture>& pictures, std::string* failed_path) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec || !std::filesystem::is_directory(dir)) {
@@ -106,7 +105,7 @@ Status writePictures(const Tool& tool, const std::string& dir, const std::vector
   }
   for (const Picture& p : pictures) {
     const std::string path = (std::filesystem::path(dir) / p.file).string();
-    if (Status s = tool.writeFile(path, p.png.data(), p.png.size(), true); !s) {
+    if (Status s = writeOutput(path, p.png.data(), p.png.size()); !s) {
       *failed_path = path;
       return s;
     }

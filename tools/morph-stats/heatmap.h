@@ -49,10 +49,9 @@ Result<PictureSet> drawPictures(const TargetSet& file, const TargetSet* referenc
 /// Returns false for an unknown name.
 bool parseView(const std::string& name, const Mesh& mesh, ViewAxis* out);
 
-class Tool;
-/// Creates `dir` (and its parents) if needed and writes every picture there, each atomically.
-/// Returns the failed path and status, or an empty path on success.
-Status writePictures(const Tool& tool, const std::string& dir, const std::vector<Picture>& pictures,
-                     std::string* failed_path);
+/// Creates `dir` (and its parents) if needed and writes every picture there, each atomically
+/// (not recorded as the --depfile target: that stays the report). On failure `failed_path`
+/// names the folder or file.
+Status writePictures(const std::string& dir, const std::vector<Picture>& pictures, std::string* failed_path);
 
 }  // namespace morphpack

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "morphpack/formats/file_io.h"
 #include "morphpack/formats/mesh_io.h"
 #include "morphpack/stats.h"
 #include "heatmap.h"
@@ -151,10 +152,10 @@ int main(int argc, char** argv) {
   }
   std::string failed;
   if (!heatmap_dir.empty())
-    if (Status s = writePictures(tool, heatmap_dir, pics->pictures, &failed); !s) return tool.fail(failed, s);
+    if (Status s = writePictures(heatmap_dir, pics->pictures, &failed); !s) return tool.fail(failed, s);
   if (!html_path.empty()) {
     std::string page = renderHtml(view, *pics);
-    if (Status s = tool.writeFile(html_path, page.data(), page.size(), false); !s) return tool.fail(html_path, s);
+    if (Status s = writeOutput(html_path, page.data(), page.size(), {false}); !s) return tool.fail(html_path, s);
   }
   for (const GateFailure& f : view.failures) tool.fail(input, Status(ErrorCode::kCheckFailed, f.message));
   return view.failures.empty() ? 0 : static_cast<int>(ErrorCode::kCheckFailed);
