@@ -108,13 +108,14 @@ class Bench:
         return d, ref, mesh_path, bases
 
     # ---- ours -------------------------------------------------------------------------------
-    def ours(self, d, ref, bound):
+    def ours(self, d, ref, bound, rounding="nearest"):
         """bound: a fraction of the diagonal, or "E abs" for E model units."""
         value = bound.split()[0]
         relative = [] if bound.endswith(" abs") else ["--relative"]
-        q = os.path.join(d, "q-%s.mtf" % bound.replace(" ", ""))
-        packed = os.path.join(d, "packed-%s.mtp" % bound.replace(" ", ""))
-        self.run(["morph-quantize", ref, "--max-error", value] + relative + ["-o", q])
+        tag = bound.replace(" ", "") + "-" + rounding
+        q = os.path.join(d, "q-%s.mtf" % tag)
+        packed = os.path.join(d, "packed-%s.mtp" % tag)
+        self.run(["morph-quantize", ref, "--max-error", value, "--rounding", rounding] + relative + ["-o", q])
         self.run(["morph-pack", q, "-o", packed])
         report = self.json(["morph-stats", packed, "--reference", ref, "--samples", "0", "--json"])
         row = {"bytes": 0, "file": report["sizes"]["total"], "max": 0.0, "sq": 0.0, "n": 0,
@@ -285,11 +286,11 @@ def main():
     inputs = [("ICT-FaceKit", "ict")] + GLTF_INPUTS
     started = time.time()
     lines = []
-    header = ("| input | bound | ours B | ours max / RMS | dense f32 B | sparse f32 B | meshopt(q) B "
+    header = ("| input | bound | ours B | ours max / RMS | ours, --rounding rate: B (max) | dense f32 B | sparse f32 B | meshopt(q) B "
               "| gltfpack -cc, max ≥ ours: B (bits, max) | gltfpack -cc, max ≤ ours | glTF-Transform, max ≥ ours "
               "| glTF-Transform, max ≤ ours | peer≥ / ours | peer≤ / ours |")
     lines.append(header)
-    lines.append("|" + "---|" * 13)
+    lines.append("|" + "---|" * 14)
     for name, spec in inputs:
         if only and name not in only:
             continue
@@ -304,6 +305,7 @@ def main():
         # ICT-FaceKit also at the issue's absolute goal bound, 1e-3 model units.
         for bound in BOUNDS + (["1e-3 abs"] if spec == "ict" else []):
             o = bench.ours(d, ref, bound)
+            rate = bench.ours(d, ref, bound, "rate")
             mo = min(o["meshopt"]["sparse"], o["meshopt"]["dense"])
             cells = []
             best = {"above": None, "below": None}
@@ -320,8 +322,8 @@ def main():
                         best[kind] = p
             ratios = ["%.2f×" % (best[k]["bytes"] / o["bytes"]) if best[k] and o["bytes"] else "—"
                       for k in ("above", "below")]
-            lines.append("| %s | %s | %d | %.3g / %.3g | %d | %d | %d | %s | %s | %s | %s | %s | %s |" % (
-                name, bound, o["bytes"], o["max"], o["rms"], o["dense"], o["sparse"], mo,
+            lines.append("| %s | %s | %d | %.3g / %.3g | %d (%.3g) | %d | %d | %d | %s | %s | %s | %s | %s | %s |" % (
+                name, bound, o["bytes"], o["max"], o["rms"], rate["bytes"], rate["max"], o["dense"], o["sparse"], mo,
                 cells[0], cells[1], cells[2], cells[3], ratios[0], ratios[1]))
             print(lines[-1], flush=True)
         if not args.no_peers:
