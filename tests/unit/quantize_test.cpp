@@ -5,12 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 #include <cstdlib>
 #include <limits>
 #include <random>
 
 #include "morphpack/codec.h"
+#include "morphpack/formats/file_io.h"
 #include "morphpack/formats/target_file.h"
 
 namespace morphpack {
@@ -118,9 +118,12 @@ Channel checkRate(const Channel& in, uint32_t vc, double e) {
   size_t kept = 0;
   for (size_t i = 0; i < in.indices.size(); ++i) {
     bool stored = kept < q.indices.size() && q.indices[kept] == in.indices[i];
-    if (stored) ++kept;
-    if (stored) EXPECT_GT(lengthOf(in, i), e * (1 - 1e-9)) << "kept entry " << i;
-    else EXPECT_LE(lengthOf(in, i), e) << "dropped entry " << i;
+    if (stored) {
+      ++kept;
+      EXPECT_GT(lengthOf(in, i), e * (1 - 1e-9)) << "kept entry " << i;
+    } else {
+      EXPECT_LE(lengthOf(in, i), e) << "dropped entry " << i;
+    }
   }
   EXPECT_EQ(kept, q.indices.size()) << "stored an entry the input does not have";
   return q;
@@ -158,15 +161,9 @@ TEST(Quantize, RateRoundingStaysWithinTheBoundOnTheFaceRig) {
   // testdata/golden/face.diff.v1.mtf (morph-diff of testdata/face, noise included) at bounds
   // from coarse to below the float32 resolution of the smallest deltas.
   std::string path = std::string(MORPHPACK_TESTDATA) + "/golden/face.diff.v1.mtf";
-  std::vector<uint8_t> bytes;
-  if (FILE* f = std::fopen(path.c_str(), "rb")) {
-    uint8_t buf[4096];
-    size_t n;
-    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) bytes.insert(bytes.end(), buf, buf + n);
-    std::fclose(f);
-  }
-  ASSERT_FALSE(bytes.empty()) << path;
-  Result<TargetSet> set = readTargetFile(bytes.data(), bytes.size());
+  Result<std::vector<uint8_t>> bytes = readInput(path);
+  ASSERT_TRUE(bytes.isOk()) << bytes.status().message();
+  Result<TargetSet> set = readTargetFile(bytes->data(), bytes->size());
   ASSERT_TRUE(set.isOk()) << set.status().message();
   const uint32_t vc = set->bases[0].vertex_count;
   for (const Target& t : set->targets)
