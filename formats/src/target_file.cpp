@@ -187,7 +187,11 @@ uint32_t crc32(const void* data, size_t size, uint32_t crc) {
   return ~crc;
 }
 
-Result<std::vector<uint8_t>> writeTargetFile(const TargetSet& set, const WriteOptions& options) {
+namespace {
+/// writeTargetFile; with `consume` (== &set), each channel's arrays are released once
+/// serialized, so the set and the file's bytes are never both held whole.
+Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const WriteOptions& options,
+                                                 TargetSet* consume) {
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
   for (const BaseFingerprint& b : set.bases)
     if (b.vertex_count > kMaxVertexCount)
@@ -210,18 +214,6 @@ Result<std::vector<uint8_t>> writeTargetFile(const TargetSet& set, const WriteOp
   }
   sections.emplace_back(kBase, std::move(base.b));
 
-  std::vector<std::vector<uint8_t>> payloads;
-  if (options.packed) {
-    MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set));
-  } else {
-    for (const Target& t : set.targets)
-      for (const Channel& c : t.channels) {
-        Writer w;
-        putRawChannel(w, c);
-        payloads.push_back(std::move(w.b));
-      }
-  }
-
   Writer tg;
   tg.u32(uint32_t(set.targets.size()));
   uint32_t section = 2;
@@ -242,6 +234,24 @@ Result<std::vector<uint8_t>> writeTargetFile(const TargetSet& set, const WriteOp
       tg.u32(section++);
     }
   }
+  std::vector<std::vector<uint8_t>> payloads;
+  if (options.packed) {
+    MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set));
+  } else {
+    for (size_t ti = 0; ti < set.targets.size(); ++ti)
+      for (size_t ci = 0; ci < set.targets[ti].channels.size(); ++ci) {
+        Writer w;
+        putRawChannel(w, set.targets[ti].channels[ci]);
+        payloads.push_back(std::move(w.b));
+        if (consume) {  // serialized: its arrays are no longer needed (peak memory)
+          Channel& c = consume->targets[ti].channels[ci];
+          std::vector<uint32_t>().swap(c.indices);
+          std::vector<float>().swap(c.values);
+          std::vector<int32_t>().swap(c.quantized);
+        }
+      }
+  }
+
   sections.emplace_back(kTgts, std::move(tg.b));
   for (auto& p : payloads) sections.emplace_back(kChan, std::move(p));
 
@@ -280,6 +290,15 @@ Result<std::vector<uint8_t>> writeTargetFile(const TargetSet& set, const WriteOp
   tcrc = crc32(out.b.data() + kHeaderSize, kSectionEntrySize * sections.size(), tcrc);
   for (int i = 0; i < 4; ++i) out.b[24 + i] = uint8_t(tcrc >> (8 * i));
   return std::move(out.b);
+}
+}  // namespace
+
+Result<std::vector<uint8_t>> writeTargetFile(const TargetSet& set, const WriteOptions& options) {
+  return writeTargetFileImpl(set, options, nullptr);
+}
+
+Result<std::vector<uint8_t>> writeTargetFile(TargetSet&& set, const WriteOptions& options) {
+  return writeTargetFileImpl(set, options, options.packed ? nullptr : &set);
 }
 
 Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInfo* info_out) {

@@ -138,9 +138,26 @@ Status Tool::writeTargets(const std::string& path, const TargetSet& set,
   return writeFile(path, bytes.data(), bytes.size(), true);
 }
 
+Status Tool::writeTargets(const std::string& path, TargetSet&& set,
+                          const WriteOptions& options) const {
+  MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, writeTargetFile(std::move(set), options));
+  return writeFile(path, bytes.data(), bytes.size(), true);
+}
+
 Result<std::vector<uint8_t>> Tool::readFile(const std::string& path) const {
   if (path != "-") inputs_.push_back(path);
   return readInput(path);
+}
+
+Result<Mesh> Tool::readMeshFile(const std::string& path, MeshReadOptions options) const {
+  MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, readFile(path));
+  std::vector<std::string> warnings, files;
+  options.warnings = &warnings;
+  options.files_read = &files;
+  Result<Mesh> mesh = readMesh(path, bytes, {}, options);
+  for (const std::string& f : files) recordInput(f);
+  for (const std::string& w : warnings) warn("'" + path + "': " + w);
+  return mesh;
 }
 
 void Tool::recordInput(const std::string& path) const {

@@ -7,7 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "morphpack/formats/mesh_io.h"
 #include "morphpack/formats/target_file.h"
+#include "morphpack/mesh.h"
 #include "morphpack/status.h"
 #include "morphpack/target_set.h"
 
@@ -45,9 +47,17 @@ class Tool {
   /// Writes a target file atomically ("-" = stdout, never to a terminal).
   Status writeTargets(const std::string& path, const TargetSet& set,
                       const WriteOptions& options = {}) const;
+  /// The same from a set the caller gives up (each channel is released once serialized; see
+  /// writeTargetFile(TargetSet&&)): lower peak memory for large sets.
+  Status writeTargets(const std::string& path, TargetSet&& set,
+                      const WriteOptions& options = {}) const;
 
   /// Reads a whole input file ("-" = stdin) and records it for --depfile.
   Result<std::vector<uint8_t>> readFile(const std::string& path) const;
+  /// Reads a mesh file (any format readMesh knows, by its extension), records it and every
+  /// file its reader opens (a .gltf's buffers) for --depfile and warns about what the reader
+  /// reports. `options.warnings` and `options.files_read` are this function's own.
+  Result<Mesh> readMeshFile(const std::string& path, MeshReadOptions options) const;
   /// Records `path` for --depfile as readFile does, for inputs read elsewhere (e.g. by worker
   /// threads with readInput). Not thread-safe: call it from the main thread.
   void recordInput(const std::string& path) const;

@@ -218,6 +218,6 @@ int main(int argc, char** argv) {
     joinAll();
   }
 
-  if (Status s = tool.writeTargets(output, set); !s) return tool.fail(shownPath(output), s);
+  if (Status s = tool.writeTargets(output, std::move(set)); !s) return tool.fail(shownPath(output), s);
   return 0;
 }

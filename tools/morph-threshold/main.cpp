@@ -58,6 +58,6 @@ int main(int argc, char** argv) {
                   std::to_string(c.entryCount(set->bases[t.base].vertex_count)) + " of " +
                   std::to_string(before[k++]) + " entries, bound " + formatFloat(c.error_bound));
   }
-  if (Status s = tool.writeTargets(output, *set); !s) return tool.fail(output, s);
+  if (Status s = tool.writeTargets(output, std::move(*set)); !s) return tool.fail(output, s);
   return 0;
 }

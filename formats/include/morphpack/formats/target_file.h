@@ -44,6 +44,11 @@ struct TargetFileInfo {
 /// Serializes `set` (which must pass validateTargetSet) to the bytes of a target file.
 /// Deterministic: the same set and options give the same bytes.
 Result<std::vector<uint8_t>> writeTargetFile(const TargetSet& set, const WriteOptions& options);
+/// The same bytes, from a set the caller gives up: in the plain layout each channel's arrays
+/// are released as soon as they are serialized, so the deltas and the file are not both held
+/// whole (tools writing large sets use this). On return `set` holds the same targets and
+/// channels with empty arrays.
+Result<std::vector<uint8_t>> writeTargetFile(TargetSet&& set, const WriteOptions& options);
 
 /// Parses and fully validates a target file held in memory. Every count is checked against the
 /// sizes before anything is allocated; every section checksum is verified. On success the set
