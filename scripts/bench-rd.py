@@ -316,7 +316,9 @@ def main():
                 above = min((p for p in mine if p["max"] >= o["max"]), key=lambda p: (p["max"], p["bytes"]), default=None)
                 below = min((p for p in mine if p["max"] <= o["max"]), key=lambda p: (p["bytes"], p["max"]), default=None)
                 for kind, p in (("above", above), ("below", below)):
-                    cells.append("%d (%d, %.3g)" % (p["bytes"], p["bits"], p["max"]) if p else
+                    # "*": some vertices matched ambiguously (coincident after quantization,
+                    # different deltas), so that max error is uncertain.
+                    cells.append("%d (%d, %.3g%s)" % (p["bytes"], p["bits"], p["max"], "*" if p["note"] else "") if p else
                                  ("not run" if args.no_peers else "none"))
                     if p and (best[kind] is None or p["bytes"] < best[kind]["bytes"]):
                         best[kind] = p
