@@ -14,7 +14,6 @@ int main(int argc, char** argv) {
   std::string base_path, file_path, out_path, format;
   int64_t base_index = -1;
   MeshReadOptions read_options;
-  std::vector<std::string> read_warnings;
   bool dense = false, no_quantize = false;
   CLI::App& app = tool.app();
   app.add_option("base", base_path, "Base mesh (.obj, .ply, .gltf, .glb, .drc)")->required();
@@ -45,14 +44,7 @@ int main(int argc, char** argv) {
 
   if (sameFile(out_path, base_path) || sameFile(out_path, file_path))
     return tool.usage("the output '" + out_path + "' is also an input");
-  Result<std::vector<uint8_t>> base_bytes = tool.readFile(base_path);
-  if (!base_bytes) return tool.fail(base_path, base_bytes.status());
-  read_options.warnings = &read_warnings;
-  std::vector<std::string> base_files;  // a .gltf's external buffers, for --depfile
-  read_options.files_read = &base_files;
-  Result<Mesh> base = readMesh(base_path, *base_bytes, {}, read_options);
-  for (const std::string& f : base_files) tool.recordInput(f);
-  for (const std::string& w : read_warnings) tool.warn("'" + base_path + "': " + w);
+  Result<Mesh> base = tool.readMeshFile(base_path, read_options);
   if (!base) return tool.fail(base_path, base.status());
   Result<TargetSet> set = tool.readTargets(file_path);
   if (!set) return tool.fail(file_path, set.status());
