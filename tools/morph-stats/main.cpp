@@ -106,9 +106,7 @@ int main(int argc, char** argv) {
     view.reference_size = ref_info.file_size;
   }
   if (!base_path.empty()) {
-    Result<std::vector<uint8_t>> bytes = tool.readFile(base_path);
-    if (!bytes) return tool.fail(base_path, bytes.status());
-    mesh = readMesh(base_path, *bytes);
+    mesh = tool.readMeshFile(base_path, MeshReadOptions{});
     if (!mesh) return tool.fail(base_path, mesh.status());
     if (ref) eo.base_mesh = &*mesh;
   }
