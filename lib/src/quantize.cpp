@@ -229,14 +229,21 @@ double boundFor(const Channel& c, const QuantizeOptions& o, double diagonal) {
 
 Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options) {
   bool by_error = options.max_error > 0;
-  if ((options.max_error != 0) == (options.bits != 0))
-    return usageError("quantize: give exactly one of --max-error and --bits");
+  if (int(options.max_error != 0) + int(options.bits != 0) + int(options.step != 0) != 1)
+    return usageError("quantize: give exactly one of --max-error, --bits and --step");
+  if (options.step != 0 && !(options.step > 0 && std::isfinite(float(options.step)) && float(options.step) > 0))
+    return usageError("quantize: --step must be a finite float32 > 0, got " + text(options.step));
   if (!(options.max_error >= 0) || !std::isfinite(options.max_error))
     return usageError("quantize: --max-error must be finite and > 0, got " + text(options.max_error));
   if (options.bits != 0 && (options.bits < 2 || options.bits > 24))
     return usageError("quantize: --bits must be in 2..24, got " + std::to_string(options.bits));
   if (options.relative && !by_error)
     return usageError("quantize: --relative applies to --max-error only");
+  if (options.normal_step != 0 && !(options.normal_step > 0 && std::isfinite(float(options.normal_step)) &&
+                                    float(options.normal_step) > 0))
+    return usageError("quantize: --normal-step must be a finite float32 > 0, got " + text(options.normal_step));
+  if (options.normal_step != 0 && options.normal_max_error != 0)
+    return usageError("quantize: give at most one of --normal-step and --normal-max-error");
   for (double b : {options.normal_max_error, options.tangent_max_error, options.other_max_error})
     if (!(b >= 0) || !std::isfinite(b))
       return usageError("quantize: channel bounds must be >= 0, got " + text(b));
@@ -260,7 +267,11 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
       float step = 0;
       bool rate = false;
       double bound = 0;
-      if (c.semantic == Semantic::kPosition && !by_error) {
+      if (c.semantic == Semantic::kPosition && options.step > 0) {
+        step = float(options.step);
+      } else if (c.semantic == Semantic::kNormal && options.normal_step > 0) {
+        step = float(options.normal_step);
+      } else if (c.semantic == Semantic::kPosition && !by_error) {
         step = stepForBits(v, options.bits);
       } else {
         bound = boundFor(c, options, base.diagonal());

@@ -19,9 +19,19 @@ int main(int argc, char** argv) {
                            "Largest Euclidean error of a reconstructed position delta (model units)");
   app.add_flag("--relative", opt.relative, "--max-error is a fraction of the base bounding-box diagonal");
   auto* b = app.add_option("--bits", opt.bits, "Fixed budget: the largest component maps to 2^(N-1)-1 (2..24)");
+  auto* st = app.add_option("--step", opt.step,
+                            "Exact step for position deltas, rounding to nearest (deltas already on a "
+                            "grid, e.g. KHR_mesh_quantization, re-pack without loss)");
   e->excludes(b);
-  app.add_option("--normal-max-error", opt.normal_max_error,
-                 "Also quantize normal deltas within this bound (0: keep float)")->capture_default_str();
+  st->excludes(e);
+  st->excludes(b);
+  auto* nme = app.add_option("--normal-max-error", opt.normal_max_error,
+                             "Also quantize normal deltas within this bound (0: keep float)")
+                  ->capture_default_str();
+  app.add_option("--normal-step", opt.normal_step,
+                 "Exact step for normal deltas, rounding to nearest (e.g. 0.007874015748 = 1/127 for "
+                 "KHR_mesh_quantization byte normals)")
+      ->excludes(nme);
   app.add_option("--tangent-max-error", opt.tangent_max_error,
                  "Also quantize tangent deltas within this bound (0: keep float)")->capture_default_str();
   app.add_option("--other-max-error", opt.other_max_error,
@@ -36,13 +46,16 @@ int main(int argc, char** argv) {
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   opt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;
   bool by_error = app.count("--max-error") > 0;
-  if (!by_error && !app.count("--bits")) return tool.usage("give --max-error E or --bits N");
+  bool by_step = app.count("--step") > 0;
+  if (!by_error && !by_step && !app.count("--bits")) return tool.usage("give --max-error E, --bits N or --step S");
+  if (by_step && !(opt.step > 0 && std::isfinite(float(opt.step)) && float(opt.step) > 0))
+    return tool.usage("--step must be a finite float32 > 0, got " + formatFloat(opt.step));
   if (by_error && !(opt.max_error > 0))
     return tool.usage("--max-error must be > 0, got " + formatFloat(opt.max_error));
   if (by_error && !std::isfinite(opt.max_error))
     return tool.usage("--max-error must be finite, got " + formatFloat(opt.max_error));
   if (opt.relative && !by_error) return tool.usage("--relative applies to --max-error only");
-  if (!by_error && (opt.bits < 2 || opt.bits > 24))
+  if (!by_error && !by_step && (opt.bits < 2 || opt.bits > 24))
     return tool.usage("--bits must be in 2..24, got " + std::to_string(opt.bits));
   for (auto [flag, v] : {std::pair<const char*, double>{"--normal-max-error", opt.normal_max_error},
                          {"--tangent-max-error", opt.tangent_max_error},

@@ -14,7 +14,7 @@ enum class Rounding : uint8_t {
              ///< previous stored entry
 };
 
-/// What to quantize and how finely. Exactly one of `max_error` and `bits` drives positions.
+/// What to quantize and how finely. Exactly one of `max_error`, `bits` and `step` drives positions.
 struct QuantizeOptions {
   double max_error = 0.0;     ///< > 0: every reconstructed position delta lies within this
                               ///< Euclidean distance of its input (model units, or a fraction
@@ -22,6 +22,12 @@ struct QuantizeOptions {
   bool relative = false;      ///< `max_error` is relative to the base diagonal
   int bits = 0;               ///< 2..24: a fixed budget; the largest delta component of each
                               ///< channel maps to +/-(2^(bits-1)-1)
+  double step = 0.0;          ///< > 0: positions use exactly this step (float32), rounding to
+                              ///< nearest; for deltas already on a grid (e.g. from
+                              ///< KHR_mesh_quantization) the error is what float32 gives
+  double normal_step = 0.0;   ///< > 0: normal deltas use exactly this step (nearest rounding;
+                              ///< e.g. 1/127 for KHR_mesh_quantization byte normals); excludes
+                              ///< `normal_max_error`
   double normal_max_error = 0.0;   ///< > 0: quantize normal deltas to this bound as well
   double tangent_max_error = 0.0;  ///< > 0: quantize tangent deltas to this bound as well
   double other_max_error = 0.0;    ///< > 0: quantize colour/texcoord/custom deltas as well
@@ -40,6 +46,7 @@ struct QuantizeOptions {
 /// the previous stored entry in estimated coded bits; with kNearest (and with `bits`, whose
 /// step follows from the largest component) q = nearest integer to delta/step and entries
 /// whose integers are all 0 are dropped.
+/// With `step` every position channel uses that step and nearest rounding.
 /// The channel error bound grows by the measured quantization error (rounded up), so it stays
 /// sound. Channels already quantized are left as they are, and so are channels whose bound is
 /// 0. Fails with kUsage on options out of range and kInvalidInput when a delta cannot be
