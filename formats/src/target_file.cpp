@@ -236,7 +236,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   }
   std::vector<std::vector<uint8_t>> payloads;
   if (options.packed) {
-    MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set));
+    MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads));
   } else {
     for (size_t ti = 0; ti < set.targets.size(); ++ti)
       for (size_t ci = 0; ci < set.targets[ti].channels.size(); ++ci) {

@@ -4,9 +4,11 @@
 #include "morphpack/codec.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <string>
+#include <thread>
 
 #include "morphpack/runtime.h"
 
@@ -373,67 +375,90 @@ std::string twinName(const std::string& name) {
 
 }  // namespace
 
-Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set) {
+Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads) {
+  if (threads > 1024)
+    return usageError("pack: threads must be at most 1024, got " + std::to_string(threads));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
-  std::vector<std::vector<uint8_t>> out;
   struct Earlier {
     const Channel* channel;
     uint32_t base;
     const std::string* target_name;
   };
-  std::vector<Earlier> earlier;  // every channel so far, in file order
-  Symbols s;
-  for (const Target& t : set.targets) {
-    const uint32_t vc = set.bases[t.base].vertex_count;
-    for (const Channel& c : t.channels) {
-      PredictorChoice best;
-      double best_bits = 1e300;
-      auto consider = [&](const PredictorChoice& p) {
-        tokenize(c, vc, p, false, s);
-        double bits = costOf(c, s) + (p.predictor >= rt::kPredictReference ? 8.0 * (2 + c.components * 2) : 0);
-        if (bits < best_bits) {
-          best_bits = bits;
-          best = p;
-        }
-      };
-      PredictorChoice p;
-      p.predictor = rt::kPredictZero;
-      consider(p);
-      p.predictor = rt::kPredictPrevious;
-      consider(p);
-      if (c.storage == Storage::kSparseQuantized && !c.indices.empty()) {
-        // Reference candidates: the kReferenceWindow nearest eligible earlier channels, plus the
-        // left/right twin by name wherever it is. Bounding the candidates keeps packing linear
-        // in the number of targets (trying every earlier channel is quadratic).
-        std::vector<size_t> candidates;
-        const std::string twin = twinName(t.name);
-        for (size_t r = earlier.size(); r-- > 0;) {
-          const Channel& rc = *earlier[r].channel;
-          if (earlier[r].base != t.base || rc.storage != Storage::kSparseQuantized ||
-              rc.components != c.components || rc.semantic != c.semantic || rc.set != c.set ||
-              rc.name != c.name || rc.indices.empty())
-            continue;
-          bool near = candidates.size() < kReferenceWindow;
-          if (near || (!twin.empty() && *earlier[r].target_name == twin)) candidates.push_back(r);
-          else if (twin.empty()) break;
-        }
-        std::sort(candidates.begin(), candidates.end());
-        for (size_t r : candidates) {
-          const Channel& rc = *earlier[r].channel;
-          for (uint32_t pred : {uint32_t(rt::kPredictReference), uint32_t(rt::kPredictReferenceGradient)}) {
-            PredictorChoice q;
-            q.predictor = pred;
-            q.ref = &rc;
-            q.ref_distance = uint32_t(earlier.size() - r);
-            fitScales(c, rc, pred, q.scale);
-            consider(q);
-          }
+  std::vector<Earlier> earlier;  // every channel, in file order
+  for (const Target& t : set.targets)
+    for (const Channel& c : t.channels) earlier.push_back({&c, t.base, &t.name});
+
+  // Channel k sees the channels before it (earlier[0, k)) as reference candidates, never what
+  // was encoded for them, so the channels encode independently: the same bytes for any thread
+  // count.
+  auto encodeOne = [&](size_t k, Symbols& s) {
+    const Channel& c = *earlier[k].channel;
+    const uint32_t base = earlier[k].base;
+    const uint32_t vc = set.bases[base].vertex_count;
+    PredictorChoice best;
+    double best_bits = 1e300;
+    auto consider = [&](const PredictorChoice& p) {
+      tokenize(c, vc, p, false, s);
+      double bits = costOf(c, s) + (p.predictor >= rt::kPredictReference ? 8.0 * (2 + c.components * 2) : 0);
+      if (bits < best_bits) {
+        best_bits = bits;
+        best = p;
+      }
+    };
+    PredictorChoice p;
+    p.predictor = rt::kPredictZero;
+    consider(p);
+    p.predictor = rt::kPredictPrevious;
+    consider(p);
+    if (c.storage == Storage::kSparseQuantized && !c.indices.empty()) {
+      // Reference candidates: the kReferenceWindow nearest eligible earlier channels, plus the
+      // left/right twin by name wherever it is. Bounding the candidates keeps packing linear
+      // in the number of targets (trying every earlier channel is quadratic).
+      std::vector<size_t> candidates;
+      const std::string twin = twinName(*earlier[k].target_name);
+      for (size_t r = k; r-- > 0;) {
+        const Channel& rc = *earlier[r].channel;
+        if (earlier[r].base != base || rc.storage != Storage::kSparseQuantized ||
+            rc.components != c.components || rc.semantic != c.semantic || rc.set != c.set ||
+            rc.name != c.name || rc.indices.empty())
+          continue;
+        bool near = candidates.size() < kReferenceWindow;
+        if (near || (!twin.empty() && *earlier[r].target_name == twin)) candidates.push_back(r);
+        else if (twin.empty()) break;
+      }
+      std::sort(candidates.begin(), candidates.end());
+      for (size_t r : candidates) {
+        const Channel& rc = *earlier[r].channel;
+        for (uint32_t pred : {uint32_t(rt::kPredictReference), uint32_t(rt::kPredictReferenceGradient)}) {
+          PredictorChoice q;
+          q.predictor = pred;
+          q.ref = &rc;
+          q.ref_distance = uint32_t(k - r);
+          fitScales(c, rc, pred, q.scale);
+          consider(q);
         }
       }
-      out.push_back(assemble(c, vc, best, s));
-      earlier.push_back({&c, t.base, &t.name});
     }
+    return assemble(c, vc, best, s);
+  };
+
+  std::vector<std::vector<uint8_t>> out(earlier.size());
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  const size_t workers = std::min<size_t>(threads, earlier.size());
+  if (workers <= 1) {
+    Symbols s;
+    for (size_t k = 0; k < earlier.size(); ++k) out[k] = encodeOne(k, s);
+    return out;
   }
+  std::atomic<size_t> next{0};
+  auto work = [&]() {
+    Symbols s;
+    for (size_t k; (k = next.fetch_add(1)) < earlier.size();) out[k] = encodeOne(k, s);
+  };
+  std::vector<std::thread> pool;
+  for (size_t w = 1; w < workers; ++w) pool.emplace_back(work);
+  work();
+  for (std::thread& th : pool) th.join();
   return out;
 }
 

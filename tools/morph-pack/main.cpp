@@ -1,5 +1,7 @@
 // morph-pack: merge target files of one base into one packed (entropy-coded) target file.
+#include <algorithm>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "morphpack/merge.h"
@@ -14,6 +16,13 @@ int main(int argc, char** argv) {
   CLI::App& app = tool.app();
   app.add_option("inputs", inputs, "Target files ('-' = stdin, at most once)")->required();
   app.add_option("-o,--output", output, "Packed output file ('-' = stdout)")->required();
+  WriteOptions wo;
+  wo.packed = true;
+  wo.threads = std::max(1u, std::thread::hardware_concurrency());
+  app.add_option("--threads", wo.threads,
+                 "Channels encoded in parallel (0 = all cores; output is the same for any value)")
+      ->capture_default_str()
+      ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
   std::vector<TargetSet> sets;
@@ -26,8 +35,6 @@ int main(int argc, char** argv) {
   tool.progress("reading", inputs.size(), inputs.size());
   Result<TargetSet> merged = mergeTargetSets(sets);
   if (!merged) return tool.fail(inputs.size() == 1 ? inputs[0] : "", merged.status());
-  WriteOptions wo;
-  wo.packed = true;
   if (Status s = tool.writeTargets(output, *merged, wo); !s) return tool.fail(output, s);
   return 0;
 }

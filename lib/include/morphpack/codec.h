@@ -24,7 +24,9 @@ constexpr size_t kMaxValuesPerPackedByte = 64;
 /// Encodes the deltas of every channel of `set`, in target order then channel order, into one
 /// payload per channel. Channels may be predicted from channels that come before them.
 /// `set` must be valid (validateTargetSet). Returns one byte vector per channel.
-Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set);
+/// `threads`: channels encoded at once (0 = one per hardware thread, at most 1024); the bytes
+/// are the same for any count.
+Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads = 1);
 
 /// Decodes packed payloads into `set`, whose channel descriptors (semantic, storage, components,
 /// step, error bound) and base fingerprints are already filled and whose channels have

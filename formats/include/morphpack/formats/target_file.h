@@ -20,6 +20,8 @@ constexpr uint32_t kMaxVertexCount = 1u << 26;
 /// How to write a target file.
 struct WriteOptions {
   bool packed = false;  ///< entropy-code every channel (morph-pack); plain layout otherwise
+  unsigned threads = 1; ///< packed: channels encoded at once (0 = one per hardware thread);
+                        ///< the bytes are the same for any count
 };
 
 /// One section as found in a file.
