@@ -384,6 +384,32 @@ TEST(Quantize, LargeDeltasAtTinyErrorsFailCleanly) {
             "(deltas too large for float32 steps and the integer range)");
 }
 
+// --step: exactly that grid, nearest rounding; deltas on the grid come back exactly, with
+// recorded bound = input bound; others record the error they got.
+TEST(Quantize, ExactStep) {
+  Channel in;
+  in.indices = {0, 1, 2};
+  in.values = {3, -7, 127, 0.25f, 0, 0, 2, 2, 2.5f};
+  in.error_bound = 0.125;
+  TargetSet set = oneTarget({in}, 3);
+  QuantizeOptions o;
+  o.step = 1;
+  auto out = quantizeDeltas(set, o);
+  ASSERT_TRUE(out.isOk()) << out.status().message();
+  const Channel& c = out->targets[0].channels[0];
+  EXPECT_EQ(c.storage, Storage::kSparseQuantized);
+  EXPECT_EQ(c.step, 1.0f);
+  EXPECT_EQ(c.indices, (std::vector<uint32_t>{0, 2}));  // (0.25, 0, 0) rounds to zero: dropped
+  EXPECT_EQ(c.quantized, (std::vector<int32_t>{3, -7, 127, 2, 2, 2}));
+  EXPECT_GE(c.error_bound, 0.125 + 0.5);  // the 2.5 entry rounds to 2 (ties to even), 0.25 dropped
+  EXPECT_LE(c.error_bound, 0.125 + 0.5 + 1e-6);
+  in.values = {3, -7, 127, 1, 0, 0, 2, 2, 2};
+  set = oneTarget({in}, 3);
+  out = quantizeDeltas(set, o);
+  ASSERT_TRUE(out.isOk());
+  EXPECT_EQ(out->targets[0].channels[0].error_bound, 0.125);  // on the grid: nothing added
+}
+
 TEST(Quantize, RejectsBadOptions) {
   Channel in;
   in.indices = {0};
@@ -391,10 +417,23 @@ TEST(Quantize, RejectsBadOptions) {
   TargetSet set = oneTarget({in}, 1);
   auto message = [&](const QuantizeOptions& o) { return quantizeDeltas(set, o).status().message(); };
   QuantizeOptions o;
-  EXPECT_EQ(message(o), "quantize: give exactly one of --max-error and --bits");
+  EXPECT_EQ(message(o), "quantize: give exactly one of --max-error, --bits and --step");
   o.max_error = 1e-3;
   o.bits = 8;
-  EXPECT_EQ(message(o), "quantize: give exactly one of --max-error and --bits");
+  EXPECT_EQ(message(o), "quantize: give exactly one of --max-error, --bits and --step");
+  o = QuantizeOptions{};
+  o.max_error = 1e-3;
+  o.step = 1;
+  EXPECT_EQ(message(o), "quantize: give exactly one of --max-error, --bits and --step");
+  o = QuantizeOptions{};
+  o.step = 1e-50;
+  EXPECT_EQ(message(o), "quantize: --step must be a finite float32 > 0, got 1e-50");
+  o.step = 1;
+  o.normal_step = -1;
+  EXPECT_EQ(message(o), "quantize: --normal-step must be a finite float32 > 0, got -1");
+  o.normal_step = 0.5;
+  o.normal_max_error = 0.1;
+  EXPECT_EQ(message(o), "quantize: give at most one of --normal-step and --normal-max-error");
   o = QuantizeOptions{};
   o.max_error = -1;
   EXPECT_EQ(message(o), "quantize: --max-error must be finite and > 0, got -1");
