@@ -1,9 +1,12 @@
 #include "morphpack/quantize.h"
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <string>
+#include <thread>
 
 namespace morphpack {
 
@@ -248,10 +251,12 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
     if (!(b >= 0) || !std::isfinite(b))
       return usageError("quantize: channel bounds must be >= 0, got " + text(b));
 
-  TargetSet out;
-  out.bases = in.bases;
-  out.targets.reserve(in.targets.size());
-  for (const Target& t : in.targets) {
+  if (options.threads > 1024)
+    return usageError("quantize: threads must be at most 1024, got " + std::to_string(options.threads));
+
+  // Targets are independent: workers take them in turn and each result depends on its target
+  // alone, so the set (and the first error, in target order) is the same for any thread count.
+  auto quantizeTarget = [&](const Target& t) -> Result<Target> {
     Target nt;
     nt.name = t.name;
     nt.base = t.base;
@@ -314,7 +319,26 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
       n.error_bound = addUp(c.error_bound, sqrtUp(err2));
       nt.channels.push_back(std::move(n));
     }
-    out.targets.push_back(std::move(nt));
+    return nt;
+  };
+  std::vector<Result<Target>> results(in.targets.size(), Result<Target>(Status(ErrorCode::kInternal, "not quantized")));
+  std::atomic<size_t> next{0};
+  auto work = [&]() {
+    for (size_t i; (i = next.fetch_add(1)) < in.targets.size();) results[i] = quantizeTarget(in.targets[i]);
+  };
+  unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
+  size_t workers = std::min<size_t>(threads, in.targets.size());
+  std::vector<std::thread> pool;
+  for (size_t w = 1; w < workers; ++w) pool.emplace_back(work);
+  work();
+  for (std::thread& th : pool) th.join();
+
+  TargetSet out;
+  out.bases = in.bases;
+  out.targets.reserve(in.targets.size());
+  for (Result<Target>& r : results) {
+    if (!r) return r.status();
+    out.targets.push_back(std::move(r).value());
   }
   return out;
 }

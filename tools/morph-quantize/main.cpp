@@ -1,6 +1,8 @@
 // morph-quantize: quantize deltas to integers within an error bound or a bit budget.
+#include <algorithm>
 #include <cmath>
 #include <string>
+#include <thread>
 
 #include "morphpack/quantize.h"
 #include "tool.h"
@@ -43,6 +45,11 @@ int main(int argc, char** argv) {
                  "picks the cheapest lattice point within it, 'nearest' rounds each component")
       ->check(CLI::IsMember({"rate", "nearest"}))
       ->capture_default_str();
+  opt.threads = std::max(1u, std::thread::hardware_concurrency());
+  app.add_option("--threads", opt.threads,
+                 "Targets quantized in parallel (0 = all cores; output is the same for any value)")
+      ->capture_default_str()
+      ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   opt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;
   bool by_error = app.count("--max-error") > 0;

@@ -31,6 +31,8 @@ struct QuantizeOptions {
   double normal_max_error = 0.0;   ///< > 0: quantize normal deltas to this bound as well
   double tangent_max_error = 0.0;  ///< > 0: quantize tangent deltas to this bound as well
   double other_max_error = 0.0;    ///< > 0: quantize colour/texcoord/custom deltas as well
+  unsigned threads = 1;       ///< targets quantized at once (0 = one per hardware thread, at
+                              ///< most 1024); the result is the same for any count
   Rounding rounding = Rounding::kNearest;  ///< how bounded channels choose their integers;
                                            ///< `bits` always rounds to nearest
 };
