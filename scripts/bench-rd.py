@@ -376,8 +376,17 @@ def facecap_rows(bench, args):
         e = bench.json([bench.rd, "peer-error", src, out] + ["%.17g" % m[r][c] for r in range(3) for c in range(4)])
         rows.append("| gltfpack 1.3 -cc on facecap.glb, POSITION target views | %d | %.3g |" %
                     (bench.target_bytes(out, {"POSITION"}), e["max"]))
-    # Not lossless: the tools have no exact integer step, so the loosest bound that rounds to
-    # the same grid is shown for comparison (model units of facecap are its integer grid).
+    # Lossless on the file's own grid: facecap's target positions are integers (KHR_mesh_quantization).
+    q = os.path.join(d, "step1.mtf")
+    p = os.path.join(d, "step1.mtp")
+    bench.run(["morph-quantize", ref, "--step", "1", "-o", q])
+    bench.run(["morph-pack", q, "-o", p])
+    r = bench.json(["morph-stats", p, "--reference", ref, "--samples", "0", "--json"])
+    rows.append("| morphpack morph-quantize --step 1 (its own grid; lossless) + morph-pack | %d | %.3g |" % (
+        sum(c["payload_bytes"] for t in r["targets"] for c in t["channels"] if c["channel"] == "position"),
+        max(c["errors"]["max"] for t in r["targets"] for c in t["channels"] if c["channel"] == "position")))
+    # Not lossless: the loosest bound that rounds to the same grid, for comparison (model units
+    # of facecap are its integer grid).
     for bound in ("0.5",):
         q = os.path.join(d, "q-%s.mtf" % bound)
         p = os.path.join(d, "q-%s.mtp" % bound)
