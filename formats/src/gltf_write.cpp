@@ -7,6 +7,7 @@
 #include <cstring>
 #include <set>
 
+#include "morphpack/formats/base64.h"
 #include "morphpack/formats/mesh_write.h"
 
 namespace morphpack {
@@ -48,22 +49,6 @@ std::string jsonString(const std::string& s) {
     }
   }
   return out + "\"";
-}
-
-std::string base64(const std::vector<uint8_t>& in) {
-  static const char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((in.size() + 2) / 3 * 4);
-  for (size_t i = 0; i < in.size(); i += 3) {
-    uint32_t n = static_cast<uint32_t>(in[i]) << 16;
-    if (i + 1 < in.size()) n |= static_cast<uint32_t>(in[i + 1]) << 8;
-    if (i + 2 < in.size()) n |= in[i + 2];
-    out += kAlphabet[(n >> 18) & 63];
-    out += kAlphabet[(n >> 12) & 63];
-    out += i + 1 < in.size() ? kAlphabet[(n >> 6) & 63] : '=';
-    out += i + 2 < in.size() ? kAlphabet[n & 63] : '=';
-  }
-  return out;
 }
 
 /// The accessor, bufferView and buffer lists of one asset under construction.
@@ -242,7 +227,7 @@ Result<MeshWriteResult> finishAsset(Builder& b, const std::string& extensions, c
                      ",\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],\"meshes\":[" +
                      mesh_json + "]," + b.json() + ",\"buffers\":[{\"byteLength\":" +
                      std::to_string(bin.size());
-  if (!binary) json += ",\"uri\":\"data:application/octet-stream;base64," + base64(bin) + "\"";
+  if (!binary) json += ",\"uri\":\"data:application/octet-stream;base64," + encodeBase64(bin) + "\"";
   json += "}]}";
   MeshWriteResult result;
   std::sort(dropped.begin(), dropped.end());
