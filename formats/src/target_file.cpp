@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "morphpack/codec.h"
+#include "morphpack/prediction_graph.h"
 
 namespace morphpack {
 
@@ -198,6 +199,34 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       return unsupported("base has " + std::to_string(b.vertex_count) +
                          " vertices, more than the format's limit of " +
                          std::to_string(kMaxVertexCount));
+  // Prediction bases: one graph per base of the set that some mesh matches.
+  std::vector<PredictionGraph> graphs;
+  std::vector<uint32_t> graph_bases;
+  if (!options.prediction_bases.empty()) {
+    if (!options.packed) return usageError("prediction bases need the packed layout");
+    std::vector<int64_t> mesh_of(set.bases.size(), -1);
+    for (size_t m = 0; m < options.prediction_bases.size(); ++m) {
+      const Mesh* mesh = options.prediction_bases[m];
+      if (!mesh) return usageError("prediction base " + std::to_string(m) + " is null");
+      const BaseFingerprint fp = fingerprintMesh(*mesh);
+      bool found = false;
+      for (size_t b = 0; b < set.bases.size(); ++b)
+        if (set.bases[b].sameGeometry(fp)) {
+          found = true;
+          if (mesh_of[b] < 0) mesh_of[b] = int64_t(m);
+        }
+      if (!found)
+        return invalidInput("prediction base " + std::to_string(m) + " (" + std::to_string(fp.vertex_count) +
+                            " vertices) matches no base of the targets (vertex count, position and topology hash)");
+    }
+    for (size_t b = 0; b < set.bases.size(); ++b) {
+      if (mesh_of[b] < 0) continue;
+      MORPHPACK_ASSIGN_OR_RETURN(PredictionGraph g, buildPredictionGraph(*options.prediction_bases[size_t(mesh_of[b])]));
+      graphs.push_back(std::move(g));
+      graph_bases.push_back(uint32_t(b));
+    }
+    return unsupported("packed encoding version 2 (prediction bases) is not written yet");
+  }
   std::vector<std::pair<uint32_t, std::vector<uint8_t>>> sections;
 
   Writer base;

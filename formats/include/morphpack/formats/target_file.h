@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "morphpack/mesh.h"
 #include "morphpack/status.h"
 #include "morphpack/target_set.h"
 
@@ -22,6 +23,12 @@ struct WriteOptions {
   bool packed = false;  ///< entropy-code every channel (morph-pack); plain layout otherwise
   unsigned threads = 1; ///< packed: channels encoded at once (0 = one per hardware thread);
                         ///< the bytes are the same for any count
+  /// packed: base meshes to predict from (format 2.0, docs/format.md "GRPH"). Each must match
+  /// a base of the set by fingerprint (vertex count, position and topology hash; otherwise
+  /// kInvalidInput naming its position in this list); the writer builds each one's prediction
+  /// graph (buildPredictionGraph) and stores it in the file, so decoding needs nothing else.
+  /// Empty (the default): a version 1.0 file, byte for byte what it was before.
+  std::vector<const Mesh*> prediction_bases;
 };
 
 /// One section as found in a file.

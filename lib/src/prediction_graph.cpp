@@ -1,0 +1,189 @@
+// The prediction graph of a base mesh: lower-index neighbours and the mirror map.
+#include "morphpack/prediction_graph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <unordered_map>
+
+namespace morphpack {
+
+namespace {
+
+// A uniform grid over the positions: vertices sorted by cell, a map from cell to its range.
+struct Grid {
+  double cell = 1;
+  std::vector<uint32_t> order;
+  std::unordered_map<uint64_t, std::pair<uint32_t, uint32_t>> ranges;
+
+  static uint64_t key(int64_t x, int64_t y, int64_t z) {
+    return (uint64_t(x) & 0x1fffff) | (uint64_t(y) & 0x1fffff) << 21 | (uint64_t(z) & 0x1fffff) << 42;
+  }
+  int64_t coord(double v) const { return int64_t(std::floor(v / cell)); }
+};
+
+Grid makeGrid(const std::vector<float>& pos, uint32_t vc, double cell) {
+  Grid g;
+  g.cell = cell;
+  std::vector<std::pair<uint64_t, uint32_t>> keyed(vc);
+  for (uint32_t i = 0; i < vc; ++i)
+    keyed[i] = {Grid::key(g.coord(pos[3 * i]), g.coord(pos[3 * i + 1]), g.coord(pos[3 * i + 2])), i};
+  std::sort(keyed.begin(), keyed.end());
+  g.order.resize(vc);
+  for (uint32_t k = 0; k < vc;) {
+    uint32_t e = k;
+    while (e < vc && keyed[e].first == keyed[k].first) {
+      g.order[e] = keyed[e].second;
+      ++e;
+    }
+    g.ranges[keyed[k].first] = {k, e};
+    k = e;
+  }
+  return g;
+}
+
+// The vertex nearest to q within `tol` (ties to the lower index), or kNoMirror.
+uint32_t nearest(const Grid& g, const std::vector<float>& pos, const double q[3], double tol) {
+  int64_t lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = g.coord(q[a] - tol);
+    hi[a] = g.coord(q[a] + tol);
+  }
+  uint32_t best = kNoMirror;
+  double best_d = 0;
+  const double tol2 = tol * tol;
+  for (int64_t x = lo[0]; x <= hi[0]; ++x)
+    for (int64_t y = lo[1]; y <= hi[1]; ++y)
+      for (int64_t z = lo[2]; z <= hi[2]; ++z) {
+        auto it = g.ranges.find(Grid::key(x, y, z));
+        if (it == g.ranges.end()) continue;
+        for (uint32_t k = it->second.first; k < it->second.second; ++k) {
+          uint32_t j = g.order[k];
+          double d = 0;
+          for (int a = 0; a < 3; ++a) {
+            double t = double(pos[3 * j + a]) - q[a];
+            d += t * t;
+          }
+          if (d > tol2) continue;
+          if (best == kNoMirror || d < best_d || (d == best_d && j < best)) {
+            best = j;
+            best_d = d;
+          }
+        }
+      }
+  return best;
+}
+
+// The mirror vertex of i through the plane (coordinate `axis`) = centre, or kNoMirror.
+uint32_t mirrorOf(const Grid& g, const std::vector<float>& pos, uint32_t i, int axis, double centre, double tol) {
+  double q[3] = {pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]};
+  q[axis] = 2 * centre - q[axis];
+  return nearest(g, pos, q, tol);
+}
+
+}  // namespace
+
+Result<PredictionGraph> buildPredictionGraph(const Mesh& mesh, const PredictionGraphOptions& options) {
+  if (!(options.mirror_tolerance > 0) || !std::isfinite(options.mirror_tolerance))
+    return usageError("prediction graph: mirror tolerance must be > 0");
+  if (!(options.min_mirror_fraction >= 0 && options.min_mirror_fraction <= 1))
+    return usageError("prediction graph: minimum mirror fraction must be between 0 and 1");
+  const uint32_t vc = mesh.vertexCount();
+  PredictionGraph g;
+  g.vertex_count = vc;
+
+  // Lower-index neighbours along polygon edges.
+  std::vector<std::vector<uint32_t>> low(vc);
+  size_t at = 0;
+  for (uint32_t f = 0; f < mesh.faceCount(); ++f) {
+    const uint32_t n = mesh.face_sizes[f];
+    if (at + n > mesh.face_indices.size()) return invalidInput("prediction graph: face list is truncated");
+    for (uint32_t t = 0; t < n; ++t) {
+      uint32_t a = mesh.face_indices[at + t], b = mesh.face_indices[at + (t + 1) % n];
+      if (a >= vc || b >= vc) return invalidInput("prediction graph: face index out of range");
+      if (a == b) continue;
+      if (a < b) std::swap(a, b);
+      low[a].push_back(b);
+    }
+    at += n;
+  }
+  g.first.resize(size_t(vc) + 1);
+  for (uint32_t i = 0; i < vc; ++i) {
+    std::vector<uint32_t>& l = low[i];
+    std::sort(l.begin(), l.end(), [](uint32_t x, uint32_t y) { return x > y; });
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+    if (l.size() > kMaxGraphNeighbours) l.resize(kMaxGraphNeighbours);
+    g.first[i] = uint32_t(g.neighbours.size());
+    g.neighbours.insert(g.neighbours.end(), l.begin(), l.end());
+    std::vector<uint32_t>().swap(l);
+  }
+  g.first[vc] = uint32_t(g.neighbours.size());
+
+  // Mirror map: the axis plane (through the bounding-box centre, the centroid or the median)
+  // that matches the most vertices of a sample, then every vertex through it.
+  g.mirror.assign(vc, kNoMirror);
+  if (vc < 2) return g;
+  double lo[3], hi[3], mean[3] = {0, 0, 0};
+  for (int a = 0; a < 3; ++a) lo[a] = hi[a] = mesh.positions[a];
+  for (uint32_t i = 0; i < vc; ++i)
+    for (int a = 0; a < 3; ++a) {
+      double v = mesh.positions[3 * i + a];
+      if (!std::isfinite(v)) return g;  // no mirror map for non-finite positions
+      lo[a] = std::min(lo[a], v);
+      hi[a] = std::max(hi[a], v);
+      mean[a] += v;
+    }
+  double diag = 0;
+  for (int a = 0; a < 3; ++a) diag += (hi[a] - lo[a]) * (hi[a] - lo[a]);
+  diag = std::sqrt(diag);
+  if (!(diag > 0)) return g;
+  const double tol = options.mirror_tolerance * diag;
+  const Grid grid = makeGrid(mesh.positions, vc, 2 * tol);
+  const uint32_t stride = std::max<uint32_t>(1, vc / 2048);
+  int best_axis = -1;
+  double best_centre = 0;
+  uint32_t best_count = 0;
+  for (int a = 0; a < 3; ++a) {
+    std::vector<float> coord(vc);
+    for (uint32_t i = 0; i < vc; ++i) coord[i] = mesh.positions[3 * i + a];
+    std::nth_element(coord.begin(), coord.begin() + vc / 2, coord.end());
+    const double centres[3] = {(lo[a] + hi[a]) / 2, mean[a] / vc, coord[vc / 2]};
+    for (double c : centres) {
+      uint32_t count = 0;
+      for (uint32_t i = 0; i < vc; i += stride) count += mirrorOf(grid, mesh.positions, i, a, c, tol) != kNoMirror;
+      if (count > best_count) {
+        best_count = count;
+        best_axis = a;
+        best_centre = c;
+      }
+    }
+  }
+  if (best_axis < 0) return g;
+  uint32_t matched = 0;
+  for (uint32_t i = 0; i < vc; ++i) {
+    g.mirror[i] = mirrorOf(grid, mesh.positions, i, best_axis, best_centre, tol);
+    matched += g.mirror[i] != kNoMirror;
+  }
+  if (matched < options.min_mirror_fraction * vc) g.mirror.assign(vc, kNoMirror);
+  return g;
+}
+
+Status validatePredictionGraph(const PredictionGraph& g) {
+  const uint32_t vc = g.vertex_count;
+  if (g.first.size() != size_t(vc) + 1 || g.mirror.size() != vc || g.first[0] != 0 ||
+      g.first[vc] != g.neighbours.size())
+    return invalidInput("prediction graph: array sizes do not match its vertex count");
+  for (uint32_t i = 0; i < vc; ++i) {
+    if (g.first[i + 1] < g.first[i] || g.first[i + 1] - g.first[i] > kMaxGraphNeighbours)
+      return invalidInput("prediction graph: vertex " + std::to_string(i) + " has a bad neighbour count");
+    for (uint32_t k = g.first[i]; k < g.first[i + 1]; ++k)
+      if (g.neighbours[k] >= i || (k > g.first[i] && g.neighbours[k] >= g.neighbours[k - 1]))
+        return invalidInput("prediction graph: neighbours of vertex " + std::to_string(i) +
+                            " are not lower, distinct and descending");
+    if (g.mirror[i] != kNoMirror && g.mirror[i] >= vc)
+      return invalidInput("prediction graph: mirror of vertex " + std::to_string(i) + " is out of range");
+  }
+  return Status::ok();
+}
+
+}  // namespace morphpack
