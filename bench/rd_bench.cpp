@@ -8,14 +8,18 @@
 //     target fits, else int32 (how a glTF file with KHR_mesh_quantization would hold it).
 //     Prints one JSON object: {"targets": T, "entries": N, "sparse": bytes, "dense": bytes}.
 //
-//   rd_bench peer-error INPUT.glb PEER.glb M00 M01 M02 M03 M10 ... M23
-//     The position error of a peer's output against the float targets it was given. INPUT.glb
+//   rd_bench peer-error INPUT.glb PEER.glb M00 M01 M02 M03 M10 ... M23 [normal]
+//     The position error (with `normal`: the normal-delta error) of a peer's output against the
+//     float targets it was given. INPUT.glb
 //     and PEER.glb must each have one primitive with targets; M is the 3x4 world matrix
 //     (row-major) of the peer's node, which carries the dequantization of KHR_mesh_quantization
 //     positions. Peers may reorder and deduplicate vertices, so every input vertex is matched to
 //     the peer vertex nearest to it after M (ties within 1e-6 x diagonal broken by the
 //     neighbours' positions, then by the nearest normal and texcoord0); targets correspond by order. For every target and input vertex the
-//     error is |L * peer_delta - input_delta| (L = the linear part of M), in double. Input
+//     error is |L * peer_delta - input_delta| (L = the linear part of M), in double. Normal
+//     deltas are mapped by N = cofactor(L) / (sign(det L) |det L|^(2/3)), the inverse transpose
+//     scaled to a determinant of magnitude 1 (the rotation when the peer's scale is uniform, which is what a renderer's
+//     renormalization sees). Input
 //     vertices that no face uses are invisible (and peers drop them): they are left out.
 //     Prints {"targets", "vertices" (measured), "peer_vertices", "max", "rms",
 //     "match_max_distance", "ties", "ambiguous", "unused"} where "ambiguous" counts ties whose
@@ -117,10 +121,10 @@ int readPrimitive(const std::string& path, Primitive* out) {
   return 0;
 }
 
-// Dense double deltas of one target's position channel (zeros when absent).
-std::vector<double> densePositions(const Target& t, uint32_t vertex_count) {
+// Dense double deltas of one target's position (or normal) channel (zeros when absent).
+std::vector<double> denseDeltas(const Target& t, uint32_t vertex_count, Semantic semantic) {
   std::vector<double> d(size_t(vertex_count) * 3, 0.0);
-  if (const Channel* c = t.findChannel(Semantic::kPosition))
+  if (const Channel* c = t.findChannel(semantic))
     for (size_t e = 0; e < c->entryCount(vertex_count); ++e)
       for (uint32_t k = 0; k < 3; ++k) d[size_t(c->vertexOf(e)) * 3 + k] = c->delta(e, k);
   return d;
@@ -155,7 +159,7 @@ double attributeDistance(const Mesh& a, uint32_t i, const Mesh& b, uint32_t j) {
   return s;
 }
 
-int runPeerError(const std::string& input_path, const std::string& peer_path, const double m[12]) {
+int runPeerError(const std::string& input_path, const std::string& peer_path, const double m[12], Semantic semantic) {
   Primitive in, peer;
   if (int rc = readPrimitive(input_path, &in)) return rc;
   if (int rc = readPrimitive(peer_path, &peer)) return rc;
@@ -186,8 +190,26 @@ int runPeerError(const std::string& input_path, const std::string& peer_path, co
   std::unordered_map<int64_t, std::vector<uint32_t>> grid;
   for (uint32_t j = 0; j < pn; ++j) grid[key(q[j * 3], q[j * 3 + 1], q[j * 3 + 2])].push_back(j);
   std::vector<std::vector<double>> in_d, peer_d;
-  for (const Target& t : in.targets.targets) in_d.push_back(densePositions(t, n));
-  for (const Target& t : peer.targets.targets) peer_d.push_back(densePositions(t, pn));
+  for (const Target& t : in.targets.targets) in_d.push_back(denseDeltas(t, n, semantic));
+  for (const Target& t : peer.targets.targets) peer_d.push_back(denseDeltas(t, pn, semantic));
+  // The map of peer deltas into the input's space: L for positions, the unit-determinant
+  // inverse transpose of L for normals.
+  double map[9];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) map[r * 3 + c] = m[r * 4 + c];
+  if (semantic == Semantic::kNormal) {
+    auto at = [&](int r, int c) { return m[r * 4 + c]; };
+    double cof[9];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        cof[r * 3 + c] = at((r + 1) % 3, (c + 1) % 3) * at((r + 2) % 3, (c + 2) % 3) -
+                         at((r + 1) % 3, (c + 2) % 3) * at((r + 2) % 3, (c + 1) % 3);
+    double det = at(0, 0) * cof[0] + at(0, 1) * cof[1] + at(0, 2) * cof[2];
+    if (det == 0) return fail("'" + peer_path + "': singular node matrix");
+    // inverse transpose = cof / det; times |det|^(1/3) for unit determinant magnitude.
+    double norm = std::pow(std::fabs(det), 2.0 / 3.0) * (det < 0 ? -1.0 : 1.0);
+    for (int k = 0; k < 9; ++k) map[k] = cof[k] / norm;
+  }
   // Vertices no face uses are invisible, and peers drop them: they are not measured.
   std::vector<bool> used(n, in.mesh.faceCount() == 0);
   for (uint32_t v : in.mesh.face_indices) used[v] = true;
@@ -269,7 +291,7 @@ int runPeerError(const std::string& input_path, const std::string& peer_path, co
       const double* pd = &peer_d[t][size_t(match[i]) * 3];
       double e2 = 0;
       for (int r = 0; r < 3; ++r) {
-        double v = m[r * 4] * pd[0] + m[r * 4 + 1] * pd[1] + m[r * 4 + 2] * pd[2] - in_d[t][size_t(i) * 3 + r];
+        double v = map[r * 3] * pd[0] + map[r * 3 + 1] * pd[1] + map[r * 3 + 2] * pd[2] - in_d[t][size_t(i) * 3 + r];
         e2 += v * v;
       }
       max_err = std::max(max_err, std::sqrt(e2));
@@ -314,14 +336,14 @@ int main(int argc, char** argv) {
   std::string cmd = argc > 1 ? argv[1] : "";
   if (cmd == "meshopt" && argc == 3) return runMeshopt(argv[2]);
   if (cmd == "meshopt-part" && argc == 8) return runMeshoptPart(argv);
-  if (cmd == "peer-error" && argc == 16) {
+  if (cmd == "peer-error" && (argc == 16 || (argc == 17 && std::string(argv[16]) == "normal"))) {
     double m[12];
     for (int k = 0; k < 12; ++k) m[k] = std::strtod(argv[4 + k], nullptr);
-    return runPeerError(argv[2], argv[3], m);
+    return runPeerError(argv[2], argv[3], m, argc == 17 ? Semantic::kNormal : Semantic::kPosition);
   }
   std::fprintf(stderr,
                "usage: rd_bench meshopt Q.mtf\n"
-               "       rd_bench peer-error INPUT.glb PEER.glb M00 M01 M02 M03 M10 ... M23\n"
+               "       rd_bench peer-error INPUT.glb PEER.glb M00 M01 M02 M03 M10 ... M23 [normal]\n"
                "       rd_bench meshopt-part FILE OFFSET LENGTH COUNT STRIDE FIRST:END[,...]\n");
   return 1;
 }

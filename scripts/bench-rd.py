@@ -46,6 +46,8 @@ GLTF_INPUTS = [
     ("RobotExpressive", "threejs-robotexpressive/RobotExpressive.glb"),
 ]
 GLTFPACK_BITS = list(range(6, 17))
+GLTFPACK_NORMAL_BITS = list(range(4, 17))
+NORMAL_BOUNDS = ["1e-3", "1e-2", "1e-1"]  # absolute: normal deltas are in units of a unit normal
 TRANSFORM_BITS = [8, 10, 12, 14, 16]  # glTF-Transform refuses fewer than 8 bits
 
 
@@ -136,6 +138,45 @@ class Bench:
         row["meshopt"] = self.json([self.rd, "meshopt", q])
         return row
 
+    def normal_reference(self, d):
+        """Positions and normals of the full diff (tangents and the rest dropped), or None when
+        the input has no normal targets."""
+        full = os.path.join(d, "diff.mtf")
+        if not any(l.strip().startswith("channel normal:") for l in self.run(["morph-dump", full]).stdout.splitlines()):
+            return None
+        refn = os.path.join(d, "refn.mtf")
+        self.run(["morph-threshold", full, "--tangent", "1e30", "--other", "1e30", "-o", refn])
+        return refn
+
+    def ours_normals(self, d, refn, bound, mesh_path, bases):
+        """Normal targets quantized within `bound` (positions at 1e-4 x diagonal; only the normal
+        payloads are counted)."""
+        q = os.path.join(d, "qn-%s.mtf" % bound)
+        packed = os.path.join(d, "packedn-%s.mtp" % bound)
+        self.run(["morph-quantize", refn, "--max-error", "1e-4", "--relative", "--normal-max-error", bound, "-o", q])
+        self.run(["morph-pack", q, "-o", packed])
+        # Angles need the base's normals; morph-stats takes one base mesh (the first primitive
+        # with targets), so multi-primitive inputs get no angle.
+        base = ["--base", mesh_path] if len(bases) == 1 else []
+        report = self.json(["morph-stats", packed, "--reference", refn, "--samples", "0", "--json"] + base)
+        row = {"bytes": 0, "max": 0.0, "sq": 0.0, "n": 0, "dense": 0, "sparse": 0, "angle": None}
+        for target in report["targets"]:
+            for c in target["channels"]:
+                if c["channel"] != "normal":
+                    continue
+                row["bytes"] += c["payload_bytes"]
+                row["dense"] += c["dense_float32_bytes"]
+                row["sparse"] += c["sparse_float32_bytes"]
+                e = c["errors"]
+                row["max"] = max(row["max"], e["max"])
+                if e.get("max_angle") is not None:
+                    row["angle"] = max(row["angle"] or 0.0, e["max_angle"])
+                v = c["dense_float32_bytes"] // 12
+                row["sq"] += e["rms"] ** 2 * v
+                row["n"] += v
+        row["rms"] = math.sqrt(row["sq"] / row["n"]) if row["n"] else 0.0
+        return row
+
     # ---- peers ------------------------------------------------------------------------------
     @staticmethod
     def read_glb(path):
@@ -221,33 +262,40 @@ class Bench:
             total += max(0, length - part["part"])
         return total
 
-    def peer_configs(self, d, ref, mesh_path, bases):
-        """Every peer configuration on this input: (peer, bits, target bytes, max, rms)."""
+    def peer_configs(self, d, ref, mesh_path, bases, semantic="position"):
+        """Every peer configuration on this input: (peer, bits, target bytes, max, rms). With
+        semantic "normal" the peers' normal bits vary (positions at their defaults) and the
+        target bytes and errors are those of the NORMAL targets."""
         inputs = []
+        tag = "" if semantic == "position" else "n"
         for (index, mesh, prim, vertices) in bases:
-            glb = os.path.join(d, "in-%d.glb" % index)
+            glb = os.path.join(d, "in%s-%d.glb" % (tag, index))
             args = ["morph-gltf", mesh_path, ref, "--base", str(index), "-o", glb, "--quiet"]
             if mesh_path.endswith((".gltf", ".glb")):
                 args += ["--mesh", str(mesh), "--primitive", str(prim)]
             self.run(args)
             inputs.append((glb, vertices))
         results = []
-        for peer, bits_list in (("gltfpack", GLTFPACK_BITS), ("glTF-Transform", TRANSFORM_BITS)):
+        normal = semantic == "normal"
+        gp_flag, gt_flag = ("-vn", "--quantize-normal") if normal else ("-vp", "--quantize-position")
+        gp_bits = GLTFPACK_NORMAL_BITS if normal else GLTFPACK_BITS
+        for peer, bits_list in (("gltfpack", gp_bits), ("glTF-Transform", TRANSFORM_BITS)):
             for bits in bits_list:
                 total, worst, sq, n, note = 0, 0.0, 0.0, 0, ""
                 try:
                     for glb, vertices in inputs:
                         out = glb[:-4] + ".%s-%d.glb" % (peer, bits)
                         if peer == "gltfpack":
-                            self.run([self.gltfpack, "-i", glb, "-o", out, "-cc", "-vp", str(bits)])
+                            self.run([self.gltfpack, "-i", glb, "-o", out, "-cc", gp_flag, str(bits)])
                         else:
                             mid = glb[:-4] + ".q%d.glb" % bits
-                            self.run([self.transform, "quantize", glb, mid, "--quantize-position", str(bits)])
-                            self.run([self.transform, "meshopt", mid, out, "--quantize-position", str(bits)])
-                        total += self.target_bytes(out)
+                            self.run([self.transform, "quantize", glb, mid, gt_flag, str(bits)])
+                            self.run([self.transform, "meshopt", mid, out, gt_flag, str(bits)])
+                        total += self.target_bytes(out, {"NORMAL"} if normal else None)
                         j, _ = self.read_glb(out)
                         m = self.world_matrix(j)
-                        e = self.json([self.rd, "peer-error", glb, out] + ["%.17g" % m[r][c] for r in range(3) for c in range(4)])
+                        e = self.json([self.rd, "peer-error", glb, out] + ["%.17g" % m[r][c] for r in range(3) for c in range(4)] +
+                                      (["normal"] if normal else []))
                         worst = max(worst, e["max"])
                         sq += e["rms"] ** 2 * e["targets"] * e["vertices"]
                         n += e["targets"] * e["vertices"]
@@ -291,6 +339,11 @@ def main():
               "| glTF-Transform, max ≤ ours | peer≥ / ours | peer≤ / ours |")
     lines.append(header)
     lines.append("|" + "---|" * 14)
+    normal_lines = [
+        "| input | normal bound | ours B | ours max / RMS | ours max angle (°) | dense f32 B | sparse f32 B "
+        "| gltfpack -cc, RMS ≥ ours: B (-vn bits, max, RMS) | gltfpack -cc, RMS ≤ ours | glTF-Transform, RMS ≥ ours "
+        "| glTF-Transform, RMS ≤ ours | peer≥ / ours | peer≤ / ours |",
+        "|" + "---|" * 13]
     for name, spec in inputs:
         if only and name not in only:
             continue
@@ -307,23 +360,7 @@ def main():
             o = bench.ours(d, ref, bound)
             rate = bench.ours(d, ref, bound, "rate")
             mo = min(o["meshopt"]["sparse"], o["meshopt"]["dense"])
-            cells = []
-            best = {"above": None, "below": None}
-            for peer in ("gltfpack", "glTF-Transform"):
-                mine = [p for p in peers if p["peer"] == peer]
-                # above: the most accurate configuration that is not more accurate than ours (the
-                # peer at our error or just worse); below: the smallest one at least as accurate.
-                above = min((p for p in mine if p["max"] >= o["max"]), key=lambda p: (p["max"], p["bytes"]), default=None)
-                below = min((p for p in mine if p["max"] <= o["max"]), key=lambda p: (p["bytes"], p["max"]), default=None)
-                for kind, p in (("above", above), ("below", below)):
-                    # "*": some vertices matched ambiguously (coincident after quantization,
-                    # different deltas), so that max error is uncertain.
-                    cells.append("%d (%d, %.3g%s)" % (p["bytes"], p["bits"], p["max"], "*" if p["note"] else "") if p else
-                                 ("not run" if args.no_peers else "none"))
-                    if p and (best[kind] is None or p["bytes"] < best[kind]["bytes"]):
-                        best[kind] = p
-            ratios = ["%.2f×" % (best[k]["bytes"] / o["bytes"]) if best[k] and o["bytes"] else "—"
-                      for k in ("above", "below")]
+            cells, ratios = compare(peers, o, args.no_peers)
             lines.append("| %s | %s | %d | %.3g / %.3g | %d (%.3g) | %d | %d | %d | %s | %s | %s | %s | %s | %s |" % (
                 name, bound, o["bytes"], o["max"], o["rms"], rate["bytes"], rate["max"], o["dense"], o["sparse"], mo,
                 cells[0], cells[1], cells[2], cells[3], ratios[0], ratios[1]))
@@ -331,6 +368,30 @@ def main():
         if not args.no_peers:
             with open(cache, "w") as f:
                 json.dump(peers, f, indent=1)
+        refn = bench.normal_reference(d) if spec != "ict" else None
+        if refn:
+            cache = os.path.join(d, "peers-normal.json")
+            if args.no_peers:
+                npeers = []
+            elif args.reuse_peers and os.path.exists(cache):
+                npeers = json.load(open(cache))
+            else:
+                npeers = bench.peer_configs(d, refn, mesh_path, bases, "normal")
+                with open(cache, "w") as f:
+                    json.dump(npeers, f, indent=1)
+            for bound in NORMAL_BOUNDS:
+                o = bench.ours_normals(d, refn, bound, mesh_path, bases)
+                if o["sparse"] == 0:  # normal targets present but all zero (AnimatedMorphSphere)
+                    bench.notes.append("%s: its normal targets are all zero; no normal rows" % name)
+                    break
+                cells, ratios = compare(npeers, o, args.no_peers, "rms")
+                normal_lines.append("| %s | %s | %d | %.3g / %.3g | %s | %d | %d | %s | %s | %s | %s | %s | %s |" % (
+                    name, bound, o["bytes"], o["max"], o["rms"], "%.3g" % o["angle"] if o["angle"] is not None else "—",
+                    o["dense"], o["sparse"],
+                    cells[0], cells[1], cells[2], cells[3], ratios[0], ratios[1]))
+                print(normal_lines[-1], flush=True)
+    if len(normal_lines) > 2:
+        lines += [""] + normal_lines
     if not only or "facecap" in only:
         lines += [""] + facecap_rows(bench, args)
     out = ["Machine: %s, %d cores; %s; load %s; %.0f s." % (
@@ -343,6 +404,29 @@ def main():
     if args.markdown:
         with open(args.markdown, "w") as f:
             f.write(text)
+
+
+def compare(peers, o, no_peers, key="max"):
+    """The four peer cells and the two ratios of one row of ours (o: bytes, max, rms); the peer
+    configurations are ranked by `key` ("max", or "rms" for normals, see normal_note)."""
+    cells = []
+    best = {"above": None, "below": None}
+    for peer in ("gltfpack", "glTF-Transform"):
+        mine = [p for p in peers if p["peer"] == peer]
+        # above: the most accurate configuration that is not more accurate than ours (the
+        # peer at our error or just worse); below: the smallest one at least as accurate.
+        above = min((p for p in mine if p[key] >= o[key]), key=lambda p: (p[key], p["bytes"]), default=None)
+        below = min((p for p in mine if p[key] <= o[key]), key=lambda p: (p["bytes"], p[key]), default=None)
+        for kind, p in (("above", above), ("below", below)):
+            # "*": some vertices matched ambiguously (coincident after quantization,
+            # different deltas), so that max error is uncertain.
+            extra = "" if key == "max" else ", RMS %.3g" % p["rms"] if p else ""
+            cells.append("%d (%d, %.3g%s%s)" % (p["bytes"], p["bits"], p["max"], extra, "*" if p["note"] else "") if p else
+                         ("not run" if no_peers else "none"))
+            if p and (best[kind] is None or p["bytes"] < best[kind]["bytes"]):
+                best[kind] = p
+    ratios = ["%.2f×" % (best[k]["bytes"] / o["bytes"]) if best[k] and o["bytes"] else "—" for k in ("above", "below")]
+    return cells, ratios
 
 
 def facecap_rows(bench, args):
