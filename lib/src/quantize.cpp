@@ -230,8 +230,7 @@ double boundFor(const Channel& c, const QuantizeOptions& o, double diagonal) {
 }
 }  // namespace
 
-Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options) {
-  bool by_error = options.max_error > 0;
+Status checkQuantizeOptions(const QuantizeOptions& options) {
   if (int(options.max_error != 0) + int(options.bits != 0) + int(options.step != 0) != 1)
     return usageError("quantize: give exactly one of --max-error, --bits and --step");
   if (options.step != 0 && !(options.step > 0 && std::isfinite(float(options.step)) && float(options.step) > 0))
@@ -240,7 +239,7 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
     return usageError("quantize: --max-error must be finite and > 0, got " + text(options.max_error));
   if (options.bits != 0 && (options.bits < 2 || options.bits > 24))
     return usageError("quantize: --bits must be in 2..24, got " + std::to_string(options.bits));
-  if (options.relative && !by_error)
+  if (options.relative && !(options.max_error > 0))
     return usageError("quantize: --relative applies to --max-error only");
   if (options.normal_step != 0 && !(options.normal_step > 0 && std::isfinite(float(options.normal_step)) &&
                                     float(options.normal_step) > 0))
@@ -250,81 +249,90 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   for (double b : {options.normal_max_error, options.tangent_max_error, options.other_max_error})
     if (!(b >= 0) || !std::isfinite(b))
       return usageError("quantize: channel bounds must be >= 0, got " + text(b));
-
   if (options.threads > 1024)
     return usageError("quantize: threads must be at most 1024, got " + std::to_string(options.threads));
+  return Status::ok();
+}
 
-  // Targets are independent: workers take them in turn and each result depends on its target
-  // alone, so the set (and the first error, in target order) is the same for any thread count.
-  auto quantizeTarget = [&](const Target& t) -> Result<Target> {
-    Target nt;
-    nt.name = t.name;
-    nt.base = t.base;
-    const BaseFingerprint& base = in.bases[t.base];
-    uint32_t vc = base.vertex_count;
-    for (const Channel& c : t.channels) {
-      if (c.storage == Storage::kSparseQuantized) {
+Result<Target> quantizeTarget(const Target& t, const BaseFingerprint& base,
+                              const QuantizeOptions& options) {
+  const bool by_error = options.max_error > 0;
+  Target nt;
+  nt.name = t.name;
+  nt.base = t.base;
+  const uint32_t vc = base.vertex_count;
+  for (const Channel& c : t.channels) {
+    if (c.storage == Storage::kSparseQuantized) {
+      nt.channels.push_back(c);
+      continue;
+    }
+    std::string where = "target '" + t.name + "' channel " + c.label();
+    const std::vector<float>& v = c.values;
+    float step = 0;
+    bool rate = false;
+    double bound = 0;
+    if (c.semantic == Semantic::kPosition && options.step > 0) {
+      step = float(options.step);
+    } else if (c.semantic == Semantic::kNormal && options.normal_step > 0) {
+      step = float(options.normal_step);
+    } else if (c.semantic == Semantic::kPosition && !by_error) {
+      step = stepForBits(v, options.bits);
+    } else {
+      bound = boundFor(c, options, base.diagonal());
+      if (bound <= 0) {
+        if (c.semantic == Semantic::kPosition)  // only --relative on a flat base gets here
+          return invalidInput("quantize: " + where +
+                              ": --relative needs a base with a non-empty bounding box");
         nt.channels.push_back(c);
         continue;
       }
-      std::string where = "target '" + t.name + "' channel " + c.label();
-      const std::vector<float>& v = c.values;
-      float step = 0;
-      bool rate = false;
-      double bound = 0;
-      if (c.semantic == Semantic::kPosition && options.step > 0) {
-        step = float(options.step);
-      } else if (c.semantic == Semantic::kNormal && options.normal_step > 0) {
-        step = float(options.normal_step);
-      } else if (c.semantic == Semantic::kPosition && !by_error) {
-        step = stepForBits(v, options.bits);
-      } else {
-        bound = boundFor(c, options, base.diagonal());
-        if (bound <= 0) {
-          if (c.semantic == Semantic::kPosition)  // only --relative on a flat base gets here
-            return invalidInput("quantize: " + where +
-                                ": --relative needs a base with a non-empty bounding box");
-          nt.channels.push_back(c);
-          continue;
-        }
-        rate = options.rounding == Rounding::kRate;
-        MORPHPACK_ASSIGN_OR_RETURN(step, stepForBound(v, c.components, bound, rate, where));
-      }
-      Channel n;
-      n.semantic = c.semantic;
-      n.set = c.set;
-      n.name = c.name;
-      n.components = c.components;
-      n.storage = Storage::kSparseQuantized;
-      n.step = step;
-      double err2 = 0;
-      if (rate) {
-        err2 = chooseEntries(v, c.components, step, bound, c, n.indices, n.quantized);
-      } else {
-        std::vector<int32_t> q(v.size());
-        err2 = measureSquared(v, c.components, step, kInf, q.data());
-        size_t entries = std::isfinite(err2) ? c.entryCount(vc) : 0;
-        for (size_t e = 0; e < entries; ++e) {
-          const int32_t* qe = q.data() + e * c.components;
-          bool zero = true;
-          for (uint32_t k = 0; k < c.components; ++k) zero = zero && qe[k] == 0;
-          if (zero) continue;  // reconstructs to 0 whether stored or not
-          n.indices.push_back(c.vertexOf(e));
-          n.quantized.insert(n.quantized.end(), qe, qe + c.components);
-        }
-      }
-      if (!std::isfinite(err2))
-        return invalidInput("quantize: " + where +
-                            ": deltas too large for the integer range at step " + text(step));
-      n.error_bound = addUp(c.error_bound, sqrtUp(err2));
-      nt.channels.push_back(std::move(n));
+      rate = options.rounding == Rounding::kRate;
+      MORPHPACK_ASSIGN_OR_RETURN(step, stepForBound(v, c.components, bound, rate, where));
     }
-    return nt;
-  };
+    Channel n;
+    n.semantic = c.semantic;
+    n.set = c.set;
+    n.name = c.name;
+    n.components = c.components;
+    n.storage = Storage::kSparseQuantized;
+    n.step = step;
+    double err2 = 0;
+    if (rate) {
+      err2 = chooseEntries(v, c.components, step, bound, c, n.indices, n.quantized);
+    } else {
+      std::vector<int32_t> q(v.size());
+      err2 = measureSquared(v, c.components, step, kInf, q.data());
+      size_t entries = std::isfinite(err2) ? c.entryCount(vc) : 0;
+      for (size_t e = 0; e < entries; ++e) {
+        const int32_t* qe = q.data() + e * c.components;
+        bool zero = true;
+        for (uint32_t k = 0; k < c.components; ++k) zero = zero && qe[k] == 0;
+        if (zero) continue;  // reconstructs to 0 whether stored or not
+        n.indices.push_back(c.vertexOf(e));
+        n.quantized.insert(n.quantized.end(), qe, qe + c.components);
+      }
+    }
+    if (!std::isfinite(err2))
+      return invalidInput("quantize: " + where +
+                          ": deltas too large for the integer range at step " + text(step));
+    n.error_bound = addUp(c.error_bound, sqrtUp(err2));
+    nt.channels.push_back(std::move(n));
+  }
+  return nt;
+}
+
+Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options) {
+  MORPHPACK_RETURN_IF_ERROR(checkQuantizeOptions(options));
+  for (const Target& t : in.targets)
+    if (t.base >= in.bases.size())
+      return internalError("quantize: target '" + t.name + "' names a missing base");
+  // Targets are independent: workers take them in turn and each result depends on its target
+  // alone, so the set (and the first error, in target order) is the same for any thread count.
   std::vector<Result<Target>> results(in.targets.size(), Result<Target>(Status(ErrorCode::kInternal, "not quantized")));
   std::atomic<size_t> next{0};
   auto work = [&]() {
-    for (size_t i; (i = next.fetch_add(1)) < in.targets.size();) results[i] = quantizeTarget(in.targets[i]);
+    for (size_t i; (i = next.fetch_add(1)) < in.targets.size();)
+      results[i] = quantizeTarget(in.targets[i], in.bases[in.targets[i].base], options);
   };
   unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
   size_t workers = std::min<size_t>(threads, in.targets.size());

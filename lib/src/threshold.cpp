@@ -79,7 +79,7 @@ void thresholdChannel(Channel& c, uint32_t vertex_count, double eps) {
 }
 }  // namespace
 
-Status thresholdDeltasInPlace(TargetSet& set, const ThresholdOptions& options) {
+Status checkThresholdOptions(const ThresholdOptions& options) {
   const std::pair<const char*, double> named[] = {{"position", options.position},
                                                   {"normal", options.normal},
                                                   {"tangent", options.tangent},
@@ -91,15 +91,40 @@ Status thresholdDeltasInPlace(TargetSet& set, const ThresholdOptions& options) {
   if (options.threads > 1024)
     return usageError("threshold: threads must be at most 1024, got " +
                       std::to_string(options.threads));
+  return Status::ok();
+}
+
+namespace {
+/// The check of a target thresholdDeltasInPlace makes before changing anything.
+Status checkTarget(const Target& t, const BaseFingerprint& base, const ThresholdOptions& options) {
+  for (const Channel& c : t.channels)
+    if (c.semantic == Semantic::kPosition && options.relative && options.position > 0 &&
+        !(base.diagonal() > 0))
+      return invalidInput("threshold: target '" + t.name + "' channel " + c.label() +
+                          ": --relative needs a base with a non-empty bounding box");
+  return Status::ok();
+}
+
+void thresholdTarget(Target& t, const BaseFingerprint& base, const ThresholdOptions& options) {
+  for (Channel& c : t.channels)
+    thresholdChannel(c, base.vertex_count, thresholdFor(c, options, base.diagonal()));
+}
+}  // namespace
+
+Status thresholdTargetInPlace(Target& target, const BaseFingerprint& base,
+                              const ThresholdOptions& options) {
+  MORPHPACK_RETURN_IF_ERROR(checkTarget(target, base, options));
+  thresholdTarget(target, base, options);
+  return Status::ok();
+}
+
+Status thresholdDeltasInPlace(TargetSet& set, const ThresholdOptions& options) {
+  MORPHPACK_RETURN_IF_ERROR(checkThresholdOptions(options));
   // Every check before any change, so that a failure leaves `set` as it was.
   for (const Target& t : set.targets) {
     if (t.base >= set.bases.size())
       return internalError("threshold: target '" + t.name + "' names a missing base");
-    for (const Channel& c : t.channels)
-      if (c.semantic == Semantic::kPosition && options.relative && options.position > 0 &&
-          !(set.bases[t.base].diagonal() > 0))
-        return invalidInput("threshold: target '" + t.name + "' channel " + c.label() +
-                            ": --relative needs a base with a non-empty bounding box");
+    MORPHPACK_RETURN_IF_ERROR(checkTarget(t, set.bases[t.base], options));
   }
 
   // Targets are independent: workers take them in turn; each target's result depends on that
@@ -108,9 +133,7 @@ Status thresholdDeltasInPlace(TargetSet& set, const ThresholdOptions& options) {
   auto work = [&]() {
     for (size_t i; (i = next.fetch_add(1)) < set.targets.size();) {
       Target& t = set.targets[i];
-      const BaseFingerprint& base = set.bases[t.base];
-      for (Channel& c : t.channels)
-        thresholdChannel(c, base.vertex_count, thresholdFor(c, options, base.diagonal()));
+      thresholdTarget(t, set.bases[t.base], options);
     }
   };
   unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency())

@@ -1,70 +1,19 @@
 // morph-diff: diff target meshes against their base into one plain target file.
 #include <algorithm>
-#include <atomic>
-#include <condition_variable>
-#include <mutex>
-#include <optional>
 #include <string>
 #include <thread>
-#include <vector>
 
-#include "morphpack/diff.h"
-#include "morphpack/normals.h"
-#include "morphpack/formats/file_io.h"  // pathStem, sameFile, readInput
-#include "morphpack/formats/mesh_io.h"
+#include "diff_inputs.h"
 #include "tool.h"
 
 using namespace morphpack;
 
-namespace {
-std::string shownPath(const std::string& p) { return p == "-" ? "<stdin>" : p; }
-
-/// One target's outcome, filled by a worker: the sparse Target (the parsed mesh is dropped at
-/// once), or the failing status, plus the reader's warnings.
-struct Slot {
-  bool done = false;
-  Status status = Status::ok();
-  std::optional<Target> target;
-  std::vector<std::string> warnings;
-  std::vector<std::string> files_read;  // by the reader itself (a .gltf's external buffers)
-};
-}  // namespace
-
 int main(int argc, char** argv) {
   Tool tool("morph-diff", "Diff target meshes against their base mesh into one target file.");
-  std::vector<std::string> inputs, names;
-  std::string output, channels = "all", format, normals = "file";
-  MeshReadOptions read_options;
+  DiffFlags flags;
+  std::string output;
   CLI::App& app = tool.app();
-  app.add_option("inputs", inputs, "BASE then TARGET... meshes ('-' = stdin, at most once)")
-      ->required();
-  app.add_option("-o,--output", output, "Output target file ('-' = stdout)")->required();
-  app.add_option("--name", names, "Target name, once per TARGET in order (default: file stems)")
-      ->allow_extra_args(false);
-  app.add_option("--channels", channels,
-                 "Channels to diff: all, or a comma list of position, normal, tangent, "
-                 "texcoordN, colorN, custom:NAME")
-      ->capture_default_str();
-  app.add_option("--normals", normals,
-                 "Normals: 'file' (as the files carry them) or 'recompute' (area-weighted face "
-                 "normals from each mesh's geometry, for files without normals)")
-      ->check(CLI::IsMember({"file", "recompute"}))
-      ->capture_default_str();
-  app.add_option("--format", format, "Format of every input (default: each file's extension; "
-                                     "required for '-')")
-      ->check(CLI::IsMember({"obj", "gltf", "glb", "ply", "drc"}));
-  app.add_flag("--allow-external", read_options.allow_external,
-               "glTF: allow buffers outside the file's own folder");
-  app.add_option("--mesh", read_options.mesh_index,
-                 "glTF: the mesh to read (-1 = the first with targets, else 0; when extracting "
-                 "targets: every mesh)")
-      ->capture_default_str()
-      ->check(CLI::Range(-1, 1 << 30));
-  app.add_option("--primitive", read_options.primitive_index,
-                 "glTF: the primitive of that mesh (-1 = the first with targets, else 0; when "
-                 "extracting targets: every primitive)")
-      ->capture_default_str()
-      ->check(CLI::Range(-1, 1 << 30));
+  flags.addTo(app, output, "Output target file ('-' = stdout)");
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--threads", threads,
                  "Targets read and diffed in parallel (0 = all cores; output is the same for "
@@ -73,151 +22,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
-  DiffOptions opt;
-  if (Status s = parseDiffChannels(channels, opt); !s) return tool.usage("--channels: " + s.message());
-  size_t stdin_count = 0;
-  for (const std::string& in : inputs) {
-    stdin_count += in == "-";
-    if (sameFile(in, output)) return tool.usage("the output '" + output + "' is also an input");
-  }
-  if (stdin_count > 1) return tool.usage("'-' (stdin) can be given only once");
-  if (stdin_count == 1 && format.empty()) return tool.usage("reading '-' (stdin) needs --format");
-
-  std::vector<std::string> warnings, files_read;
-  read_options.warnings = &warnings;
-  read_options.files_read = &files_read;
-  auto flushWarnings = [&](const std::string& path) {
-    for (const std::string& w : warnings) tool.warn("'" + shownPath(path) + "': " + w);
-    warnings.clear();
-    for (const std::string& f : files_read) tool.recordInput(f);
-    files_read.clear();
-  };
-
   TargetSet set;
-  if (inputs.size() == 1) {
-    // A glTF/GLB that already carries morph targets: extract them as they are.
-    const std::string& in = inputs[0];
-    if (!formatCarriesTargets(in, format))
-      return tool.usage("no target meshes given (usage: morph-diff BASE TARGET... -o OUT)");
-    Result<std::vector<uint8_t>> bytes = tool.readFile(in);
-    if (!bytes) return tool.fail(shownPath(in), bytes.status());
-    if (!(opt.positions && opt.attributes && opt.attribute_labels.empty())) {  // not "all"
-      if (opt.positions) read_options.target_channels.push_back("position");
-      for (const std::string& l : opt.attribute_labels) read_options.target_channels.push_back(l);
-    }
-    Result<TargetSet> embedded = readEmbeddedTargets(in, *bytes, format, read_options);
-    flushWarnings(in);
-    if (!embedded) return tool.fail(shownPath(in), embedded.status());
-    set = std::move(*embedded);
-  } else {
-    std::vector<std::string> targets(inputs.begin() + 1, inputs.end());
-    if (!names.empty() && names.size() != targets.size())
-      return tool.usage("--name given " + std::to_string(names.size()) + " times for " +
-                        std::to_string(targets.size()) + " targets");
-    if (names.empty())
-      for (const std::string& t : targets) names.push_back(t == "-" ? "stdin" : pathStem(t));
-    for (size_t i = 0; i < targets.size(); ++i) {
-      if (names[i].empty()) return tool.usage("target " + std::to_string(i + 1) + " has an empty name");
-      for (size_t j = 0; j < i; ++j)
-        if (names[j] == names[i])
-          return tool.usage("targets " + std::to_string(j + 1) + " and " + std::to_string(i + 1) +
-                            " are both named '" + names[i] + "' (use --name)");
-    }
-
-    const std::string& base_path = inputs[0];
-    Result<std::vector<uint8_t>> base_bytes = tool.readFile(base_path);
-    if (!base_bytes) return tool.fail(shownPath(base_path), base_bytes.status());
-    Result<Mesh> base = readMesh(base_path, *base_bytes, format, read_options);
-    flushWarnings(base_path);
-    if (!base) return tool.fail(shownPath(base_path), base.status());
-    const bool recompute = normals == "recompute";
-    if (recompute) {
-      size_t degenerate = recomputeNormals(*base);
-      if (degenerate > 0)
-        tool.warn("'" + shownPath(base_path) + "': " + std::to_string(degenerate) +
-                  (degenerate == 1 ? " vertex has" : " vertices have") +
-                  " no face of non-zero area; its recomputed normal is (0, 0, 0)");
-    }
-    if (Status s = checkDiffChannels(*base, opt); !s) return tool.fail(shownPath(base_path), s);
-    set.bases.push_back(fingerprintMesh(*base));
-    opt.base_name = shownPath(base_path);
-
-    // Workers take target indices in turn; each reads, parses and diffs one target and keeps
-    // only the sparse result in its slot. The main thread consumes the slots in input order
-    // (warnings, notes, progress, the first error), so output does not depend on --threads.
-    if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-    size_t n = targets.size();
-    size_t workers = std::min<size_t>(threads, n);
-    std::vector<Slot> slots(n);
-    std::atomic<size_t> next{0};
-    std::atomic<bool> stop{false};
-    std::mutex mu;
-    std::condition_variable cv;
-    auto work = [&]() {
-      for (;;) {
-        size_t i = next.fetch_add(1);
-        if (i >= n || stop.load()) return;
-        Slot local;
-        MeshReadOptions ro = read_options;
-        ro.warnings = &local.warnings;
-        ro.files_read = &local.files_read;
-        Result<std::vector<uint8_t>> bytes = readInput(targets[i]);
-        if (!bytes) {
-          local.status = bytes.status();
-        } else {
-          Result<Mesh> mesh = readMesh(targets[i], *bytes, format, ro);
-          bytes = std::vector<uint8_t>();
-          if (mesh && recompute) recomputeNormals(*mesh);
-          if (!mesh) {
-            local.status = mesh.status();
-          } else {
-            Result<Target> t = diffMeshes(*base, *mesh, names[i], opt);
-            if (!t) local.status = t.status();
-            else local.target = std::move(*t);
-          }
-        }
-        // Every index below i is taken already and will be finished, so the first failure in
-        // input order is still found; nothing after it is started.
-        if (!local.status) stop = true;
-        std::lock_guard<std::mutex> lock(mu);
-        slots[i] = std::move(local);
-        slots[i].done = true;
-        cv.notify_all();
-      }
-    };
-    std::vector<std::thread> pool;
-    if (workers > 1)
-      for (size_t w = 0; w < workers; ++w) pool.emplace_back(work);
-    else
-      work();  // --threads 1: no extra thread
-    auto joinAll = [&]() {
-      stop = true;
-      for (std::thread& t : pool) t.join();
-    };
-    for (size_t i = 0; i < n; ++i) {
-      Slot slot;
-      {
-        std::unique_lock<std::mutex> lock(mu);
-        cv.wait(lock, [&] { return slots[i].done; });
-        slot = std::move(slots[i]);
-      }
-      tool.recordInput(targets[i]);
-      for (const std::string& f : slot.files_read) tool.recordInput(f);
-      for (const std::string& w : slot.warnings) tool.warn("'" + shownPath(targets[i]) + "': " + w);
-      if (!slot.status) {
-        joinAll();
-        return tool.fail(shownPath(targets[i]), slot.status);
-      }
-      const Target& t = *slot.target;
-      for (const Channel& c : t.channels)
-        tool.note("target '" + t.name + "' " + c.label() + ": " + std::to_string(c.indices.size()) +
-                  " of " + std::to_string(base->vertexCount()) + " vertices differ");
-      set.targets.push_back(std::move(*slot.target));
-      if (n > 1) tool.progress("diffing", i + 1, n);
-    }
-    joinAll();
-  }
-
-  if (Status s = tool.writeTargets(output, std::move(set)); !s) return tool.fail(shownPath(output), s);
+  if (int rc = diffInputs(tool, flags, output, threads, nullptr, set); rc >= 0) return rc;
+  if (Status s = tool.writeTargets(output, std::move(set)); !s)
+    return tool.fail(output == "-" ? "<stdin>" : output, s);
   return 0;
 }

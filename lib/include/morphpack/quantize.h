@@ -55,4 +55,15 @@ struct QuantizeOptions {
 /// represented (|delta / step| > 2^30, or float32 cannot reach the bound).
 Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options);
 
+/// The checks quantizeDeltas makes of its options first: kUsage naming the option
+/// ("quantize: --bits must be in 2..24, got 30"), ok otherwise. For callers that quantize
+/// target by target (quantizeTarget) and want to reject bad options before any work.
+Status checkQuantizeOptions(const QuantizeOptions& options);
+
+/// Quantizes one target of `base` exactly as quantizeDeltas quantizes each target of a set
+/// (quantizeDeltas is this, over the targets in parallel); `options.threads` is not used and
+/// the options are not checked (see checkQuantizeOptions). Errors as quantizeDeltas.
+Result<Target> quantizeTarget(const Target& target, const BaseFingerprint& base,
+                              const QuantizeOptions& options);
+
 }  // namespace morphpack

@@ -35,4 +35,15 @@ Result<TargetSet> thresholdDeltas(const TargetSet& in, const ThresholdOptions& o
 /// `set` is as it was.
 Status thresholdDeltasInPlace(TargetSet& set, const ThresholdOptions& options);
 
+/// The checks of the options thresholdDeltas makes first: kUsage naming the option, ok
+/// otherwise. For callers that threshold target by target (thresholdTargetInPlace).
+Status checkThresholdOptions(const ThresholdOptions& options);
+
+/// Thresholds one target of `base` in place exactly as thresholdDeltasInPlace thresholds each
+/// target of a set; `options.threads` is not used and the options are not checked (see
+/// checkThresholdOptions). kInvalidInput for `relative` on a base whose box is a point, with
+/// `target` unchanged.
+Status thresholdTargetInPlace(Target& target, const BaseFingerprint& base,
+                              const ThresholdOptions& options);
+
 }  // namespace morphpack

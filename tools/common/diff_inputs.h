@@ -1,0 +1,45 @@
+// morphpack: the front end morph-diff and morph-build share: a base and target meshes (or one
+// glTF/GLB that carries targets) in, one target set out, targets read and diffed in parallel.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "morphpack/diff.h"
+#include "morphpack/formats/mesh_io.h"
+#include "morphpack/target_set.h"
+#include "tool.h"
+
+namespace morphpack {
+
+/// The mesh-reading flags of morph-diff, spelled the same in every tool that diffs meshes.
+struct DiffFlags {
+  std::vector<std::string> inputs;  ///< BASE then TARGET... meshes, or one glTF/GLB with targets
+  std::vector<std::string> names;   ///< --name, once per TARGET (default: the file stems)
+  std::string channels = "all";     ///< --channels
+  std::string format;               ///< --format (default: each file's extension)
+  std::string normals = "file";     ///< --normals: "file" or "recompute"
+  MeshReadOptions read_options;     ///< --allow-external, --mesh, --primitive
+
+  /// Adds the positional inputs, -o/--output (bound to `output`, described by `output_help`),
+  /// --name, --channels, --normals, --format, --allow-external, --mesh and --primitive to
+  /// `app`, in that order. (--threads is the tool's own: its help says what runs in parallel.)
+  void addTo(CLI::App& app, std::string& output, const char* output_help);
+};
+
+/// Work on one target right after its diff, in the worker that diffed it (threshold, quantize).
+/// It must depend on the target and its base alone, so that the set is the same for any
+/// thread count. A failure is reported naming the target's mesh file.
+using TargetStep = std::function<Status(Target& target, const BaseFingerprint& base)>;
+
+/// Reads the base and the targets of `flags.inputs` and diffs each target against the base
+/// (`threads` targets at a time, 0 = all cores), running `step` (when set) on each diffed
+/// target; or, for a single glTF/GLB input, extracts the targets it carries and runs `step` on
+/// each. Warnings, --verbose notes, progress and the first error come in input order, and every
+/// file read is recorded for --depfile. `output` is only checked not to be an input.
+/// Returns -1 with `set` filled, or the exit code after printing the error.
+int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, unsigned threads,
+               const TargetStep& step, TargetSet& set);
+
+}  // namespace morphpack

@@ -1,0 +1,109 @@
+// morph-build: base and target meshes in, packed target file out: morph-diff, morph-threshold,
+// morph-quantize and morph-pack in one process, with no intermediate files.
+#include <algorithm>
+#include <string>
+#include <thread>
+
+#include "diff_inputs.h"
+#include "morphpack/quantize.h"
+#include "morphpack/threshold.h"
+#include "tool.h"
+
+using namespace morphpack;
+
+int main(int argc, char** argv) {
+  Tool tool("morph-build", "Diff, threshold, quantize and pack target meshes against their base "
+                           "into one target file, in one process.");
+  DiffFlags flags;
+  std::string output;
+  CLI::App& app = tool.app();
+  flags.addTo(app, output, "Output target file: packed, or plain with --plain ('-' = stdout)");
+  bool plain = false;
+  app.add_flag("--plain", plain, "Write a plain target file (what morph-quantize writes) instead "
+                                 "of a packed one");
+
+  // morph-threshold's flags; its --relative is --threshold-relative here.
+  ThresholdOptions topt;
+  app.add_option("--position", topt.position, "Drop position deltas with length <= EPS (model units)")
+      ->capture_default_str();
+  app.add_flag("--threshold-relative", topt.relative,
+               "--position is a fraction of the base bounding-box diagonal (morph-threshold "
+               "--relative)");
+  app.add_option("--normal", topt.normal, "Drop normal deltas with length <= EPS")->capture_default_str();
+  app.add_option("--tangent", topt.tangent, "Drop tangent deltas with length <= EPS")
+      ->capture_default_str();
+  app.add_option("--other", topt.other, "Drop colour, texcoord and custom deltas with length <= EPS")
+      ->capture_default_str();
+
+  // morph-quantize's flags; without --max-error, --bits or --step nothing is quantized.
+  QuantizeOptions qopt;
+  auto* e = app.add_option("--max-error", qopt.max_error,
+                           "Quantize: largest Euclidean error of a reconstructed position delta "
+                           "(model units)");
+  app.add_flag("--relative", qopt.relative, "--max-error is a fraction of the base bounding-box diagonal");
+  auto* b = app.add_option("--bits", qopt.bits, "Quantize to a fixed budget: the largest component "
+                                                "maps to 2^(N-1)-1 (2..24)");
+  auto* st = app.add_option("--step", qopt.step, "Quantize positions with exactly this step, "
+                                                 "rounding to nearest");
+  e->excludes(b);
+  st->excludes(e);
+  st->excludes(b);
+  auto* nme = app.add_option("--normal-max-error", qopt.normal_max_error,
+                             "Also quantize normal deltas within this bound (0: keep float)")
+                  ->capture_default_str();
+  app.add_option("--normal-step", qopt.normal_step,
+                 "Exact step for normal deltas, rounding to nearest")
+      ->excludes(nme);
+  app.add_option("--tangent-max-error", qopt.tangent_max_error,
+                 "Also quantize tangent deltas within this bound (0: keep float)")->capture_default_str();
+  app.add_option("--other-max-error", qopt.other_max_error,
+                 "Also quantize colour, texcoord and custom deltas within this bound (0: keep float)")
+      ->capture_default_str();
+  std::string rounding = qopt.rounding == Rounding::kRate ? "rate" : "nearest";
+  app.add_option("--rounding", rounding,
+                 "How --max-error picks the integers: 'rate' or 'nearest' (see morph-quantize)")
+      ->check(CLI::IsMember({"rate", "nearest"}))
+      ->capture_default_str();
+
+  unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+  app.add_option("--threads", threads,
+                 "Targets read, diffed, thresholded and quantized in parallel, then channels "
+                 "packed in parallel (0 = all cores; output is the same for any value)")
+      ->capture_default_str()
+      ->check(CLI::Range(0u, 1024u));
+  if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
+
+  // The options are checked before any file is read, by the library's own checks.
+  if (Status s = checkThresholdOptions(topt); !s) return tool.fail("", s);
+  // Without threshold flags there is no threshold stage (as in the staged pipeline, where it
+  // would turn dense channels of extracted glTF targets into sparse ones).
+  bool threshold = false;
+  for (const char* f : {"--position", "--threshold-relative", "--normal", "--tangent", "--other"})
+    threshold = threshold || app.count(f) > 0;
+  qopt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;
+  const bool quantize = app.count("--max-error") + app.count("--bits") + app.count("--step") > 0;
+  for (const char* f : {"--relative", "--normal-max-error", "--normal-step", "--tangent-max-error",
+                        "--other-max-error", "--rounding"})
+    if (!quantize && app.count(f))
+      return tool.usage(std::string(f) + " needs --max-error E, --bits N or --step S");
+  if (quantize)
+    if (Status s = checkQuantizeOptions(qopt); !s) return tool.fail("", s);
+
+  // Each target is thresholded and quantized in the worker that diffed it, right after its
+  // diff: no dense target and no unquantized set is ever held whole.
+  TargetStep step = [&](Target& t, const BaseFingerprint& base) -> Status {
+    if (threshold) MORPHPACK_RETURN_IF_ERROR(thresholdTargetInPlace(t, base, topt));
+    if (!quantize) return Status::ok();
+    MORPHPACK_ASSIGN_OR_RETURN(t, quantizeTarget(t, base, qopt));
+    return Status::ok();
+  };
+  TargetSet set;
+  if (int rc = diffInputs(tool, flags, output, threads, step, set); rc >= 0) return rc;
+
+  WriteOptions wo;
+  wo.packed = !plain;
+  wo.threads = threads;
+  if (Status s = tool.writeTargets(output, std::move(set), wo); !s)
+    return tool.fail(output == "-" ? "<stdout>" : output, s);
+  return 0;
+}
