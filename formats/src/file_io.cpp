@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -19,20 +20,27 @@ std::string lowerFirst(std::string s) {
   return s;
 }
 
+// Reads to the end of `fd` straight into `out` (which is cleared first; its capacity is kept).
 Status readAll(int fd, std::vector<uint8_t>& out) {
+  out.clear();
+  size_t chunk = size_t(1) << 16;
   struct stat st;
   if (fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0)
-    out.reserve(static_cast<size_t>(st.st_size));
-  uint8_t buf[1 << 16];
+    chunk = static_cast<size_t>(st.st_size) + 1;  // one read, and one more to see the end
+  size_t used = 0;
   for (;;) {
-    ssize_t n = ::read(fd, buf, sizeof buf);
+    if (out.size() < used + chunk) out.resize(used + chunk);
+    ssize_t n = ::read(fd, out.data() + used, out.size() - used);
     if (n == 0) break;
     if (n < 0) {
       if (errno == EINTR) continue;
+      out.clear();
       return ioError(lowerFirst(osReason(errno)));
     }
-    out.insert(out.end(), buf, buf + n);
+    used += static_cast<size_t>(n);
+    chunk = std::max(chunk, used);  // grow geometrically when the size was not known
   }
+  out.resize(used);
   return Status::ok();
 }
 
@@ -53,10 +61,12 @@ Status writeAll(int fd, const void* data, size_t size) {
 
 Result<std::vector<uint8_t>> readInput(const std::string& path) {
   std::vector<uint8_t> out;
-  if (path == "-") {
-    MORPHPACK_RETURN_IF_ERROR(readAll(STDIN_FILENO, out));
-    return out;
-  }
+  MORPHPACK_RETURN_IF_ERROR(readInputInto(path, out));
+  return out;
+}
+
+Status readInputInto(const std::string& path, std::vector<uint8_t>& out) {
+  if (path == "-") return readAll(STDIN_FILENO, out);
   int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) return ioError(lowerFirst(osReason(errno)));
   struct stat st;
@@ -66,8 +76,7 @@ Result<std::vector<uint8_t>> readInput(const std::string& path) {
   }
   Status s = readAll(fd, out);
   ::close(fd);
-  if (!s) return s;
-  return out;
+  return s;
 }
 
 Status writeOutput(const std::string& path, const void* data, size_t size,

@@ -7,7 +7,7 @@
 #include <optional>
 #include <thread>
 
-#include "morphpack/formats/file_io.h"  // pathStem, sameFile, readInput
+#include "morphpack/formats/file_io.h"  // pathStem, sameFile, readInputInto
 #include "morphpack/normals.h"
 
 namespace morphpack {
@@ -155,6 +155,7 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
   std::mutex mu;
   std::condition_variable cv;
   auto work = [&]() {
+    std::vector<uint8_t> bytes;  // one buffer per worker, reused: no fresh pages per file
     for (;;) {
       size_t i = next.fetch_add(1);
       if (i >= n || stop.load()) return;
@@ -162,12 +163,10 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
       MeshReadOptions ro = read_options;
       ro.warnings = &local.warnings;
       ro.files_read = &local.files_read;
-      Result<std::vector<uint8_t>> bytes = readInput(targets[i]);
-      if (!bytes) {
-        local.status = bytes.status();
+      if (Status s = readInputInto(targets[i], bytes); !s) {
+        local.status = s;
       } else {
-        Result<Mesh> mesh = readMesh(targets[i], *bytes, format, ro);
-        bytes = std::vector<uint8_t>();
+        Result<Mesh> mesh = readMesh(targets[i], bytes, format, ro);
         if (mesh && recompute) recomputeNormals(*mesh);
         if (!mesh) {
           local.status = mesh.status();

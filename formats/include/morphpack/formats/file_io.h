@@ -11,6 +11,9 @@ namespace morphpack {
 
 /// Reads a whole file, or stdin when `path` is "-". Errors are kIo with the OS reason.
 Result<std::vector<uint8_t>> readInput(const std::string& path);
+/// The same into `out` (replacing its contents): reusing one buffer for many files keeps its
+/// memory, which saves the page faults of a fresh allocation per file.
+Status readInputInto(const std::string& path, std::vector<uint8_t>& out);
 
 /// How writeOutput treats its destination.
 struct OutputOptions {
