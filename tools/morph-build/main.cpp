@@ -96,6 +96,9 @@ int main(int argc, char** argv) {
                         "--other-max-error", "--rounding"})
     if (!quantize && app.count(f))
       return tool.usage(std::string(f) + " needs --max-error E, --bits N or --step S");
+  // A zero --max-error or --step would read as "not given" to the library: say what is wrong.
+  for (auto [flag, v] : {std::pair<const char*, double>{"--max-error", qopt.max_error}, {"--step", qopt.step}})
+    if (app.count(flag) && !(v > 0)) return tool.usage(std::string(flag) + " must be > 0, got " + formatFloat(v));
   if (quantize)
     if (Status s = checkQuantizeOptions(qopt); !s) return tool.fail("", s);
 
