@@ -3,6 +3,7 @@
 
 Usage: scripts/bench-pipeline.py [--build DIR] [--work DIR] [--sizes 10000x100,50000x300,...]
                                  [--no-ict] [--repeat N] [--threads N] [--delete-rigs]
+                                 [--no-stages] [--no-build]
 
 Rows: ICT-FaceKit (57 expressions from ../shared/corpus, unpacked into the work dir) and the
 synthetic rigs made by bench/make_synthetic_rig (built with -DMORPHPACK_BUILD_BENCH=ON).
@@ -13,6 +14,9 @@ does not.
 quantity peak memory and time should grow with. The machine (nproc, CPU model, memory) and its
 load (uptime, before and after) are printed above the table, since the numbers mean little
 without them. --delete-rigs removes each synthetic rig's OBJ files once it has been measured.
+Next to the staged total, each row has the fused morph-build (the same flags, one process, no
+intermediate files): wall, CPU and peak RSS, and whether its output is byte-identical to the
+staged pipeline's ("same"). --no-stages runs morph-build alone, --no-build the stages alone.
 """
 import argparse
 import os
@@ -73,12 +77,13 @@ def has_threads(tool):
     return "--threads" in out.stdout
 
 
-def pipeline(bin_dir, base, targets, work, tag, repeat, threads=None):
+def pipeline(bin_dir, base, targets, work, tag, repeat, threads=None, stages_on=True, build_on=True):
     os.makedirs(work, exist_ok=True)
     rsp = os.path.join(work, tag + ".rsp")
     with open(rsp, "w") as f:
         f.write("\n".join(targets) + "\n")
-    d, t, q, p = (os.path.join(work, tag + s) for s in (".diff.mtf", ".thr.mtf", ".q.mtf", ".mtp"))
+    d, t, q, p, fused = (os.path.join(work, tag + s)
+                         for s in (".diff.mtf", ".thr.mtf", ".q.mtf", ".mtp", ".build.mtp"))
     b = lambda tool: os.path.join(bin_dir, tool)
     stages = [
         ("diff", [b("morph-diff"), base, "@" + rsp, "-o", d]),
@@ -86,19 +91,34 @@ def pipeline(bin_dir, base, targets, work, tag, repeat, threads=None):
         ("quantize", [b("morph-quantize"), t, "--max-error", "1e-3", "-o", q]),
         ("pack", [b("morph-pack"), q, "-o", p]),
     ]
+    # The same flags in one process.
+    build = [b("morph-build"), base, "@" + rsp, "--position", "1e-4", "--max-error", "1e-3", "-o", fused]
     if threads is not None:  # to every stage that takes it
         stages = [(n, c + ["--threads", str(threads)] if has_threads(c[0]) else c) for n, c in stages]
+        build += ["--threads", str(threads)]
     row = {}
-    for name, cmd in stages:
-        row[name] = best(cmd, repeat)
-        print("  %s %s: %.3f s wall, %.3f CPU s, %.0f MiB" % (tag, name, row[name][0], row[name][2],
-                                                              row[name][1]), file=sys.stderr, flush=True)
+    if stages_on:
+        for name, cmd in stages:
+            row[name] = best(cmd, repeat)
+            print("  %s %s: %.3f s wall, %.3f CPU s, %.0f MiB" % (tag, name, row[name][0], row[name][2],
+                                                                  row[name][1]), file=sys.stderr, flush=True)
+        row["entries"] = entries(bin_dir, t)
+        for f in (d, t, q):
+            os.remove(f)
+    if build_on:
+        row["build"] = best(build, repeat)
+        print("  %s morph-build: %.3f s wall, %.3f CPU s, %.0f MiB" % (
+            tag, row["build"][0], row["build"][2], row["build"][1]), file=sys.stderr, flush=True)
+    out = p if stages_on else fused
     obj_bytes = sum(os.path.getsize(x) for x in targets) + os.path.getsize(base)
     row["obj_mb"] = obj_bytes / 1e6
-    row["packed_kb"] = os.path.getsize(p) / 1e3
-    row["entries"] = entries(bin_dir, t)
-    for f in (d, t, q, p):
-        os.remove(f)
+    row["packed_kb"] = os.path.getsize(out) / 1e3
+    if stages_on and build_on:
+        with open(p, "rb") as a, open(fused, "rb") as c:
+            row["same"] = "same" if a.read() == c.read() else "DIFFERENT"
+    for f in (p, fused):
+        if os.path.exists(f):
+            os.remove(f)
     return row
 
 
@@ -112,7 +132,10 @@ def main():
     ap.add_argument("--threads", type=int, default=None,
                     help="--threads for every stage that takes it (default: each tool's own)")
     ap.add_argument("--delete-rigs", action="store_true")
+    ap.add_argument("--no-stages", action="store_true", help="run morph-build alone")
+    ap.add_argument("--no-build", action="store_true", help="run the stage tools alone")
     a = ap.parse_args()
+    on = dict(stages_on=not a.no_stages, build_on=not a.no_build)
     print("machine: " + machine())
     print("load before: " + load())
     bin_dir = os.path.join(a.build, "bin")
@@ -133,7 +156,7 @@ def main():
             targets = sorted(os.path.join(fx, f) for f in os.listdir(fx)
                              if f.endswith(".obj") and f != "generic_neutral_mesh.obj")
             rows.append(("ICT-FaceKit 26719 x %d" % len(targets),
-                         pipeline(bin_dir, base, targets, a.work, "ict", a.repeat, a.threads)))
+                         pipeline(bin_dir, base, targets, a.work, "ict", a.repeat, a.threads, **on)))
     gen = os.path.join(a.build, "bench", "make_synthetic_rig")
     for size in filter(None, a.sizes.split(",")):
         v, t = (int(x) for x in size.split("x"))
@@ -146,27 +169,39 @@ def main():
                          if f.startswith("shape") and f.endswith(".obj"))
         rows.append(("synthetic %d x %d" % (v, t),
                      pipeline(bin_dir, os.path.join(rig, "base.obj"), targets, a.work, "rig-%s" % size,
-                              a.repeat, a.threads)))
+                              a.repeat, a.threads, **on)))
         if a.delete_rigs:
             shutil.rmtree(rig)
     print("load after: " + load())
     stages = ("diff", "threshold", "quantize", "pack")
     head = ("| input | OBJ MB | entries | " + " | ".join("%s s / MiB" % s for s in stages) +
-            " | total s | total CPU s | peak MiB | diff MB/s | diff MB/CPU-s | packed KB |")
+            " | total s | total CPU s | peak MiB | diff MB/s | diff MB/CPU-s | packed KB |"
+            " morph-build s | morph-build CPU s | morph-build MiB | output |")
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
+    dash = lambda n: " | ".join(["-"] * n)
     for name, r in rows:
-        total = sum(r[s][0] for s in stages)
-        cpu = sum(r[s][2] for s in stages)
-        peak = max(r[s][1] for s in stages)
-        cells = " | ".join("%.3f / %.0f" % r[s][:2] for s in stages)
-        print("| %s | %.1f | %d | %s | %.3f | %.3f | %.0f | %.0f | %.0f | %.1f |" % (
-            name, r["obj_mb"], r["entries"], cells, total, cpu, peak, r["obj_mb"] / r["diff"][0],
-            r["obj_mb"] / max(r["diff"][2], 1e-3), r["packed_kb"]))
+        if "diff" in r:
+            total = sum(r[s][0] for s in stages)
+            cpu = sum(r[s][2] for s in stages)
+            peak = max(r[s][1] for s in stages)
+            cells = " | ".join("%.3f / %.0f" % r[s][:2] for s in stages)
+            staged = "%d | %s | %.3f | %.3f | %.0f | %.0f | %.0f" % (
+                r["entries"], cells, total, cpu, peak, r["obj_mb"] / r["diff"][0],
+                r["obj_mb"] / max(r["diff"][2], 1e-3))
+        else:
+            staged = dash(11)
+        if "build" in r:
+            fused = "%.3f | %.3f | %.0f | %s" % (r["build"][0], r["build"][2], r["build"][1],
+                                                 r.get("same", "-"))
+        else:
+            fused = dash(4)
+        print("| %s | %.1f | %s | %.1f | %s |" % (name, r["obj_mb"], staged, r["packed_kb"], fused))
     print()
     print("CPU seconds per stage (user + sys):")
     for name, r in rows:
-        print("  %s: %s" % (name, ", ".join("%s %.3f" % (s, r[s][2]) for s in stages)))
+        if "diff" in r:
+            print("  %s: %s" % (name, ", ".join("%s %.3f" % (s, r[s][2]) for s in stages)))
 
 
 if __name__ == "__main__":
