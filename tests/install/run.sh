@@ -20,7 +20,7 @@ pc=$(find "$prefix" -name morphpack.pc | head -1)
 [[ -n "$pc" ]] || fail "no pkgconfig/morphpack.pc"
 libdir=$(sed -n 's/^libdir=\${prefix}\///p' "$pc")
 [[ -n "$libdir" ]] || fail "no pkgconfig/morphpack.pc"
-for f in bin/morph-diff bin/morph-threshold bin/morph-quantize bin/morph-pack bin/morph-unpack bin/morph-dump \
+for f in bin/morph-diff bin/morph-threshold bin/morph-quantize bin/morph-pack bin/morph-unpack bin/morph-dump bin/morph-build \
          "$libdir/libmorphpack.a" "$libdir/libmorphpack_formats.a" \
          include/morphpack/status.h include/morphpack/target_set.h include/morphpack/formats/target_file.h \
          "$libdir/cmake/morphpack/morphpackConfig.cmake" "$libdir/cmake/morphpack/morphpackConfigVersion.cmake" \
