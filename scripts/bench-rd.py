@@ -120,21 +120,8 @@ class Bench:
         self.run(["morph-quantize", ref, "--max-error", value, "--rounding", rounding] + relative + ["-o", q])
         self.run(["morph-pack", q, "-o", packed])
         report = self.json(["morph-stats", packed, "--reference", ref, "--samples", "0", "--json"])
-        row = {"bytes": 0, "file": report["sizes"]["total"], "max": 0.0, "sq": 0.0, "n": 0,
-               "dense": 0, "sparse": 0}
-        for target in report["targets"]:
-            for c in target["channels"]:
-                if c["channel"] != "position":
-                    continue
-                row["bytes"] += c["payload_bytes"]
-                row["dense"] += c["dense_float32_bytes"]
-                row["sparse"] += c["sparse_float32_bytes"]
-                e = c["errors"]
-                row["max"] = max(row["max"], e["max"])
-                v = c["dense_float32_bytes"] // 12
-                row["sq"] += e["rms"] ** 2 * v
-                row["n"] += v
-        row["rms"] = math.sqrt(row["sq"] / row["n"]) if row["n"] else 0.0
+        row = channel_totals(report, "position")
+        row["file"] = report["sizes"]["total"]
         row["meshopt"] = self.json([self.rd, "meshopt", q])
         return row
 
@@ -159,23 +146,7 @@ class Bench:
         # with targets), so multi-primitive inputs get no angle.
         base = ["--base", mesh_path] if len(bases) == 1 else []
         report = self.json(["morph-stats", packed, "--reference", refn, "--samples", "0", "--json"] + base)
-        row = {"bytes": 0, "max": 0.0, "sq": 0.0, "n": 0, "dense": 0, "sparse": 0, "angle": None}
-        for target in report["targets"]:
-            for c in target["channels"]:
-                if c["channel"] != "normal":
-                    continue
-                row["bytes"] += c["payload_bytes"]
-                row["dense"] += c["dense_float32_bytes"]
-                row["sparse"] += c["sparse_float32_bytes"]
-                e = c["errors"]
-                row["max"] = max(row["max"], e["max"])
-                if e.get("max_angle") is not None:
-                    row["angle"] = max(row["angle"] or 0.0, e["max_angle"])
-                v = c["dense_float32_bytes"] // 12
-                row["sq"] += e["rms"] ** 2 * v
-                row["n"] += v
-        row["rms"] = math.sqrt(row["sq"] / row["n"]) if row["n"] else 0.0
-        return row
+        return channel_totals(report, "normal")
 
     # ---- peers ------------------------------------------------------------------------------
     @staticmethod
@@ -404,6 +375,29 @@ def main():
     if args.markdown:
         with open(args.markdown, "w") as f:
             f.write(text)
+
+
+def channel_totals(report, channel):
+    """Sums of one channel over the targets of a morph-stats --json report: payload bytes, the
+    dense and sparse float32 baselines, max error, RMS pooled over every vertex, and the largest
+    normal angle (None where morph-stats measured none)."""
+    row = {"bytes": 0, "max": 0.0, "sq": 0.0, "n": 0, "dense": 0, "sparse": 0, "angle": None}
+    for target in report["targets"]:
+        for c in target["channels"]:
+            if c["channel"] != channel:
+                continue
+            row["bytes"] += c["payload_bytes"]
+            row["dense"] += c["dense_float32_bytes"]
+            row["sparse"] += c["sparse_float32_bytes"]
+            e = c["errors"]
+            row["max"] = max(row["max"], e["max"])
+            if e.get("max_angle") is not None:
+                row["angle"] = max(row["angle"] or 0.0, e["max_angle"])
+            v = c["dense_float32_bytes"] // 12
+            row["sq"] += e["rms"] ** 2 * v
+            row["n"] += v
+    row["rms"] = math.sqrt(row["sq"] / row["n"]) if row["n"] else 0.0
+    return row
 
 
 def compare(peers, o, no_peers, key="max"):
