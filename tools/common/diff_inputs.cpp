@@ -60,7 +60,7 @@ void DiffFlags::addTo(CLI::App& app, std::string& output, const char* output_hel
 }
 
 int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, unsigned threads,
-               const TargetStep& step, TargetSet& set) {
+               const TargetStep& step, TargetSet& set, Mesh* base_mesh) {
   const std::vector<std::string>& inputs = flags.inputs;
   const std::string& format = flags.format;
   MeshReadOptions& read_options = flags.read_options;
@@ -224,6 +224,7 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
     if (n > 1) tool.progress("diffing", i + 1, n);
   }
   joinAll();
+  if (base_mesh) *base_mesh = std::move(*base);
   return -1;
 }
 

@@ -38,8 +38,9 @@ using TargetStep = std::function<Status(Target& target, const BaseFingerprint& b
 /// target; or, for a single glTF/GLB input, extracts the targets it carries and runs `step` on
 /// each. Warnings, --verbose notes, progress and the first error come in input order, and every
 /// file read is recorded for --depfile. `output` is only checked not to be an input.
-/// Returns -1 with `set` filled, or the exit code after printing the error.
+/// Returns -1 with `set` filled, or the exit code after printing the error. When `base_mesh` is
+/// given, it receives the parsed base (empty for a single glTF/GLB input).
 int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, unsigned threads,
-               const TargetStep& step, TargetSet& set);
+               const TargetStep& step, TargetSet& set, Mesh* base_mesh = nullptr);
 
 }  // namespace morphpack
