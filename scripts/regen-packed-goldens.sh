@@ -1,5 +1,6 @@
 #!/bin/sh
-# Regenerates the packed golden files testdata/golden/face.*.v1.mtp from the plain goldens
+# Regenerates the packed golden files testdata/golden/face.*.v1.mtp (and the format 2.0
+# face.{diff,quantize}.v2.mtp, packed with --base testdata/face/base.obj) from the plain goldens
 # beside them (morph-pack of one file each) and prints their sizes. Review
 # `git diff --stat testdata/golden` before committing: a changed .mtp means the packed
 # encoding the tools write has changed (tests/lit/morph-pack/golden.test and the unit test
@@ -19,4 +20,10 @@ for name in diff threshold quantize; do
   "$bin/morph-pack" face.$name.v1.mtf -o face.$name.v1.mtp
   printf '%-24s %7s -> %7s bytes\n' face.$name.v1.mtp "$(wc -c < face.$name.v1.mtf | tr -d ' ')" \
     "$(wc -c < face.$name.v1.mtp | tr -d ' ')"
+done
+# Format 2.0: the same rigs packed with the prediction graph of the base mesh (morph-pack --base).
+for name in diff quantize; do
+  "$bin/morph-pack" face.$name.v1.mtf --base ../face/base.obj -o face.$name.v2.mtp
+  printf '%-24s %7s -> %7s bytes (--base)\n' face.$name.v2.mtp "$(wc -c < face.$name.v1.mtf | tr -d ' ')" \
+    "$(wc -c < face.$name.v2.mtp | tr -d ' ')"
 done

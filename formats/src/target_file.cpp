@@ -35,6 +35,8 @@ std::string fourccString(uint32_t v) {
 const uint32_t kBase = fourcc("BASE");
 const uint32_t kTgts = fourcc("TGTS");
 const uint32_t kChan = fourcc("CHAN");
+const uint32_t kGrph = fourcc("GRPH");
+constexpr uint16_t kVersion2Major = 2;
 
 // ---- little-endian writer ----
 struct Writer {
@@ -225,8 +227,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       graphs.push_back(std::move(g));
       graph_bases.push_back(uint32_t(b));
     }
-    return unsupported("packed encoding version 2 (prediction bases) is not written yet");
   }
+  const bool version2 = !graph_bases.empty();
   std::vector<std::pair<uint32_t, std::vector<uint8_t>>> sections;
 
   Writer base;
@@ -245,7 +247,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
 
   Writer tg;
   tg.u32(uint32_t(set.targets.size()));
-  uint32_t section = 2;
+  uint32_t section = version2 ? 3 : 2;
   for (const Target& t : set.targets) {
     tg.str(t.name);
     tg.u32(t.base);
@@ -264,7 +266,19 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     }
   }
   std::vector<std::vector<uint8_t>> payloads;
-  if (options.packed) {
+  Writer grph;
+  if (version2) {
+    std::vector<const PredictionGraph*> by_base(set.bases.size(), nullptr);
+    grph.u32(uint32_t(graphs.size()));
+    for (size_t g = 0; g < graphs.size(); ++g) {
+      by_base[graph_bases[g]] = &graphs[g];
+      std::vector<uint8_t> record = encodePredictionGraph(graphs[g]);
+      grph.u32(graph_bases[g]);
+      grph.u32(uint32_t(record.size()));
+      grph.b.insert(grph.b.end(), record.begin(), record.end());
+    }
+    MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads, by_base));
+  } else if (options.packed) {
     MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads));
   } else {
     for (size_t ti = 0; ti < set.targets.size(); ++ti)
@@ -282,6 +296,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   }
 
   sections.emplace_back(kTgts, std::move(tg.b));
+  if (version2) sections.emplace_back(kGrph, std::move(grph.b));
   for (auto& p : payloads) sections.emplace_back(kChan, std::move(p));
 
   // Lay out: header, table, then payloads at 8-byte aligned offsets with zero padding.
@@ -297,8 +312,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   Writer out;
   out.b.reserve(file_size);
   out.b.insert(out.b.end(), kMagic, kMagic + 4);
-  out.u16(kFormatVersionMajor);
-  out.u16(kFormatVersionMinor);
+  out.u16(version2 ? kVersion2Major : kFormatVersionMajor);
+  out.u16(version2 ? 0 : kFormatVersionMinor);
   out.u32(options.packed ? kFlagPacked : 0);
   out.u32(uint32_t(sections.size()));
   out.u64(file_size);
@@ -346,10 +361,11 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   uint64_t file_size = h.u64();
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
-  if (info.version_major != kFormatVersionMajor)
+  if (info.version_major != kFormatVersionMajor && info.version_major != kVersion2Major)
     return unsupported("format version " + std::to_string(info.version_major) + "." +
                        std::to_string(info.version_minor) + " is not supported (this reader reads " +
-                       std::to_string(kFormatVersionMajor) + ".x)");
+                       std::to_string(kFormatVersionMajor) + ".x) and 2.0 files");
+  const bool version2 = info.version_major == kVersion2Major;
   if (file_size != size)
     return invalidInput(file_size > size ? "truncated: header says " + std::to_string(file_size) +
                                                " bytes, file has " + std::to_string(size)
@@ -396,7 +412,11 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   }
   if (section_count < 2 || types[0] != kBase || types[1] != kTgts)
     return invalidInput("the first two sections must be 'BASE' and 'TGTS'");
-  for (uint32_t i = 2; i < section_count; ++i) {
+  const uint32_t first_chan = version2 ? 3 : 2;
+  if (version2 && (section_count < 3 || types[2] != kGrph))
+    return invalidInput("a format 2.0 file must have section 2 'GRPH'");
+  if (version2 && !info.packed()) return invalidInput("a format 2.0 file must be packed");
+  for (uint32_t i = first_chan; i < section_count; ++i) {
     bool ancillary = (types[i] & 0xff) >= 'a' && (types[i] & 0xff) <= 'z';
     if (types[i] != kChan && !ancillary)
       return unsupported("unknown required section '" + fourccString(types[i]) + "'");
@@ -427,6 +447,34 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
           return invalidInput("'BASE' section: bounding box is not finite");
     }
     if (r.remaining() != 0) return invalidInput("'BASE' section has trailing bytes");
+  }
+
+  // GRPH (2.0): u32 count, then per graph u32 base (increasing), u32 size and the record.
+  std::vector<PredictionGraph> graphs;
+  std::vector<const PredictionGraph*> graph_of(set.bases.size(), nullptr);
+  if (version2) {
+    Reader r(spans[2].data, spans[2].size);
+    uint32_t n = r.u32();
+    if (r.failed || n > set.bases.size() || uint64_t(n) * 8 > r.remaining())
+      return invalidInput("'GRPH' section: graph count " + std::to_string(n) + " does not fit");
+    graphs.reserve(n);
+    std::vector<uint32_t> graph_base;
+    int64_t prev = -1;
+    for (uint32_t g = 0; g < n; ++g) {
+      uint32_t b = r.u32();
+      uint32_t len = r.u32();
+      if (r.failed || !r.need(len)) return invalidInput("'GRPH' section is truncated");
+      if (int64_t(b) <= prev || b >= set.bases.size())
+        return invalidInput("'GRPH' section: base " + std::to_string(b) + " is out of order or range");
+      prev = b;
+      Result<PredictionGraph> gr = decodePredictionGraph({r.p + r.pos, len}, set.bases[b].vertex_count);
+      if (!gr) return invalidInput("'GRPH' section: base " + std::to_string(b) + ": " + gr.status().message());
+      r.pos += len;
+      graphs.push_back(std::move(gr).value());
+      graph_base.push_back(b);
+    }
+    if (r.remaining() != 0) return invalidInput("'GRPH' section has trailing bytes");
+    for (size_t g = 0; g < graphs.size(); ++g) graph_of[graph_base[g]] = &graphs[g];
   }
 
   std::vector<uint32_t> entry_counts;
@@ -470,7 +518,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
         if (entries > vc) return invalidInput(where + ": " + std::to_string(entries) + " entries for a base of " + std::to_string(vc) + " vertices");
         if (c.storage != Storage::kSparseQuantized && (c.step != 0.0f || std::signbit(c.step)))
           return invalidInput(where + ": float storage with a step other than +0");
-        if (sec < 2 || sec >= section_count || types[sec] != kChan || used[sec])
+        if (sec < first_chan || sec >= section_count || types[sec] != kChan || used[sec])
           return invalidInput(where + ": payload section " + std::to_string(sec) + " is missing or shared");
         used[sec] = true;
         info.channel_sections[ti].push_back(sec);
@@ -488,10 +536,10 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
     }
     if (r.remaining() != 0) return invalidInput("'TGTS' section has trailing bytes");
   }
-  for (uint32_t i = 2; i < section_count; ++i)
+  for (uint32_t i = first_chan; i < section_count; ++i)
     if (types[i] == kChan && !used[i])
       return invalidInput("section " + std::to_string(i) + " ('CHAN') belongs to no channel");
-  if (info.packed()) MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(set, payloads, entry_counts));
+  if (info.packed()) MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(set, payloads, entry_counts, graph_of, version2));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
   if (info_out) *info_out = std::move(info);
   return set;

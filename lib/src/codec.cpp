@@ -86,6 +86,11 @@ struct PredictorChoice {
   const Channel* ref = nullptr;
   uint32_t ref_distance = 0;
   int32_t scale[4] = {0, 0, 0, 0};
+  // Graph predictors (4..6): the base's graph, the channel's values and the reference's
+  // (predictor 5 with ref_distance >= 1), dense and vertex-major.
+  const rt::GraphView* graph = nullptr;
+  const int32_t* dense = nullptr;
+  const int32_t* ref_dense = nullptr;
 };
 
 // Produces the tokens of `c` under `p`; with `keep` false only the histograms are filled.
@@ -122,7 +127,16 @@ void tokenize(const Channel& c, uint32_t vc, const PredictorChoice& p, bool keep
       gap_prev = emit(rt::gapContext(gap_prev), gap);
     }
     const int32_t* rv = nullptr;
-    if (p.ref) {
+    uint32_t gp[4] = {0, 0, 0, 0};
+    if (p.predictor >= rt::kPredictNeighbours) {
+      const int64_t scale[4] = {p.scale[0], p.scale[1], p.scale[2], p.scale[3]};
+      if (p.predictor == rt::kPredictNeighbours)
+        rt::predictFromGraph<rt::kPredictNeighbours>(*p.graph, p.dense, p.ref_dense, nc, index, scale, gp);
+      else if (p.predictor == rt::kPredictMirrorResidual)
+        rt::predictFromGraph<rt::kPredictMirrorResidual>(*p.graph, p.dense, p.ref_dense, nc, index, scale, gp);
+      else
+        rt::predictFromGraph<rt::kPredictMirror>(*p.graph, p.dense, p.ref_dense, nc, index, scale, gp);
+    } else if (p.ref) {
       while (rp < rn && p.ref->indices[rp] < index) ++rp;
       if (rp < rn && p.ref->indices[rp] == index) rv = &p.ref->quantized[rp * nc];
     }
@@ -141,12 +155,13 @@ void tokenize(const Channel& c, uint32_t vc, const PredictorChoice& p, bool keep
         case rt::kPredictZero: pred = base_pred; break;
         case rt::kPredictPrevious: pred = prev[k]; break;
         case rt::kPredictReference: pred = uint32_t(rt::scaleValue(p.scale[k], rv ? rv[k] : 0)); break;
-        default: {
+        case rt::kPredictReferenceGradient: {
           int64_t r = rv ? rv[k] : 0;
           pred = prev[k] + uint32_t(rt::scaleValue(p.scale[k], r - ref_prev[k]));
           ref_prev[k] = r;
           break;
         }
+        default: pred = gp[k]; break;
       }
       prev[k] = v;
       uint32_t ctx = kValueContextBase + k * kValueClasses + rt::valueClass(tok_prev[k], left, dense ? 0 : gap_prev);
@@ -270,21 +285,14 @@ void putVarint(std::vector<uint8_t>& out, uint32_t v) {
   out.push_back(uint8_t(v));
 }
 
-std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& s) {
-  tokenize(c, vc, p, true, s);
-  const bool dense = c.storage == Storage::kDenseFloat;
-  const size_t n = c.entryCount(vc);
-  std::vector<uint8_t> out;
-  out.push_back(uint8_t(p.predictor));
-  if (p.predictor >= rt::kPredictReference) {
-    putVarint(out, p.ref_distance);
-    for (uint32_t k = 0; k < c.components; ++k) putVarint(out, rt::zigzag(uint32_t(p.scale[k])));
-  }
+// Appends rans_size, raw_size and the two streams of the symbols in `s` (tables of contexts
+// first_ctx..ctx_count-1); nothing but the two zero sizes when there are no symbols and `empty`.
+void appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count, bool empty, std::vector<uint8_t>& out) {
   std::vector<uint8_t> rans;
   BitWriter raw;
-  if (n > 0) {
+  if (!empty) {
     Table tables[kMaxContexts];
-    for (uint32_t x = dense ? kGapContexts : 0; x < contextCount(c); ++x) {
+    for (uint32_t x = first_ctx; x < ctx_count; ++x) {
       tables[x] = chooseTable(s.hist[x]);
       writeTable(raw, tables[x]);
     }
@@ -315,6 +323,18 @@ std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoi
   putVarint(out, uint32_t(raw.bytes.size()));
   out.insert(out.end(), rans.begin(), rans.end());
   out.insert(out.end(), raw.bytes.begin(), raw.bytes.end());
+}
+
+std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& s) {
+  tokenize(c, vc, p, true, s);
+  const bool dense = c.storage == Storage::kDenseFloat;
+  const size_t n = c.entryCount(vc);
+  std::vector<uint8_t> out;
+  out.push_back(uint8_t(p.predictor));
+  if (rt::hasRefDistance(p.predictor)) putVarint(out, p.ref_distance);
+  if (rt::hasScales(p.predictor))
+    for (uint32_t k = 0; k < c.components; ++k) putVarint(out, rt::zigzag(uint32_t(p.scale[k])));
+  appendStreams(s, dense ? kGapContexts : 0, contextCount(c), n == 0, out);
   // Pad so that entries * components <= 64 * bytes (readers bound allocations by it).
   size_t values = n * c.components;
   size_t min_size = (values + kMaxValuesPerPackedByte - 1) / kMaxValuesPerPackedByte;
@@ -375,10 +395,156 @@ std::string twinName(const std::string& name) {
 
 }  // namespace
 
+namespace {
+
+// Appends one symbol (value v in context ctx) to `s`.
+void emitSymbol(Symbols& s, uint32_t ctx, uint32_t v) {
+  uint32_t nx, ex;
+  uint32_t t = rt::tokenOf(v, &nx, &ex);
+  s.hist[ctx][t]++;
+  s.extra_bits += nx;
+  s.ctx.push_back(uint8_t(ctx));
+  s.tok.push_back(uint8_t(t));
+  s.extra.push_back(ex);
+  s.nextra.push_back(uint8_t(nx));
+}
+
+rt::GraphView viewOf(const PredictionGraph& g) {
+  rt::GraphView v;
+  v.vertex_count = g.vertex_count;
+  v.first = g.first.data();
+  v.neighbours = g.neighbours.data();
+  v.mirror = g.mirror.data();
+  return v;
+}
+
+// Scatters a sparse-quantized channel into `dense` (vc x components, zero elsewhere).
+void scatter(const Channel& c, uint32_t vc, std::vector<int32_t>& dense) {
+  const uint32_t nc = c.components;
+  dense.assign(size_t(vc) * nc, 0);
+  for (size_t e = 0; e < c.indices.size(); ++e)
+    for (uint32_t k = 0; k < nc; ++k) dense[size_t(c.indices[e]) * nc + k] = c.quantized[e * nc + k];
+}
+
+// Least-squares scales (1/4096) of graph predictors 5 and 6, per component.
+void fitGraphScales(const Channel& c, PredictorChoice& p) {
+  const uint32_t nc = c.components;
+  const rt::GraphView& g = *p.graph;
+  double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
+  for (size_t e = 0; e < c.indices.size(); ++e) {
+    const uint32_t i = c.indices[e];
+    const uint32_t m = g.mirror[i];
+    if (m == rt::kNoMirror) continue;
+    if (p.predictor == rt::kPredictMirror) {
+      if (m >= i) continue;
+      for (uint32_t k = 0; k < nc; ++k) {
+        double x = p.dense[size_t(m) * nc + k], y = c.quantized[e * nc + k];
+        sxy[k] += x * y;
+        sxx[k] += x * x;
+      }
+    } else {
+      if (!p.ref_dense && m >= i) continue;
+      const int32_t* r = p.ref_dense ? p.ref_dense : p.dense;
+      int64_t nm[4], rm[4];
+      rt::neighbourMean(g, p.dense, nc, i, nm);
+      rt::neighbourMean(g, r, nc, m, rm);
+      for (uint32_t k = 0; k < nc; ++k) {
+        double x = double(r[size_t(m) * nc + k] - rm[k]), y = double(c.quantized[e * nc + k] - nm[k]);
+        sxy[k] += x * y;
+        sxx[k] += x * x;
+      }
+    }
+  }
+  for (uint32_t k = 0; k < nc; ++k) {
+    double sc = sxx[k] > 0 ? sxy[k] / sxx[k] : 0;
+    double f = std::nearbyint(sc * (1 << rt::kScaleBits));
+    p.scale[k] = int32_t(std::max<double>(-rt::kMaxScale, std::min<double>(rt::kMaxScale, f)));
+  }
+}
+
+}  // namespace
+
+std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& g) {
+  Symbols s;
+  s.clear();
+  rt::GraphState state;  // what the decoder knows so far
+  state.reset(g.vertex_count);
+  uint32_t prev_count = 0, prev_symbol = 1, prev_flag = 1;
+  int64_t prev_mirror = -1;
+  uint32_t cand[rt::kMaxMirrorCandidates];
+  std::vector<uint32_t> rest;
+  for (uint32_t i = 0; i < g.vertex_count; ++i) {
+    state.first[i] = uint32_t(state.neighbours.size());
+    const uint32_t m = g.mirror[i];
+    const uint32_t sym = m == kNoMirror ? 0 : rt::zigzag(uint32_t(int64_t(m) - (prev_mirror + 1))) + 1;
+    emitSymbol(s, rt::graphMirrorContext(prev_symbol), sym);
+    prev_symbol = sym;
+    if (m != kNoMirror) prev_mirror = m;
+    state.mirror[i] = m;
+    const uint32_t* nb = g.neighbours.data() + g.first[i];
+    const uint32_t n = g.first[i + 1] - g.first[i];
+    auto listed = [&](uint32_t x) { return std::find(nb, nb + n, x) != nb + n; };
+    uint32_t nc = 0;
+    if (m < i) {
+      nc = state.candidates(i, cand);
+      for (uint32_t c = 0; c < nc; ++c) {
+        const uint32_t f = listed(cand[c]) ? 1 : 0;
+        emitSymbol(s, rt::graphFlagContext(prev_flag), f);
+        prev_flag = f;
+      }
+    }
+    rest.clear();
+    for (uint32_t t = 0; t < n; ++t)
+      if (std::find(cand, cand + nc, nb[t]) == cand + nc) rest.push_back(nb[t]);
+    emitSymbol(s, rt::graphCountContext(prev_count), uint32_t(rest.size()));
+    prev_count = uint32_t(rest.size());
+    uint32_t j = i;
+    for (uint32_t t = 0; t < rest.size(); ++t) {
+      emitSymbol(s, rt::graphGapContext(t), j - 1 - rest[t]);
+      j = rest[t];
+    }
+    for (uint32_t t = 0; t < n; ++t) state.add(i, nb[t]);
+  }
+  std::vector<uint8_t> out;
+  appendStreams(s, 0, rt::kGraphContexts, g.vertex_count == 0, out);
+  const size_t min_size = (size_t(g.vertex_count) + kMaxValuesPerPackedByte - 1) / kMaxValuesPerPackedByte;
+  if (out.size() < min_size) out.resize(min_size, 0);
+  return out;
+}
+
+Result<PredictionGraph> decodePredictionGraph(ByteSpan record, uint32_t vertex_count) {
+  rt::GraphState state;
+  std::vector<uint32_t> tables(rt::kTableScratchWords);
+  if (const char* err = rt::decodeGraph(record.data, record.size, vertex_count, &state, tables.data()))
+    return invalidInput(err);
+  PredictionGraph g;
+  g.vertex_count = vertex_count;
+  g.first = std::move(state.first);
+  g.neighbours = std::move(state.neighbours);
+  g.mirror = std::move(state.mirror);
+  return g;
+}
+
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads) {
+  return encodePackedChannels(set, threads, {});
+}
+
+Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
+                                                               const std::vector<const PredictionGraph*>& graphs) {
   if (threads > 1024)
     return usageError("pack: threads must be at most 1024, got " + std::to_string(threads));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
+  if (graphs.size() > set.bases.size()) return internalError("pack: more prediction graphs than bases");
+  std::vector<rt::GraphView> views(set.bases.size());
+  for (size_t b = 0; b < graphs.size(); ++b) {
+    if (!graphs[b]) continue;
+    if (graphs[b]->vertex_count != set.bases[b].vertex_count)
+      return invalidInput("pack: the prediction graph of base " + std::to_string(b) + " has " +
+                          std::to_string(graphs[b]->vertex_count) + " vertices, the base " +
+                          std::to_string(set.bases[b].vertex_count));
+    MORPHPACK_RETURN_IF_ERROR(validatePredictionGraph(*graphs[b]));
+    views[b] = viewOf(*graphs[b]);
+  }
   struct Earlier {
     const Channel* channel;
     uint32_t base;
@@ -391,7 +557,12 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
   // Channel k sees the channels before it (earlier[0, k)) as reference candidates, never what
   // was encoded for them, so the channels encode independently: the same bytes for any thread
   // count.
-  auto encodeOne = [&](size_t k, Symbols& s) {
+  struct Work {
+    Symbols s;
+    std::vector<int32_t> dense, ref_dense;
+  };
+  auto encodeOne = [&](size_t k, Work& w) {
+    Symbols& s = w.s;
     const Channel& c = *earlier[k].channel;
     const uint32_t base = earlier[k].base;
     const uint32_t vc = set.bases[base].vertex_count;
@@ -438,6 +609,37 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
           consider(q);
         }
       }
+      // Format 2.0: the mesh-neighbour and mirror predictors.
+      if (views[base].first) {
+        scatter(c, vc, w.dense);
+        PredictorChoice q;
+        q.graph = &views[base];
+        q.dense = w.dense.data();
+        q.predictor = rt::kPredictNeighbours;
+        consider(q);
+        q.predictor = rt::kPredictMirror;
+        fitGraphScales(c, q);
+        consider(q);
+        q.predictor = rt::kPredictMirrorResidual;
+        fitGraphScales(c, q);
+        consider(q);
+        if (!twin.empty()) {
+          for (size_t r = k; r-- > 0;) {
+            const Channel& rc = *earlier[r].channel;
+            if (earlier[r].base != base || *earlier[r].target_name != twin ||
+                rc.storage != Storage::kSparseQuantized || rc.components != c.components ||
+                rc.semantic != c.semantic || rc.set != c.set || rc.name != c.name)
+              continue;
+            scatter(rc, vc, w.ref_dense);
+            q.ref = &rc;
+            q.ref_dense = w.ref_dense.data();
+            q.ref_distance = uint32_t(k - r);
+            fitGraphScales(c, q);
+            consider(q);
+            break;
+          }
+        }
+      }
     }
     return assemble(c, vc, best, s);
   };
@@ -446,14 +648,14 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   const size_t workers = std::min<size_t>(threads, earlier.size());
   if (workers <= 1) {
-    Symbols s;
-    for (size_t k = 0; k < earlier.size(); ++k) out[k] = encodeOne(k, s);
+    Work w;
+    for (size_t k = 0; k < earlier.size(); ++k) out[k] = encodeOne(k, w);
     return out;
   }
   std::atomic<size_t> next{0};
   auto work = [&]() {
-    Symbols s;
-    for (size_t k; (k = next.fetch_add(1)) < earlier.size();) out[k] = encodeOne(k, s);
+    Work w;
+    for (size_t k; (k = next.fetch_add(1)) < earlier.size();) out[k] = encodeOne(k, w);
   };
   std::vector<std::thread> pool;
   for (size_t w = 1; w < workers; ++w) pool.emplace_back(work);
@@ -464,7 +666,24 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
 
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts) {
+  return decodePackedChannels(set, payloads, entry_counts, {}, false);
+}
+
+Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
+                            const std::vector<uint32_t>& entry_counts,
+                            const std::vector<const PredictionGraph*>& graphs, bool version2) {
   if (payloads.size() != entry_counts.size()) return internalError("payload and entry counts differ");
+  if (graphs.size() > set.bases.size()) return internalError("more prediction graphs than bases");
+  std::vector<rt::GraphView> views(set.bases.size());
+  size_t dense_words = 0;
+  for (size_t b = 0; b < graphs.size(); ++b) {
+    if (!graphs[b]) continue;
+    if (graphs[b]->vertex_count != set.bases[b].vertex_count)
+      return internalError("prediction graph and base disagree on the vertex count");
+    views[b] = viewOf(*graphs[b]);
+    dense_words = std::max(dense_words, size_t(graphs[b]->vertex_count) * 8);
+  }
+  std::vector<int32_t> dense_values(dense_words, 0);  // graph predictors: kept zero by rt::decodePayload
   std::vector<uint32_t> tables(rt::kTableScratchWords);
   std::vector<Channel*> decoded;
   std::vector<uint32_t> decoded_base;
@@ -480,10 +699,10 @@ Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payload
       const bool dense = c.storage == Storage::kDenseFloat;
       if (uint8_t(c.storage) > uint8_t(Storage::kSparseQuantized)) return unsupported(where + "unknown storage");
       rt::PayloadHeader h;
-      if (const char* err = rt::readPayloadHeader(s.data, s.size, uint8_t(c.storage), c.components, &h))
+      if (const char* err = rt::readPayloadHeader(s.data, s.size, uint8_t(c.storage), c.components, &h, version2))
         return invalidInput(where + err);
       const Channel* ref = nullptr;
-      if (h.predictor >= rt::kPredictReference) {
+      if (rt::usesReferenceChannel(h.predictor, h.ref_distance)) {
         if (h.ref_distance > decoded.size()) return invalidInput(where + "reference channel is missing");
         size_t r = decoded.size() - h.ref_distance;
         ref = decoded[r];
@@ -497,7 +716,8 @@ Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payload
           s.data, s.size, uint8_t(c.storage), c.components, n, vc,
           ref ? ref->indices.data() : nullptr, ref ? ref->quantized.data() : nullptr,
           ref ? uint32_t(ref->indices.size()) : 0, dense ? nullptr : c.indices.data(), words.data(),
-          tables.data());
+          tables.data(), views[t.base].first ? &views[t.base] : nullptr,
+          views[t.base].first ? dense_values.data() : nullptr, version2);
       if (err) return invalidInput(where + err);
       if (c.storage == Storage::kSparseQuantized) {
         c.quantized.resize(words.size());

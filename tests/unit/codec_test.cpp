@@ -380,3 +380,324 @@ TEST(Codec, GoldenPackedFilesDecodeExactly) {
     EXPECT_EQ(*repacked, packed) << name << ": packing the plain golden does not give the packed golden";
   }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Format 2.0: prediction graphs and the graph predictors.
+
+#include "morphpack/formats/obj.h"
+#include "morphpack/prediction_graph.h"
+
+namespace {
+
+Mesh faceBase() {
+  std::vector<uint8_t> text = slurp(std::string(MORPHPACK_TESTDATA) + "/face/base.obj");
+  auto mesh = readObj(reinterpret_cast<const char*>(text.data()), text.size());
+  EXPECT_TRUE(mesh.isOk()) << mesh.status().message();
+  return mesh.isOk() ? *mesh : Mesh{};
+}
+
+// A mirror-symmetric grid (x from -w/2 to w/2) of quads, vertices in row order.
+Mesh gridMesh(uint32_t w, uint32_t h) {
+  Mesh m;
+  for (uint32_t y = 0; y < h; ++y)
+    for (uint32_t x = 0; x < w; ++x) {
+      m.positions.push_back(float(x) - float(w - 1) / 2);
+      m.positions.push_back(float(y));
+      m.positions.push_back(0.01f * float((x - float(w - 1) / 2) * (x - float(w - 1) / 2)));
+    }
+  for (uint32_t y = 0; y + 1 < h; ++y)
+    for (uint32_t x = 0; x + 1 < w; ++x) {
+      m.face_sizes.push_back(4);
+      for (uint32_t v : {y * w + x, y * w + x + 1, (y + 1) * w + x + 1, (y + 1) * w + x}) m.face_indices.push_back(v);
+    }
+  return m;
+}
+
+// Targets over `mesh`: an _L/_R pair mirrored in x, a symmetric one, and one with extreme
+// integers (wrap-around in the predictors), all sparse-quantized.
+TargetSet graphRig(const Mesh& mesh, std::mt19937& rng) {
+  TargetSet s;
+  s.bases.push_back(fingerprintMesh(mesh));
+  const uint32_t vc = mesh.vertexCount();
+  auto add = [&](const std::string& name, auto f) {
+    Target t;
+    t.name = name;
+    Channel c;
+    c.storage = Storage::kSparseQuantized;
+    c.step = 0.001f;
+    for (uint32_t i = 0; i < vc; ++i) {
+      int32_t q[3];
+      if (!f(i, q)) continue;
+      c.indices.push_back(i);
+      c.quantized.insert(c.quantized.end(), q, q + 3);
+    }
+    t.channels.push_back(c);
+    s.targets.push_back(t);
+  };
+  std::uniform_int_distribution<int32_t> noise(-2, 2);
+  auto bump = [&](uint32_t i, float side, int32_t* q) {
+    float x = mesh.positions[3 * i] * side, y = mesh.positions[3 * i + 1];
+    float d = (x - 8) * (x - 8) + (y - 12) * (y - 12);
+    if (d > 81) return false;
+    float a = 300 * (1 - d / 81) * (1 - d / 81) * (1 + 0.5f * std::sin(0.7f * x + 0.3f * y));
+    q[0] = int32_t(side * a) + noise(rng);
+    q[1] = int32_t(a / 2) + noise(rng);
+    q[2] = noise(rng);
+    return true;
+  };
+  add("smile_L", [&](uint32_t i, int32_t* q) { return bump(i, 1, q); });
+  add("smile_R", [&](uint32_t i, int32_t* q) { return bump(i, -1, q); });
+  add("jawOpen", [&](uint32_t i, int32_t* q) {
+    float y = mesh.positions[3 * i + 1];
+    if (y > 12) return false;
+    float x = mesh.positions[3 * i];
+    q[0] = int32_t(x * 10 * std::cos(0.2f * y)) + noise(rng);
+    q[1] = int32_t(-(12 - y) * (12 - y) * (4 + std::cos(0.15f * x))) + noise(rng);
+    q[2] = noise(rng);
+    return true;
+  });
+  add("wild", [&](uint32_t i, int32_t* q) {
+    if (rng() % 3) return false;
+    for (int k = 0; k < 3; ++k) q[k] = int32_t(rng());  // anything, including INT32_MIN/MAX
+    return true;
+  });
+  EXPECT_TRUE(validateTargetSet(s).isOk()) << validateTargetSet(s).message();
+  return s;
+}
+
+// The predictor (mode byte) of every CHAN payload of a packed file.
+std::vector<uint8_t> payloadModes(const std::vector<uint8_t>& file) {
+  TargetFileInfo info;
+  auto set = readTargetFile(file.data(), file.size(), &info);
+  EXPECT_TRUE(set.isOk()) << set.status().message();
+  std::vector<uint8_t> modes;
+  for (const SectionInfo& s : info.sections)
+    if (s.type == "CHAN") modes.push_back(file[s.offset]);
+  return modes;
+}
+
+// Sets the header's major version and repairs the table checksum.
+void setMajor(std::vector<uint8_t>& b, uint16_t major) {
+  b[4] = uint8_t(major);
+  b[5] = uint8_t(major >> 8);
+  uint32_t sections;
+  std::memcpy(&sections, &b[12], 4);
+  uint32_t tcrc = crc32(b.data() + 32, 24 * size_t(sections), crc32(b.data(), 24));
+  std::memcpy(&b[24], &tcrc, 4);
+}
+
+}  // namespace
+
+TEST(CodecV2, GoldenFilesDecodeExactlyAndRepackByteForByte) {
+  // testdata/golden/face.NAME.v2.mtp is morph-pack face.NAME.v1.mtf --base testdata/face/base.obj.
+  const Mesh mesh = faceBase();
+  for (const char* name : {"diff", "quantize"}) {
+    std::string dir = std::string(MORPHPACK_TESTDATA) + "/golden/face." + name;
+    std::vector<uint8_t> packed = slurp(dir + ".v2.mtp");
+    std::vector<uint8_t> plain = slurp(dir + ".v1.mtf");
+    ASSERT_FALSE(packed.empty()) << dir;
+    TargetFileInfo info;
+    auto set = readTargetFile(packed.data(), packed.size(), &info);
+    ASSERT_TRUE(set.isOk()) << name << ": " << set.status().message();
+    EXPECT_EQ(info.version_major, 2u);
+    EXPECT_EQ(info.version_minor, 0u);
+    ASSERT_GE(info.sections.size(), 3u);
+    EXPECT_EQ(info.sections[2].type, "GRPH");
+    auto unpacked = writeTargetFile(*set, WriteOptions{false});
+    ASSERT_TRUE(unpacked.isOk());
+    EXPECT_EQ(*unpacked, plain) << name << ": unpacking the v2 golden does not give the plain golden";
+    auto from_plain = readTargetFile(plain.data(), plain.size());
+    ASSERT_TRUE(from_plain.isOk());
+    WriteOptions wo;
+    wo.packed = true;
+    wo.prediction_bases = {&mesh};
+    for (unsigned threads : {1u, 2u, 3u}) {
+      wo.threads = threads;
+      auto repacked = writeTargetFile(*from_plain, wo);
+      ASSERT_TRUE(repacked.isOk()) << repacked.status().message();
+      EXPECT_EQ(*repacked, packed) << name << ": packing with --base does not give the v2 golden (threads "
+                                   << threads << ")";
+    }
+  }
+  // The quantized golden uses the graph predictors.
+  std::vector<uint8_t> modes = payloadModes(slurp(std::string(MORPHPACK_TESTDATA) + "/golden/face.quantize.v2.mtp"));
+  EXPECT_TRUE(std::any_of(modes.begin(), modes.end(), [](uint8_t m) { return m >= rt::kPredictNeighbours; }));
+}
+
+TEST(CodecV2, VersionAndGraphSectionMustAgree) {
+  std::string g = std::string(MORPHPACK_TESTDATA) + "/golden/face.quantize.";
+  // A 2.0 file relabelled 1.0: GRPH is an unknown required section there.
+  std::vector<uint8_t> v2 = slurp(g + "v2.mtp");
+  setMajor(v2, 1);
+  auto r = readTargetFile(v2.data(), v2.size());
+  ASSERT_FALSE(r.isOk());
+  EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
+  EXPECT_EQ(r.status().message(), "unknown required section 'GRPH'");
+  // A 1.0 file relabelled 2.0 lacks its GRPH section.
+  std::vector<uint8_t> v1 = slurp(g + "v1.mtp");
+  setMajor(v1, 2);
+  r = readTargetFile(v1.data(), v1.size());
+  ASSERT_FALSE(r.isOk());
+  EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(r.status().message(), "a format 2.0 file must have section 2 'GRPH'");
+  // Version 3 is unsupported.
+  v1 = slurp(g + "v1.mtp");
+  setMajor(v1, 3);
+  r = readTargetFile(v1.data(), v1.size());
+  ASSERT_FALSE(r.isOk());
+  EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
+  EXPECT_EQ(r.status().message(), "format version 3.0 is not supported (this reader reads 1.x) and 2.0 files");
+  // The runtime agrees.
+  rt::TargetFile f;
+  std::string error;
+  v2 = slurp(g + "v2.mtp");
+  EXPECT_TRUE(f.open(v2.data(), v2.size(), &error)) << error;
+  EXPECT_EQ(f.versionMajor(), 2u);
+  setMajor(v2, 1);
+  EXPECT_FALSE(f.open(v2.data(), v2.size(), &error));
+  EXPECT_EQ(error, "unknown required section");
+}
+
+TEST(CodecV2, PredictionGraphOfTheFaceIsItsMeshAndMirror) {
+  const Mesh mesh = faceBase();
+  auto g = buildPredictionGraph(mesh);
+  ASSERT_TRUE(g.isOk()) << g.status().message();
+  ASSERT_TRUE(validatePredictionGraph(*g).isOk());
+  const uint32_t vc = mesh.vertexCount();
+  // Every polygon edge (a, b), a > b, is listed at a; nothing else.
+  std::vector<std::vector<uint32_t>> expect(vc);
+  size_t at = 0;
+  for (uint32_t n : mesh.face_sizes) {
+    for (uint32_t t = 0; t < n; ++t) {
+      uint32_t a = mesh.face_indices[at + t], b = mesh.face_indices[at + (t + 1) % n];
+      if (a < b) std::swap(a, b);
+      if (a != b && std::find(expect[a].begin(), expect[a].end(), b) == expect[a].end()) expect[a].push_back(b);
+    }
+    at += n;
+  }
+  for (uint32_t i = 0; i < vc; ++i) {
+    std::sort(expect[i].begin(), expect[i].end(), std::greater<uint32_t>());
+    if (expect[i].size() > kMaxGraphNeighbours) expect[i].resize(kMaxGraphNeighbours);  // the poles
+    std::vector<uint32_t> got(g->neighbours.begin() + g->first[i], g->neighbours.begin() + g->first[i + 1]);
+    ASSERT_EQ(got, expect[i]) << "vertex " << i;
+  }
+  // The head is exactly mirror-symmetric in x: every vertex has its mirror, an involution.
+  for (uint32_t i = 0; i < vc; ++i) {
+    ASSERT_NE(g->mirror[i], kNoMirror) << i;
+    const uint32_t m = g->mirror[i];
+    EXPECT_EQ(g->mirror[m], i);
+    EXPECT_EQ(mesh.positions[3 * m], -mesh.positions[3 * i]) << i;
+    EXPECT_EQ(mesh.positions[3 * m + 1], mesh.positions[3 * i + 1]) << i;
+    EXPECT_EQ(mesh.positions[3 * m + 2], mesh.positions[3 * i + 2]) << i;
+  }
+  // The record decodes to exactly this graph.
+  std::vector<uint8_t> rec = encodePredictionGraph(*g);
+  EXPECT_LE(vc, rec.size() * kMaxValuesPerPackedByte);
+  auto back = decodePredictionGraph({rec.data(), rec.size()}, vc);
+  ASSERT_TRUE(back.isOk()) << back.status().message();
+  EXPECT_EQ(back->first, g->first);
+  EXPECT_EQ(back->neighbours, g->neighbours);
+  EXPECT_EQ(back->mirror, g->mirror);
+  // A mesh without symmetry gets no mirror map; bad options are usage errors.
+  Mesh skew = mesh;
+  for (uint32_t i = 0; i < vc; ++i) {
+    const float y = skew.positions[3 * i + 1], z = skew.positions[3 * i + 2];
+    skew.positions[3 * i] += 0.05f * y * y * y + 0.3f * z;  // no plane of symmetry left
+  }
+  auto gs = buildPredictionGraph(skew);
+  ASSERT_TRUE(gs.isOk());
+  EXPECT_EQ(std::count(gs->mirror.begin(), gs->mirror.end(), kNoMirror), std::ptrdiff_t(vc));
+  PredictionGraphOptions bad;
+  bad.mirror_tolerance = 0;
+  EXPECT_EQ(buildPredictionGraph(mesh, bad).status().code(), ErrorCode::kUsage);
+}
+
+TEST(CodecV2, ArbitraryGraphsRoundTripAndCorruptRecordsAreRejectedCleanly) {
+  std::mt19937 rng(404);
+  for (int trial = 0; trial < 30; ++trial) {
+    PredictionGraph g;
+    g.vertex_count = trial == 0 ? 0 : 1 + rng() % 300;
+    g.first.push_back(0);
+    for (uint32_t i = 0; i < g.vertex_count; ++i) {
+      std::vector<uint32_t> l;
+      uint32_t n = std::min<uint32_t>(i, rng() % (trial % 3 == 0 ? 17 : 4));
+      while (l.size() < n) {
+        uint32_t j = rng() % 4 ? i - 1 - rng() % std::min<uint32_t>(i, 5) : rng() % i;
+        if (std::find(l.begin(), l.end(), j) == l.end()) l.push_back(j);
+      }
+      std::sort(l.begin(), l.end(), std::greater<uint32_t>());
+      g.neighbours.insert(g.neighbours.end(), l.begin(), l.end());
+      g.first.push_back(uint32_t(g.neighbours.size()));
+      g.mirror.push_back(rng() % 5 == 0 ? kNoMirror : (rng() % 2 ? g.vertex_count - 1 - i : uint32_t(rng() % g.vertex_count)));
+    }
+    ASSERT_TRUE(validatePredictionGraph(g).isOk()) << validatePredictionGraph(g).message();
+    std::vector<uint8_t> rec = encodePredictionGraph(g);
+    auto back = decodePredictionGraph({rec.data(), rec.size()}, g.vertex_count);
+    ASSERT_TRUE(back.isOk()) << trial << ": " << back.status().message();
+    ASSERT_EQ(back->first, g.first) << trial;
+    ASSERT_EQ(back->neighbours, g.neighbours) << trial;
+    ASSERT_EQ(back->mirror, g.mirror) << trial;
+    // Every truncation and random byte changes: rejected, or a valid graph (never a crash).
+    for (size_t len = 0; len < rec.size(); ++len) {
+      auto r = decodePredictionGraph({rec.data(), len}, g.vertex_count);
+      if (r.isOk()) EXPECT_TRUE(validatePredictionGraph(*r).isOk());
+      else EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
+    }
+    for (int m = 0; m < 200 && !rec.empty(); ++m) {
+      std::vector<uint8_t> bad = rec;
+      bad[rng() % bad.size()] ^= uint8_t(1 + rng() % 255);
+      auto r = decodePredictionGraph({bad.data(), bad.size()}, g.vertex_count);
+      if (r.isOk()) EXPECT_TRUE(validatePredictionGraph(*r).isOk());
+      else EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
+    }
+    // The vertex count is bounded by the record size before anything is allocated.
+    auto big = decodePredictionGraph({rec.data(), rec.size()}, uint32_t(rec.size() * kMaxValuesPerPackedByte + 1));
+    ASSERT_FALSE(big.isOk());
+    EXPECT_EQ(big.status().message(), "prediction graph record is too short for its vertex count");
+  }
+}
+
+TEST(CodecV2, GraphPredictorsRoundTripExactly) {
+  std::mt19937 rng(77);
+  const Mesh mesh = gridMesh(41, 30);
+  TargetSet s = graphRig(mesh, rng);
+  WriteOptions wo;
+  wo.packed = true;
+  wo.prediction_bases = {&mesh};
+  auto bytes = writeTargetFile(s, wo);
+  ASSERT_TRUE(bytes.isOk()) << bytes.status().message();
+  auto back = readTargetFile(bytes->data(), bytes->size());
+  ASSERT_TRUE(back.isOk()) << back.status().message();
+  expectSameBits(s, *back);
+  // smile_R predicts from its twin's mirror (predictor 5 with a reference), the symmetric jaw
+  // from itself or its neighbours; the v1 file of the same set is larger.
+  std::vector<uint8_t> modes = payloadModes(*bytes);
+  ASSERT_EQ(modes.size(), 4u);
+  EXPECT_EQ(modes[1], rt::kPredictMirrorResidual);
+  EXPECT_GE(modes[2], rt::kPredictNeighbours);
+  auto v1 = writeTargetFile(s, WriteOptions{true});
+  ASSERT_TRUE(v1.isOk());
+  auto smoothBytes = [](const std::vector<uint8_t>& file) {  // payloads of the three smooth targets
+    TargetFileInfo info;
+    EXPECT_TRUE(readTargetFile(file.data(), file.size(), &info).isOk());
+    uint64_t sum = 0;
+    for (size_t t = 0; t < 3; ++t) sum += info.sections[info.channel_sections[t][0]].size;
+    return sum;
+  };
+  EXPECT_LT(smoothBytes(*bytes), smoothBytes(*v1));
+  wo.threads = 4;
+  auto threaded = writeTargetFile(s, wo);
+  ASSERT_TRUE(threaded.isOk());
+  EXPECT_EQ(*threaded, *bytes);
+  // A mesh that is not the set's base is refused, naming its place in the list.
+  Mesh other = gridMesh(5, 5);
+  wo.prediction_bases = {&mesh, &other};
+  auto wrong = writeTargetFile(s, wo);
+  ASSERT_FALSE(wrong.isOk());
+  EXPECT_EQ(wrong.status().code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(wrong.status().message(),
+            "prediction base 1 (25 vertices) matches no base of the targets (vertex count, position and topology hash)");
+  wo.packed = false;
+  wo.prediction_bases = {&mesh};
+  EXPECT_EQ(writeTargetFile(s, wo).status().code(), ErrorCode::kUsage);
+}

@@ -375,3 +375,47 @@ TEST(Runtime, DocumentedExampleRunsAndMatchesTheDocs) {
   ASSERT_FALSE(e.str().empty());
   EXPECT_NE(d.str().find(e.str()), std::string::npos) << "docs/runtime.md must quote tests/runtime/example.cpp verbatim";
 }
+
+// Format 2.0 (prediction graphs): the runtime decodes the v2 goldens exactly as the library
+// does, per channel, all at once and blended, with scratch that starts out as garbage.
+TEST(Runtime, DecodesFormat2FilesExactly) {
+  for (const char* name : {"quantize", "diff"}) {
+    std::string path = std::string(MORPHPACK_TESTDATA) + "/golden/face." + name + ".v2.mtp";
+    std::ifstream in(path, std::ios::binary);
+    std::vector<uint8_t> file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    ASSERT_FALSE(file.empty()) << path;
+    auto set = readTargetFile(file.data(), file.size());
+    ASSERT_TRUE(set.isOk()) << set.status().message();
+    rt::TargetFile f;
+    std::string error;
+    ASSERT_TRUE(f.open(file.data(), file.size(), &error)) << error;
+    EXPECT_EQ(f.versionMajor(), 2u);
+    std::vector<uint64_t> scratch((f.scratchBytes() + 7) / 8, 0x5a5a5a5a5a5a5a5aull);
+    const uint32_t vc = set->bases[0].vertex_count;
+    for (size_t t = 0; t < set->targets.size(); ++t) {
+      const Channel& c = set->targets[t].channels[0];
+      int32_t ord = f.findChannel(t, rt::kPosition);
+      ASSERT_GE(ord, 0);
+      std::vector<uint32_t> idx(c.entryCount(vc));
+      std::vector<float> d(idx.size() * 3);
+      ASSERT_TRUE(f.decodeChannel(size_t(ord), idx.data(), d.data(), scratch.data(), scratch.size() * 8, &error)) << error;
+      for (size_t e = 0; e < idx.size(); ++e) {
+        ASSERT_EQ(idx[e], c.vertexOf(e)) << name << " " << t;
+        for (uint32_t k = 0; k < 3; ++k) {
+          float want = c.delta(e, k);
+          ASSERT_EQ(0, std::memcmp(&want, &d[e * 3 + k], 4)) << name << " " << t << " " << e;
+        }
+      }
+    }
+    rt::SparseTargets st;
+    ASSERT_TRUE(f.decodeTargets(0, rt::kPosition, &st, scratch.data(), scratch.size() * 8, &error)) << error;
+    ASSERT_EQ(st.channels.size(), set->targets.size());
+    std::vector<float> weights(set->targets.size());
+    for (size_t t = 0; t < weights.size(); ++t) weights[t] = 0.25f * float(t + 1);
+    weights[1] = 0;  // skipped, except as a reference
+    std::vector<float> a(size_t(vc) * 3, 0.0f), b(size_t(vc) * 3, 0.0f);
+    ASSERT_TRUE(f.accumulate(0, rt::kPosition, weights.data(), a.data(), scratch.data(), scratch.size() * 8, &error)) << error;
+    st.accumulate(weights.data(), b.data());
+    EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * 4)) << name;
+  }
+}

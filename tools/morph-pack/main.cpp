@@ -16,6 +16,10 @@ int main(int argc, char** argv) {
   CLI::App& app = tool.app();
   app.add_option("inputs", inputs, "Target files ('-' = stdin, at most once)")->required();
   app.add_option("-o,--output", output, "Packed output file ('-' = stdout)")->required();
+  std::vector<std::string> base_paths;
+  app.add_option("--base", base_paths,
+                 "Base mesh to predict from (repeatable, one per base; matched by fingerprint): "
+                 "writes format 2.0 with its prediction graph");
   WriteOptions wo;
   wo.packed = true;
   wo.threads = std::max(1u, std::thread::hardware_concurrency());
@@ -35,6 +39,20 @@ int main(int argc, char** argv) {
   tool.progress("reading", inputs.size(), inputs.size());
   Result<TargetSet> merged = mergeTargetSets(sets);
   if (!merged) return tool.fail(inputs.size() == 1 ? inputs[0] : "", merged.status());
+  std::vector<Mesh> bases;
+  for (const std::string& path : base_paths) {
+    Result<Mesh> mesh = tool.readMeshFile(path, MeshReadOptions{});
+    if (!mesh) return tool.fail(path, mesh.status());
+    const BaseFingerprint fp = fingerprintMesh(*mesh);
+    bool found = false;
+    for (const BaseFingerprint& b : merged->bases) found = found || b.sameGeometry(fp);
+    if (!found)
+      return tool.fail(path, invalidInput("base mesh (" + std::to_string(fp.vertex_count) +
+                                          " vertices) matches no base of the targets (vertex count, "
+                                          "position and topology hash)"));
+    bases.push_back(std::move(mesh).value());
+  }
+  for (const Mesh& m : bases) wo.prediction_bases.push_back(&m);
   if (Status s = tool.writeTargets(output, *merged, wo); !s) return tool.fail(output, s);
   return 0;
 }

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "morphpack/prediction_graph.h"
 #include "morphpack/status.h"
 #include "morphpack/target_set.h"
 
@@ -27,6 +28,18 @@ constexpr size_t kMaxValuesPerPackedByte = 64;
 /// `threads`: channels encoded at once (0 = one per hardware thread, at most 1024); the bytes
 /// are the same for any count.
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads = 1);
+/// The same with prediction graphs (packed encoding of format 2.0): `graphs[b]`, when given and
+/// not null, is the graph of base b (its vertex count; validatePredictionGraph must pass), and
+/// lets that base's sparse-quantized channels use the graph predictors 4..6
+/// (docs/format-packed.md). The payloads must then be stored in a 2.0 file with those graphs.
+Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
+                                                               const std::vector<const PredictionGraph*>& graphs);
+
+/// Encodes a prediction graph as the graph record of the GRPH section (docs/format-packed.md,
+/// "Prediction graph"); padded so that vertex_count <= 64 * size. `graph` must be valid.
+std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& graph);
+/// Decodes a graph record of a base of `vertex_count` vertices; kInvalidInput when malformed.
+Result<PredictionGraph> decodePredictionGraph(ByteSpan record, uint32_t vertex_count);
 
 /// Decodes packed payloads into `set`, whose channel descriptors (semantic, storage, components,
 /// step, error bound) and base fingerprints are already filled and whose channels have
@@ -34,5 +47,10 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
 /// count, in the same order as `payloads`. Fails with kInvalidInput on any inconsistency.
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts);
+/// The same for a format 2.0 file (`version2`: predictors 4..6 allowed) whose base b has the
+/// prediction graph `graphs[b]` (null or missing: none).
+Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
+                            const std::vector<uint32_t>& entry_counts,
+                            const std::vector<const PredictionGraph*>& graphs, bool version2);
 
 }  // namespace morphpack

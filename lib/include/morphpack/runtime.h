@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace morphpack {
@@ -40,13 +41,40 @@ enum StorageCode : uint8_t { kDenseFloat = 0, kSparseFloat = 1, kSparseQuantized
 enum SemanticCode : uint8_t {
   kPosition = 0, kNormal = 1, kTangent = 2, kColor = 3, kTexCoord = 4, kCustom = 5
 };
-/// Payload predictors (the low two bits of a packed payload's first byte).
+/// Payload predictors (a packed payload's first byte: bits 0-1 in version 1, 0-3 in 2.0).
 enum Predictor : uint8_t {
   kPredictZero = 0,               ///< residual = value
   kPredictPrevious = 1,           ///< residual = value - previous entry's value
   kPredictReference = 2,          ///< residual = value - scale * reference value (same vertex)
   kPredictReferenceGradient = 3,  ///< value - (previous + scale * (ref(vertex) - ref(previous vertex)))
+  // Format 2.0 only, sparse-quantized channels of a base with a prediction graph:
+  kPredictNeighbours = 4,         ///< value - mean of the decoded lower-index neighbours
+  kPredictMirrorResidual = 5,     ///< value - (mean + scale * (R(m) - mean of R at m)), R = reference or self
+  kPredictMirror = 6,             ///< value - scale * own value at m (where m < vertex), else as 4
 };
+constexpr uint32_t kMaxPredictor = kPredictMirror;
+constexpr uint32_t kMaxGraphNeighbours = 16;        ///< lower-index neighbours per vertex
+constexpr uint32_t kNoMirror = 0xffffffffu;         ///< mirror entry of a vertex without mirror
+constexpr uint32_t kGraphContexts = 11;             ///< contexts of a graph record
+constexpr uint32_t kFormatMajor2 = 2;               ///< container version using GRPH
+
+/// True for predictors that read another channel (ref_distance >= 1 in the header).
+inline bool usesReferenceChannel(uint32_t predictor, uint32_t ref_distance) {
+  return predictor == kPredictReference || predictor == kPredictReferenceGradient ||
+         (predictor == kPredictMirrorResidual && ref_distance != 0);
+}
+/// True for predictors whose header carries ref_distance.
+inline bool hasRefDistance(uint32_t predictor) {
+  return predictor == kPredictReference || predictor == kPredictReferenceGradient ||
+         predictor == kPredictMirrorResidual;
+}
+/// True for predictors that need the base's prediction graph.
+inline bool usesGraph(uint32_t predictor) { return predictor >= kPredictNeighbours; }
+/// True for predictors whose header carries per-component scales.
+inline bool hasScales(uint32_t predictor) {
+  return predictor == kPredictReference || predictor == kPredictReferenceGradient ||
+         predictor == kPredictMirrorResidual || predictor == kPredictMirror;
+}
 
 /// Maps a value (< 2^32) to its token; `nextra` receives the count of raw extra bits and
 /// `extra` their value. Tokens 0..15 are the value; token 16 + 2(n-4) + m covers values
@@ -79,6 +107,63 @@ inline int64_t scaleValue(int64_t scale, int64_t v) {
   int64_t p = scale * v + (int64_t(1) << (kScaleBits - 1));
   return p >= 0 ? (p >> kScaleBits) : -((-p + ((int64_t(1) << kScaleBits) - 1)) >> kScaleBits);
 }
+
+/// The prediction graph of one base (docs/format-packed.md, "Prediction graph"): the lower-index
+/// neighbours of vertex i are neighbours[first[i] .. first[i+1]), mirror[i] is its mirror vertex
+/// or kNoMirror.
+struct GraphView {
+  uint32_t vertex_count = 0;
+  const uint32_t* first = nullptr;
+  const uint32_t* neighbours = nullptr;
+  const uint32_t* mirror = nullptr;
+};
+
+/// floor(v / 2^16) for |v| < 2^52, exactly (no reliance on signed shifts).
+inline int64_t floorShift16(int64_t v) {
+  return int64_t((uint64_t(v) + (uint64_t(1) << 52)) >> 16) - (int64_t(1) << 36);
+}
+/// The neighbour-mean weight of a vertex with n lower-index neighbours (1..16):
+/// floor((2^16 + floor(n / 2)) / n).
+inline int64_t neighbourWeight(uint32_t n) { return (int64_t(65536) + n / 2) / n; }
+/// NM_k(i) for k < nc: floor((sum_j dense[j * nc + k] * weight(n) + 2^15) / 2^16) over the n
+/// lower-index neighbours j of i; 0 when n = 0. Exact integers.
+inline void neighbourMean(const GraphView& g, const int32_t* dense, uint32_t nc, uint32_t i, int64_t* out) {
+  const uint32_t b = g.first[i], e = g.first[i + 1];
+  int64_t sum[4] = {0, 0, 0, 0};
+  for (uint32_t q = b; q < e; ++q) {
+    const int32_t* d = dense + size_t(g.neighbours[q]) * nc;
+    for (uint32_t k = 0; k < nc; ++k) sum[k] += d[k];
+  }
+  if (e == b) {
+    for (uint32_t k = 0; k < nc; ++k) out[k] = 0;
+    return;
+  }
+  const int64_t w = neighbourWeight(e - b);
+  for (uint32_t k = 0; k < nc; ++k) out[k] = floorShift16(sum[k] * w + 32768);
+}
+/// The prediction (mod 2^32) of every component of vertex `i` under graph predictor kP (4..6).
+/// `dense` holds the channel's decoded integers (vertex-major, nc a vertex; vertices below i
+/// final, the others not read), `ref_dense` those of the reference channel of predictor 5 or
+/// null for self. `scale`: the header's scales.
+template <uint32_t kP>
+inline void predictFromGraph(const GraphView& g, const int32_t* dense, const int32_t* ref_dense,
+                             uint32_t nc, uint32_t i, const int64_t* scale, uint32_t* pred) {
+  int64_t nm[4];
+  neighbourMean(g, dense, nc, i, nm);
+  const uint32_t m = g.mirror[i];
+  if (kP == kPredictMirrorResidual && m != kNoMirror && (ref_dense || m < i)) {
+    const int32_t* r = ref_dense ? ref_dense : dense;
+    int64_t rm[4];
+    neighbourMean(g, r, nc, m, rm);
+    for (uint32_t k = 0; k < nc; ++k)
+      pred[k] = uint32_t(nm[k] + scaleValue(scale[k], int64_t(r[size_t(m) * nc + k]) - rm[k]));
+  } else if (kP == kPredictMirror && m != kNoMirror && m < i) {
+    for (uint32_t k = 0; k < nc; ++k) pred[k] = uint32_t(scaleValue(scale[k], dense[size_t(m) * nc + k]));
+  } else {
+    for (uint32_t k = 0; k < nc; ++k) pred[k] = uint32_t(nm[k]);
+  }
+}
+
 
 // ---------------------------------------------------------------------------------------------
 // Low-level readers.
@@ -306,19 +391,24 @@ struct PayloadHeader {
 };
 
 /// Parses a payload's header and stream layout. Returns nullptr or an error message.
+/// `version2`: the file is format 2.0 (predictors 4..6 allowed).
 inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t storage,
-                                     uint32_t components, PayloadHeader* h) {
+                                     uint32_t components, PayloadHeader* h, bool version2 = false) {
   const uint8_t* p = data;
   const uint8_t* end = data + size;
   if (p >= end) return "packed payload is empty";
   uint8_t mode = *p++;
-  if (mode & 0xfc) return "packed payload header has reserved bits set";
+  if (mode & (version2 ? 0xf0 : 0xfc)) return "packed payload header has reserved bits set";
+  if (mode > kMaxPredictor) return "packed payload has an unknown predictor";
   h->predictor = mode;
+  h->ref_distance = 0;
   if (h->predictor >= kPredictReference) {
     if (storage != kSparseQuantized) return "reference predictor on a float channel";
-    if (!readVarint(p, end, &h->ref_distance) || h->ref_distance == 0)
+    if (hasRefDistance(h->predictor) &&
+        (!readVarint(p, end, &h->ref_distance) ||
+         (h->ref_distance == 0 && h->predictor != kPredictMirrorResidual)))
       return "packed payload has a malformed reference distance";
-    for (uint32_t k = 0; k < components; ++k) {
+    for (uint32_t k = 0; k < components && hasScales(h->predictor); ++k) {
       uint32_t z;
       if (!readVarint(p, end, &z)) return "packed payload has a malformed reference scale";
       int32_t s = int32_t(unzigzag(z));
@@ -359,7 +449,8 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
                                  uint32_t components, bool quantized, uint32_t entries,
                                  uint32_t vertex_count, const uint32_t* ref_indices,
                                  const int32_t* ref_values, uint32_t ref_entries,
-                                 uint32_t* indices, uint32_t* values) {
+                                 uint32_t* indices, uint32_t* values, const GraphView* graph,
+                                 int32_t* dense, const int32_t* ref_dense) {
   // Local copies: the output stores could otherwise alias the decoder state.
   SymbolReader sr = reader;
   const PayloadTables t = tables;
@@ -391,7 +482,10 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
       if (indices) indices[e] = e;
     }
     const int32_t* rv = nullptr;
-    if (kP >= kPredictReference) {
+    uint32_t gp[4];
+    if (kP >= kPredictNeighbours) {
+      predictFromGraph<kP>(*graph, dense, ref_dense, nc, uint32_t(index), scale, gp);
+    } else if (kP >= kPredictReference) {
       while (rp < ref_entries && ref_indices[rp] < index) ++rp;
       if (rp < ref_entries && ref_indices[rp] == index) rv = ref_values + size_t(rp) * nc;
     }
@@ -409,13 +503,16 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
         pred = prev[k];
       } else if (kP == kPredictReference) {
         pred = scaleValueLow(scale[k], rv ? rv[k] : 0);
-      } else {
+      } else if (kP == kPredictReferenceGradient) {
         const int64_t r = rv ? rv[k] : 0;
         pred = prev[k] + scaleValueLow(scale[k], r - ref_prev[k]);
         ref_prev[k] = r;
+      } else {
+        pred = gp[k];
       }
       const uint32_t v = pred + unzigzag(z);
       prev[k] = v;
+      if (kP >= kPredictNeighbours) dense[size_t(index) * nc + k] = int32_t(v);
       out[k] = quantized ? v : floatUnorder(v);
     }
   }
@@ -428,12 +525,14 @@ inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, co
                                     uint32_t components, bool quantized, uint32_t entries,
                                     uint32_t vertex_count, const uint32_t* ref_indices,
                                     const int32_t* ref_values, uint32_t ref_entries,
-                                    uint32_t* indices, uint32_t* values, bool dense) {
+                                    uint32_t* indices, uint32_t* values, bool dense,
+                                    const GraphView* graph = nullptr, int32_t* dense_values = nullptr,
+                                    const int32_t* ref_dense = nullptr) {
   if (components == 3 && !dense)
-    return decodeEntries<kP, 3, true>(sr, t, h, 3, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values);
+    return decodeEntries<kP, 3, true>(sr, t, h, 3, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
   if (dense)
-    return decodeEntries<kP, 0, false>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values);
-  return decodeEntries<kP, 0, true>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values);
+    return decodeEntries<kP, 0, false>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
+  return decodeEntries<kP, 0, true>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
 }
 }  // namespace detail
 
@@ -442,21 +541,28 @@ inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, co
 /// channel's decoded indices and quantized values (`ref_entries` entries, same components).
 /// Writes `entries` indices (sparse storages only; may be null for dense) and
 /// entries * components value words (int32 for quantized, float32 bit patterns otherwise).
-/// `tables` must hold kTableScratchWords words. Returns nullptr or an error message.
+/// `tables` must hold kTableScratchWords words. Format 2.0 (`version2`): predictors 4..6 need
+/// `graph`, the prediction graph of the channel's base (vertex_count vertices), and `dense_scratch`,
+/// 2 * vertex_count * components int32 words that are all zero, and zero again on return.
+/// Returns nullptr or an error message.
 inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t storage,
                                  uint32_t components, uint32_t entries, uint32_t vertex_count,
                                  const uint32_t* ref_indices, const int32_t* ref_values,
                                  uint32_t ref_entries, uint32_t* indices, uint32_t* values,
-                                 uint32_t* tables) {
+                                 uint32_t* tables, const GraphView* graph = nullptr,
+                                 int32_t* dense_scratch = nullptr, bool version2 = false) {
   if (storage > kSparseQuantized) return "unknown storage";
   if (components < 1 || components > 4) return "component count not in 1..4";
   if (entries > vertex_count) return "more entries than vertices";
   const bool dense = storage == kDenseFloat;
   if (dense && entries != vertex_count) return "dense channel entry count is not the vertex count";
   PayloadHeader h;
-  if (const char* err = readPayloadHeader(data, size, storage, components, &h)) return err;
+  if (const char* err = readPayloadHeader(data, size, storage, components, &h, version2)) return err;
   const bool quantized = storage == kSparseQuantized;
-  if (h.predictor >= kPredictReference && (!ref_indices || !ref_values)) return "reference channel is missing";
+  if (usesReferenceChannel(h.predictor, h.ref_distance) && (!ref_indices || !ref_values))
+    return "reference channel is missing";
+  if (usesGraph(h.predictor) && (!graph || graph->vertex_count != vertex_count || !dense_scratch))
+    return "graph predictor on a base without a prediction graph";
   if (entries == 0) {
     if (h.rans_size || h.raw_size) return "packed payload of an empty channel has streams";
     return nullptr;
@@ -486,7 +592,35 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
     case kPredictZero: err = detail::decodeEntriesFor<kPredictZero>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
     case kPredictPrevious: err = detail::decodeEntriesFor<kPredictPrevious>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
     case kPredictReference: err = detail::decodeEntriesFor<kPredictReference>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
-    default: err = detail::decodeEntriesFor<kPredictReferenceGradient>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
+    case kPredictReferenceGradient: err = detail::decodeEntriesFor<kPredictReferenceGradient>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
+    default: {
+      // Graph predictors: the channel's decoded integers and the reference's, vertex-major.
+      const size_t words = size_t(vertex_count) * components;
+      int32_t* ref_dense = nullptr;
+      if (h.ref_distance != 0) {
+        ref_dense = dense_scratch + words;
+        for (uint32_t r = 0; r < ref_entries; ++r)
+          for (uint32_t k = 0; k < components; ++k)
+            ref_dense[size_t(ref_indices[r]) * components + k] = ref_values[size_t(r) * components + k];
+      }
+      if (h.predictor == kPredictNeighbours)
+        err = detail::decodeEntriesFor<kPredictNeighbours>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, graph, dense_scratch, ref_dense);
+      else if (h.predictor == kPredictMirrorResidual)
+        err = detail::decodeEntriesFor<kPredictMirrorResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, graph, dense_scratch, ref_dense);
+      else
+        err = detail::decodeEntriesFor<kPredictMirror>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, graph, dense_scratch, ref_dense);
+      // Leave the scratch zero.
+      if (err) {
+        std::memset(dense_scratch, 0, words * 4);
+      } else {
+        for (uint32_t e = 0; e < entries; ++e)
+          for (uint32_t k = 0; k < components; ++k) dense_scratch[size_t(indices[e]) * components + k] = 0;
+      }
+      if (ref_dense)
+        for (uint32_t r = 0; r < ref_entries; ++r)
+          for (uint32_t k = 0; k < components; ++k) ref_dense[size_t(ref_indices[r]) * components + k] = 0;
+      break;
+    }
   }
   if (err) return err;
   if (!sr.finished()) return "entropy-coded stream does not end where it should (corrupted)";
@@ -496,6 +630,139 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
   return nullptr;
 }
 
+/// Graph record contexts (docs/format-packed.md, "Prediction graph").
+inline uint32_t graphCountContext(uint32_t prev_count) { return prev_count == 0 ? 0 : prev_count <= 2 ? 1 : 2; }
+inline uint32_t graphGapContext(uint32_t rank) { return 3 + (rank < 2 ? rank : 2); }
+inline uint32_t graphMirrorContext(uint32_t prev_symbol) { return 6 + (prev_symbol == 1 ? 0 : prev_symbol == 0 ? 1 : 2); }
+inline uint32_t graphFlagContext(uint32_t prev_flag) { return 9 + (prev_flag != 0); }
+constexpr uint32_t kMaxMirrorCandidates = 2 * kMaxGraphNeighbours;
+
+/// The graph so far while a graph record is read or written: the lower-index neighbours of the
+/// vertices before the current one (CSR) and, for each vertex, the later vertices that have it
+/// as a neighbour (linked lists), so that a vertex's known adjacency can be listed.
+struct GraphState {
+  std::vector<uint32_t> first, neighbours, mirror;
+  std::vector<uint32_t> upper_head, upper_next, upper_vertex;  // kNoMirror ends a list
+  void reset(uint32_t vertex_count) {
+    first.assign(size_t(vertex_count) + 1, 0);
+    mirror.assign(vertex_count, kNoMirror);
+    upper_head.assign(vertex_count, kNoMirror);
+    neighbours.clear();
+    upper_next.clear();
+    upper_vertex.clear();
+  }
+  /// Records j (< i) as a lower-index neighbour of i.
+  void add(uint32_t i, uint32_t j) {
+    neighbours.push_back(j);
+    upper_vertex.push_back(i);
+    upper_next.push_back(upper_head[j]);
+    upper_head[j] = uint32_t(upper_vertex.size() - 1);
+  }
+  /// The mirror candidates of vertex i (whose mirror m = mirror[i] is < i): the mirrors x < i
+  /// of every known neighbour y of m (y in m's lower-index neighbours and in the vertices
+  /// between m and i that have m as a neighbour), distinct, descending, at most
+  /// kMaxMirrorCandidates (the largest). Returns their count.
+  uint32_t candidates(uint32_t i, uint32_t* out) const {
+    const uint32_t m = mirror[i];
+    uint32_t n = 0;
+    auto consider = [&](uint32_t y) {
+      const uint32_t x = mirror[y];
+      if (x == kNoMirror || x >= i) return;
+      // Insert into the descending list, dropping duplicates and what falls off the end.
+      uint32_t at = 0;
+      while (at < n && out[at] > x) ++at;
+      if (at < n && out[at] == x) return;
+      if (at == kMaxMirrorCandidates) return;
+      if (n < kMaxMirrorCandidates) ++n;
+      for (uint32_t k = n - 1; k > at; --k) out[k] = out[k - 1];
+      out[at] = x;
+    };
+    for (uint32_t q = first[m]; q < first[m + 1]; ++q) consider(neighbours[q]);
+    for (uint32_t e = upper_head[m]; e != kNoMirror; e = upper_next[e]) consider(upper_vertex[e]);
+    return n;
+  }
+};
+
+/// Decodes one graph record of a base of `vertex_count` vertices into `g` (first: vertex_count
+/// + 1 offsets into neighbours; mirror). `tables` must hold kTableScratchWords words. Returns
+/// nullptr or an error message. Allocates at most about 50 words per vertex, after checking
+/// vertex_count <= 64 * size.
+inline const char* decodeGraph(const uint8_t* data, size_t size, uint32_t vertex_count, GraphState* g,
+                               uint32_t* tables) {
+  if (uint64_t(vertex_count) > uint64_t(size) * kMaxValuesPerPackedByte)
+    return "prediction graph record is too short for its vertex count";
+  const uint8_t* p = data;
+  const uint8_t* end = data + size;
+  uint32_t rs, ws;
+  if (!readVarint(p, end, &rs) || !readVarint(p, end, &ws)) return "prediction graph has malformed stream sizes";
+  if (uint64_t(rs) + ws > uint64_t(end - p)) return "prediction graph streams run past its end";
+  for (const uint8_t* q = p + rs + ws; q < end; ++q)
+    if (*q) return "prediction graph padding is not zero";
+  g->reset(vertex_count);
+  if (vertex_count == 0) return rs || ws ? "prediction graph of an empty base has streams" : nullptr;
+  BitReader br;
+  br.init(p + rs, ws);
+  uint16_t freq[kGraphContexts][kTokenCount];
+  uint32_t nsym[kGraphContexts], pb[kGraphContexts], context[kGraphContexts];
+  for (uint32_t c = 0; c < kGraphContexts; ++c)
+    if (const char* err = readFrequencies(br, freq[c], &nsym[c], &pb[c])) return err;
+  uint32_t offset = 0;
+  for (uint32_t c = 0; c < kGraphContexts; ++c) {
+    buildTable(freq[c], nsym[c], false, tables + offset);
+    context[c] = offset | ((1u << pb[c]) - 1) << 16 | pb[c] << 26;
+    offset += 1u << pb[c];
+  }
+  SymbolReader sr;
+  if (!sr.init(p, rs)) return "prediction graph has a malformed entropy-coded stream";
+  sr.initBits(p + rs, ws, br.bitsRead());
+  uint32_t prev_count = 0, prev_symbol = 1, prev_flag = 1;
+  int64_t prev_mirror = -1;
+  uint32_t cand[kMaxMirrorCandidates];
+  uint32_t list[kMaxGraphNeighbours + kMaxMirrorCandidates];
+  for (uint32_t i = 0; i < vertex_count; ++i) {
+    g->first[i] = uint32_t(g->neighbours.size());
+    const uint32_t s = sr.value(sr.decode(true, tables, context[graphMirrorContext(prev_symbol)]));
+    prev_symbol = s;
+    if (s != 0) {
+      const int64_t m = prev_mirror + 1 + int64_t(int32_t(unzigzag(s - 1)));
+      if (m < 0 || m >= int64_t(vertex_count)) return "prediction graph mirror vertex is out of range";
+      g->mirror[i] = uint32_t(m);
+      prev_mirror = m;
+    }
+    uint32_t n = 0;
+    if (g->mirror[i] < i) {
+      const uint32_t nc = g->candidates(i, cand);
+      for (uint32_t c = 0; c < nc; ++c) {
+        prev_flag = sr.value(sr.decode(true, tables, context[graphFlagContext(prev_flag)]));
+        if (prev_flag > 1) return "prediction graph candidate flag is not 0 or 1";
+        if (prev_flag) list[n++] = cand[c];
+      }
+    }
+    const uint32_t rest = sr.value(sr.decode(true, tables, context[graphCountContext(prev_count)]));
+    prev_count = rest;
+    if (uint64_t(rest) + n > kMaxGraphNeighbours || uint64_t(rest) + n > i)
+      return "prediction graph gives a vertex too many lower-index neighbours";
+    int64_t j = i;
+    for (uint32_t t = 0; t < rest; ++t) {
+      j = j - 1 - int64_t(sr.value(sr.decode(true, tables, context[graphGapContext(t)])));
+      if (j < 0) return "prediction graph neighbour index is below 0";
+      list[n++] = uint32_t(j);
+    }
+    // Merge into descending order; neighbours must be distinct.
+    for (uint32_t a = 1; a < n; ++a)
+      for (uint32_t b2 = a; b2 > 0 && list[b2 - 1] < list[b2]; --b2) std::swap(list[b2 - 1], list[b2]);
+    for (uint32_t a = 0; a < n; ++a) {
+      if (a > 0 && list[a] == list[a - 1]) return "prediction graph lists a neighbour twice";
+      g->add(i, list[a]);
+    }
+  }
+  g->first[vertex_count] = uint32_t(g->neighbours.size());
+  if (!sr.finished()) return "prediction graph entropy-coded stream does not end where it should (corrupted)";
+  const uint64_t bits = sr.bitsRead();
+  if ((bits + 7) / 8 != ws) return "prediction graph raw bit stream length does not match its contents";
+  if (bits % 8 && (p[rs + ws - 1] >> (bits % 8)) != 0) return "prediction graph raw bit stream padding is not zero";
+  return nullptr;
+}
 
 // ---------------------------------------------------------------------------------------------
 // The container (docs/format.md).
@@ -615,10 +882,13 @@ struct SparseTargets {
 class TargetFile {
  public:
   /// Validates header, section table, checksums, BASE and TGTS (and the reference structure of
-  /// packed payloads). Payload contents are validated when they are decoded.
+  /// packed payloads); reads format 1.x and 2.0 and decodes 2.0's prediction graphs (GRPH) into
+  /// memory it owns. Payload contents are validated when they are decoded.
   bool open(const uint8_t* data, size_t size, std::string* error);
 
   bool packed() const { return packed_; }
+  /// 1 or 2 (format 2.0 holds prediction graphs).
+  uint32_t versionMajor() const { return version2_ ? 2 : 1; }
   size_t baseCount() const { return bases_.size(); }
   const BaseInfo& base(size_t i) const { return bases_[i]; }
   size_t targetCount() const { return targets_.size(); }
@@ -663,9 +933,21 @@ class TargetFile {
                         uint32_t* slots, const uint32_t* ref_indices = nullptr,
                         const int32_t* ref_values = nullptr) const;
   uint32_t* slotIndices(uint32_t* slots, int32_t s) const { return slots + size_t(s) * slot_words_; }
+  /// Zeroes the dense arrays of the graph predictors (decodePayload keeps them zero after).
+  void clearDense(uint32_t* scratch) const {
+    if (scratch_words_ > dense_offset_) std::memset(scratch + dense_offset_, 0, (scratch_words_ - dense_offset_) * 4);
+  }
   const char* decodeChain(uint32_t c, uint32_t* tables, uint32_t* slots) const;
 
+  struct Graph {
+    GraphState state;
+    GraphView view;
+  };
   bool packed_ = false;
+  bool version2_ = false;
+  std::vector<Graph> graphs_;
+  std::vector<int32_t> base_graph_;  ///< per base: index into graphs_, or -1
+  size_t dense_offset_ = 0;          ///< words from the start of the scratch to the dense arrays
   std::vector<BaseInfo> bases_;
   std::vector<TargetInfo> targets_;
   std::vector<ChannelInfo> channels_;
@@ -711,6 +993,8 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   bases_.clear();
   targets_.clear();
   channels_.clear();
+  graphs_.clear();
+  max_entries_ = 0;
   if (size < 32 || std::memcmp(data, "MRPH", 4) != 0) return fail(error, "not a morphpack target file");
   Cursor h{data, size};
   h.pos = 4;
@@ -721,7 +1005,8 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   uint64_t file_size = h.u64();
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
-  if (major != 1) return fail(error, "unsupported format version");
+  if (major != 1 && major != kFormatMajor2) return fail(error, "unsupported format version");
+  version2_ = major == kFormatMajor2;
   if (file_size != size) return fail(error, "file size does not match the header");
   if (flags & ~1u) return fail(error, "unknown header flags");
   if (reserved) return fail(error, "reserved header field is not zero");
@@ -748,7 +1033,11 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   const uint32_t kChan = detail::fourcc("CHAN");
   if (section_count < 2 || sec[0].type != detail::fourcc("BASE") || sec[1].type != detail::fourcc("TGTS"))
     return fail(error, "the first two sections must be 'BASE' and 'TGTS'");
-  for (uint32_t i = 2; i < section_count; ++i) {
+  // Format 2.0: section 2 is 'GRPH' and the file is packed.
+  const uint32_t first_chan = version2_ ? 3 : 2;
+  if (version2_ && (section_count < 3 || sec[2].type != detail::fourcc("GRPH") || !packed_))
+    return fail(error, "a format 2.0 file must be packed and have section 2 'GRPH'");
+  for (uint32_t i = first_chan; i < section_count; ++i) {
     bool ancillary = (sec[i].type & 0xff) >= 'a' && (sec[i].type & 0xff) <= 'z';
     if (sec[i].type != kChan && !ancillary) return fail(error, "unknown required section");
   }
@@ -769,6 +1058,38 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
       if (b.vertex_count > (1u << 26)) return fail(error, "base has too many vertices");
     }
     if (r.pos != r.n) return fail(error, "'BASE' section has trailing bytes");
+  }
+  base_graph_.assign(bases_.size(), -1);
+  size_t max_graph_vertices = 0;
+  if (version2_) {
+    Cursor r{sec[2].p, sec[2].n};
+    uint32_t n = r.u32();
+    if (r.bad || n > bases_.size() || uint64_t(n) * 8 > r.n - r.pos) return fail(error, "'GRPH' section: graph count does not fit");
+    std::vector<uint32_t> tables(kTableScratchWords);
+    int64_t prev_base = -1;
+    graphs_.resize(n);
+    for (uint32_t g = 0; g < n; ++g) {
+      uint32_t b = r.u32();
+      uint32_t len = r.u32();
+      if (r.bad || !r.need(len)) return fail(error, "'GRPH' section is truncated");
+      if (int64_t(b) <= prev_base || b >= bases_.size()) return fail(error, "'GRPH' section: base indices are not increasing and in range");
+      prev_base = b;
+      Graph& gr = graphs_[g];
+      if (const char* err = decodeGraph(r.p + r.pos, len, bases_[b].vertex_count, &gr.state, tables.data()))
+        return fail(error, std::string("'GRPH' section: ") + err);
+      r.pos += len;
+      // Only the CSR arrays and the mirror map are needed from here on.
+      std::vector<uint32_t>().swap(gr.state.upper_head);
+      std::vector<uint32_t>().swap(gr.state.upper_next);
+      std::vector<uint32_t>().swap(gr.state.upper_vertex);
+      gr.view.vertex_count = bases_[b].vertex_count;
+      gr.view.first = gr.state.first.data();
+      gr.view.neighbours = gr.state.neighbours.data();
+      gr.view.mirror = gr.state.mirror.data();
+      base_graph_[b] = int32_t(g);
+      if (bases_[b].vertex_count > max_graph_vertices) max_graph_vertices = bases_[b].vertex_count;
+    }
+    if (r.pos != r.n) return fail(error, "'GRPH' section has trailing bytes");
   }
   std::vector<bool> used(section_count, false);
   {
@@ -806,7 +1127,7 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
           return fail(error, where + ": invalid descriptor");
         if (c.storage == kSparseQuantized && !(c.step > 0 && c.step <= 3.4e38f))
           return fail(error, where + ": step is not positive and finite");
-        if (s < 2 || s >= section_count || sec[s].type != kChan || used[s])
+        if (s < first_chan || s >= section_count || sec[s].type != kChan || used[s])
           return fail(error, where + ": payload section is missing or shared");
         used[s] = true;
         c.payload = sec[s].p;
@@ -816,9 +1137,11 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
           if (words > uint64_t(c.payload_size) * kMaxValuesPerPackedByte)
             return fail(error, where + ": entry count cannot fit in its packed payload");
           PayloadHeader ph;
-          if (const char* err = readPayloadHeader(c.payload, c.payload_size, c.storage, c.components, &ph))
+          if (const char* err = readPayloadHeader(c.payload, c.payload_size, c.storage, c.components, &ph, version2_))
             return fail(error, where + ": " + err);
-          if (ph.predictor >= kPredictReference) {
+          if (usesGraph(ph.predictor) && base_graph_[t.base] < 0)
+            return fail(error, where + ": graph predictor on a base without a prediction graph");
+          if (usesReferenceChannel(ph.predictor, ph.ref_distance)) {
             if (ph.ref_distance > channels_.size()) return fail(error, where + ": reference channel is missing");
             c.ref = int32_t(channels_.size() - ph.ref_distance);
             const ChannelInfo& rc = channels_[size_t(c.ref)];
@@ -836,7 +1159,7 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
     }
     if (r.pos != r.n) return fail(error, "'TGTS' section has trailing bytes");
   }
-  for (uint32_t i = 2; i < section_count; ++i)
+  for (uint32_t i = first_chan; i < section_count; ++i)
     if (sec[i].type == kChan && !used[i]) return fail(error, "a 'CHAN' section belongs to no channel");
   // Scratch slots: a channel that later channels reference stays decoded in a slot from its own
   // decoding to its last use; slots are assigned greedily in file order.
@@ -858,6 +1181,9 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   // tables | slots | indices (max entries) | values (4 * max entries) | channel flags
   scratch_words_ = kTableScratchWords + slot_count_ * slot_words_ + max_entries_ * 5 +
                    (channels_.size() + 3) / 4 + 2;
+  // Graph predictors: two dense vertex_count x 4 arrays, kept zero between decodes.
+  dense_offset_ = scratch_words_;
+  scratch_words_ += max_graph_vertices * 8;
   return true;
 }
 
@@ -886,8 +1212,10 @@ inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t
     rv = ref_values ? ref_values : reinterpret_cast<const int32_t*>(ri + max_entries_);
     rn = rc.entries;
   }
+  const int32_t g = base_graph_[targets_[ch.target].base];
   return decodePayload(ch.payload, ch.payload_size, ch.storage, ch.components, ch.entries, vc, ri,
-                       rv, rn, indices, values, tables);
+                       rv, rn, indices, values, tables, g >= 0 ? &graphs_[size_t(g)].view : nullptr,
+                       g >= 0 ? reinterpret_cast<int32_t*>(tables) + dense_offset_ : nullptr, version2_);
 }
 
 inline const char* TargetFile::decodeChain(uint32_t c, uint32_t* tables, uint32_t* slots) const {
@@ -919,6 +1247,7 @@ inline bool TargetFile::decodeChannel(size_t ordinal, uint32_t* indices, float* 
   uint32_t* tables = static_cast<uint32_t*>(scratch);
   uint32_t* slots = tables + kTableScratchWords;
   uint32_t* tmp = slots + slot_count_ * slot_words_;
+  clearDense(tables);
   const ChannelInfo& ch = channels_[ordinal];
   if (const char* err = decodeChain(uint32_t(ordinal), tables, slots)) return fail(error, err);
   uint32_t* vals = reinterpret_cast<uint32_t*>(deltas);
@@ -941,6 +1270,7 @@ inline bool TargetFile::accumulate(uint32_t base, uint8_t semantic, const float*
   uint32_t* tmp_val = tmp_idx + max_entries_;
   uint8_t* needed = reinterpret_cast<uint8_t*>(tmp_val + max_entries_ * 4);
   std::memset(needed, 0, channels_.size());
+  clearDense(tables);
   int components = -1;
   for (size_t t = 0; t < targets_.size(); ++t) {
     if (targets_[t].base != base) continue;
@@ -974,6 +1304,7 @@ inline bool TargetFile::decodeTargets(uint32_t base, uint8_t semantic, SparseTar
   uint32_t* slots = tables + kTableScratchWords;
   uint8_t* needed = reinterpret_cast<uint8_t*>(slots + slot_count_ * slot_words_ + max_entries_ * 5);
   std::memset(needed, 0, channels_.size());
+  clearDense(tables);
   out->channels.clear();
   out->vertex_count = bases_[base].vertex_count;
   int components = -1;

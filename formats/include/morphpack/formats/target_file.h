@@ -28,7 +28,7 @@ struct WriteOptions {
   /// kInvalidInput naming its position in this list); the writer builds each one's prediction
   /// graph (buildPredictionGraph) and stores it in the file, so decoding needs nothing else.
   /// Empty (the default): a version 1.0 file, byte for byte what it was before.
-  std::vector<const Mesh*> prediction_bases;
+  std::vector<const Mesh*> prediction_bases = {};
 };
 
 /// One section as found in a file.
