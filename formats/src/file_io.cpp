@@ -20,9 +20,9 @@ std::string lowerFirst(std::string s) {
   return s;
 }
 
-// Reads to the end of `fd` straight into `out` (which is cleared first; its capacity is kept).
+// Reads to the end of `fd` straight into `out`, replacing its contents. Its old bytes are
+// overwritten, not cleared first, so a reused buffer is not zero-filled again.
 Status readAll(int fd, std::vector<uint8_t>& out) {
-  out.clear();
   size_t chunk = size_t(1) << 16;
   struct stat st;
   if (fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0)

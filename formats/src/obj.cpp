@@ -29,14 +29,18 @@ inline const char* tokenEnd(const char* p, const char* e) {
   return p;
 }
 
-/// Reads the decimal digits at `p` (stopping at `e`), adding them to `m` (m = m * 10 + digit,
-/// wrapping; callers reject what has too many digits) and counting them in `count`.
-inline const char* scanDigits(const char* p, const char* e, uint64_t& m, int& count) {
-  while (p < e && static_cast<unsigned>(*p - '0') <= 9) {
+/// Reads the decimal digits at `p`, adding them to `m` (m = m * 10 + digit, wrapping; callers
+/// reject what has too many digits) and counting them in `count`. It needs no end: the end `e`
+/// of every statement the parser hands out points at a readable character that is not a digit
+/// (the line's '\r' or '\n', or the '\0' after a copied line; see ObjParser::parse), so the
+/// digits stop at `e` at the latest.
+inline const char* scanDigits(const char* p, uint64_t& m, int& count) {
+  const char* b = p;
+  while (static_cast<unsigned>(*p - '0') <= 9) {
     m = m * 10 + static_cast<uint64_t>(*p - '0');
-    ++count;
     ++p;
   }
+  count += static_cast<int>(p - b);
   return p;
 }
 
@@ -50,12 +54,12 @@ inline bool scanDecimal(const char* p, const char* e, bool& neg, uint64_t& m, in
   if (neg) ++q;
   m = 0;
   int digits = 0;
-  q = scanDigits(q, e, m, digits);
+  q = scanDigits(q, m, digits);
   if (digits == 0) return false;
   frac = 0;
   if (q < e && *q == '.') {
     ++q;
-    q = scanDigits(q, e, m, frac);
+    q = scanDigits(q, m, frac);
     if (frac == 0) return false;
     digits += frac;
   }
@@ -300,7 +304,7 @@ Status ObjParser::parseFace(const char* p, const char* e, uint32_t line) {
       for (int part = 0; part < 3 && ok; ++part) {
         uint64_t v = 0;
         int nd = 0;
-        q = scanDigits(q, e, v, nd);
+        q = scanDigits(q, v, nd);
         if (nd > 9) {
           ok = false;  // the general path gives the message
           break;
@@ -419,6 +423,12 @@ Result<Mesh> ObjParser::parse(const char* data, size_t size) {
         next = nl2 ? nl2 + 1 : end;
         if (!more) break;
       }
+      s = joined_.data();
+      e = s + joined_.size();
+    } else if (le == end && e == end) {
+      // The last line has no line break: copy it, so that a readable non-digit follows it (the
+      // string's '\0'), as scanDigits needs.
+      joined_.assign(s, e);
       s = joined_.data();
       e = s + joined_.size();
     }

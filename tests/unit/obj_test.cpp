@@ -137,6 +137,16 @@ TEST(ObjReader, NeedsNoTerminatingNul) {
   EXPECT_EQ(r->positions, (std::vector<float>{1, 2, 3}));
 }
 
+TEST(ObjReader, LastFaceLineNeedsNoTerminatingNul) {
+  // The digits of the last corner end at the buffer's end, with more digits in memory after it.
+  std::string text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 34";
+  Result<Mesh> r = readObj(text.data(), text.size() - 1);
+  ASSERT_TRUE(r.isOk()) << r.status().message();
+  EXPECT_EQ(r->face_indices, (std::vector<uint32_t>{0, 1, 2}));
+  std::string crlf = "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1/1 2/1 3/19\r";
+  EXPECT_EQ(parseError(crlf.substr(0, crlf.size() - 2) + "\r"), "line 4: texture coordinate index 1 out of range (file has 0 texture coordinates)");
+}
+
 TEST(ObjReader, FaceCornerForms) {
   Mesh m = parseOk(kTri + "v 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvn 0 0 1\n"
                           "f 1 2 3\nf 1/1 2/2 4/3\nf 1//1 2//1 3//1\nf 2/1/1 4/2/1 3/3/1\n");
