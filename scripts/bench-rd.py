@@ -61,6 +61,7 @@ class Bench:
         self.gltfpack = os.path.join(peers, "node_modules", ".bin", "gltfpack")
         self.transform = os.path.join(peers, "node_modules", ".bin", "gltf-transform")
         self.have_peers = os.path.exists(self.gltfpack) and os.path.exists(self.transform)
+        self.pack_base = None
         self.notes = []
 
     def run(self, args, check=True):
@@ -110,17 +111,36 @@ class Bench:
         return d, ref, mesh_path, bases
 
     # ---- ours -------------------------------------------------------------------------------
-    def ours(self, d, ref, bound, rounding="nearest"):
-        """bound: a fraction of the diagonal, or "E abs" for E model units."""
+    def base_args(self, mesh_path, bases):
+        """morph-pack's --base for packed encoding v2 (mesh-neighbour and mirror prediction),
+        when this morph-pack has it and the input has one base (--base takes one mesh a file)."""
+        if self.pack_base is None:
+            self.pack_base = "--base" in self.run(["morph-pack", "--help"]).stdout
+        return ["--base", mesh_path] if self.pack_base and len(bases) == 1 else []
+
+    def pack(self, q, packed, base):
+        """morph-pack; returns the bytes its prediction graph (GRPH sections) takes."""
+        self.run(["morph-pack", q, "-o", packed] + base)
+        graph = 0
+        for line in self.run(["morph-dump", packed]).stdout.splitlines():
+            if line.startswith("section ") and "'GRPH'" in line:
+                graph += int(line.rsplit("size=", 1)[1].split()[0])
+        return graph
+
+    def ours(self, d, ref, bound, rounding="nearest", base=()):
+        """bound: a fraction of the diagonal, or "E abs" for E model units. `base`: morph-pack's
+        --base arguments; the bytes then include the prediction graph."""
         value = bound.split()[0]
         relative = [] if bound.endswith(" abs") else ["--relative"]
-        tag = bound.replace(" ", "") + "-" + rounding
+        tag = bound.replace(" ", "") + "-" + rounding + ("-v2" if base else "")
         q = os.path.join(d, "q-%s.mtf" % tag)
         packed = os.path.join(d, "packed-%s.mtp" % tag)
         self.run(["morph-quantize", ref, "--max-error", value, "--rounding", rounding] + relative + ["-o", q])
-        self.run(["morph-pack", q, "-o", packed])
+        graph = self.pack(q, packed, list(base))
         report = self.json(["morph-stats", packed, "--reference", ref, "--samples", "0", "--json"])
         row = channel_totals(report, "position")
+        row["bytes"] += graph
+        row["graph"] = graph
         row["file"] = report["sizes"]["total"]
         row["meshopt"] = self.json([self.rd, "meshopt", q])
         return row
@@ -141,9 +161,10 @@ class Bench:
         q = os.path.join(d, "qn-%s.mtf" % bound)
         packed = os.path.join(d, "packedn-%s.mtp" % bound)
         self.run(["morph-quantize", refn, "--max-error", "1e-4", "--relative", "--normal-max-error", bound, "-o", q])
-        self.run(["morph-pack", q, "-o", packed])
+        self.pack(q, packed, self.base_args(mesh_path, bases))
         # Angles need the base's normals; morph-stats takes one base mesh (the first primitive
-        # with targets), so multi-primitive inputs get no angle.
+        # with targets), so multi-primitive inputs get no angle. (The graph is shared with the
+        # positions and not counted here.)
         base = ["--base", mesh_path] if len(bases) == 1 else []
         report = self.json(["morph-stats", packed, "--reference", refn, "--samples", "0", "--json"] + base)
         return channel_totals(report, "normal")
@@ -305,11 +326,11 @@ def main():
     inputs = [("ICT-FaceKit", "ict")] + GLTF_INPUTS
     started = time.time()
     lines = []
-    header = ("| input | bound | ours B | ours max / RMS | ours, --rounding rate: B (max) | dense f32 B | sparse f32 B | meshopt(q) B "
+    header = ("| input | bound | ours B | ours max / RMS | ours, --rounding rate: B (max) | ours without --base: B (graph in ours B) | dense f32 B | sparse f32 B | meshopt(q) B "
               "| gltfpack -cc, max ≥ ours: B (bits, max) | gltfpack -cc, max ≤ ours | glTF-Transform, max ≥ ours "
               "| glTF-Transform, max ≤ ours | peer≥ / ours | peer≤ / ours |")
     lines.append(header)
-    lines.append("|" + "---|" * 14)
+    lines.append("|" + "---|" * 15)
     normal_lines = [
         "| input | normal bound | ours B | ours max / RMS | ours max angle (°) | dense f32 B | sparse f32 B "
         "| gltfpack -cc, RMS ≥ ours: B (-vn bits, max, RMS) | gltfpack -cc, RMS ≤ ours | glTF-Transform, RMS ≥ ours "
@@ -328,12 +349,16 @@ def main():
             peers = bench.peer_configs(d, ref, mesh_path, bases)
         # ICT-FaceKit also at the issue's absolute goal bound, 1e-3 model units.
         for bound in BOUNDS + (["1e-3 abs"] if spec == "ict" else []):
-            o = bench.ours(d, ref, bound)
-            rate = bench.ours(d, ref, bound, "rate")
+            base = bench.base_args(mesh_path, bases)
+            o = bench.ours(d, ref, bound, base=base)
+            rate = bench.ours(d, ref, bound, "rate", base=base)
+            v1 = bench.ours(d, ref, bound) if base else o
             mo = min(o["meshopt"]["sparse"], o["meshopt"]["dense"])
             cells, ratios = compare(peers, o, args.no_peers)
-            lines.append("| %s | %s | %d | %.3g / %.3g | %d (%.3g) | %d | %d | %d | %s | %s | %s | %s | %s | %s |" % (
-                name, bound, o["bytes"], o["max"], o["rms"], rate["bytes"], rate["max"], o["dense"], o["sparse"], mo,
+            lines.append("| %s | %s | %d | %.3g / %.3g | %d (%.3g) | %s | %d | %d | %d | %s | %s | %s | %s | %s | %s |" % (
+                name, bound, o["bytes"], o["max"], o["rms"], rate["bytes"], rate["max"],
+                "%d (graph %d)" % (v1["bytes"], o["graph"]) if base else "same (one base per --base)" if bench.pack_base and len(bases) > 1 else "same",
+                o["dense"], o["sparse"], mo,
                 cells[0], cells[1], cells[2], cells[3], ratios[0], ratios[1]))
             print(lines[-1], flush=True)
         if not args.no_peers:
