@@ -16,6 +16,10 @@ std::string formatOf(const std::string& path, const std::string& hint) {
 Result<Mesh> readMesh(const std::string& path, const std::vector<uint8_t>& bytes,
                       const std::string& format_hint, const MeshReadOptions& options) {
   std::string f = formatOf(path, format_hint);
+  if (f == "obj" && options.like_obj_text && options.like_obj_mesh)
+    return readObjLike(reinterpret_cast<const char*>(bytes.data()), bytes.size(),
+                       reinterpret_cast<const char*>(options.like_obj_text->data()),
+                       options.like_obj_text->size(), *options.like_obj_mesh);
   if (f == "obj") return readObj(reinterpret_cast<const char*>(bytes.data()), bytes.size());
   if (f == "gltf" || f == "glb") return readGltfMesh(path, bytes, options);
   if (f == "ply") return readPly(bytes);

@@ -120,6 +120,9 @@ struct ForwardRef {
 class ObjParser {
  public:
   Result<Mesh> parse(const char* data, size_t size);
+  /// readObjLike: false when the texts differ beyond their `v` lines (the caller parses then).
+  bool parseLike(const char* data, size_t size, const char* like, size_t like_size,
+                 const Mesh& like_mesh, Result<Mesh>& out);
 
  private:
   Status statement(const char* p, const char* e, uint32_t line);
@@ -466,11 +469,85 @@ Result<Mesh> ObjParser::parse(const char* data, size_t size) {
   return std::move(mesh_);
 }
 
+/// One physical line of `[cur, end)`: the statement [s, e) without its '\r', and where the
+/// next line starts. False for a line the lockstep comparison does not take: one continued
+/// with `\`, or the last line when it has no line break (scanDigits needs a readable character
+/// after the statement).
+bool splitLine(const char* cur, const char* end, const char*& s, const char*& e, const char*& next) {
+  const char* nl = static_cast<const char*>(std::memchr(cur, '\n', static_cast<size_t>(end - cur)));
+  if (!nl) return false;
+  s = cur;
+  e = nl;
+  next = nl + 1;
+  if (e > s && e[-1] == '\r') --e;
+  return !(e > s && e[-1] == '\\');
+}
+
+/// Whether [s, e) is a `v` statement; `args` is where its numbers start.
+bool isVertexLine(const char* s, const char* e, const char*& args) {
+  const char* p = skipSpace(s, e);
+  const char* ke = tokenEnd(p, e);
+  args = ke;
+  return ke - p == 1 && *p == 'v';
+}
+
+bool ObjParser::parseLike(const char* data, size_t size, const char* like, size_t like_size,
+                          const Mesh& like_mesh, Result<Mesh>& out) {
+  // Every line of `data` that is not a `v` statement is byte for byte the line of `like` at
+  // the same place, and every `v` line stands where `like` has one. Then every statement
+  // other than a `v` line sees the same counts as it did in `like`, so it gives the same
+  // faces, normals and checks; only the `v` lines need parsing, and the first error, if any,
+  // is in one of them, on the same line number as readObj would report.
+  const char* cur = data;
+  const char* end = data + size;
+  const char* lcur = like;
+  const char* lend = like + like_size;
+  mesh_.positions.reserve(like_mesh.positions.size());
+  uint32_t line_no = 0;
+  while (cur < end || lcur < lend) {
+    const char *s, *e, *next, *ls, *le, *lnext;
+    if (cur >= end || lcur >= lend || !splitLine(cur, end, s, e, next) ||
+        !splitLine(lcur, lend, ls, le, lnext))
+      return false;
+    ++line_no;
+    const char *args, *largs;
+    bool v = isVertexLine(s, e, args);
+    if (v != isVertexLine(ls, le, largs)) return false;
+    if (v) {
+      Status st = parseVertex(args, e, line_no);
+      if (!st) {
+        out = st;
+        return true;
+      }
+    } else if (e - s != le - ls || std::memcmp(s, ls, static_cast<size_t>(e - s)) != 0) {
+      return false;
+    }
+    cur = next;
+    lcur = lnext;
+  }
+  if (mesh_.positions.size() != like_mesh.positions.size()) return false;  // cannot happen
+  mesh_.face_sizes = like_mesh.face_sizes;
+  mesh_.face_indices = like_mesh.face_indices;
+  mesh_.attributes = like_mesh.attributes;
+  out = std::move(mesh_);
+  return true;
+}
+
 }  // namespace
 
 Result<Mesh> readObj(const char* data, size_t size) {
   ObjParser parser;
   return parser.parse(data, size);
+}
+
+Result<Mesh> readObjLike(const char* data, size_t size, const char* like, size_t like_size,
+                         const Mesh& like_mesh) {
+  {
+    ObjParser parser;
+    Result<Mesh> out(Mesh{});
+    if (parser.parseLike(data, size, like, like_size, like_mesh, out)) return out;
+  }
+  return readObj(data, size);
 }
 
 }  // namespace morphpack

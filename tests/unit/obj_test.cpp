@@ -147,6 +147,59 @@ TEST(ObjReader, LastFaceLineNeedsNoTerminatingNul) {
   EXPECT_EQ(parseError(crlf.substr(0, crlf.size() - 2) + "\r"), "line 4: texture coordinate index 1 out of range (file has 0 texture coordinates)");
 }
 
+// readObjLike gives exactly readObj's result, whether it takes the lockstep path or not.
+void expectLikeEqualsReadObj(const std::string& like, const std::string& text) {
+  Result<Mesh> like_mesh = parse(like);
+  ASSERT_TRUE(like_mesh.isOk()) << like_mesh.status().message();
+  Result<Mesh> want = parse(text);
+  Result<Mesh> got = readObjLike(text.data(), text.size(), like.data(), like.size(), *like_mesh);
+  ASSERT_EQ(got.isOk(), want.isOk()) << text;
+  if (!want.isOk()) {
+    EXPECT_EQ(got.status().code(), want.status().code());
+    EXPECT_EQ(got.status().message(), want.status().message());
+    return;
+  }
+  EXPECT_EQ(got->positions, want->positions);
+  EXPECT_EQ(got->face_sizes, want->face_sizes);
+  EXPECT_EQ(got->face_indices, want->face_indices);
+  ASSERT_EQ(got->attributes.size(), want->attributes.size());
+  for (size_t a = 0; a < want->attributes.size(); ++a) {
+    EXPECT_EQ(got->attributes[a].semantic, want->attributes[a].semantic);
+    EXPECT_EQ(got->attributes[a].values, want->attributes[a].values);
+  }
+}
+
+TEST(ObjReader, LikeGivesReadObjsResult) {
+  const std::string base =
+      "# base\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvn 0 0 1\nvn 0 1 0\n"
+      "f 1/1/1 2/1/1 3/1/2\nf -3//2 -2//1 -1//1\n";
+  // Only the v lines differ (also in spelling, comments and extra components): lockstep path.
+  expectLikeEqualsReadObj(base, "# base\nv 0 0 0.5\nv 1.25 0 0 # moved\nv 0 1 0 1\nv 1 1e-3 0\nvt 0 0\n"
+                                "vn 0 0 1\nvn 0 1 0\nf 1/1/1 2/1/1 3/1/2\nf -3//2 -2//1 -1//1\n");
+  // A v line with an error: readObj's message and line.
+  expectLikeEqualsReadObj(base, "# base\nv 0 0 0\nv 1 0 0\nv 0 1 x\nv 1 1 0\nvt 0 0\nvn 0 0 1\n"
+                                "vn 0 1 0\nf 1/1/1 2/1/1 3/1/2\nf -3//2 -2//1 -1//1\n");
+  expectLikeEqualsReadObj(base, "# base\nv 0 0 0\nv 1 0 0\nv 0 1 inf\nv 1 1 0\nvt 0 0\nvn 0 0 1\n"
+                                "vn 0 1 0\nf 1/1/1 2/1/1 3/1/2\nf -3//2 -2//1 -1//1\n");
+  // Other faces, another normal, a line more or less, a v line where the base has none, a
+  // continued line, CRLF, no last line break: readObj decides.
+  expectLikeEqualsReadObj(base, "# base\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvn 0 0 1\n"
+                                "vn 0 1 0\nf 1/1/1 2/1/1 4/1/2\nf -3//2 -2//1 -1//1\n");
+  expectLikeEqualsReadObj(base, "# base\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvn 0 0 -1\n"
+                                "vn 0 1 0\nf 1/1/1 2/1/1 3/1/2\nf -3//2 -2//1 -1//1\n");
+  expectLikeEqualsReadObj(base, "# base\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvn 0 0 1\n"
+                                "vn 0 1 0\nf 1/1/1 2/1/1 3/1/2\n");
+  expectLikeEqualsReadObj(base, base + "v 2 2 2\n");
+  expectLikeEqualsReadObj(base, "v 9 9 9\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvn 0 0 1\n"
+                                "vn 0 1 0\nf 1/1/1 2/1/1 3/1/2\nf -3//2 -2//1 -1//1\n");
+  expectLikeEqualsReadObj(base, "# base\nv 0 0 \\\n0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvn 0 0 1\n"
+                                "vn 0 1 0\nf 1/1/1 2/1/1 3/1/2\nf -3//2 -2//1 -1//1\n");
+  expectLikeEqualsReadObj(base, "# base\r\nv 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nv 1 1 0\r\nvt 0 0\r\n"
+                                "vn 0 0 1\r\nvn 0 1 0\r\nf 1/1/1 2/1/1 3/1/2\r\nf -3//2 -2//1 -1//1\r\n");
+  expectLikeEqualsReadObj(base, base.substr(0, base.size() - 1));
+  expectLikeEqualsReadObj(base, "v 1 2 3\n");
+}
+
 TEST(ObjReader, FaceCornerForms) {
   Mesh m = parseOk(kTri + "v 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvn 0 0 1\n"
                           "f 1 2 3\nf 1/1 2/2 4/3\nf 1//1 2//1 3//1\nf 2/1/1 4/2/1 3/3/1\n");

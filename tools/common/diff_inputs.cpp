@@ -126,10 +126,20 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
   Result<std::vector<uint8_t>> base_bytes = tool.readFile(base_path);
   if (!base_bytes) return tool.fail(shownPath(base_path), base_bytes.status());
   Result<Mesh> base = readMesh(base_path, *base_bytes, format, read_options);
-  base_bytes = std::vector<uint8_t>();
   flushWarnings(base_path);
   if (!base) return tool.fail(shownPath(base_path), base.status());
   const bool recompute = flags.normals == "recompute";
+  // OBJ targets exported with their base mostly repeat its text but for the `v` lines: they are
+  // read against the base's text and mesh as read (readObjLike; the same result, less parsing).
+  // Not with --normals recompute, which changes the base below.
+  MeshReadOptions target_options = read_options;
+  const bool obj_base = (format.empty() ? pathExtension(base_path) : format) == "obj";
+  if (obj_base && !recompute) {
+    target_options.like_obj_text = &*base_bytes;
+    target_options.like_obj_mesh = &*base;
+  } else {
+    base_bytes = std::vector<uint8_t>();
+  }
   if (recompute) {
     size_t degenerate = recomputeNormals(*base);
     if (degenerate > 0)
@@ -160,7 +170,7 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
       size_t i = next.fetch_add(1);
       if (i >= n || stop.load()) return;
       Slot local;
-      MeshReadOptions ro = read_options;
+      MeshReadOptions ro = target_options;
       ro.warnings = &local.warnings;
       ro.files_read = &local.files_read;
       if (Status s = readInputInto(targets[i], bytes); !s) {

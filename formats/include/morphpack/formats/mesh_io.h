@@ -31,6 +31,11 @@ struct MeshReadOptions {
   /// bytes it was given (glTF: external buffers, as `<folder of path>/<uri>`), each once, in the
   /// order read, also when reading fails later. For build dependency files (--depfile).
   std::vector<std::string>* files_read = nullptr;
+  /// OBJ: the text of an OBJ file read before and the mesh readMesh returned for it (a base
+  /// whose targets were exported from the same scene). When both are set, an OBJ is read with
+  /// readObjLike, which gives the same result and parses only the lines that can differ.
+  const std::vector<uint8_t>* like_obj_text = nullptr;
+  const Mesh* like_obj_mesh = nullptr;
 };
 
 /// Reads one mesh from `bytes` (the content of `path`; "-" = stdin, then `format_hint` names the

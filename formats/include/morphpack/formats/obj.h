@@ -33,4 +33,14 @@ namespace morphpack {
 /// `v` line.
 Result<Mesh> readObj(const char* data, size_t size);
 
+/// Exactly what readObj(data, size) returns (the mesh, or the error with its message), faster
+/// for a file that differs from an OBJ read before only in the numbers of its `v` lines, as a
+/// target exported from its base's scene does: `like` is that file's text and `like_mesh` what
+/// readObj returned for it. The two texts are compared line by line; when every other line is
+/// the same and the `v` lines stand at the same places, only the `v` lines are parsed and the
+/// faces and normals are copied from `like_mesh`. Anything else (another line, a continued
+/// line, a last line without a line break) is parsed by readObj.
+Result<Mesh> readObjLike(const char* data, size_t size, const char* like, size_t like_size,
+                         const Mesh& like_mesh);
+
 }  // namespace morphpack
