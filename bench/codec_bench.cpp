@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "morphpack/codec.h"
+#include "morphpack/formats/obj.h"
 #include "morphpack/formats/target_file.h"
 #include "morphpack/quantize.h"
 #include "morphpack/runtime.h"
@@ -61,6 +62,10 @@ struct Corpus {
   std::vector<std::vector<unsigned char>> meshopt;  // per target: {index, qx, qy, qz} int32
   size_t max_entries = 0;
   std::vector<float> weights;        // all non-zero
+  // Format 2.0: the same targets packed with the base's prediction graph (morph-pack --base).
+  std::vector<uint8_t> file2;
+  rt::TargetFile packed2;
+  std::vector<uint64_t> scratch2;
 };
 Corpus corpus;
 
@@ -78,9 +83,23 @@ std::string loadCorpus(const std::string& dir) {
     closedir(d);
   }
   std::sort(names.begin(), names.end());
+  // The base with its faces (for the fingerprint and the prediction graph).
+  Mesh mesh;
+  {
+    FILE* f = std::fopen((dir + "/generic_neutral_mesh.obj").c_str(), "rb");
+    if (!f) return "cannot read " + dir + "/generic_neutral_mesh.obj";
+    std::string text;
+    char buf[1 << 16];
+    size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
+    std::fclose(f);
+    Result<Mesh> m = readObj(text.data(), text.size());
+    if (!m) return "base: " + m.status().message();
+    mesh = std::move(*m);
+  }
   TargetSet set;
-  BaseFingerprint b;
-  b.vertex_count = uint32_t(base.size() / 3);
+  BaseFingerprint b = fingerprintMesh(mesh);
+  if (b.vertex_count != base.size() / 3) return "base: vertex counts disagree";
   set.bases.push_back(b);
   for (const std::string& n : names) {
     std::vector<float> p = readObjPositions(dir + "/" + n + ".obj");
@@ -111,6 +130,14 @@ std::string loadCorpus(const std::string& dir) {
   std::string error;
   if (!c.packed.open(c.file.data(), c.file.size(), &error)) return "runtime: " + error;
   c.scratch.resize((c.packed.scratchBytes() + 7) / 8);
+  WriteOptions wo2;
+  wo2.packed = true;
+  wo2.prediction_bases = {&mesh};
+  Result<std::vector<uint8_t>> file2 = writeTargetFile(c.q, wo2);
+  if (!file2) return "pack (2.0): " + file2.status().message();
+  c.file2 = std::move(*file2);
+  if (!c.packed2.open(c.file2.data(), c.file2.size(), &error)) return "runtime (2.0): " + error;
+  c.scratch2.resize((c.packed2.scratchBytes() + 7) / 8);
   for (size_t i = 0; i < c.packed.channelCount(); ++i) {
     c.payloads.push_back({c.packed.channel(i).payload, c.packed.channel(i).payload_size});
     c.counts.push_back(c.packed.channel(i).entries);
@@ -132,9 +159,12 @@ std::string loadCorpus(const std::string& dir) {
   for (size_t t = 0; t < c.weights.size(); ++t) c.weights[t] = 0.25f + float(t % 7) * 0.125f;
 
   // Every decoder must give the quantized values back.
-  rt::SparseTargets st;
+  rt::SparseTargets st, st2;
   if (!c.packed.decodeTargets(0, rt::kPosition, &st, c.scratch.data(), c.scratch.size() * 8, &error))
     return "decodeTargets: " + error;
+  if (!c.packed2.decodeTargets(0, rt::kPosition, &st2, c.scratch2.data(), c.scratch2.size() * 8, &error))
+    return "decodeTargets (2.0): " + error;
+  if (st2.indices != st.indices || st2.values != st.values) return "decodeTargets (2.0) differs from 1.0";
   for (size_t i = 0; i < c.q.targets.size(); ++i) {
     const Channel& ch = c.q.targets[i].channels[0];
     const rt::SparseTargets::Channel& sc = st.channels[i];
@@ -181,6 +211,22 @@ void printSizes() {
   std::printf("predictors: zero %d, previous %d, reference %d, reference-gradient %d\n", predictors[0],
               predictors[1], predictors[2], predictors[3]);
   std::printf("meshopt_encodeVertexBuffer of {index,qx,qy,qz} int32: %zu bytes\n", mo);
+  {
+    size_t graph = 0, payloads2 = 0;
+    int modes[7] = {0, 0, 0, 0, 0, 0, 0};
+    for (size_t i = 0; i < c.packed2.channelCount(); ++i) {
+      payloads2 += c.packed2.channel(i).payload_size;
+      modes[c.packed2.channel(i).payload[0] % 7]++;
+    }
+    TargetFileInfo info;
+    if (readTargetFile(c.file2.data(), c.file2.size(), &info))
+      for (const SectionInfo& s : info.sections)
+        if (s.type == "GRPH") graph = s.size;
+    std::printf("format 2.0 (--base): file %zu bytes (1.0: %zu), graph %zu, payloads %zu (%.2f bits/entry); "
+                "predictors 0..6: %d %d %d %d %d %d %d; scratch %zu bytes\n",
+                c.file2.size(), c.file.size(), graph, payloads2, payloads2 * 8.0 / double(entries), modes[0],
+                modes[1], modes[2], modes[3], modes[4], modes[5], modes[6], c.packed2.scratchBytes());
+  }
   std::printf("runtime: scratch %zu bytes; SparseTargets of all targets %zu bytes\n\n",
               c.packed.scratchBytes(), [&] {
                 rt::SparseTargets st;
@@ -208,16 +254,32 @@ void meshoptDecode(benchmark::State& state) {
   }
 }
 
-// Every target into indices + quantized integers (what meshopt decodes to), each once.
+// Every target into indices + quantized integers (what meshopt decodes to), each once; from the
+// 1.0 file, or (kV2) from the 2.0 file with the graph predictors.
+template <bool kV2>
 void runtimeDecodeTargets(benchmark::State& state) {
   Corpus& c = corpus;
+  const rt::TargetFile& file = kV2 ? c.packed2 : c.packed;
+  std::vector<uint64_t>& scratch = kV2 ? c.scratch2 : c.scratch;
   rt::SparseTargets st;
   std::string error;
   for (auto _ : state) {
-    if (!c.packed.decodeTargets(0, rt::kPosition, &st, c.scratch.data(), c.scratch.size() * 8, &error))
+    if (!file.decodeTargets(0, rt::kPosition, &st, scratch.data(), scratch.size() * 8, &error))
       state.SkipWithError(error.c_str());
     benchmark::DoNotOptimize(st.values.data());
   }
+}
+
+// One target at a time from the 2.0 file (decodeChannel: includes clearing the dense scratch).
+void runtimeDecodeChannelV2(benchmark::State& state) {
+  Corpus& c = corpus;
+  std::vector<uint32_t> idx(c.max_entries);
+  std::vector<float> d(c.max_entries * 3);
+  std::string error;
+  for (auto _ : state)
+    for (size_t i = 0; i < c.packed2.channelCount(); ++i)
+      if (!c.packed2.decodeChannel(i, idx.data(), d.data(), c.scratch2.data(), c.scratch2.size() * 8, &error))
+        state.SkipWithError(error.c_str());
 }
 
 // The library's reader: into the vectors of a TargetSet (allocating them).
@@ -243,15 +305,18 @@ void libraryDecodePackedChannels(benchmark::State& state) {
   }
 }
 
-// Blend straight from the packed data: decode and accumulate every frame.
+// Blend straight from the packed data (1.0, or kV2: 2.0): decode and accumulate every frame.
+template <bool kV2>
 void runtimeAccumulatePacked(benchmark::State& state) {
   Corpus& c = corpus;
+  const rt::TargetFile& file = kV2 ? c.packed2 : c.packed;
+  std::vector<uint64_t>& scratch = kV2 ? c.scratch2 : c.scratch;
   std::vector<float> out(size_t(c.q.bases[0].vertex_count) * 3);
   std::string error;
   for (auto _ : state) {
     std::fill(out.begin(), out.end(), 0.0f);
-    if (!c.packed.accumulate(0, rt::kPosition, c.weights.data(), out.data(), c.scratch.data(),
-                             c.scratch.size() * 8, &error))
+    if (!file.accumulate(0, rt::kPosition, c.weights.data(), out.data(), scratch.data(),
+                         scratch.size() * 8, &error))
       state.SkipWithError(error.c_str());
     benchmark::DoNotOptimize(out.data());
   }
@@ -310,10 +375,13 @@ int main(int argc, char** argv) {
   auto min = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
   for (auto [name, fn] : std::vector<std::pair<const char*, void (*)(benchmark::State&)>>{
            {"meshopt_decodeVertexBuffer", meshoptDecode},
-           {"rt_decodeTargets", runtimeDecodeTargets},
+           {"rt_decodeTargets", runtimeDecodeTargets<false>},
            {"decodePackedChannels", libraryDecodePackedChannels},
-           {"rt_accumulate_packed", runtimeAccumulatePacked},
-           {"SparseTargets_accumulate", runtimeAccumulateSparse}})
+           {"rt_accumulate_packed", runtimeAccumulatePacked<false>},
+           {"SparseTargets_accumulate", runtimeAccumulateSparse},
+           {"rt_decodeTargets_v2", runtimeDecodeTargets<true>},
+           {"rt_decodeChannel_each_v2", runtimeDecodeChannelV2},
+           {"rt_accumulate_packed_v2", runtimeAccumulatePacked<true>}})
     benchmark::RegisterBenchmark(name, fn)
         ->Unit(benchmark::kMillisecond)
         ->Repetitions(5)

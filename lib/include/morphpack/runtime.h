@@ -127,12 +127,28 @@ inline int64_t floorShift16(int64_t v) {
 inline int64_t neighbourWeight(uint32_t n) { return (int64_t(65536) + n / 2) / n; }
 /// NM_k(i) for k < nc: floor((sum_j dense[j * nc + k] * weight(n) + 2^15) / 2^16) over the n
 /// lower-index neighbours j of i; 0 when n = 0. Exact integers.
-inline void neighbourMean(const GraphView& g, const int32_t* dense, uint32_t nc, uint32_t i, int64_t* out) {
+/// kC: the component count when known at compile time (0: `components`).
+template <uint32_t kC = 0>
+inline void neighbourMean(const GraphView& g, const int32_t* dense, uint32_t components, uint32_t i, int64_t* out) {
+  const uint32_t nc = kC ? kC : components;
   const uint32_t b = g.first[i], e = g.first[i + 1];
   int64_t sum[4] = {0, 0, 0, 0};
-  for (uint32_t q = b; q < e; ++q) {
-    const int32_t* d = dense + size_t(g.neighbours[q]) * nc;
-    for (uint32_t k = 0; k < nc; ++k) sum[k] += d[k];
+  if (kC == 3) {
+    int64_t s0 = 0, s1 = 0, s2 = 0;
+    for (uint32_t q = b; q < e; ++q) {
+      const int32_t* d = dense + size_t(g.neighbours[q]) * 3;
+      s0 += d[0];
+      s1 += d[1];
+      s2 += d[2];
+    }
+    sum[0] = s0;
+    sum[1] = s1;
+    sum[2] = s2;
+  } else {
+    for (uint32_t q = b; q < e; ++q) {
+      const int32_t* d = dense + size_t(g.neighbours[q]) * nc;
+      for (uint32_t k = 0; k < nc; ++k) sum[k] += d[k];
+    }
   }
   if (e == b) {
     for (uint32_t k = 0; k < nc; ++k) out[k] = 0;
@@ -145,20 +161,23 @@ inline void neighbourMean(const GraphView& g, const int32_t* dense, uint32_t nc,
 /// `dense` holds the channel's decoded integers (vertex-major, nc a vertex; vertices below i
 /// final, the others not read), `ref_dense` those of the reference channel of predictor 5 or
 /// null for self. `scale`: the header's scales.
-template <uint32_t kP>
+template <uint32_t kP, uint32_t kC = 0>
 inline void predictFromGraph(const GraphView& g, const int32_t* dense, const int32_t* ref_dense,
-                             uint32_t nc, uint32_t i, const int64_t* scale, uint32_t* pred) {
+                             uint32_t components, uint32_t i, const int64_t* scale, uint32_t* pred) {
+  const uint32_t nc = kC ? kC : components;
   int64_t nm[4];
-  neighbourMean(g, dense, nc, i, nm);
+  neighbourMean<kC>(g, dense, nc, i, nm);
   const uint32_t m = g.mirror[i];
   if (kP == kPredictMirrorResidual && m != kNoMirror && (ref_dense || m < i)) {
     const int32_t* r = ref_dense ? ref_dense : dense;
     int64_t rm[4];
-    neighbourMean(g, r, nc, m, rm);
+    neighbourMean<kC>(g, r, nc, m, rm);
+    // Only the low 32 bits of scaleValue are needed: bits 12..43 of scale * x + 2048.
     for (uint32_t k = 0; k < nc; ++k)
-      pred[k] = uint32_t(nm[k] + scaleValue(scale[k], int64_t(r[size_t(m) * nc + k]) - rm[k]));
+      pred[k] = uint32_t(nm[k]) + uint32_t((uint64_t(scale[k] * (int64_t(r[size_t(m) * nc + k]) - rm[k])) + 2048) >> 12);
   } else if (kP == kPredictMirror && m != kNoMirror && m < i) {
-    for (uint32_t k = 0; k < nc; ++k) pred[k] = uint32_t(scaleValue(scale[k], dense[size_t(m) * nc + k]));
+    for (uint32_t k = 0; k < nc; ++k)
+      pred[k] = uint32_t((uint64_t(scale[k] * int64_t(dense[size_t(m) * nc + k])) + 2048) >> 12);
   } else {
     for (uint32_t k = 0; k < nc; ++k) pred[k] = uint32_t(nm[k]);
   }
@@ -484,7 +503,7 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
     const int32_t* rv = nullptr;
     uint32_t gp[4];
     if (kP >= kPredictNeighbours) {
-      predictFromGraph<kP>(*graph, dense, ref_dense, nc, uint32_t(index), scale, gp);
+      predictFromGraph<kP, kC>(*graph, dense, ref_dense, nc, uint32_t(index), scale, gp);
     } else if (kP >= kPredictReference) {
       while (rp < ref_entries && ref_indices[rp] < index) ++rp;
       if (rp < ref_entries && ref_indices[rp] == index) rv = ref_values + size_t(rp) * nc;
