@@ -254,3 +254,45 @@ TEST(ObjValues, HugeFiniteCoordinatesAreExact) {
   EXPECT_EQ(r->positions[8], 3.4e38f);
   EXPECT_EQ(fuzzcheck::meshProblem(*r), "");
 }
+
+// Format 2.0: corruption inside the GRPH section and the payloads with every checksum repaired
+// (so that the graph and payload decoders, not the CRCs, must catch it). Each mutated file is
+// read by the library (a clean error or a valid set) and by the runtime, which must agree with
+// the library (fuzz_runtime's differential check; a violation aborts).
+TEST(CorruptionSweep, Format2GraphsAndPayloadsWithRepairedChecksums) {
+  for (const char* name : {"face.quantize.v2.mtp", "face.diff.v2.mtp"}) {
+    fs::path p = fs::path(MORPHPACK_TESTDATA) / "golden" / name;
+    std::vector<uint8_t> file = readBytes(p);
+    ASSERT_FALSE(file.empty()) << p;
+    TargetFileInfo info;
+    auto original = readTargetFile(file.data(), file.size(), &info);
+    ASSERT_TRUE(original.isOk()) << original.status().message();
+    ASSERT_EQ(info.sections[2].type, "GRPH");
+    const size_t from = size_t(info.sections[2].offset);
+    std::mt19937 rng(2026);
+    size_t rejected = 0, accepted = 0;
+    for (int i = 0; i < 3000; ++i) {
+      std::vector<uint8_t> m = file;
+      // Mostly the graph (i even), else anywhere in the payloads.
+      const size_t lo = from, hi = i % 2 == 0 ? from + size_t(info.sections[2].size) : file.size();
+      for (int k = 0, n = 1 + int(rng() % 3); k < n; ++k) m[lo + rng() % (hi - lo)] ^= uint8_t(1 + rng() % 255);
+      fuzzcheck::fixChecksums(m);
+      Result<TargetSet> r = readTargetFile(m.data(), m.size());
+      if (r.isOk()) {
+        ++accepted;
+        EXPECT_TRUE(validateTargetSet(*r).isOk());
+      } else {
+        ++rejected;
+        EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput) << name << " " << i << ": " << r.status().message();
+        std::string problem = fuzzcheck::cleanErrorProblem(r.status());
+        EXPECT_TRUE(problem.empty()) << name << " " << i << ": " << problem;
+      }
+#ifdef MORPHPACK_HAVE_RUNTIME
+      fuzzcheck::fuzzRuntime(m.data(), m.size(), false);
+#endif
+    }
+    std::printf("[ sweep    ] %-28s graph/payload mutations with repaired checksums: %zu rejected, %zu "
+                "decoded to another valid set\n", name, rejected, accepted);
+    EXPECT_GT(rejected, 1000u);
+  }
+}
