@@ -678,8 +678,8 @@ struct GraphState {
     upper_head[j] = uint32_t(upper_vertex.size() - 1);
   }
   /// The mirror candidates of vertex i (whose mirror m = mirror[i] is < i): the mirrors x < i
-  /// of every known neighbour y of m (y in m's lower-index neighbours and in the vertices
-  /// between m and i that have m as a neighbour), distinct, descending, at most
+  /// of every known neighbour y of m (y in m's lower-index neighbours, and the 16 largest of
+  /// the vertices below i that have m as a neighbour), distinct, descending, at most
   /// kMaxMirrorCandidates (the largest). Returns their count.
   uint32_t candidates(uint32_t i, uint32_t* out) const {
     const uint32_t m = mirror[i];
@@ -697,7 +697,10 @@ struct GraphState {
       out[at] = x;
     };
     for (uint32_t q = first[m]; q < first[m + 1]; ++q) consider(neighbours[q]);
-    for (uint32_t e = upper_head[m]; e != kNoMirror; e = upper_next[e]) consider(upper_vertex[e]);
+    // The latest kMaxGraphNeighbours of those that list m (bounds the work per vertex).
+    uint32_t walked = 0;
+    for (uint32_t e = upper_head[m]; e != kNoMirror && walked < kMaxGraphNeighbours; e = upper_next[e], ++walked)
+      consider(upper_vertex[e]);
     return n;
   }
 };
