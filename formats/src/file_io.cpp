@@ -29,7 +29,7 @@ Status readAll(int fd, std::vector<uint8_t>& out) {
     chunk = static_cast<size_t>(st.st_size) + 1;  // one read, and one more to see the end
   size_t used = 0;
   for (;;) {
-    if (out.size() < used + chunk) out.resize(used + chunk);
+    if (out.size() <= used) out.resize(used + chunk);  // grow only when full
     ssize_t n = ::read(fd, out.data() + used, out.size() - used);
     if (n == 0) break;
     if (n < 0) {
