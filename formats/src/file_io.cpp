@@ -29,7 +29,14 @@ Status readAll(int fd, std::vector<uint8_t>& out) {
     chunk = static_cast<size_t>(st.st_size) + 1;  // one read, and one more to see the end
   size_t used = 0;
   for (;;) {
-    if (out.size() <= used) out.resize(used + chunk);  // grow only when full
+    if (out.size() <= used) {  // grow only when full
+      const size_t want = used + chunk;
+      if (want > out.capacity()) {
+        if (used == 0) std::vector<uint8_t>().swap(out);  // nothing to keep: no copy
+        out.reserve(want + want / 8);  // room for a somewhat larger next file in a reused buffer
+      }
+      out.resize(want);
+    }
     ssize_t n = ::read(fd, out.data() + used, out.size() - used);
     if (n == 0) break;
     if (n < 0) {
