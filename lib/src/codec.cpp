@@ -374,8 +374,10 @@ void fitScales(const Channel& c, const Channel& ref, uint32_t predictor, int32_t
 
 namespace {
 
-// How many of the nearest earlier channels the encoder tries as references.
+// How many of the nearest earlier channels the encoder tries as references (without and with
+// a prediction graph for the channel's base).
 constexpr size_t kReferenceWindow = 8;
+constexpr size_t kGraphReferenceWindow = 2;
 
 // The name of a target's mirror twin ("smile_L" <-> "smile_R", "browLeft" <-> "browRight"), or ""
 // when the name has no side marker.
@@ -600,6 +602,9 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
       std::sort(candidates.begin(), candidates.end());
       for (size_t r : candidates) {
         const Channel& rc = *earlier[r].channel;
+        // With a prediction graph the farther references stop paying (ICT-FaceKit: the same
+        // bytes with 2 as with 8, in 35% less time); the twin stays.
+        if (views[base].first && k - r > kGraphReferenceWindow && *earlier[r].target_name != twin) continue;
         for (uint32_t pred : {uint32_t(rt::kPredictReference), uint32_t(rt::kPredictReferenceGradient)}) {
           PredictorChoice q;
           q.predictor = pred;
