@@ -641,6 +641,14 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
             q.ref_distance = uint32_t(k - r);
             fitGraphScales(c, q);
             consider(q);
+            // Least squares is not the cheapest: try the fitted scales shrunk and grown
+            // (ICT-FaceKit: 1.7 KB).
+            const PredictorChoice fitted = q;
+            for (int f : {2048, 3072, 3686, 4506}) {  // x 0.5, 0.75, 0.9, 1.1 (of 4096)
+              for (uint32_t kk = 0; kk < c.components; ++kk)
+                q.scale[kk] = int32_t((int64_t(fitted.scale[kk]) * f + 2048) / 4096);
+              consider(q);
+            }
             break;
           }
         }
