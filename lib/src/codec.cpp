@@ -509,7 +509,9 @@ std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& g) {
   }
   std::vector<uint8_t> out;
   appendStreams(s, 0, rt::kGraphContexts, g.vertex_count == 0, out);
-  const size_t min_size = (size_t(g.vertex_count) + kMaxValuesPerPackedByte - 1) / kMaxValuesPerPackedByte;
+  // Pad so that vertices + neighbours <= 16 * bytes (readers bound allocations by it).
+  const size_t items = size_t(g.vertex_count) + g.neighbours.size();
+  const size_t min_size = (items + rt::kMaxGraphItemsPerByte - 1) / rt::kMaxGraphItemsPerByte;
   if (out.size() < min_size) out.resize(min_size, 0);
   return out;
 }

@@ -592,7 +592,7 @@ TEST(CodecV2, PredictionGraphOfTheFaceIsItsMeshAndMirror) {
   }
   // The record decodes to exactly this graph.
   std::vector<uint8_t> rec = encodePredictionGraph(*g);
-  EXPECT_LE(vc, rec.size() * kMaxValuesPerPackedByte);
+  EXPECT_LE(vc + g->neighbours.size(), rec.size() * rt::kMaxGraphItemsPerByte);
   auto back = decodePredictionGraph({rec.data(), rec.size()}, vc);
   ASSERT_TRUE(back.isOk()) << back.status().message();
   EXPECT_EQ(back->first, g->first);
@@ -651,7 +651,8 @@ TEST(CodecV2, ArbitraryGraphsRoundTripAndCorruptRecordsAreRejectedCleanly) {
       else EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
     }
     // The vertex count is bounded by the record size before anything is allocated.
-    auto big = decodePredictionGraph({rec.data(), rec.size()}, uint32_t(rec.size() * kMaxValuesPerPackedByte + 1));
+    EXPECT_LE(g.vertex_count + g.neighbours.size(), rec.size() * rt::kMaxGraphItemsPerByte);
+    auto big = decodePredictionGraph({rec.data(), rec.size()}, uint32_t(rec.size() * rt::kMaxGraphItemsPerByte + 1));
     ASSERT_FALSE(big.isOk());
     EXPECT_EQ(big.status().message(), "prediction graph record is too short for its vertex count");
   }
@@ -700,4 +701,26 @@ TEST(CodecV2, GraphPredictorsRoundTripExactly) {
   wo.packed = false;
   wo.prediction_bases = {&mesh};
   EXPECT_EQ(writeTargetFile(s, wo).status().code(), ErrorCode::kUsage);
+}
+
+TEST(CodecV2, GraphRecordsBoundTheirNeighboursByTheirSize) {
+  // Every vertex lists its 16 predecessors: the streams take a few bytes, the padding the rest.
+  PredictionGraph g;
+  g.vertex_count = 4000;
+  g.first.push_back(0);
+  for (uint32_t i = 0; i < g.vertex_count; ++i) {
+    for (uint32_t j = i; j-- > 0 && i - j <= kMaxGraphNeighbours;) g.neighbours.push_back(j);
+    g.first.push_back(uint32_t(g.neighbours.size()));
+    g.mirror.push_back(kNoMirror);
+  }
+  ASSERT_TRUE(validatePredictionGraph(g).isOk());
+  std::vector<uint8_t> rec = encodePredictionGraph(g);
+  const size_t items = g.vertex_count + g.neighbours.size();
+  EXPECT_EQ(rec.size(), (items + rt::kMaxGraphItemsPerByte - 1) / rt::kMaxGraphItemsPerByte);
+  ASSERT_TRUE(decodePredictionGraph({rec.data(), rec.size()}, g.vertex_count).isOk());
+  // One padding byte less: the streams are intact but the record too short for its neighbours.
+  ASSERT_GT(rec.size(), 64u);
+  auto r = decodePredictionGraph({rec.data(), rec.size() - 1}, g.vertex_count);
+  ASSERT_FALSE(r.isOk());
+  EXPECT_EQ(r.status().message(), "prediction graph record is too short for its neighbours");
 }

@@ -36,7 +36,7 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
                                                                const std::vector<const PredictionGraph*>& graphs);
 
 /// Encodes a prediction graph as the graph record of the GRPH section (docs/format-packed.md,
-/// "Prediction graph"); padded so that vertex_count <= 64 * size. `graph` must be valid.
+/// "Prediction graph"); padded so that vertex_count + neighbours <= 16 * size. `graph` must be valid.
 std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& graph);
 /// Decodes a graph record of a base of `vertex_count` vertices; kInvalidInput when malformed.
 Result<PredictionGraph> decodePredictionGraph(ByteSpan record, uint32_t vertex_count);

@@ -57,6 +57,7 @@ constexpr uint32_t kMaxGraphNeighbours = 16;        ///< lower-index neighbours 
 constexpr uint32_t kNoMirror = 0xffffffffu;         ///< mirror entry of a vertex without mirror
 constexpr uint32_t kGraphContexts = 11;             ///< contexts of a graph record
 constexpr uint32_t kFormatMajor2 = 2;               ///< container version using GRPH
+constexpr size_t kMaxGraphItemsPerByte = 16;         ///< graph record: vertices + neighbours <= 16 * bytes
 
 /// True for predictors that read another channel (ref_distance >= 1 in the header).
 inline bool usesReferenceChannel(uint32_t predictor, uint32_t ref_distance) {
@@ -707,11 +708,12 @@ struct GraphState {
 
 /// Decodes one graph record of a base of `vertex_count` vertices into `g` (first: vertex_count
 /// + 1 offsets into neighbours; mirror). `tables` must hold kTableScratchWords words. Returns
-/// nullptr or an error message. Allocates at most about 50 words per vertex, after checking
-/// vertex_count <= 64 * size.
+/// nullptr or an error message. Checks vertex_count + neighbours <= 16 * size (before it
+/// allocates for the vertices, and as the neighbours come), so it allocates at most 3 words
+/// per vertex and per neighbour: 192 bytes per record byte.
 inline const char* decodeGraph(const uint8_t* data, size_t size, uint32_t vertex_count, GraphState* g,
                                uint32_t* tables) {
-  if (uint64_t(vertex_count) > uint64_t(size) * kMaxValuesPerPackedByte)
+  if (uint64_t(vertex_count) > uint64_t(size) * kMaxGraphItemsPerByte)
     return "prediction graph record is too short for its vertex count";
   const uint8_t* p = data;
   const uint8_t* end = data + size;
@@ -764,6 +766,8 @@ inline const char* decodeGraph(const uint8_t* data, size_t size, uint32_t vertex
     prev_count = rest;
     if (uint64_t(rest) + n > kMaxGraphNeighbours || uint64_t(rest) + n > i)
       return "prediction graph gives a vertex too many lower-index neighbours";
+    if (uint64_t(vertex_count) + g->neighbours.size() + rest + n > uint64_t(size) * kMaxGraphItemsPerByte)
+      return "prediction graph record is too short for its neighbours";
     int64_t j = i;
     for (uint32_t t = 0; t < rest; ++t) {
       j = j - 1 - int64_t(sr.value(sr.decode(true, tables, context[graphGapContext(t)])));
