@@ -16,7 +16,8 @@ load (uptime, before and after) are printed above the table, since the numbers m
 without them. --delete-rigs removes each synthetic rig's OBJ files once it has been measured.
 Next to the staged total, each row has the fused morph-build (the same flags, one process, no
 intermediate files): wall, CPU and peak RSS, and whether its output is byte-identical to the
-staged pipeline's ("same"). --no-stages runs morph-build alone, --no-build the stages alone.
+staged pipeline's ("same"; morph-pack gets --base BASE, as morph-build packs with the base's
+prediction graph). --no-stages runs morph-build alone, --no-build the stages alone.
 """
 import argparse
 import os
@@ -71,10 +72,14 @@ def entries(bin_dir, path):
     return int(m.group(1)) if m else -1
 
 
-def has_threads(tool):
-    """Whether the tool takes --threads (its --help says so)."""
+def has_flag(tool, flag):
+    """Whether the tool takes `flag` (its --help says so)."""
     out = subprocess.run([tool, "--help"], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
-    return "--threads" in out.stdout
+    return flag in out.stdout
+
+
+def has_threads(tool):
+    return has_flag(tool, "--threads")
 
 
 def pipeline(bin_dir, base, targets, work, tag, repeat, threads=None, stages_on=True, build_on=True):
@@ -91,6 +96,9 @@ def pipeline(bin_dir, base, targets, work, tag, repeat, threads=None, stages_on=
         ("quantize", [b("morph-quantize"), t, "--max-error", "1e-3", "-o", q]),
         ("pack", [b("morph-pack"), q, "-o", p]),
     ]
+    # morph-build packs with the base's prediction graph (format 2.0), as morph-pack --base does.
+    if has_flag(b("morph-pack"), "--base"):
+        stages[-1][1].extend(["--base", base])
     # The same flags in one process.
     build = [b("morph-build"), base, "@" + rsp, "--position", "1e-4", "--max-error", "1e-3", "-o", fused]
     if threads is not None:  # to every stage that takes it

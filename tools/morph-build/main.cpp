@@ -29,13 +29,12 @@ int main(int argc, char** argv) {
   CLI::App& app = tool.app();
   flags.addTo(app, output, "Output target file: packed, or plain with --plain ('-' = stdout)");
   bool plain = false;
-  auto* pl = app.add_flag("--plain", plain, "Write a plain target file (what morph-quantize writes) "
-                                            "instead of a packed one");
-  bool base_prediction = false;
-  app.add_flag("--base-prediction", base_prediction,
-               "Pack with the base mesh's prediction graph (packed format 2.0): the bytes of "
-               "morph-pack --base BASE")
-      ->excludes(pl);
+  app.add_flag("--plain", plain, "Write a plain target file (what morph-quantize writes) instead "
+                                 "of a packed one");
+  bool no_base_prediction = false;
+  app.add_flag("--no-base-prediction", no_base_prediction,
+               "Pack without the base mesh's prediction graph: format 1.0, the bytes of morph-pack "
+               "without --base (default: format 2.0, the bytes of morph-pack --base BASE)");
 
   // morph-threshold's flags; its --relative is --threshold-relative here.
   ThresholdOptions topt;
@@ -115,8 +114,6 @@ int main(int argc, char** argv) {
     MORPHPACK_ASSIGN_OR_RETURN(t, quantizeTarget(t, base, qopt));
     return Status::ok();
   };
-  if (base_prediction && flags.inputs.size() < 2)
-    return tool.usage("--base-prediction needs a BASE and TARGET... meshes");
   TargetSet set;
   Mesh base;
   if (int rc = diffInputs(tool, flags, output, threads, step, set, &base); rc >= 0) return rc;
@@ -124,7 +121,9 @@ int main(int argc, char** argv) {
   WriteOptions wo;
   wo.packed = !plain;
   wo.threads = threads;
-  if (base_prediction) wo.prediction_bases = {&base};
+  // The packer predicts from the base mesh, as morph-pack --base BASE does. A single glTF/GLB
+  // input brings its targets without a base mesh file: packed as morph-pack packs it then.
+  if (!plain && !no_base_prediction && flags.inputs.size() >= 2) wo.prediction_bases = {&base};
   if (Status s = tool.writeTargets(output, std::move(set), wo); !s)
     return tool.fail(output == "-" ? "<stdout>" : output, s);
   return 0;
