@@ -21,9 +21,10 @@ for name in diff threshold quantize; do
   printf '%-24s %7s -> %7s bytes\n' face.$name.v1.mtp "$(wc -c < face.$name.v1.mtf | tr -d ' ')" \
     "$(wc -c < face.$name.v1.mtp | tr -d ' ')"
 done
-# Format 2.0: the same rigs packed with the prediction graph of the base mesh (morph-pack --base).
+# Format 2.0: the same rigs packed with the prediction graph of the base mesh (morph-pack --base;
+# --force-v2 because on rigs this small the 2.0 file is larger and --base alone writes 1.0).
 for name in diff quantize; do
-  "$bin/morph-pack" face.$name.v1.mtf --base ../face/base.obj -o face.$name.v2.mtp
+  "$bin/morph-pack" face.$name.v1.mtf --base ../face/base.obj --force-v2 -o face.$name.v2.mtp
   printf '%-24s %7s -> %7s bytes (--base)\n' face.$name.v2.mtp "$(wc -c < face.$name.v1.mtf | tr -d ' ')" \
     "$(wc -c < face.$name.v2.mtp | tr -d ' ')"
 done

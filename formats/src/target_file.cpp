@@ -267,6 +267,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   }
   std::vector<std::vector<uint8_t>> payloads;
   Writer grph;
+  std::vector<uint8_t> v1_file;  // the 1.0 file, when the estimate leaves the choice in doubt
   if (version2) {
     std::vector<const PredictionGraph*> by_base(set.bases.size(), nullptr);
     grph.u32(uint32_t(graphs.size()));
@@ -277,7 +278,33 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       grph.u32(uint32_t(record.size()));
       grph.b.insert(grph.b.end(), record.begin(), record.end());
     }
-    MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads, by_base));
+    std::vector<uint64_t> without_graph;
+    MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads, by_base, &without_graph));
+    // The 2.0 file costs the graph (section, table entry, alignment) and saves on the channels
+    // that use a graph predictor, against the encoder's estimate of their best without one.
+    uint64_t estimate = 0, v2_payloads = 0;
+    for (size_t k = 0; k < payloads.size(); ++k) {
+      estimate += without_graph[k];
+      v2_payloads += payloads[k].size();
+    }
+    const uint64_t v2_cost = v2_payloads + grph.b.size() + kSectionEntrySize + 8;
+    if (options.force_version2) {
+      if (options.report) {
+        options.report->version_major = kVersion2Major;
+        options.report->reason = "format 2.0: forced (--force-v2)";
+      }
+    } else if (v2_cost + estimate / 16 >= estimate) {
+      WriteOptions v1_options = options;
+      v1_options.prediction_bases.clear();
+      v1_options.report = nullptr;
+      MORPHPACK_ASSIGN_OR_RETURN(v1_file, writeTargetFileImpl(set, v1_options, nullptr));
+    } else if (options.report) {
+      options.report->version_major = kVersion2Major;
+      options.report->reason = "format 2.0: the prediction graph (" + std::to_string(grph.b.size()) +
+                               " bytes) saves an estimated " + std::to_string(estimate - v2_payloads) +
+                               " bytes on the channels, more than 1/16 of the estimated 1.0 payloads (" +
+                               std::to_string(estimate) + " bytes)";
+    }
   } else if (options.packed) {
     MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads));
   } else {
@@ -333,6 +360,19 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   uint32_t tcrc = crc32(out.b.data(), 24);
   tcrc = crc32(out.b.data() + kHeaderSize, kSectionEntrySize * sections.size(), tcrc);
   for (int i = 0; i < 4; ++i) out.b[24 + i] = uint8_t(tcrc >> (8 * i));
+  if (!v1_file.empty()) {  // in doubt: the smaller file, 1.0 on a tie
+    const bool keep2 = out.b.size() < v1_file.size();
+    if (options.report) {
+      options.report->version_major = keep2 ? kVersion2Major : kFormatVersionMajor;
+      options.report->reason = std::string(keep2 ? "format 2.0" : "format 1.0") + ": the 2.0 file (" +
+                               std::to_string(out.b.size()) + " bytes, prediction graph included) is " +
+                               (keep2 ? "smaller than" : "not smaller than") + " the 1.0 file (" +
+                               std::to_string(v1_file.size()) + " bytes)";
+    }
+    if (!keep2) return v1_file;
+  }
+  if (options.report && options.report->version_major == 0)
+    options.report->version_major = version2 ? kVersion2Major : kFormatVersionMajor;
   return std::move(out.b);
 }
 }  // namespace

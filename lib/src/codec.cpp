@@ -134,6 +134,8 @@ void tokenize(const Channel& c, uint32_t vc, const PredictorChoice& p, bool keep
         rt::predictFromGraph<rt::kPredictNeighbours>(*p.graph, p.dense, p.ref_dense, nc, index, scale, gp);
       else if (p.predictor == rt::kPredictMirrorResidual)
         rt::predictFromGraph<rt::kPredictMirrorResidual>(*p.graph, p.dense, p.ref_dense, nc, index, scale, gp);
+      else if (p.predictor == rt::kPredictNeighbourResidual)
+        rt::predictFromGraph<rt::kPredictNeighbourResidual>(*p.graph, p.dense, p.ref_dense, nc, index, scale, gp);
       else
         rt::predictFromGraph<rt::kPredictMirror>(*p.graph, p.dense, p.ref_dense, nc, index, scale, gp);
     } else if (p.ref) {
@@ -428,13 +430,24 @@ void scatter(const Channel& c, uint32_t vc, std::vector<int32_t>& dense) {
     for (uint32_t k = 0; k < nc; ++k) dense[size_t(c.indices[e]) * nc + k] = c.quantized[e * nc + k];
 }
 
-// Least-squares scales (1/4096) of graph predictors 5 and 6, per component.
+// Least-squares scales (1/4096) of graph predictors 5, 6 and 7, per component.
 void fitGraphScales(const Channel& c, PredictorChoice& p) {
   const uint32_t nc = c.components;
   const rt::GraphView& g = *p.graph;
   double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
   for (size_t e = 0; e < c.indices.size(); ++e) {
     const uint32_t i = c.indices[e];
+    if (p.predictor == rt::kPredictNeighbourResidual) {
+      int64_t nm[4], rm[4];
+      rt::neighbourMean(g, p.dense, nc, i, nm);
+      rt::neighbourMean(g, p.ref_dense, nc, i, rm);
+      for (uint32_t k = 0; k < nc; ++k) {
+        double x = double(p.ref_dense[size_t(i) * nc + k] - rm[k]), y = double(c.quantized[e * nc + k] - nm[k]);
+        sxy[k] += x * y;
+        sxx[k] += x * x;
+      }
+      continue;
+    }
     const uint32_t m = g.mirror[i];
     if (m == rt::kNoMirror) continue;
     if (p.predictor == rt::kPredictMirror) {
@@ -530,11 +543,12 @@ Result<PredictionGraph> decodePredictionGraph(ByteSpan record, uint32_t vertex_c
 }
 
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads) {
-  return encodePackedChannels(set, threads, {});
+  return encodePackedChannels(set, threads, {}, nullptr);
 }
 
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
-                                                               const std::vector<const PredictionGraph*>& graphs) {
+                                                               const std::vector<const PredictionGraph*>& graphs,
+                                                               std::vector<uint64_t>* bytes_without_graph) {
   if (threads > 1024)
     return usageError("pack: threads must be at most 1024, got " + std::to_string(threads));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
@@ -571,10 +585,11 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
     const uint32_t base = earlier[k].base;
     const uint32_t vc = set.bases[base].vertex_count;
     PredictorChoice best;
-    double best_bits = 1e300;
+    double best_bits = 1e300, best_plain_bits = 1e300;
     auto consider = [&](const PredictorChoice& p) {
       tokenize(c, vc, p, false, s);
       double bits = costOf(c, s) + (p.predictor >= rt::kPredictReference ? 8.0 * (2 + c.components * 2) : 0);
+      if (!rt::usesGraph(p.predictor)) best_plain_bits = std::min(best_plain_bits, bits);
       if (bits < best_bits) {
         best_bits = bits;
         best = p;
@@ -602,6 +617,7 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
         else if (twin.empty()) break;
       }
       std::sort(candidates.begin(), candidates.end());
+      bool dense_ready = false;  // w.dense holds this channel
       for (size_t r : candidates) {
         const Channel& rc = *earlier[r].channel;
         // With a prediction graph the farther references stop paying (ICT-FaceKit: the same
@@ -615,10 +631,26 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
           fitScales(c, rc, pred, q.scale);
           consider(q);
         }
+        if (views[base].first) {
+          // Format 2.0: the neighbour mean plus the reference's neighbour-mean residual at
+          // the same vertex (frame-to-frame correlated targets: animation rigs).
+          if (!dense_ready) scatter(c, vc, w.dense);
+          dense_ready = true;
+          scatter(rc, vc, w.ref_dense);
+          PredictorChoice q;
+          q.predictor = rt::kPredictNeighbourResidual;
+          q.graph = &views[base];
+          q.dense = w.dense.data();
+          q.ref = &rc;
+          q.ref_dense = w.ref_dense.data();
+          q.ref_distance = uint32_t(k - r);
+          fitGraphScales(c, q);
+          consider(q);
+        }
       }
       // Format 2.0: the mesh-neighbour and mirror predictors.
       if (views[base].first) {
-        scatter(c, vc, w.dense);
+        if (!dense_ready) scatter(c, vc, w.dense);
         PredictorChoice q;
         q.graph = &views[base];
         q.dense = w.dense.data();
@@ -656,10 +688,21 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
         }
       }
     }
-    return assemble(c, vc, best, s);
+    // w.ref_dense holds the last reference tried; give the chosen one back.
+    if (best.ref_dense) {
+      scatter(*best.ref, vc, w.ref_dense);
+      best.ref_dense = w.ref_dense.data();
+    }
+    std::vector<uint8_t> payload = assemble(c, vc, best, s);
+    if (bytes_without_graph)  // the payload itself, or the estimate of the best without the graph
+      (*bytes_without_graph)[k] = rt::usesGraph(best.predictor)
+                                      ? uint64_t(std::ceil(best_plain_bits / 8)) + 3
+                                      : uint64_t(payload.size());
+    return payload;
   };
 
   std::vector<std::vector<uint8_t>> out(earlier.size());
+  if (bytes_without_graph) bytes_without_graph->assign(earlier.size(), 0);
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   const size_t workers = std::min<size_t>(threads, earlier.size());
   if (workers <= 1) {

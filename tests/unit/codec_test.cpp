@@ -489,7 +489,8 @@ void setMajor(std::vector<uint8_t>& b, uint16_t major) {
 }  // namespace
 
 TEST(CodecV2, GoldenFilesDecodeExactlyAndRepackByteForByte) {
-  // testdata/golden/face.NAME.v2.mtp is morph-pack face.NAME.v1.mtf --base testdata/face/base.obj.
+  // testdata/golden/face.NAME.v2.mtp is morph-pack face.NAME.v1.mtf --base testdata/face/base.obj
+  // --force-v2; without --force-v2 the writer gives the 1.0 golden (the 2.0 file is larger).
   const Mesh mesh = faceBase();
   for (const char* name : {"diff", "quantize"}) {
     std::string dir = std::string(MORPHPACK_TESTDATA) + "/golden/face." + name;
@@ -511,6 +512,7 @@ TEST(CodecV2, GoldenFilesDecodeExactlyAndRepackByteForByte) {
     WriteOptions wo;
     wo.packed = true;
     wo.prediction_bases = {&mesh};
+    wo.force_version2 = true;
     for (unsigned threads : {1u, 2u, 3u}) {
       wo.threads = threads;
       auto repacked = writeTargetFile(*from_plain, wo);
@@ -518,6 +520,16 @@ TEST(CodecV2, GoldenFilesDecodeExactlyAndRepackByteForByte) {
       EXPECT_EQ(*repacked, packed) << name << ": packing with --base does not give the v2 golden (threads "
                                    << threads << ")";
     }
+    wo.force_version2 = false;
+    WriteReport report;
+    wo.report = &report;
+    auto chosen = writeTargetFile(*from_plain, wo);
+    ASSERT_TRUE(chosen.isOk());
+    EXPECT_EQ(*chosen, slurp(dir + ".v1.mtp")) << name << ": the writer should keep 1.0 when 2.0 is larger";
+    EXPECT_EQ(report.version_major, 1u);
+    EXPECT_EQ(report.reason, "format 1.0: the 2.0 file (" + std::to_string(packed.size()) +
+                                 " bytes, prediction graph included) is not smaller than the 1.0 file (" +
+                                 std::to_string(chosen->size()) + " bytes)");
   }
   // The quantized golden uses the graph predictors.
   std::vector<uint8_t> modes = payloadModes(slurp(std::string(MORPHPACK_TESTDATA) + "/golden/face.quantize.v2.mtp"));
@@ -665,6 +677,7 @@ TEST(CodecV2, GraphPredictorsRoundTripExactly) {
   WriteOptions wo;
   wo.packed = true;
   wo.prediction_bases = {&mesh};
+  wo.force_version2 = true;  // the wild target makes the 2.0 file larger than 1.0
   auto bytes = writeTargetFile(s, wo);
   ASSERT_TRUE(bytes.isOk()) << bytes.status().message();
   auto back = readTargetFile(bytes->data(), bytes->size());
@@ -701,6 +714,82 @@ TEST(CodecV2, GraphPredictorsRoundTripExactly) {
   wo.packed = false;
   wo.prediction_bases = {&mesh};
   EXPECT_EQ(writeTargetFile(s, wo).status().code(), ErrorCode::kUsage);
+}
+
+TEST(CodecV2, NeighbourResidualPredictsFramesFromThePreviousFrame) {
+  // Animation-like frames: a per-vertex pattern that every frame carries (the neighbour mean
+  // cannot predict it, the previous frame can) plus a ramp along x - y that grows frame by
+  // frame (the mean of a grid vertex's lower-index neighbours (x-1, y) and (x, y-1) predicts
+  // it exactly; the previous frame and the previous entry cannot).
+  std::mt19937 rng(5);
+  const Mesh mesh = gridMesh(41, 30);
+  const uint32_t vc = mesh.vertexCount();
+  std::uniform_int_distribution<int32_t> pattern(-300, 300), noise(-1, 1);
+  std::vector<int32_t> h(size_t(vc) * 3);
+  for (int32_t& v : h) v = pattern(rng);
+  TargetSet s;
+  s.bases.push_back(fingerprintMesh(mesh));
+  for (int f = 1; f <= 6; ++f) {
+    Target t;
+    t.name = "frame_" + std::to_string(f);
+    Channel c;
+    c.storage = Storage::kSparseQuantized;
+    c.step = 0.001f;
+    for (uint32_t i = 0; i < vc; ++i) {
+      c.indices.push_back(i);
+      for (uint32_t k = 0; k < 3; ++k)
+        c.quantized.push_back(h[size_t(i) * 3 + k] + (40 - 30 * int32_t(k)) * f *
+                                                     int32_t(mesh.positions[3 * i] - mesh.positions[3 * i + 1]) +
+                              noise(rng));
+    }
+    t.channels.push_back(c);
+    s.targets.push_back(t);
+  }
+  ASSERT_TRUE(validateTargetSet(s).isOk());
+  WriteOptions wo;
+  wo.packed = true;
+  wo.prediction_bases = {&mesh};
+  WriteReport report;
+  wo.report = &report;
+  auto bytes = writeTargetFile(s, wo);
+  ASSERT_TRUE(bytes.isOk()) << bytes.status().message();
+  EXPECT_EQ(report.version_major, 2u) << report.reason;
+  auto back = readTargetFile(bytes->data(), bytes->size());
+  ASSERT_TRUE(back.isOk()) << back.status().message();
+  expectSameBits(s, *back);
+  std::vector<uint8_t> modes = payloadModes(*bytes);
+  ASSERT_EQ(modes.size(), 6u);
+  for (size_t f = 1; f < modes.size(); ++f)
+    EXPECT_EQ(modes[f], rt::kPredictNeighbourResidual) << "frame " << f + 1;
+  auto v1 = writeTargetFile(s, WriteOptions{true});
+  ASSERT_TRUE(v1.isOk());
+  EXPECT_LT(bytes->size(), v1->size());
+  // The runtime decoder gives the same integers.
+  rt::TargetFile file;
+  std::string err;
+  ASSERT_TRUE(file.open(bytes->data(), bytes->size(), &err)) << err;
+  std::vector<uint64_t> scratch((file.scratchBytes() + 7) / 8);
+  rt::SparseTargets st;
+  ASSERT_TRUE(file.decodeTargets(0, rt::kPosition, &st, scratch.data(), scratch.size() * 8, &err)) << err;
+  ASSERT_EQ(st.channels.size(), 6u);
+  for (size_t f = 0; f < 6; ++f) {
+    const Channel& c = s.targets[f].channels[0];
+    ASSERT_EQ(st.channels[f].entries, c.indices.size());
+    for (size_t e = 0; e < c.indices.size(); ++e) {
+      ASSERT_EQ(st.indices[st.channels[f].first + e], c.indices[e]);
+      for (uint32_t k = 0; k < 3; ++k)
+        ASSERT_EQ(int32_t(st.values[(size_t(st.channels[f].first) + e) * 3 + k]), c.quantized[e * 3 + k]);
+    }
+  }
+  // Predictor 7 needs a reference: ref_distance 0 is malformed.
+  std::vector<uint8_t> p7 = {uint8_t(rt::kPredictNeighbourResidual), 0, 0, 0, 0, 0, 0};
+  rt::PayloadHeader ph;
+  EXPECT_STREQ(rt::readPayloadHeader(p7.data(), p7.size(), rt::kSparseQuantized, 3, &ph, true),
+               "packed payload has a malformed reference distance");
+  p7[1] = 1;
+  EXPECT_EQ(rt::readPayloadHeader(p7.data(), p7.size(), rt::kSparseQuantized, 3, &ph, true), nullptr);
+  EXPECT_STREQ(rt::readPayloadHeader(p7.data(), p7.size(), rt::kSparseQuantized, 3, &ph, false),
+               "packed payload header has reserved bits set");
 }
 
 TEST(CodecV2, GraphRecordsBoundTheirNeighboursByTheirSize) {

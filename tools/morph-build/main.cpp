@@ -124,7 +124,10 @@ int main(int argc, char** argv) {
   // The packer predicts from the base mesh, as morph-pack --base BASE does. A single glTF/GLB
   // input brings its targets without a base mesh file: packed as morph-pack packs it then.
   if (!plain && !no_base_prediction && flags.inputs.size() >= 2) wo.prediction_bases = {&base};
+  WriteReport report;
+  wo.report = &report;
   if (Status s = tool.writeTargets(output, std::move(set), wo); !s)
     return tool.fail(output == "-" ? "<stdout>" : output, s);
+  if (!report.reason.empty()) tool.note("'" + output + "': " + report.reason);
   return 0;
 }

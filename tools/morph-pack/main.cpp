@@ -19,15 +19,18 @@ int main(int argc, char** argv) {
   std::vector<std::string> base_paths;
   app.add_option("--base", base_paths,
                  "Base mesh to predict from (repeatable, one per base; matched by fingerprint): "
-                 "writes format 2.0 with its prediction graph");
+                 "writes format 2.0 with its prediction graph when that is smaller than 1.0, else 1.0");
   WriteOptions wo;
   wo.packed = true;
+  app.add_flag("--force-v2", wo.force_version2,
+               "With --base: write format 2.0 even when it is not smaller than format 1.0");
   wo.threads = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--threads", wo.threads,
                  "Channels encoded in parallel (0 = all cores; output is the same for any value)")
       ->capture_default_str()
       ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
+  if (wo.force_version2 && base_paths.empty()) return tool.usage("--force-v2 needs --base MESH");
 
   std::vector<TargetSet> sets;
   for (size_t i = 0; i < inputs.size(); ++i) {
@@ -53,6 +56,9 @@ int main(int argc, char** argv) {
     bases.push_back(std::move(mesh).value());
   }
   for (const Mesh& m : bases) wo.prediction_bases.push_back(&m);
+  WriteReport report;
+  wo.report = &report;
   if (Status s = tool.writeTargets(output, *merged, wo); !s) return tool.fail(output, s);
+  if (!report.reason.empty()) tool.note("'" + output + "': " + report.reason);
   return 0;
 }

@@ -30,10 +30,15 @@ constexpr size_t kMaxValuesPerPackedByte = 64;
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads = 1);
 /// The same with prediction graphs (packed encoding of format 2.0): `graphs[b]`, when given and
 /// not null, is the graph of base b (its vertex count; validatePredictionGraph must pass), and
-/// lets that base's sparse-quantized channels use the graph predictors 4..6
+/// lets that base's sparse-quantized channels use the graph predictors 4..7
 /// (docs/format-packed.md). The payloads must then be stored in a 2.0 file with those graphs.
+/// `bytes_without_graph`, when not null, receives per channel the payload's size when it uses
+/// no graph predictor, else an estimate (exact token costs, +3 header bytes) of the cheapest
+/// payload without one among those tried (with a graph the encoder tries fewer references, so
+/// the 1.0 encoder may do better).
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
-                                                               const std::vector<const PredictionGraph*>& graphs);
+                                                               const std::vector<const PredictionGraph*>& graphs,
+                                                               std::vector<uint64_t>* bytes_without_graph = nullptr);
 
 /// Encodes a prediction graph as the graph record of the GRPH section (docs/format-packed.md,
 /// "Prediction graph"); padded so that vertex_count + neighbours <= 16 * size. `graph` must be valid.

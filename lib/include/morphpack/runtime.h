@@ -51,8 +51,9 @@ enum Predictor : uint8_t {
   kPredictNeighbours = 4,         ///< value - mean of the decoded lower-index neighbours
   kPredictMirrorResidual = 5,     ///< value - (mean + scale * (R(m) - mean of R at m)), R = reference or self
   kPredictMirror = 6,             ///< value - scale * own value at m (where m < vertex), else as 4
+  kPredictNeighbourResidual = 7,  ///< value - (mean + scale * (R(vertex) - mean of R at vertex)), R = reference
 };
-constexpr uint32_t kMaxPredictor = kPredictMirror;
+constexpr uint32_t kMaxPredictor = kPredictNeighbourResidual;
 constexpr uint32_t kMaxGraphNeighbours = 16;        ///< lower-index neighbours per vertex
 constexpr uint32_t kNoMirror = 0xffffffffu;         ///< mirror entry of a vertex without mirror
 constexpr uint32_t kGraphContexts = 11;             ///< contexts of a graph record
@@ -62,19 +63,20 @@ constexpr size_t kMaxGraphItemsPerByte = 16;         ///< graph record: vertices
 /// True for predictors that read another channel (ref_distance >= 1 in the header).
 inline bool usesReferenceChannel(uint32_t predictor, uint32_t ref_distance) {
   return predictor == kPredictReference || predictor == kPredictReferenceGradient ||
-         (predictor == kPredictMirrorResidual && ref_distance != 0);
+         predictor == kPredictNeighbourResidual || (predictor == kPredictMirrorResidual && ref_distance != 0);
 }
 /// True for predictors whose header carries ref_distance.
 inline bool hasRefDistance(uint32_t predictor) {
   return predictor == kPredictReference || predictor == kPredictReferenceGradient ||
-         predictor == kPredictMirrorResidual;
+         predictor == kPredictMirrorResidual || predictor == kPredictNeighbourResidual;
 }
 /// True for predictors that need the base's prediction graph.
 inline bool usesGraph(uint32_t predictor) { return predictor >= kPredictNeighbours; }
 /// True for predictors whose header carries per-component scales.
 inline bool hasScales(uint32_t predictor) {
   return predictor == kPredictReference || predictor == kPredictReferenceGradient ||
-         predictor == kPredictMirrorResidual || predictor == kPredictMirror;
+         predictor == kPredictMirrorResidual || predictor == kPredictMirror ||
+         predictor == kPredictNeighbourResidual;
 }
 
 /// Maps a value (< 2^32) to its token; `nextra` receives the count of raw extra bits and
@@ -158,10 +160,10 @@ inline void neighbourMean(const GraphView& g, const int32_t* dense, uint32_t com
   const int64_t w = neighbourWeight(e - b);
   for (uint32_t k = 0; k < nc; ++k) out[k] = floorShift16(sum[k] * w + 32768);
 }
-/// The prediction (mod 2^32) of every component of vertex `i` under graph predictor kP (4..6).
+/// The prediction (mod 2^32) of every component of vertex `i` under graph predictor kP (4..7).
 /// `dense` holds the channel's decoded integers (vertex-major, nc a vertex; vertices below i
-/// final, the others not read), `ref_dense` those of the reference channel of predictor 5 or
-/// null for self. `scale`: the header's scales.
+/// final, the others not read), `ref_dense` those of the reference channel of predictors 5
+/// (null for self) and 7. `scale`: the header's scales.
 template <uint32_t kP, uint32_t kC = 0>
 inline void predictFromGraph(const GraphView& g, const int32_t* dense, const int32_t* ref_dense,
                              uint32_t components, uint32_t i, const int64_t* scale, uint32_t* pred) {
@@ -176,6 +178,11 @@ inline void predictFromGraph(const GraphView& g, const int32_t* dense, const int
     // Only the low 32 bits of scaleValue are needed: bits 12..43 of scale * x + 2048.
     for (uint32_t k = 0; k < nc; ++k)
       pred[k] = uint32_t(nm[k]) + uint32_t((uint64_t(scale[k] * (int64_t(r[size_t(m) * nc + k]) - rm[k])) + 2048) >> 12);
+  } else if (kP == kPredictNeighbourResidual) {
+    int64_t rm[4];
+    neighbourMean<kC>(g, ref_dense, nc, i, rm);
+    for (uint32_t k = 0; k < nc; ++k)
+      pred[k] = uint32_t(nm[k]) + uint32_t((uint64_t(scale[k] * (int64_t(ref_dense[size_t(i) * nc + k]) - rm[k])) + 2048) >> 12);
   } else if (kP == kPredictMirror && m != kNoMirror && m < i) {
     for (uint32_t k = 0; k < nc; ++k)
       pred[k] = uint32_t((uint64_t(scale[k] * int64_t(dense[size_t(m) * nc + k])) + 2048) >> 12);
@@ -411,7 +418,7 @@ struct PayloadHeader {
 };
 
 /// Parses a payload's header and stream layout. Returns nullptr or an error message.
-/// `version2`: the file is format 2.0 (predictors 4..6 allowed).
+/// `version2`: the file is format 2.0 (predictors 4..7 allowed).
 inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t storage,
                                      uint32_t components, PayloadHeader* h, bool version2 = false) {
   const uint8_t* p = data;
@@ -561,7 +568,7 @@ inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, co
 /// channel's decoded indices and quantized values (`ref_entries` entries, same components).
 /// Writes `entries` indices (sparse storages only; may be null for dense) and
 /// entries * components value words (int32 for quantized, float32 bit patterns otherwise).
-/// `tables` must hold kTableScratchWords words. Format 2.0 (`version2`): predictors 4..6 need
+/// `tables` must hold kTableScratchWords words. Format 2.0 (`version2`): predictors 4..7 need
 /// `graph`, the prediction graph of the channel's base (vertex_count vertices), and `dense_scratch`,
 /// 2 * vertex_count * components int32 words that are all zero, and zero again on return.
 /// Returns nullptr or an error message.
@@ -627,6 +634,8 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
         err = detail::decodeEntriesFor<kPredictNeighbours>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, graph, dense_scratch, ref_dense);
       else if (h.predictor == kPredictMirrorResidual)
         err = detail::decodeEntriesFor<kPredictMirrorResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, graph, dense_scratch, ref_dense);
+      else if (h.predictor == kPredictNeighbourResidual)
+        err = detail::decodeEntriesFor<kPredictNeighbourResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, graph, dense_scratch, ref_dense);
       else
         err = detail::decodeEntriesFor<kPredictMirror>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, graph, dense_scratch, ref_dense);
       // Leave the scratch zero.

@@ -18,6 +18,12 @@ constexpr uint32_t kFlagPacked = 1u;
 /// Largest vertex count a target file may declare for one base.
 constexpr uint32_t kMaxVertexCount = 1u << 26;
 
+/// What the writer decided (WriteOptions::report).
+struct WriteReport {
+  uint16_t version_major = 0;  ///< the format written: 1 or 2
+  std::string reason;          ///< with prediction bases: why that format, in one sentence
+};
+
 /// How to write a target file.
 struct WriteOptions {
   bool packed = false;  ///< entropy-code every channel (morph-pack); plain layout otherwise
@@ -28,7 +34,16 @@ struct WriteOptions {
   /// kInvalidInput naming its position in this list); the writer builds each one's prediction
   /// graph (buildPredictionGraph) and stores it in the file, so decoding needs nothing else.
   /// Empty (the default): a version 1.0 file, byte for byte what it was before.
+  /// The writer writes 2.0 only when the file is smaller than the 1.0 file of the same targets
+  /// (graph included); otherwise it writes that 1.0 file (docs/format.md "Versioning"). It
+  /// decides from the encoder's estimate of each channel without the graph predictors when the
+  /// 2.0 file is smaller by more than 1/16 of it, and else encodes the 1.0 file and compares
+  /// the exact sizes (a tie writes 1.0).
   std::vector<const Mesh*> prediction_bases = {};
+  /// With prediction bases: write 2.0 even when it is not smaller (test vectors of the format).
+  bool force_version2 = false;
+  /// When not null, receives the format written and why.
+  WriteReport* report = nullptr;
 };
 
 /// One section as found in a file.
