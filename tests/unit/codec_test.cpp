@@ -792,6 +792,53 @@ TEST(CodecV2, NeighbourResidualPredictsFramesFromThePreviousFrame) {
                "packed payload header has reserved bits set");
 }
 
+TEST(CodecV2, CoincidentCornersOfATriangleListBecomeNeighbours) {
+  // The grid as a triangle list, every corner its own vertex, in a scrambled order.
+  const Mesh grid = gridMesh(9, 7);
+  Mesh soup;
+  std::vector<uint32_t> corners;
+  for (uint32_t f = 0; f < grid.faceCount(); ++f) {
+    const uint32_t* q = &grid.face_indices[4 * f];
+    for (uint32_t v : {q[0], q[1], q[2], q[0], q[2], q[3]}) corners.push_back(v);
+  }
+  std::vector<uint32_t> slot(corners.size());
+  for (uint32_t i = 0; i < slot.size(); ++i) slot[i] = (i * 37) % uint32_t(slot.size());  // 37 is coprime to 288
+  std::vector<uint32_t> source(corners.size());
+  for (uint32_t i = 0; i < slot.size(); ++i) source[slot[i]] = corners[i];
+  for (uint32_t v : source)
+    for (int a = 0; a < 3; ++a) soup.positions.push_back(grid.positions[3 * v + a]);
+  for (uint32_t t = 0; t < corners.size() / 3; ++t) {
+    soup.face_sizes.push_back(3);
+    for (int c = 0; c < 3; ++c) soup.face_indices.push_back(slot[3 * t + c]);
+  }
+  auto g = buildPredictionGraph(soup);
+  ASSERT_TRUE(g.isOk()) << g.status().message();
+  ASSERT_TRUE(validatePredictionGraph(*g).isOk());
+  const uint32_t vc = soup.vertexCount();
+  std::vector<uint32_t> first_of(grid.vertexCount(), kNoMirror);  // the lowest vertex of each position
+  for (uint32_t i = 0; i < vc; ++i)
+    if (first_of[source[i]] == kNoMirror) first_of[source[i]] = i;
+  for (uint32_t i = 0; i < vc; ++i) {
+    const uint32_t* nb = &g->neighbours[g->first[i]];
+    const uint32_t n = g->first[i + 1] - g->first[i];
+    std::vector<uint32_t> want;
+    if (first_of[source[i]] != i) {  // its coincident vertices below it, nearest first
+      for (uint32_t j = i; j-- > 0;)
+        if (source[j] == source[i]) want.push_back(j);
+    } else {  // the first vertices of the grid positions it shares an edge with, below it
+      const uint32_t x = source[i] % 9, y = source[i] / 9;
+      for (uint32_t v = 0; v < grid.vertexCount(); ++v) {
+        const uint32_t vx = v % 9, vy = v / 9;
+        const bool edge = (vx == x && (vy + 1 == y || y + 1 == vy)) || (vy == y && (vx + 1 == x || x + 1 == vx)) ||
+                          (vx + 1 == x && vy + 1 == y) || (x + 1 == vx && y + 1 == vy);  // the diagonal the split draws
+        if (edge && first_of[v] < i) want.push_back(first_of[v]);
+      }
+      std::sort(want.begin(), want.end(), [](uint32_t p, uint32_t q) { return p > q; });
+    }
+    EXPECT_EQ(std::vector<uint32_t>(nb, nb + n), want) << "vertex " << i;
+  }
+}
+
 TEST(CodecV2, GraphRecordsBoundTheirNeighboursByTheirSize) {
   // Every vertex lists its 16 predecessors: the streams take a few bytes, the padding the rest.
   PredictionGraph g;

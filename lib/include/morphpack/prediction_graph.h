@@ -36,7 +36,9 @@ struct PredictionGraphOptions {
 };
 
 /// Builds the prediction graph of `mesh`: the lower-index neighbours along the polygon edges
-/// of its faces, and a geometric mirror map through the best of the three axis-aligned planes
+/// of its faces (where vertices share the very same position: a vertex's coincident lower-index
+/// vertices, and for the first vertex of a position the first vertices of the positions it
+/// shares an edge with; docs/format-packed.md), and a geometric mirror map through the best of the three axis-aligned planes
 /// (through the bounding-box centre or the centroid, whichever matches more vertices; each
 /// vertex is matched to the nearest reflected vertex within the tolerance, ties to the lower
 /// index). Deterministic. Fails with kUsage on bad options, kInvalidInput on face indices out
