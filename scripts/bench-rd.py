@@ -483,11 +483,13 @@ def facecap_rows(bench, args):
     q = os.path.join(d, "step1.mtf")
     p = os.path.join(d, "step1.mtp")
     bench.run(["morph-quantize", ref, "--step", "1", "-o", q])
-    bench.run(["morph-pack", q, "-o", p])
-    r = bench.json(["morph-stats", p, "--reference", ref, "--samples", "0", "--json"])
-    rows.append("| morphpack morph-quantize --step 1 (its own grid; lossless) + morph-pack | %d | %.3g |" % (
-        sum(c["payload_bytes"] for t in r["targets"] for c in t["channels"] if c["channel"] == "position"),
-        max(c["errors"]["max"] for t in r["targets"] for c in t["channels"] if c["channel"] == "position")))
+    for base in ([], bench.base_args(src, [0])):
+        graph = bench.pack(q, p, base)
+        r = bench.json(["morph-stats", p, "--reference", ref, "--samples", "0", "--json"])
+        rows.append("| morphpack morph-quantize --step 1 (its own grid; lossless) + morph-pack%s | %d | %.3g |" % (
+            " --base (graph included)" if base else "",
+            graph + sum(c["payload_bytes"] for t in r["targets"] for c in t["channels"] if c["channel"] == "position"),
+            max(c["errors"]["max"] for t in r["targets"] for c in t["channels"] if c["channel"] == "position")))
     # Not lossless: the loosest bound that rounds to the same grid, for comparison (model units
     # of facecap are its integer grid).
     for bound in ("0.5",):
