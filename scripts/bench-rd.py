@@ -340,13 +340,8 @@ def main():
         if only and name not in only:
             continue
         d, ref, mesh_path, bases = bench.reference(name, spec)
-        cache = os.path.join(d, "peers.json")
-        if args.no_peers:
-            peers = []
-        elif args.reuse_peers and os.path.exists(cache):
-            peers = json.load(open(cache))
-        else:
-            peers = bench.peer_configs(d, ref, mesh_path, bases)
+        peers = cached_peers(args, os.path.join(d, "peers.json"),
+                             lambda: bench.peer_configs(d, ref, mesh_path, bases))
         # ICT-FaceKit also at the issue's absolute goal bound, 1e-3 model units.
         for bound in BOUNDS + (["1e-3 abs"] if spec == "ict" else []):
             base = bench.base_args(mesh_path, bases)
@@ -361,20 +356,10 @@ def main():
                 o["dense"], o["sparse"], mo,
                 cells[0], cells[1], cells[2], cells[3], ratios[0], ratios[1]))
             print(lines[-1], flush=True)
-        if not args.no_peers:
-            with open(cache, "w") as f:
-                json.dump(peers, f, indent=1)
         refn = bench.normal_reference(d) if spec != "ict" else None
         if refn:
-            cache = os.path.join(d, "peers-normal.json")
-            if args.no_peers:
-                npeers = []
-            elif args.reuse_peers and os.path.exists(cache):
-                npeers = json.load(open(cache))
-            else:
-                npeers = bench.peer_configs(d, refn, mesh_path, bases, "normal")
-                with open(cache, "w") as f:
-                    json.dump(npeers, f, indent=1)
+            npeers = cached_peers(args, os.path.join(d, "peers-normal.json"),
+                                  lambda: bench.peer_configs(d, refn, mesh_path, bases, "normal"))
             for bound in NORMAL_BOUNDS:
                 o = bench.ours_normals(d, refn, bound, mesh_path, bases)
                 if o["sparse"] == 0:  # normal targets present but all zero (AnimatedMorphSphere)
@@ -400,6 +385,19 @@ def main():
     if args.markdown:
         with open(args.markdown, "w") as f:
             f.write(text)
+
+
+def cached_peers(args, cache, measure):
+    """The peer configurations: none with --no-peers, the cached ones with --reuse-peers (when
+    the cache exists), else measure() — written to the cache for the next --reuse-peers."""
+    if args.no_peers:
+        return []
+    if args.reuse_peers and os.path.exists(cache):
+        return json.load(open(cache))
+    peers = measure()
+    with open(cache, "w") as f:
+        json.dump(peers, f, indent=1)
+    return peers
 
 
 def channel_totals(report, channel):
