@@ -113,10 +113,10 @@ class Bench:
     # ---- ours -------------------------------------------------------------------------------
     def base_args(self, mesh_path, bases):
         """morph-pack's --base for packed encoding v2 (mesh-neighbour and mirror prediction),
-        when this morph-pack has it and the input has one base (--base takes one mesh a file)."""
+        when this morph-pack has it (a glTF --base gives every primitive that is a base)."""
         if self.pack_base is None:
             self.pack_base = "--base" in self.run(["morph-pack", "--help"]).stdout
-        return ["--base", mesh_path] if self.pack_base and len(bases) == 1 else []
+        return ["--base", mesh_path] if self.pack_base else []
 
     def pack(self, q, packed, base):
         """morph-pack; returns the bytes its prediction graph (GRPH sections) takes."""
@@ -352,7 +352,7 @@ def main():
             cells, ratios = compare(peers, o, args.no_peers)
             lines.append("| %s | %s | %d | %.3g / %.3g | %d (%.3g) | %s | %d | %d | %d | %s | %s | %s | %s | %s | %s |" % (
                 name, bound, o["bytes"], o["max"], o["rms"], rate["bytes"], rate["max"],
-                "%d (graph %d)" % (v1["bytes"], o["graph"]) if base else "same (one base per --base)" if bench.pack_base and len(bases) > 1 else "same",
+                "%d (graph %d)" % (v1["bytes"], o["graph"]) if base else "same",
                 o["dense"], o["sparse"], mo,
                 cells[0], cells[1], cells[2], cells[3], ratios[0], ratios[1]))
             print(lines[-1], flush=True)
