@@ -22,5 +22,5 @@ set -x
 "$bin/morph-diff" "$face/base.obj" "${targets[@]}" -o "$out/face.diff.mtf"
 "$bin/morph-threshold" "$out/face.diff.mtf" --position 1e-4 -o "$out/face.threshold.mtf"
 "$bin/morph-quantize" "$out/face.threshold.mtf" --max-error 1e-3 -o "$out/face.quantized.mtf"
-"$bin/morph-pack" "$out/face.quantized.mtf" -o "$out/face.mtp"
+"$bin/morph-pack" "$out/face.quantized.mtf" --base "$face/base.obj" -o "$out/face.mtp"
 "$bin/morph-stats" "$out/face.mtp" --reference "$out/face.diff.mtf" --max-error 1e-3
