@@ -1,22 +1,14 @@
 // morph-pack: merge target files of one base into one packed (entropy-coded) target file.
 #include <algorithm>
-#include <cctype>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "base_meshes.h"
 #include "morphpack/merge.h"
 #include "tool.h"
 
 using namespace morphpack;
-
-namespace {
-bool isGltfPath(const std::string& path) {
-  std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.'));
-  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".gltf" || ext == ".glb";
-}
-}  // namespace
 
 int main(int argc, char** argv) {
   Tool tool("morph-pack", "Merge target files of the same base into one packed target file.");
@@ -51,43 +43,9 @@ int main(int argc, char** argv) {
   tool.progress("reading", inputs.size(), inputs.size());
   Result<TargetSet> merged = mergeTargetSets(sets);
   if (!merged) return tool.fail(inputs.size() == 1 ? inputs[0] : "", merged.status());
-  // A glTF file holds one base per primitive: besides the mesh a plain read gives, every
-  // primitive named by a base of the targets (its source mesh and primitive index) that matches
-  // that base is taken, so one --base covers a multi-primitive file.
+  // Each --base file gives the meshes (for a glTF, the primitives) that match a base.
   std::vector<Mesh> bases;
-  auto matches = [&](const Mesh& m) {
-    const BaseFingerprint fp = fingerprintMesh(m);
-    for (const BaseFingerprint& b : merged->bases)
-      if (b.sameGeometry(fp)) return true;
-    return false;
-  };
-  auto taken = [&](const Mesh& m) {
-    const BaseFingerprint fp = fingerprintMesh(m);
-    for (const Mesh& b : bases)
-      if (fingerprintMesh(b).sameGeometry(fp)) return true;
-    return false;
-  };
-  for (const std::string& path : base_paths) {
-    Result<Mesh> mesh = tool.readMeshFile(path, MeshReadOptions{});
-    if (!mesh) return tool.fail(path, mesh.status());
-    bool found = matches(*mesh);
-    if (found && !taken(*mesh)) bases.push_back(std::move(mesh).value());
-    if (isGltfPath(path)) {
-      for (const BaseFingerprint& b : merged->bases) {
-        MeshReadOptions o;
-        o.mesh_index = int(b.mesh_index);
-        o.primitive_index = int(b.primitive_index);
-        Result<Mesh> primitive = tool.readMeshFile(path, o);
-        if (!primitive || !fingerprintMesh(*primitive).sameGeometry(b)) continue;  // another file's
-        found = true;
-        if (!taken(*primitive)) bases.push_back(std::move(primitive).value());
-      }
-    }
-    if (!found)
-      return tool.fail(path, invalidInput("base mesh (" + std::to_string(fingerprintMesh(*mesh).vertex_count) +
-                                          " vertices) matches no base of the targets (vertex count, "
-                                          "position and topology hash)"));
-  }
+  if (int rc = readBaseMeshes(tool, base_paths, merged->bases, bases); rc >= 0) return rc;
   for (const Mesh& m : bases) wo.prediction_bases.push_back(&m);
   WriteReport report;
   wo.report = &report;

@@ -1,0 +1,53 @@
+#include "base_meshes.h"
+
+#include <cctype>
+
+namespace morphpack {
+
+namespace {
+bool isGltfPath(const std::string& path) {
+  std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.'));
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".gltf" || ext == ".glb";
+}
+}  // namespace
+
+int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths,
+                   const std::vector<BaseFingerprint>& bases, std::vector<Mesh>& out) {
+  auto matches = [&](const Mesh& m) {
+    const BaseFingerprint fp = fingerprintMesh(m);
+    for (const BaseFingerprint& b : bases)
+      if (b.sameGeometry(fp)) return true;
+    return false;
+  };
+  auto taken = [&](const Mesh& m) {
+    const BaseFingerprint fp = fingerprintMesh(m);
+    for (const Mesh& b : out)
+      if (fingerprintMesh(b).sameGeometry(fp)) return true;
+    return false;
+  };
+  for (const std::string& path : paths) {
+    Result<Mesh> mesh = tool.readMeshFile(path, MeshReadOptions{});
+    if (!mesh) return tool.fail(path, mesh.status());
+    bool found = matches(*mesh);
+    if (found && !taken(*mesh)) out.push_back(std::move(mesh).value());
+    if (isGltfPath(path)) {
+      for (const BaseFingerprint& b : bases) {
+        MeshReadOptions o;
+        o.mesh_index = int(b.mesh_index);
+        o.primitive_index = int(b.primitive_index);
+        Result<Mesh> primitive = tool.readMeshFile(path, o);
+        if (!primitive || !fingerprintMesh(*primitive).sameGeometry(b)) continue;  // another file's
+        found = true;
+        if (!taken(*primitive)) out.push_back(std::move(primitive).value());
+      }
+    }
+    if (!found)
+      return tool.fail(path, invalidInput("base mesh (" + std::to_string(fingerprintMesh(*mesh).vertex_count) +
+                                          " vertices) matches no base of the targets (vertex count, "
+                                          "position and topology hash)"));
+  }
+  return -1;
+}
+
+}  // namespace morphpack
