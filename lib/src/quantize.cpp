@@ -1,5 +1,7 @@
 #include "morphpack/quantize.h"
 
+#include "morphpack/runtime.h"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -130,18 +132,69 @@ Result<float> stepForBound(const std::vector<float>& v, uint32_t k, double bound
 /// growing with log2 |r|).
 double residualCost(int64_t r) { return std::log2(1.0 + 2.0 * static_cast<double>(r < 0 ? -r : r)); }
 
-/// The rate choice of `--max-error` (QuantizeOptions::rounding = kRate). Any reconstruction
-/// within `bound` of the input is valid, so for each entry, in index order:
+/// One entry of the rate choice: of the lattice points float(q) * step within the bound
+/// (each component q_j is one of nearest - 1, nearest, nearest + 1, its error measured in
+/// float32 reconstruction exactly as measureSquared does), the one closest in estimated coded
+/// bits (residualCost per component) to `pred`; ties go to the smaller error, then to the first
+/// in lexicographic order. The nearest point is always a candidate (the step was measured with
+/// it), so the bound holds. Writes the integers to `out` and their squared error to `err2`;
+/// false when a value does not fit the integer range.
+bool chooseEntry(const float* x, uint32_t k, float step, double inv, double limit2, double drop2,
+                 const int64_t* pred, int32_t* out, double* err2_out) {
+  // Per component: up to three candidate integers and their squared errors.
+  int32_t cand[4][3];
+  double cerr[4][3];
+  uint32_t count[4];
+  for (uint32_t j = 0; j < k; ++j) {
+    double xs = static_cast<double>(x[j]) * inv;
+    if (!(std::fabs(xs) <= kMaxQuantized)) return false;
+    int32_t n = static_cast<int32_t>((xs + kRoundMagic) - kRoundMagic);
+    count[j] = 0;
+    for (int32_t q : {n, n - 1, n + 1}) {
+      float rec = static_cast<float>(q) * step;
+      double d = static_cast<double>(rec) - static_cast<double>(x[j]);
+      if (d * d > limit2 && q != n) continue;
+      cand[j][count[j]] = q;
+      cerr[j][count[j]] = d * d;
+      ++count[j];
+    }
+  }
+  // Enumerate the combinations (at most 3^4); the nearest point (index 0 everywhere) is
+  // within the bound because the step was measured with it.
+  uint32_t pick[4] = {0, 0, 0, 0}, best[4] = {0, 0, 0, 0};
+  double best_cost = kInf, best_err2 = kInf;
+  for (;;) {
+    double err2 = 0, cost = 0;
+    for (uint32_t j = 0; j < k; ++j) {
+      err2 += cerr[j][pick[j]];
+      cost += residualCost(int64_t(cand[j][pick[j]]) - pred[j]);
+    }
+    bool all_nearest = true;
+    for (uint32_t j = 0; j < k; ++j) all_nearest = all_nearest && pick[j] == 0;
+    if ((err2 <= drop2 || all_nearest) &&
+        (cost < best_cost || (cost == best_cost && err2 < best_err2))) {
+      best_cost = cost;
+      best_err2 = err2;
+      std::copy(pick, pick + k, best);
+    }
+    uint32_t j = 0;
+    while (j < k && ++pick[j] == count[j]) pick[j++] = 0;
+    if (j == k) break;
+  }
+  for (uint32_t j = 0; j < k; ++j) out[j] = cand[j][best[j]];
+  *err2_out = best_err2;
+  return true;
+}
+
+/// The rate choice of `--max-error` (QuantizeOptions::rounding = kRate) without a prediction
+/// graph. Any reconstruction within `bound` of the input is valid, so for each entry, in index
+/// order:
 ///  - an entry no longer than the bound is dropped (it reconstructs to 0, an error of its own
 ///    length);
-///  - otherwise, of the lattice points float(q) * step within the bound (each component q_j is
-///    one of nearest - 1, nearest, nearest + 1), the one closest in estimated coded bits to the
-///    previous stored entry (what the packed encoding predicts from, 0 before the first) is
-///    kept; ties go to the smaller error, then to the first in lexicographic order.
-/// Every candidate's error is measured in float32 reconstruction exactly as measureSquared
-/// does, and the nearest point is always a candidate (the step was measured with it), so the
-/// bound holds. Returns the largest squared error of any entry, stored or dropped, or +inf
-/// when a value does not fit the integer range.
+///  - otherwise chooseEntry picks the lattice point closest to the previous stored entry (what
+///    the packed encoding version 1 predicts from, 0 before the first).
+/// Returns the largest squared error of any entry, stored or dropped, or +inf when a value
+/// does not fit the integer range.
 double chooseEntries(const std::vector<float>& v, uint32_t k, float step, double bound,
                      const Channel& c, std::vector<uint32_t>& indices, std::vector<int32_t>& quantized) {
   const double inv = 1.0 / static_cast<double>(step);
@@ -155,57 +208,180 @@ double chooseEntries(const std::vector<float>& v, uint32_t k, float step, double
       worst2 = std::fmax(worst2, m2);
       continue;
     }
-    // Per component: up to three candidate integers and their squared errors.
-    int32_t cand[4][3];
-    double cerr[4][3];
-    uint32_t count[4];
-    for (uint32_t j = 0; j < k; ++j) {
-      double x = static_cast<double>(v[i + j]) * inv;
-      if (!(std::fabs(x) <= kMaxQuantized)) return kInf;
-      int32_t n = static_cast<int32_t>((x + kRoundMagic) - kRoundMagic);
-      count[j] = 0;
-      for (int32_t q : {n, n - 1, n + 1}) {
-        float rec = static_cast<float>(q) * step;
-        double d = static_cast<double>(rec) - static_cast<double>(v[i + j]);
-        if (d * d > limit2 && q != n) continue;
-        cand[j][count[j]] = q;
-        cerr[j][count[j]] = d * d;
-        ++count[j];
-      }
-    }
-    // Enumerate the combinations (at most 3^4); the nearest point (index 0 everywhere) is
-    // within the bound because the step was measured with it.
-    uint32_t pick[4] = {0, 0, 0, 0}, best[4] = {0, 0, 0, 0};
-    double best_cost = kInf, best_err2 = kInf;
-    for (;;) {
-      double err2 = 0, cost = 0;
-      for (uint32_t j = 0; j < k; ++j) {
-        err2 += cerr[j][pick[j]];
-        cost += residualCost(int64_t(cand[j][pick[j]]) - prev[j]);
-      }
-      bool all_nearest = true;
-      for (uint32_t j = 0; j < k; ++j) all_nearest = all_nearest && pick[j] == 0;
-      if ((err2 <= drop2 || all_nearest) &&
-          (cost < best_cost || (cost == best_cost && err2 < best_err2))) {
-        best_cost = cost;
-        best_err2 = err2;
-        std::copy(pick, pick + k, best);
-      }
-      uint32_t j = 0;
-      while (j < k && ++pick[j] == count[j]) pick[j++] = 0;
-      if (j == k) break;
-    }
+    int64_t pred[4] = {prev[0], prev[1], prev[2], prev[3]};
+    double err2 = 0;
+    if (!chooseEntry(&v[i], k, step, inv, limit2, drop2, pred, prev, &err2)) return kInf;
     bool zero = true;
-    for (uint32_t j = 0; j < k; ++j) {
-      prev[j] = cand[j][best[j]];
-      zero = zero && prev[j] == 0;
-    }
-    worst2 = std::fmax(worst2, best_err2);
+    for (uint32_t j = 0; j < k; ++j) zero = zero && prev[j] == 0;
+    worst2 = std::fmax(worst2, err2);
     if (zero) continue;  // cannot happen for an entry longer than the bound; kept for safety
     indices.push_back(c.vertexOf(e));
     quantized.insert(quantized.end(), prev, prev + k);
   }
   return worst2;
+}
+
+/// What the graph rate choice aims each entry at (the predictors of packed encoding 2.0,
+/// docs/format-packed.md, computed from the integers already chosen for lower vertices).
+enum class Aim : uint8_t {
+  kNeighbours,      ///< predictor 4: the neighbour mean NM(D, i)
+  kMirror,          ///< predictor 6: S(D(m)) where m = mirror(i) < i, else NM(D, i)
+  kMirrorResidual,  ///< predictor 5 on the channel itself: NM(D, i) + S(D(m) - NM(D, m)) where m < i
+};
+
+/// Bits of a residual under the packed token code, as an order-0 estimate: per component a
+/// histogram of the 72 tokens of zigzag(r) and the extra bits.
+struct TokenCost {
+  std::vector<uint64_t> counts;  // components * 72
+  double extra_bits = 0;
+  explicit TokenCost(uint32_t k) : counts(size_t(k) * 72, 0) {}
+  void add(uint32_t j, int64_t r) {
+    uint32_t z = uint32_t((uint64_t(r) << 1) ^ uint64_t(r >> 63));
+    uint32_t token = z;
+    if (z >= 16) {
+      uint32_t n = 31 - uint32_t(__builtin_clz(z));
+      token = 16 + 2 * (n - 4) + ((z >> (n - 1)) & 1);
+      extra_bits += n - 1;
+    }
+    ++counts[size_t(j) * 72 + token];
+  }
+  double bits() const {
+    double b = extra_bits;
+    for (size_t base = 0; base < counts.size(); base += 72) {
+      uint64_t total = 0;
+      for (size_t t = 0; t < 72; ++t) total += counts[base + t];
+      for (size_t t = 0; t < 72; ++t)
+        if (counts[base + t]) b -= double(counts[base + t]) * std::log2(double(counts[base + t]) / double(total));
+    }
+    return b;
+  }
+};
+
+/// The fixed-point (1/4096) least-squares scale of y on x, clamped to the format's range.
+int64_t fixedScaleOf(double sxy, double sxx) {
+  if (!(sxx > 0)) return 0;
+  double s = std::nearbyint(4096.0 * sxy / sxx);
+  return int64_t(std::fmax(-65536.0, std::fmin(65536.0, s)));
+}
+
+/// The per-component scales of the mirror aims, fitted by least squares on the nearest
+/// integers `near` (dense, vertex-major) over the vertices whose mirror is lower.
+void mirrorScales(const rt::GraphView& g, const std::vector<int32_t>& near, uint32_t k, Aim aim, int64_t* scale) {
+  double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
+  int64_t nm_i[4], nm_m[4];
+  for (uint32_t i = 0; i < g.vertex_count; ++i) {
+    const uint32_t m = g.mirror[i];
+    if (m == kNoMirror || m >= i) continue;
+    if (aim == Aim::kMirrorResidual) {
+      rt::neighbourMean(g, near.data(), k, i, nm_i);
+      rt::neighbourMean(g, near.data(), k, m, nm_m);
+    }
+    for (uint32_t j = 0; j < k; ++j) {
+      double x = near[size_t(m) * k + j], y = near[size_t(i) * k + j];
+      if (aim == Aim::kMirrorResidual) {
+        x -= double(nm_m[j]);
+        y -= double(nm_i[j]);
+      }
+      sxy[j] += x * y;
+      sxx[j] += x * x;
+    }
+  }
+  for (uint32_t j = 0; j < k; ++j) scale[j] = fixedScaleOf(sxy[j], sxx[j]);
+}
+
+/// The rate choice aimed at the prediction graph: as chooseEntries (entries no longer than the
+/// bound are dropped and reconstruct as 0), but each kept entry, in vertex order, takes the
+/// lattice point closest to `aim`'s prediction from the integers already chosen for the
+/// lower-index vertices of the same channel (0 where an entry was dropped or is not stored),
+/// exactly as the packed decoder computes it. `cost` receives the order-0 token estimate of
+/// the residuals against that prediction. Returns as chooseEntries.
+double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step, double bound,
+                             const Channel& c, const rt::GraphView& g, Aim aim, const int64_t* scale,
+                             std::vector<uint32_t>& indices, std::vector<int32_t>& quantized, double* cost) {
+  const double inv = 1.0 / static_cast<double>(step);
+  const double drop2 = dropLimitSquared(bound);
+  const double limit2 = bound * bound * (1 + 1e-9);
+  std::vector<int32_t> dense(size_t(g.vertex_count) * k, 0);
+  TokenCost tokens(k);
+  double worst2 = 0;
+  for (size_t e = 0, x = 0; x < v.size(); ++e, x += k) {
+    double m2 = lengthSquared(&v[x], k);
+    if (m2 <= drop2) {
+      worst2 = std::fmax(worst2, m2);
+      continue;
+    }
+    const uint32_t i = c.vertexOf(e);
+    const uint32_t m = g.mirror[i];
+    const bool mirror_lower = m != kNoMirror && m < i;
+    int64_t pred[4];
+    if (aim == Aim::kMirror && mirror_lower) {
+      for (uint32_t j = 0; j < k; ++j) pred[j] = rt::scaleValue(scale[j], dense[size_t(m) * k + j]);
+    } else {
+      rt::neighbourMean(g, dense.data(), k, i, pred);
+      if (aim == Aim::kMirrorResidual && mirror_lower) {
+        int64_t nm_m[4];
+        rt::neighbourMean(g, dense.data(), k, m, nm_m);
+        for (uint32_t j = 0; j < k; ++j)
+          pred[j] += rt::scaleValue(scale[j], int64_t(dense[size_t(m) * k + j]) - nm_m[j]);
+      }
+    }
+    int32_t* q = &dense[size_t(i) * k];
+    double err2 = 0;
+    if (!chooseEntry(&v[x], k, step, inv, limit2, drop2, pred, q, &err2)) return kInf;
+    bool zero = true;
+    for (uint32_t j = 0; j < k; ++j) {
+      zero = zero && q[j] == 0;
+      tokens.add(j, int64_t(q[j]) - pred[j]);
+    }
+    worst2 = std::fmax(worst2, err2);
+    if (zero) continue;  // cannot happen for an entry longer than the bound; kept for safety
+    indices.push_back(i);
+    quantized.insert(quantized.end(), q, q + k);
+  }
+  *cost = tokens.bits();
+  return worst2;
+}
+
+/// The graph rate choice of one channel: each aim in turn, the one whose residuals the
+/// order-0 estimate makes cheapest kept (ties to the earlier aim: neighbours, mirror, mirror
+/// residual). The mirror aims are tried only when the graph has a mirror map.
+double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step, double bound,
+                             const Channel& c, const PredictionGraph& graph,
+                             std::vector<uint32_t>& indices, std::vector<int32_t>& quantized) {
+  rt::GraphView g;
+  g.vertex_count = graph.vertex_count;
+  g.first = graph.first.data();
+  g.neighbours = graph.neighbours.data();
+  g.mirror = graph.mirror.data();
+  bool has_mirror = false;
+  for (uint32_t m : graph.mirror) has_mirror = has_mirror || m != kNoMirror;
+  // The nearest integers (dense) fit the mirror aims' scales.
+  std::vector<int32_t> near;
+  if (has_mirror) {
+    std::vector<int32_t> q(v.size());
+    if (!std::isfinite(measureSquared(v, k, step, kInf, q.data()))) return kInf;
+    near.assign(size_t(g.vertex_count) * k, 0);
+    for (size_t e = 0; e * k < v.size(); ++e)
+      std::copy(&q[e * k], &q[e * k] + k, &near[size_t(c.vertexOf(e)) * k]);
+  }
+  double best_cost = kInf, best_worst2 = kInf;
+  for (Aim aim : {Aim::kNeighbours, Aim::kMirror, Aim::kMirrorResidual}) {
+    if (aim != Aim::kNeighbours && !has_mirror) break;
+    int64_t scale[4] = {0, 0, 0, 0};
+    if (aim != Aim::kNeighbours) mirrorScales(g, near, k, aim, scale);
+    std::vector<uint32_t> ind;
+    std::vector<int32_t> qu;
+    double cost = kInf;
+    double worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, aim, scale, ind, qu, &cost);
+    if (!std::isfinite(worst2)) return kInf;
+    if (cost < best_cost) {
+      best_cost = cost;
+      best_worst2 = worst2;
+      indices = std::move(ind);
+      quantized = std::move(qu);
+    }
+  }
+  return best_worst2;
 }
 
 /// The step for `bits`: the largest absolute component `m` maps to at most 2^(bits-1)-1.
@@ -261,6 +437,11 @@ Result<Target> quantizeTarget(const Target& t, const BaseFingerprint& base,
   nt.name = t.name;
   nt.base = t.base;
   const uint32_t vc = base.vertex_count;
+  const PredictionGraph* graph =
+      options.rounding == Rounding::kRate && t.base < options.graphs.size() ? options.graphs[t.base] : nullptr;
+  if (graph && graph->vertex_count != vc)
+    return usageError("quantize: the prediction graph of base " + std::to_string(t.base) + " has " +
+                      std::to_string(graph->vertex_count) + " vertices, the base " + std::to_string(vc));
   for (const Channel& c : t.channels) {
     if (c.storage == Storage::kSparseQuantized) {
       nt.channels.push_back(c);
@@ -297,7 +478,9 @@ Result<Target> quantizeTarget(const Target& t, const BaseFingerprint& base,
     n.storage = Storage::kSparseQuantized;
     n.step = step;
     double err2 = 0;
-    if (rate) {
+    if (rate && graph) {
+      err2 = chooseEntriesForGraph(v, c.components, step, bound, c, *graph, n.indices, n.quantized);
+    } else if (rate) {
       err2 = chooseEntries(v, c.components, step, bound, c, n.indices, n.quantized);
     } else {
       std::vector<int32_t> q(v.size());

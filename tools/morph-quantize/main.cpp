@@ -4,6 +4,8 @@
 #include <string>
 #include <thread>
 
+#include "base_meshes.h"
+#include "morphpack/prediction_graph.h"
 #include "morphpack/quantize.h"
 #include "tool.h"
 
@@ -45,6 +47,10 @@ int main(int argc, char** argv) {
                  "picks the cheapest lattice point within it, 'nearest' rounds each component")
       ->check(CLI::IsMember({"rate", "nearest"}))
       ->capture_default_str();
+  std::vector<std::string> base_paths;
+  app.add_option("--base", base_paths,
+                 "Base mesh (repeatable, one per base; matched by fingerprint) whose prediction graph "
+                 "the rate choice aims at, as morph-pack --base will predict from it (needs --rounding rate)");
   opt.threads = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--threads", opt.threads,
                  "Targets quantized in parallel (0 = all cores; output is the same for any value)")
@@ -61,6 +67,7 @@ int main(int argc, char** argv) {
     return tool.usage("--max-error must be > 0, got " + formatFloat(opt.max_error));
   if (by_error && !std::isfinite(opt.max_error))
     return tool.usage("--max-error must be finite, got " + formatFloat(opt.max_error));
+  if (!base_paths.empty() && opt.rounding != Rounding::kRate) return tool.usage("--base needs --rounding rate");
   if (opt.relative && !by_error) return tool.usage("--relative applies to --max-error only");
   if (!by_error && !by_step && (opt.bits < 2 || opt.bits > 24))
     return tool.usage("--bits must be in 2..24, got " + std::to_string(opt.bits));
@@ -73,6 +80,19 @@ int main(int argc, char** argv) {
 
   Result<TargetSet> in = tool.readTargets(input);
   if (!in) return tool.fail(input, in.status());
+  // Each base takes the graph of the first --base mesh that matches it, as morph-pack does.
+  std::vector<Mesh> meshes;
+  if (int rc = readBaseMeshes(tool, base_paths, in->bases, meshes); rc >= 0) return rc;
+  std::vector<PredictionGraph> graphs;
+  for (const Mesh& m : meshes) {
+    Result<PredictionGraph> g = buildPredictionGraph(m);
+    if (!g) return tool.fail(input, g.status());
+    graphs.push_back(std::move(g).value());
+  }
+  opt.graphs.assign(in->bases.size(), nullptr);
+  for (size_t b = 0; b < in->bases.size(); ++b)
+    for (size_t m = meshes.size(); m-- > 0;)
+      if (in->bases[b].sameGeometry(fingerprintMesh(meshes[m]))) opt.graphs[b] = &graphs[m];
   Result<TargetSet> out = quantizeDeltas(*in, opt);
   if (!out) return tool.fail(input, out.status());
   for (size_t ti = 0; ti < out->targets.size(); ++ti)

@@ -1,6 +1,9 @@
 // morphpack: quantize deltas to integers on a per-channel grid.
 #pragma once
 
+#include <vector>
+
+#include "morphpack/prediction_graph.h"
 #include "morphpack/status.h"
 #include "morphpack/target_set.h"
 
@@ -35,6 +38,13 @@ struct QuantizeOptions {
                               ///< most 1024); the result is the same for any count
   Rounding rounding = Rounding::kNearest;  ///< how bounded channels choose their integers;
                                            ///< `bits` always rounds to nearest
+  /// With Rounding::kRate only: per base of the set (indexed like TargetSet::bases, i.e. by
+  /// Target::base; a missing or null entry means none), the prediction graph that packed
+  /// encoding 2.0 will predict that base's channels from (buildPredictionGraph of the base
+  /// mesh, as `morph-pack --base` builds it; its vertex_count must be the base's). With a graph
+  /// the rate choice aims each kept entry at a graph prediction instead of the previous stored
+  /// entry (see quantizeDeltas). Not owned; must outlive the call.
+  std::vector<const PredictionGraph*> graphs = {};
 };
 
 /// Quantizes the selected channels to sparse-quantized storage with one step per channel of
@@ -51,7 +61,8 @@ struct QuantizeOptions {
 /// With `step` every position channel uses that step and nearest rounding.
 /// The channel error bound grows by the measured quantization error (rounded up), so it stays
 /// sound. Channels already quantized are left as they are, and so are channels whose bound is
-/// 0. Fails with kUsage on options out of range and kInvalidInput when a delta cannot be
+/// 0. Fails with kUsage on options out of range (or a graph whose vertex count is not its
+/// base's) and kInvalidInput when a delta cannot be
 /// represented (|delta / step| > 2^30, or float32 cannot reach the bound).
 Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options);
 
