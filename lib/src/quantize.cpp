@@ -227,6 +227,8 @@ enum class Aim : uint8_t {
   kNeighbours,      ///< predictor 4: the neighbour mean NM(D, i)
   kMirror,          ///< predictor 6: S(D(m)) where m = mirror(i) < i, else NM(D, i)
   kMirrorResidual,  ///< predictor 5 on the channel itself: NM(D, i) + S(D(m) - NM(D, m)) where m < i
+  kTwinMirror,      ///< predictor 5 on the twin T: NM(D, i) + S(T(m) - NM(T, m)) where m exists
+  kTwinVertex,      ///< predictor 7 on the twin T: NM(D, i) + S(T(i) - NM(T, i))
 };
 
 /// Bits of a residual under the packed token code, as an order-0 estimate: per component a
@@ -297,7 +299,8 @@ void mirrorScales(const rt::GraphView& g, const std::vector<int32_t>& near, uint
 /// the residuals against that prediction. Returns as chooseEntries.
 double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step, double bound,
                              const Channel& c, const rt::GraphView& g, Aim aim, const int64_t* scale,
-                             std::vector<uint32_t>& indices, std::vector<int32_t>& quantized, double* cost) {
+                             const std::vector<int64_t>& twin_term, std::vector<uint32_t>& indices,
+                             std::vector<int32_t>& quantized, double* cost) {
   const double inv = 1.0 / static_cast<double>(step);
   const double drop2 = dropLimitSquared(bound);
   const double limit2 = bound * bound * (1 + 1e-9);
@@ -323,6 +326,8 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
         rt::neighbourMean(g, dense.data(), k, m, nm_m);
         for (uint32_t j = 0; j < k; ++j)
           pred[j] += rt::scaleValue(scale[j], int64_t(dense[size_t(m) * k + j]) - nm_m[j]);
+      } else if (aim == Aim::kTwinMirror || aim == Aim::kTwinVertex) {
+        for (uint32_t j = 0; j < k; ++j) pred[j] += rt::scaleValue(scale[j], twin_term[size_t(i) * k + j]);
       }
     }
     int32_t* q = &dense[size_t(i) * k];
@@ -342,11 +347,54 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
   return worst2;
 }
 
+/// The per-vertex twin terms of the twin aims (they do not depend on the channel's own
+/// choices): T(m) - NM(T, m) for kTwinMirror (0 where i has no mirror), T(i) - NM(T, i) for
+/// kTwinVertex, from the twin's chosen integers `twin` (dense, vertex-major).
+std::vector<int64_t> twinTerms(const rt::GraphView& g, const std::vector<int32_t>& twin, uint32_t k, Aim aim) {
+  std::vector<int64_t> out(size_t(g.vertex_count) * k, 0);
+  int64_t nm[4];
+  for (uint32_t i = 0; i < g.vertex_count; ++i) {
+    const uint32_t at = aim == Aim::kTwinVertex ? i : g.mirror[i];
+    if (at == kNoMirror) continue;
+    rt::neighbourMean(g, twin.data(), k, at, nm);
+    for (uint32_t j = 0; j < k; ++j) out[size_t(i) * k + j] = int64_t(twin[size_t(at) * k + j]) - nm[j];
+  }
+  return out;
+}
+
+/// The scales of the twin aims: least squares of the nearest integers' neighbour-mean
+/// residual on the twin term.
+void twinScales(const rt::GraphView& g, const std::vector<int32_t>& near, const std::vector<int64_t>& term,
+                uint32_t k, int64_t* scale) {
+  double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
+  int64_t nm[4];
+  for (uint32_t i = 0; i < g.vertex_count; ++i) {
+    rt::neighbourMean(g, near.data(), k, i, nm);
+    for (uint32_t j = 0; j < k; ++j) {
+      double x = double(term[size_t(i) * k + j]), y = double(near[size_t(i) * k + j] - nm[j]);
+      sxy[j] += x * y;
+      sxx[j] += x * x;
+    }
+  }
+  for (uint32_t j = 0; j < k; ++j) scale[j] = fixedScaleOf(sxy[j], sxx[j]);
+}
+
+/// The dense (vertex-major) integers of a sparse-quantized channel.
+std::vector<int32_t> denseOf(const Channel& c, uint32_t vertex_count) {
+  std::vector<int32_t> d(size_t(vertex_count) * c.components, 0);
+  for (size_t e = 0; e < c.indices.size(); ++e)
+    std::copy(&c.quantized[e * c.components], &c.quantized[e * c.components] + c.components,
+              &d[size_t(c.indices[e]) * c.components]);
+  return d;
+}
+
 /// The graph rate choice of one channel: each aim in turn, the one whose residuals the
 /// order-0 estimate makes cheapest kept (ties to the earlier aim: neighbours, mirror, mirror
-/// residual). The mirror aims are tried only when the graph has a mirror map.
+/// residual, twin mirror, twin vertex). The mirror aims are tried only when the graph has a
+/// mirror map, the twin aims only with `twin` (the twin target's quantized channel of the same
+/// identity, or null).
 double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step, double bound,
-                             const Channel& c, const PredictionGraph& graph,
+                             const Channel& c, const PredictionGraph& graph, const Channel* twin,
                              std::vector<uint32_t>& indices, std::vector<int32_t>& quantized) {
   rt::GraphView g;
   g.vertex_count = graph.vertex_count;
@@ -355,24 +403,34 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
   g.mirror = graph.mirror.data();
   bool has_mirror = false;
   for (uint32_t m : graph.mirror) has_mirror = has_mirror || m != kNoMirror;
-  // The nearest integers (dense) fit the mirror aims' scales.
+  // The nearest integers (dense) fit the scales.
   std::vector<int32_t> near;
-  if (has_mirror) {
+  if (has_mirror || twin) {
     std::vector<int32_t> q(v.size());
     if (!std::isfinite(measureSquared(v, k, step, kInf, q.data()))) return kInf;
     near.assign(size_t(g.vertex_count) * k, 0);
     for (size_t e = 0; e * k < v.size(); ++e)
       std::copy(&q[e * k], &q[e * k] + k, &near[size_t(c.vertexOf(e)) * k]);
   }
+  std::vector<int32_t> twin_dense;
+  if (twin) twin_dense = denseOf(*twin, g.vertex_count);
   double best_cost = kInf, best_worst2 = kInf;
-  for (Aim aim : {Aim::kNeighbours, Aim::kMirror, Aim::kMirrorResidual}) {
-    if (aim != Aim::kNeighbours && !has_mirror) break;
+  for (Aim aim : {Aim::kNeighbours, Aim::kMirror, Aim::kMirrorResidual, Aim::kTwinMirror, Aim::kTwinVertex}) {
+    const bool twin_aim = aim == Aim::kTwinMirror || aim == Aim::kTwinVertex;
+    if ((aim == Aim::kMirror || aim == Aim::kMirrorResidual || aim == Aim::kTwinMirror) && !has_mirror) continue;
+    if (twin_aim && !twin) continue;
     int64_t scale[4] = {0, 0, 0, 0};
-    if (aim != Aim::kNeighbours) mirrorScales(g, near, k, aim, scale);
+    std::vector<int64_t> term;
+    if (twin_aim) {
+      term = twinTerms(g, twin_dense, k, aim);
+      twinScales(g, near, term, k, scale);
+    } else if (aim != Aim::kNeighbours) {
+      mirrorScales(g, near, k, aim, scale);
+    }
     std::vector<uint32_t> ind;
     std::vector<int32_t> qu;
     double cost = kInf;
-    double worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, aim, scale, ind, qu, &cost);
+    double worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, aim, scale, term, ind, qu, &cost);
     if (!std::isfinite(worst2)) return kInf;
     if (cost < best_cost) {
       best_cost = cost;
@@ -383,6 +441,25 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
   }
   return best_worst2;
 }
+
+/// The name of a target's left/right twin ("smile_L" <-> "smile_R", "browLeft" <-> "browRight"),
+/// or "" when the name has no side marker: the twin the packed encoder predicts from.
+std::string twinName(const std::string& name) {
+  static const std::pair<const char*, const char*> kSides[] = {
+      {"_L", "_R"}, {"_l", "_r"}, {"Left", "Right"}, {"left", "right"}, {"_Left", "_Right"}};
+  for (const auto& [a, b] : kSides) {
+    for (const auto& [from, to] : {std::pair{a, b}, std::pair{b, a}}) {
+      std::string f(from);
+      size_t pos = name.rfind(f);
+      if (pos != std::string::npos && (pos + f.size() == name.size() || f[0] != '_' || name[pos + f.size()] == '.'))
+        return name.substr(0, pos) + to + name.substr(pos + f.size());
+    }
+  }
+  return "";
+}
+
+Result<Target> quantizeTargetWithTwin(const Target& t, const BaseFingerprint& base, const QuantizeOptions& options,
+                                      const Target* twin);
 
 /// The step for `bits`: the largest absolute component `m` maps to at most 2^(bits-1)-1.
 float stepForBits(const std::vector<float>& v, int bits) {
@@ -432,6 +509,12 @@ Status checkQuantizeOptions(const QuantizeOptions& options) {
 
 Result<Target> quantizeTarget(const Target& t, const BaseFingerprint& base,
                               const QuantizeOptions& options) {
+  return quantizeTargetWithTwin(t, base, options, nullptr);
+}
+
+namespace {
+Result<Target> quantizeTargetWithTwin(const Target& t, const BaseFingerprint& base, const QuantizeOptions& options,
+                                      const Target* twin) {
   const bool by_error = options.max_error > 0;
   Target nt;
   nt.name = t.name;
@@ -479,7 +562,13 @@ Result<Target> quantizeTarget(const Target& t, const BaseFingerprint& base,
     n.step = step;
     double err2 = 0;
     if (rate && graph) {
-      err2 = chooseEntriesForGraph(v, c.components, step, bound, c, *graph, n.indices, n.quantized);
+      const Channel* twin_channel = nullptr;
+      if (twin)
+        for (const Channel& tc : twin->channels)
+          if (tc.semantic == c.semantic && tc.set == c.set && tc.name == c.name && tc.components == c.components &&
+              tc.storage == Storage::kSparseQuantized && !tc.indices.empty())
+            twin_channel = &tc;
+      err2 = chooseEntriesForGraph(v, c.components, step, bound, c, *graph, twin_channel, n.indices, n.quantized);
     } else if (rate) {
       err2 = chooseEntries(v, c.components, step, bound, c, n.indices, n.quantized);
     } else {
@@ -503,6 +592,7 @@ Result<Target> quantizeTarget(const Target& t, const BaseFingerprint& base,
   }
   return nt;
 }
+}  // namespace
 
 Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options) {
   MORPHPACK_RETURN_IF_ERROR(checkQuantizeOptions(options));
@@ -512,17 +602,40 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   // Targets are independent: workers take them in turn and each result depends on its target
   // alone, so the set (and the first error, in target order) is the same for any thread count.
   std::vector<Result<Target>> results(in.targets.size(), Result<Target>(Status(ErrorCode::kInternal, "not quantized")));
-  std::atomic<size_t> next{0};
-  auto work = [&]() {
-    for (size_t i; (i = next.fetch_add(1)) < in.targets.size();)
-      results[i] = quantizeTarget(in.targets[i], in.bases[in.targets[i].base], options);
-  };
+  // With graphs, a target whose left/right twin comes earlier in the set (same base) aims at
+  // the twin's chosen integers too: such targets run in a second round, after their twins.
+  std::vector<int64_t> twin_of(in.targets.size(), -1);
+  if (options.rounding == Rounding::kRate)
+    for (size_t i = 0; i < in.targets.size(); ++i) {
+      const Target& t = in.targets[i];
+      if (t.base >= options.graphs.size() || !options.graphs[t.base]) continue;
+      const std::string twin = twinName(t.name);
+      if (twin.empty()) continue;
+      for (size_t r = i; r-- > 0;)
+        if (in.targets[r].name == twin && in.targets[r].base == t.base && twin_of[r] < 0) {
+          twin_of[i] = int64_t(r);
+          break;
+        }
+    }
   unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
-  size_t workers = std::min<size_t>(threads, in.targets.size());
-  std::vector<std::thread> pool;
-  for (size_t w = 1; w < workers; ++w) pool.emplace_back(work);
-  work();
-  for (std::thread& th : pool) th.join();
+  for (bool second : {false, true}) {
+    std::vector<size_t> todo;
+    for (size_t i = 0; i < in.targets.size(); ++i)
+      if ((twin_of[i] >= 0) == second) todo.push_back(i);
+    std::atomic<size_t> next{0};
+    auto work = [&]() {
+      for (size_t n; (n = next.fetch_add(1)) < todo.size();) {
+        const size_t i = todo[n];
+        const Target* twin = twin_of[i] >= 0 && results[size_t(twin_of[i])] ? &*results[size_t(twin_of[i])] : nullptr;
+        results[i] = quantizeTargetWithTwin(in.targets[i], in.bases[in.targets[i].base], options, twin);
+      }
+    };
+    size_t workers = std::min<size_t>(threads, todo.size());
+    std::vector<std::thread> pool;
+    for (size_t w = 1; w < workers; ++w) pool.emplace_back(work);
+    work();
+    for (std::thread& th : pool) th.join();
+  }
 
   TargetSet out;
   out.bases = in.bases;
