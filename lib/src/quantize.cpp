@@ -1,5 +1,6 @@
 #include "morphpack/quantize.h"
 
+#include "morphpack/codec.h"
 #include "morphpack/runtime.h"
 
 #include <algorithm>
@@ -594,8 +595,10 @@ Result<Target> quantizeTargetWithTwin(const Target& t, const BaseFingerprint& ba
 }
 }  // namespace
 
-Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options) {
-  MORPHPACK_RETURN_IF_ERROR(checkQuantizeOptions(options));
+namespace {
+/// quantizeDeltas without the options check and without the final choice between the graph
+/// aims and the previous-entry aim.
+Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& options) {
   for (const Target& t : in.targets)
     if (t.base >= in.bases.size())
       return internalError("quantize: target '" + t.name + "' names a missing base");
@@ -645,6 +648,45 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
     out.targets.push_back(std::move(r).value());
   }
   return out;
+}
+
+/// Bytes of the packed payloads of `set` (format 1.0 without graphs; with them the 2.0
+/// payloads plus the graph records of the bases that have one).
+Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const std::vector<const PredictionGraph*>& graphs) {
+  uint64_t total = 0;
+  std::vector<const PredictionGraph*> used(set.bases.size(), nullptr);
+  for (size_t b = 0; b < used.size() && b < graphs.size(); ++b) used[b] = graphs[b];
+  bool any = false;
+  for (const PredictionGraph* g : used)
+    if (g) {
+      any = true;
+      total += encodePredictionGraph(*g).size();
+    }
+  Result<std::vector<std::vector<uint8_t>>> payloads =
+      any ? encodePackedChannels(set, threads, used) : encodePackedChannels(set, threads);
+  if (!payloads) return payloads.status();
+  for (const std::vector<uint8_t>& p : *payloads) total += p.size();
+  return total;
+}
+}  // namespace
+
+Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options) {
+  MORPHPACK_RETURN_IF_ERROR(checkQuantizeOptions(options));
+  bool graphs = false;
+  for (size_t b = 0; b < in.bases.size() && b < options.graphs.size(); ++b)
+    graphs = graphs || (options.graphs[b] && options.rounding == Rounding::kRate);
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, quantizeSet(in, options));
+  if (!graphs) return aimed;
+  // Aiming at the graph commits to format 2.0: where the graph does not pay (coarse bounds,
+  // small meshes) the previous-entry aim packed as format 1.0 is smaller. Keep whichever set
+  // packs smaller (payloads plus graph records).
+  QuantizeOptions plain = options;
+  plain.graphs.clear();
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain));
+  unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
+  MORPHPACK_ASSIGN_OR_RETURN(uint64_t aimed_bytes, packedBytes(aimed, threads, options.graphs));
+  MORPHPACK_ASSIGN_OR_RETURN(uint64_t previous_bytes, packedBytes(previous, threads, {}));
+  return aimed_bytes <= previous_bytes ? std::move(aimed) : std::move(previous);
 }
 
 }  // namespace morphpack
