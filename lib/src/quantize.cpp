@@ -133,6 +133,49 @@ Result<float> stepForBound(const std::vector<float>& v, uint32_t k, double bound
 /// growing with log2 |r|).
 double residualCost(int64_t r) { return std::log2(1.0 + 2.0 * static_cast<double>(r < 0 ? -r : r)); }
 
+/// Bits of a residual under the packed token code, as an order-0 estimate: per component a
+/// histogram of the 72 tokens of zigzag(r) and the extra bits.
+struct TokenCost {
+  std::vector<uint64_t> counts;  // components * 72
+  double extra_bits = 0;
+  explicit TokenCost(uint32_t k) : counts(size_t(k) * 72, 0) {}
+  /// The token of r and its count of extra bits.
+  static uint32_t tokenOf(int64_t r, uint32_t* extra) {
+    uint32_t z = uint32_t((uint64_t(r) << 1) ^ uint64_t(r >> 63));
+    *extra = 0;
+    if (z < 16) return z;
+    uint32_t n = 31 - uint32_t(__builtin_clz(z));
+    *extra = n - 1;
+    return 16 + 2 * (n - 4) + ((z >> (n - 1)) & 1);
+  }
+  void add(uint32_t j, int64_t r) {
+    uint32_t extra = 0;
+    ++counts[size_t(j) * 72 + tokenOf(r, &extra)];
+    extra_bits += extra;
+  }
+  /// Per component and token, the bits of that token under these counts (smoothed so that
+  /// unseen tokens stay finite), without the extra bits.
+  std::vector<double> table() const {
+    std::vector<double> t(counts.size());
+    for (size_t base = 0; base < counts.size(); base += 72) {
+      uint64_t total = 0;
+      for (size_t i = 0; i < 72; ++i) total += counts[base + i];
+      for (size_t i = 0; i < 72; ++i) t[base + i] = -std::log2((double(counts[base + i]) + 0.5) / (double(total) + 36.0));
+    }
+    return t;
+  }
+  double bits() const {
+    double b = extra_bits;
+    for (size_t base = 0; base < counts.size(); base += 72) {
+      uint64_t total = 0;
+      for (size_t t = 0; t < 72; ++t) total += counts[base + t];
+      for (size_t t = 0; t < 72; ++t)
+        if (counts[base + t]) b -= double(counts[base + t]) * std::log2(double(counts[base + t]) / double(total));
+    }
+    return b;
+  }
+};
+
 /// One entry of the rate choice: of the lattice points float(q) * step within the bound
 /// (each component q_j is one of nearest - 1, nearest, nearest + 1, its error measured in
 /// float32 reconstruction exactly as measureSquared does), the one closest in estimated coded
@@ -141,7 +184,7 @@ double residualCost(int64_t r) { return std::log2(1.0 + 2.0 * static_cast<double
 /// it), so the bound holds. Writes the integers to `out` and their squared error to `err2`;
 /// false when a value does not fit the integer range.
 bool chooseEntry(const float* x, uint32_t k, float step, double inv, double limit2, double drop2,
-                 const int64_t* pred, int32_t* out, double* err2_out) {
+                 const int64_t* pred, const double* token_bits, int32_t* out, double* err2_out) {
   // Per component: up to three candidate integers and their squared errors.
   int32_t cand[4][3];
   double cerr[4][3];
@@ -168,7 +211,14 @@ bool chooseEntry(const float* x, uint32_t k, float step, double inv, double limi
     double err2 = 0, cost = 0;
     for (uint32_t j = 0; j < k; ++j) {
       err2 += cerr[j][pick[j]];
-      cost += residualCost(int64_t(cand[j][pick[j]]) - pred[j]);
+      const int64_t r = int64_t(cand[j][pick[j]]) - pred[j];
+      if (token_bits) {
+        uint32_t extra = 0;
+        uint32_t t = TokenCost::tokenOf(r, &extra);
+        cost += token_bits[size_t(j) * 72 + t] + extra;
+      } else {
+        cost += residualCost(r);
+      }
     }
     bool all_nearest = true;
     for (uint32_t j = 0; j < k; ++j) all_nearest = all_nearest && pick[j] == 0;
@@ -211,7 +261,7 @@ double chooseEntries(const std::vector<float>& v, uint32_t k, float step, double
     }
     int64_t pred[4] = {prev[0], prev[1], prev[2], prev[3]};
     double err2 = 0;
-    if (!chooseEntry(&v[i], k, step, inv, limit2, drop2, pred, prev, &err2)) return kInf;
+    if (!chooseEntry(&v[i], k, step, inv, limit2, drop2, pred, nullptr, prev, &err2)) return kInf;
     bool zero = true;
     for (uint32_t j = 0; j < k; ++j) zero = zero && prev[j] == 0;
     worst2 = std::fmax(worst2, err2);
@@ -230,34 +280,6 @@ enum class Aim : uint8_t {
   kMirrorResidual,  ///< predictor 5 on the channel itself: NM(D, i) + S(D(m) - NM(D, m)) where m < i
   kTwinMirror,      ///< predictor 5 on the twin T: NM(D, i) + S(T(m) - NM(T, m)) where m exists
   kTwinVertex,      ///< predictor 7 on the twin T: NM(D, i) + S(T(i) - NM(T, i))
-};
-
-/// Bits of a residual under the packed token code, as an order-0 estimate: per component a
-/// histogram of the 72 tokens of zigzag(r) and the extra bits.
-struct TokenCost {
-  std::vector<uint64_t> counts;  // components * 72
-  double extra_bits = 0;
-  explicit TokenCost(uint32_t k) : counts(size_t(k) * 72, 0) {}
-  void add(uint32_t j, int64_t r) {
-    uint32_t z = uint32_t((uint64_t(r) << 1) ^ uint64_t(r >> 63));
-    uint32_t token = z;
-    if (z >= 16) {
-      uint32_t n = 31 - uint32_t(__builtin_clz(z));
-      token = 16 + 2 * (n - 4) + ((z >> (n - 1)) & 1);
-      extra_bits += n - 1;
-    }
-    ++counts[size_t(j) * 72 + token];
-  }
-  double bits() const {
-    double b = extra_bits;
-    for (size_t base = 0; base < counts.size(); base += 72) {
-      uint64_t total = 0;
-      for (size_t t = 0; t < 72; ++t) total += counts[base + t];
-      for (size_t t = 0; t < 72; ++t)
-        if (counts[base + t]) b -= double(counts[base + t]) * std::log2(double(counts[base + t]) / double(total));
-    }
-    return b;
-  }
 };
 
 /// The fixed-point (1/4096) least-squares scale of y on x, clamped to the format's range.
@@ -300,13 +322,13 @@ void mirrorScales(const rt::GraphView& g, const std::vector<int32_t>& near, uint
 /// the residuals against that prediction. Returns as chooseEntries.
 double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step, double bound,
                              const Channel& c, const rt::GraphView& g, Aim aim, const int64_t* scale,
-                             const std::vector<int64_t>& twin_term, std::vector<uint32_t>& indices,
-                             std::vector<int32_t>& quantized, double* cost) {
+                             const std::vector<int64_t>& twin_term, const double* token_bits,
+                             std::vector<uint32_t>& indices, std::vector<int32_t>& quantized,
+                             TokenCost& tokens) {
   const double inv = 1.0 / static_cast<double>(step);
   const double drop2 = dropLimitSquared(bound);
   const double limit2 = bound * bound * (1 + 1e-9);
   std::vector<int32_t> dense(size_t(g.vertex_count) * k, 0);
-  TokenCost tokens(k);
   double worst2 = 0;
   for (size_t e = 0, x = 0; x < v.size(); ++e, x += k) {
     double m2 = lengthSquared(&v[x], k);
@@ -333,7 +355,7 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
     }
     int32_t* q = &dense[size_t(i) * k];
     double err2 = 0;
-    if (!chooseEntry(&v[x], k, step, inv, limit2, drop2, pred, q, &err2)) return kInf;
+    if (!chooseEntry(&v[x], k, step, inv, limit2, drop2, pred, token_bits, q, &err2)) return kInf;
     bool zero = true;
     for (uint32_t j = 0; j < k; ++j) {
       zero = zero && q[j] == 0;
@@ -344,7 +366,6 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
     indices.push_back(i);
     quantized.insert(quantized.end(), q, q + k);
   }
-  *cost = tokens.bits();
   return worst2;
 }
 
@@ -416,6 +437,10 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
   std::vector<int32_t> twin_dense;
   if (twin) twin_dense = denseOf(*twin, g.vertex_count);
   double best_cost = kInf, best_worst2 = kInf;
+  Aim best_aim = Aim::kNeighbours;
+  int64_t best_scale[4] = {0, 0, 0, 0};
+  std::vector<int64_t> best_term;
+  TokenCost best_tokens(k);
   for (Aim aim : {Aim::kNeighbours, Aim::kMirror, Aim::kMirrorResidual, Aim::kTwinMirror, Aim::kTwinVertex}) {
     const bool twin_aim = aim == Aim::kTwinMirror || aim == Aim::kTwinVertex;
     if ((aim == Aim::kMirror || aim == Aim::kMirrorResidual || aim == Aim::kTwinMirror) && !has_mirror) continue;
@@ -430,15 +455,34 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
     }
     std::vector<uint32_t> ind;
     std::vector<int32_t> qu;
-    double cost = kInf;
-    double worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, aim, scale, term, ind, qu, &cost);
+    TokenCost tokens(k);
+    double worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, aim, scale, term, nullptr, ind, qu, tokens);
     if (!std::isfinite(worst2)) return kInf;
-    if (cost < best_cost) {
-      best_cost = cost;
+    if (tokens.bits() < best_cost) {
+      best_cost = tokens.bits();
       best_worst2 = worst2;
+      best_aim = aim;
+      std::copy(scale, scale + 4, best_scale);
+      best_term = std::move(term);
+      best_tokens = std::move(tokens);
       indices = std::move(ind);
       quantized = std::move(qu);
     }
+  }
+  // The best aim once more, each entry now weighing its residual by the token bits the first
+  // pass produced (an order-0 table per component) instead of the smooth cost; kept when the
+  // estimate is lower.
+  std::vector<double> token_bits = best_tokens.table();
+  std::vector<uint32_t> ind;
+  std::vector<int32_t> qu;
+  TokenCost tokens(k);
+  double worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, best_aim, best_scale, best_term, token_bits.data(),
+                                        ind, qu, tokens);
+  if (!std::isfinite(worst2)) return kInf;
+  if (tokens.bits() < best_cost) {
+    best_worst2 = worst2;
+    indices = std::move(ind);
+    quantized = std::move(qu);
   }
   return best_worst2;
 }
