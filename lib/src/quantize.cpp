@@ -730,6 +730,11 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t aimed_bytes, packedBytes(aimed, threads, options.graphs));
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t previous_bytes, packedBytes(previous, threads, {}));
+  if (options.report) {
+    options.report->graph_aimed = aimed_bytes <= previous_bytes;
+    options.report->graph_aimed_bytes = aimed_bytes;
+    options.report->previous_bytes = previous_bytes;
+  }
   return aimed_bytes <= previous_bytes ? std::move(aimed) : std::move(previous);
 }
 

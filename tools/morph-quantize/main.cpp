@@ -93,8 +93,17 @@ int main(int argc, char** argv) {
   for (size_t b = 0; b < in->bases.size(); ++b)
     for (size_t m = meshes.size(); m-- > 0;)
       if (in->bases[b].sameGeometry(fingerprintMesh(meshes[m]))) opt.graphs[b] = &graphs[m];
+  QuantizeReport report;
+  opt.report = &report;
   Result<TargetSet> out = quantizeDeltas(*in, opt);
   if (!out) return tool.fail(input, out.status());
+  if (report.graph_aimed_bytes > 0)
+    tool.note(report.graph_aimed ? "aimed at the prediction graph: " + std::to_string(report.graph_aimed_bytes) +
+                                       " packed bytes (format 2.0) against " + std::to_string(report.previous_bytes) +
+                                       " aimed at the previous entry (1.0)"
+                                 : "aimed at the previous entry: " + std::to_string(report.previous_bytes) +
+                                       " packed bytes (format 1.0) against " + std::to_string(report.graph_aimed_bytes) +
+                                       " aimed at the prediction graph (2.0, graph included)");
   for (size_t ti = 0; ti < out->targets.size(); ++ti)
     for (size_t ci = 0; ci < out->targets[ti].channels.size(); ++ci) {
       const Channel& c = out->targets[ti].channels[ci];

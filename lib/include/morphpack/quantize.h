@@ -17,6 +17,13 @@ enum class Rounding : uint8_t {
              ///< previous stored entry
 };
 
+/// What quantizeDeltas did with QuantizeOptions::graphs (filled only when a graph was used).
+struct QuantizeReport {
+  bool graph_aimed = false;        ///< the graph-aimed integers were kept
+  uint64_t graph_aimed_bytes = 0;  ///< their packed payloads (format 2.0) plus graph records
+  uint64_t previous_bytes = 0;     ///< the previous-entry-aimed integers' payloads (format 1.0)
+};
+
 /// What to quantize and how finely. Exactly one of `max_error`, `bits` and `step` drives positions.
 struct QuantizeOptions {
   double max_error = 0.0;     ///< > 0: every reconstructed position delta lies within this
@@ -45,6 +52,7 @@ struct QuantizeOptions {
   /// the rate choice aims each kept entry at a graph prediction instead of the previous stored
   /// entry (see quantizeDeltas). Not owned; must outlive the call.
   std::vector<const PredictionGraph*> graphs = {};
+  QuantizeReport* report = nullptr;  ///< when set, quantizeDeltas fills it (not quantizeTarget)
 };
 
 /// Quantizes the selected channels to sparse-quantized storage with one step per channel of
