@@ -55,7 +55,7 @@ uint32_t floorLog2(uint32_t v) {
   while (v >>= 1) ++n;
   return n;
 }
-uint32_t gammaBits(uint32_t v) { return 2 * floorLog2(v) + 1; }  // v >= 1
+uint32_t gammaBits(uint32_t v) { return 2 * (31 - uint32_t(__builtin_clz(v))) + 1; }  // v >= 1
 void putGamma(BitWriter& w, uint32_t v) {
   uint32_t z = floorLog2(v);
   w.put(0, z);
@@ -93,8 +93,9 @@ struct PredictorChoice {
   const int32_t* ref_dense = nullptr;
 };
 
-// Produces the tokens of `c` under `p`; with `keep` false only the histograms are filled.
-void tokenize(const Channel& c, uint32_t vc, const PredictorChoice& p, bool keep, Symbols& s) {
+// Produces the tokens of `c` under `p` (the chosen predictor; the candidates are costed by
+// predictorBits without producing their tokens).
+void tokenize(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& s) {
   s.clear();
   const bool dense = c.storage == Storage::kDenseFloat;
   const bool quantized = c.storage == Storage::kSparseQuantized;
@@ -105,12 +106,10 @@ void tokenize(const Channel& c, uint32_t vc, const PredictorChoice& p, bool keep
     uint32_t t = rt::tokenOf(v, &nx, &ex);
     s.hist[ctx][t]++;
     s.extra_bits += nx;
-    if (keep) {
-      s.ctx.push_back(uint8_t(ctx));
-      s.tok.push_back(uint8_t(t));
-      s.extra.push_back(ex);
-      s.nextra.push_back(uint8_t(nx));
-    }
+    s.ctx.push_back(uint8_t(ctx));
+    s.tok.push_back(uint8_t(t));
+    s.extra.push_back(ex);
+    s.nextra.push_back(uint8_t(nx));
     return t;
   };
   uint32_t gap_prev = 0;
@@ -225,37 +224,80 @@ bool normalize(const uint32_t* hist, uint32_t nsym, uint32_t pb, uint32_t* freq)
   return true;
 }
 
+// std::log2 of every frequency a table can hold (1 .. 2^kProbBits), computed once: chooseTable
+// tries each precision on every context of every candidate predictor.
+const double* log2Table() {
+  static const std::vector<double> table = [] {
+    std::vector<double> t((1u << kProbBits) + 1, 0.0);
+    for (uint32_t f = 1; f < t.size(); ++f) t[f] = std::log2(double(f));
+    return t;
+  }();
+  return table.data();
+}
+
+// The cheapest precision for `hist` (nsym symbols, `used` of them nonzero) and its table and
+// data bits in `bits`; -1 (bits 1e300) when no precision can hold it.
+int32_t bestPrecision(const uint32_t* hist, uint32_t nsym, uint32_t used, double* bits_out) {
+  static const double* const log2_of = log2Table();
+  int32_t best_pb = -1;
+  double best_bits = 1e300;
+  uint32_t freq[kTokenCount];
+  for (uint32_t pb = floorLog2(used) + (used & (used - 1) ? 1 : 0); pb <= kProbBits; ++pb) {
+    if (!normalize(hist, nsym, pb, freq)) continue;
+    uint32_t imax = 0;
+    for (uint32_t s = 1; s < nsym; ++s) if (freq[s] > freq[imax]) imax = s;
+    double bits = 1 + 7 + 4 + 7;
+    for (uint32_t s = 0; s < nsym; ++s) {
+      if (s != imax) bits += gammaBits(freq[s] + 1);
+      if (hist[s]) bits += double(hist[s]) * (pb - log2_of[freq[s]]);
+    }
+    if (bits < best_bits) {
+      best_bits = bits;
+      best_pb = int32_t(pb);
+    }
+  }
+  *bits_out = best_bits;
+  return best_pb;
+}
+
+// The symbol count of `hist` (highest used symbol + 1) and how many symbols are used.
+uint32_t symbolCount(const uint32_t* hist, uint32_t* used) {
+  uint32_t nsym = 0;
+  *used = 0;
+  for (uint32_t s = 0; s < kTokenCount; ++s)
+    if (hist[s]) { nsym = s + 1; ++*used; }
+  return nsym;
+}
+
+// chooseTable(hist).bits, without building the table.
+double tableBits(const uint32_t* hist) {
+  uint32_t used;
+  const uint32_t nsym = symbolCount(hist, &used);
+  if (nsym <= 1) return 1;
+  double bits;
+  bestPrecision(hist, nsym, used, &bits);
+  return bits;
+}
+
 Table chooseTable(const uint32_t* hist) {
   Table best;
-  uint32_t nsym = 0, used = 0;
-  uint64_t total = 0;
-  for (uint32_t s = 0; s < kTokenCount; ++s)
-    if (hist[s]) { nsym = s + 1; ++used; total += hist[s]; }
+  uint32_t used;
+  const uint32_t nsym = symbolCount(hist, &used);
   if (nsym <= 1) {  // unused, or symbol 0 only: "no symbols", decodes symbol 0 for free
     best.nsym = 0;
     best.freq[0] = 1;
     best.bits = 1;
     return best;
   }
-  best.bits = 1e300;
-  for (uint32_t pb = floorLog2(used) + (used & (used - 1) ? 1 : 0); pb <= kProbBits; ++pb) {
-    Table t;
-    t.nsym = nsym;
-    t.pb = pb;
-    if (!normalize(hist, nsym, pb, t.freq)) continue;
-    t.imax = 0;
-    for (uint32_t s = 1; s < nsym; ++s) if (t.freq[s] > t.freq[t.imax]) t.imax = s;
-    double bits = 1 + 7 + 4 + 7;
-    for (uint32_t s = 0; s < nsym; ++s) {
-      if (s != t.imax) bits += gammaBits(t.freq[s] + 1);
-      if (hist[s]) bits += double(hist[s]) * (pb - std::log2(double(t.freq[s])));
-    }
-    t.bits = bits;
-    if (bits < best.bits) best = t;
-  }
+  const int32_t pb = bestPrecision(hist, nsym, used, &best.bits);
+  if (pb < 0) return best;
+  best.nsym = nsym;
+  best.pb = uint32_t(pb);
+  normalize(hist, nsym, best.pb, best.freq);
+  best.imax = 0;
+  for (uint32_t s = 1; s < nsym; ++s) if (best.freq[s] > best.freq[best.imax]) best.imax = s;
   uint32_t c = 0;
   for (uint32_t s = 0; s < best.nsym; ++s) { best.cum[s] = c; c += best.freq[s]; }
-  (void)total;
   return best;
 }
 
@@ -270,14 +312,6 @@ void writeTable(BitWriter& w, const Table& t) {
 }
 
 uint32_t contextCount(const Channel& c) { return kGapContexts + c.components * kValueClasses; }
-
-// Estimated payload bits of the tokens in `s`.
-double costOf(const Channel& c, const Symbols& s) {
-  double bits = double(s.extra_bits);
-  bool dense = c.storage == Storage::kDenseFloat;
-  for (uint32_t x = dense ? kGapContexts : 0; x < contextCount(c); ++x) bits += chooseTable(s.hist[x]).bits;
-  return bits;
-}
 
 void putVarint(std::vector<uint8_t>& out, uint32_t v) {
   while (v >= 0x80) {
@@ -328,7 +362,7 @@ void appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count, boo
 }
 
 std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& s) {
-  tokenize(c, vc, p, true, s);
+  tokenize(c, vc, p, s);
   const bool dense = c.storage == Storage::kDenseFloat;
   const size_t n = c.entryCount(vc);
   std::vector<uint8_t> out;
@@ -342,34 +376,6 @@ std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoi
   size_t min_size = (values + kMaxValuesPerPackedByte - 1) / kMaxValuesPerPackedByte;
   if (out.size() < min_size) out.resize(min_size, 0);
   return out;
-}
-
-// Least-squares scale (fixed point, 1/4096) of the reference predictors, per component.
-void fitScales(const Channel& c, const Channel& ref, uint32_t predictor, int32_t* scale) {
-  const uint32_t nc = c.components;
-  double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
-  double prev[4] = {0, 0, 0, 0}, rprev[4] = {0, 0, 0, 0};
-  size_t rp = 0, rn = ref.indices.size();
-  for (size_t e = 0; e < c.indices.size(); ++e) {
-    uint32_t index = c.indices[e];
-    while (rp < rn && ref.indices[rp] < index) ++rp;
-    const int32_t* rv = rp < rn && ref.indices[rp] == index ? &ref.quantized[rp * nc] : nullptr;
-    for (uint32_t k = 0; k < nc; ++k) {
-      double q = c.quantized[e * nc + k];
-      double r = rv ? rv[k] : 0;
-      double xv = predictor == rt::kPredictReference ? r : r - rprev[k];
-      double yv = predictor == rt::kPredictReference ? q : q - prev[k];
-      sxy[k] += xv * yv;
-      sxx[k] += xv * xv;
-      prev[k] = q;
-      rprev[k] = r;
-    }
-  }
-  for (uint32_t k = 0; k < nc; ++k) {
-    double s = sxx[k] > 0 ? sxy[k] / sxx[k] : 0;
-    double f = std::nearbyint(s * (1 << rt::kScaleBits));
-    scale[k] = int32_t(std::max<double>(-rt::kMaxScale, std::min<double>(rt::kMaxScale, f)));
-  }
 }
 
 }  // namespace
@@ -430,50 +436,267 @@ void scatter(const Channel& c, uint32_t vc, std::vector<int32_t>& dense) {
     for (uint32_t k = 0; k < nc; ++k) dense[size_t(c.indices[e]) * nc + k] = c.quantized[e * nc + k];
 }
 
-// Least-squares scales (1/4096) of graph predictors 5, 6 and 7, per component.
-void fitGraphScales(const Channel& c, PredictorChoice& p) {
-  const uint32_t nc = c.components;
-  const rt::GraphView& g = *p.graph;
-  double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
-  for (size_t e = 0; e < c.indices.size(); ++e) {
-    const uint32_t i = c.indices[e];
-    if (p.predictor == rt::kPredictNeighbourResidual) {
-      int64_t nm[4], rm[4];
-      rt::neighbourMean(g, p.dense, nc, i, nm);
-      rt::neighbourMean(g, p.ref_dense, nc, i, rm);
-      for (uint32_t k = 0; k < nc; ++k) {
-        double x = double(p.ref_dense[size_t(i) * nc + k] - rm[k]), y = double(c.quantized[e * nc + k] - nm[k]);
-        sxy[k] += x * y;
-        sxx[k] += x * x;
-      }
-      continue;
-    }
-    const uint32_t m = g.mirror[i];
-    if (m == rt::kNoMirror) continue;
-    if (p.predictor == rt::kPredictMirror) {
-      if (m >= i) continue;
-      for (uint32_t k = 0; k < nc; ++k) {
-        double x = p.dense[size_t(m) * nc + k], y = c.quantized[e * nc + k];
-        sxy[k] += x * y;
-        sxx[k] += x * x;
-      }
+// The token of value v (rt::tokenOf) and its count of extra bits, without the extra bits.
+inline uint32_t tokenAndExtraBits(uint32_t v, uint32_t* nextra) {
+  if (v < kDirectTokens) {
+    *nextra = 0;
+    return v;
+  }
+  const uint32_t n = 31u - uint32_t(__builtin_clz(v));
+  *nextra = n - 1;
+  return kDirectTokens + 2 * (n - 4) + ((v >> (n - 1)) & 1);
+}
+
+// What every candidate predictor of one channel shares, computed once per channel: the values
+// as the coder sees them, the index gaps (their tokens and table costs are the same under every
+// predictor) and, with a graph, the channel's neighbour means and mirror terms.
+struct ChannelFacts {
+  uint32_t nc = 0;
+  size_t n = 0;
+  bool dense = false;
+  uint32_t base_pred = 0;        // the zero predictor's value (and "previous" before entry 0)
+  std::vector<uint32_t> value;   // n * nc
+  std::vector<uint8_t> gap_set;  // sparse: per entry, whether its gap token is not 0
+  uint64_t gap_extra_bits = 0;
+  double gap_bits[kGapContexts] = {};  // chooseTable(hist).bits of each gap context
+  // With a graph, per entry at vertex i: NM(i) of the channel (n * nc); whether its mirror m
+  // is a lower vertex; then dense[m] and dense[m] - NM(m).
+  std::vector<int64_t> nm;
+  std::vector<uint8_t> mirror_lower;
+  std::vector<int64_t> mirror_value, mirror_residual;
+};
+
+void neighbourMeanOf(const rt::GraphView& g, const int32_t* dense, uint32_t nc, uint32_t i, int64_t* out) {
+  if (nc == 3) rt::neighbourMean<3>(g, dense, nc, i, out);
+  else rt::neighbourMean(g, dense, nc, i, out);
+}
+
+// Fills `f` for channel `c` (vc vertices); with a graph `g`, `dense` holds the channel scattered.
+void gatherFacts(const Channel& c, uint32_t vc, const rt::GraphView* g, const int32_t* dense, ChannelFacts& f) {
+  const bool quantized = c.storage == Storage::kSparseQuantized;
+  f.nc = c.components;
+  f.n = c.entryCount(vc);
+  f.dense = c.storage == Storage::kDenseFloat;
+  f.base_pred = quantized ? 0u : 0x80000000u;
+  const size_t nv = f.n * f.nc;
+  f.value.resize(nv);
+  for (size_t i = 0; i < nv; ++i) {
+    if (quantized) {
+      f.value[i] = static_cast<uint32_t>(c.quantized[i]);
     } else {
-      if (!p.ref_dense && m >= i) continue;
-      const int32_t* r = p.ref_dense ? p.ref_dense : p.dense;
-      int64_t nm[4], rm[4];
-      rt::neighbourMean(g, p.dense, nc, i, nm);
-      rt::neighbourMean(g, r, nc, m, rm);
-      for (uint32_t k = 0; k < nc; ++k) {
-        double x = double(r[size_t(m) * nc + k] - rm[k]), y = double(c.quantized[e * nc + k] - nm[k]);
-        sxy[k] += x * y;
-        sxx[k] += x * x;
-      }
+      uint32_t b;
+      std::memcpy(&b, &c.values[i], 4);
+      f.value[i] = rt::floatOrder(b);
     }
   }
-  for (uint32_t k = 0; k < nc; ++k) {
-    double sc = sxx[k] > 0 ? sxy[k] / sxx[k] : 0;
-    double f = std::nearbyint(sc * (1 << rt::kScaleBits));
-    p.scale[k] = int32_t(std::max<double>(-rt::kMaxScale, std::min<double>(rt::kMaxScale, f)));
+  f.gap_extra_bits = 0;
+  f.gap_set.clear();
+  if (!f.dense) {
+    uint32_t hist[kGapContexts][kTokenCount] = {};
+    f.gap_set.resize(f.n);
+    uint32_t gap_prev = 0;
+    for (size_t e = 0; e < f.n; ++e) {
+      const uint32_t gap = e == 0 ? c.indices[e] : c.indices[e] - c.indices[e - 1] - 1;
+      uint32_t nx;
+      const uint32_t t = tokenAndExtraBits(gap, &nx);
+      hist[rt::gapContext(gap_prev)][t]++;
+      f.gap_extra_bits += nx;
+      gap_prev = t;
+      f.gap_set[e] = t != 0;
+    }
+    for (uint32_t x = 0; x < kGapContexts; ++x) f.gap_bits[x] = tableBits(hist[x]);
+  }
+  if (!g) return;
+  f.nm.resize(nv);
+  f.mirror_lower.assign(f.n, 0);
+  f.mirror_value.assign(nv, 0);
+  f.mirror_residual.assign(nv, 0);
+  for (size_t e = 0; e < f.n; ++e) {
+    const uint32_t i = c.indices[e];
+    neighbourMeanOf(*g, dense, f.nc, i, &f.nm[e * f.nc]);
+    const uint32_t m = g->mirror[i];
+    if (m == rt::kNoMirror || m >= i) continue;
+    f.mirror_lower[e] = 1;
+    int64_t rm[4];
+    neighbourMeanOf(*g, dense, f.nc, m, rm);
+    for (uint32_t k = 0; k < f.nc; ++k) {
+      f.mirror_value[e * f.nc + k] = dense[size_t(m) * f.nc + k];
+      f.mirror_residual[e * f.nc + k] = int64_t(dense[size_t(m) * f.nc + k]) - rm[k];
+    }
+  }
+}
+
+// The terms a candidate reads besides the channel's facts: the reference's values aligned to
+// the channel's entries (0 where it has none; predictors 2, 3), or a residual per entry and
+// whether it applies (predictors 5 and 7: the mirror's or the reference's neighbour-mean
+// residual).
+struct CandidateTerms {
+  const int32_t* ref_values = nullptr;
+  const int64_t* residual = nullptr;
+  const uint8_t* residual_on = nullptr;
+};
+
+// The estimated payload bits of the tokens tokenize(c, vc, p, s) would give: their extra
+// bits plus chooseTable(hist).bits of each context in context order (every candidate is costed
+// the same way, so the choice is deterministic), from the facts: `predict(e, pred)` gives the
+// predictions of entry e.
+template <class Predict>
+double candidateBits(const ChannelFacts& f, Symbols& s, Predict&& predict) {
+  std::memset(&s.hist[kValueContextBase][0], 0, sizeof(uint32_t) * kTokenCount * (kMaxContexts - kValueContextBase));
+  // rt::valueClass(max(prev, left), 0, 0) of every token, looked up.
+  static const std::vector<uint8_t> class_of = [] {
+    std::vector<uint8_t> t(kTokenCount);
+    for (uint32_t i = 0; i < kTokenCount; ++i) t[i] = uint8_t(rt::valueClass(i, 0, 0));
+    return t;
+  }();
+  uint64_t extra = f.gap_extra_bits;
+  uint32_t tok_prev[4] = {0, 0, 0, 0};
+  const uint32_t nc = f.nc;
+  for (size_t e = 0; e < f.n; ++e) {
+    uint32_t pred[4];
+    predict(e, pred);
+    const uint32_t gap = f.dense ? 0 : f.gap_set[e];
+    uint32_t left = 0;
+    for (uint32_t k = 0; k < nc; ++k) {
+      uint32_t nx;
+      const uint32_t t = tokenAndExtraBits(rt::zigzag(f.value[e * nc + k] - pred[k]), &nx);
+      extra += nx;
+      s.hist[kValueContextBase + k * kValueClasses + class_of[std::max(tok_prev[k], left)] + gap][t]++;
+      tok_prev[k] = t;
+      left = t;
+    }
+  }
+  double bits = double(extra);
+  if (!f.dense)
+    for (uint32_t x = 0; x < kGapContexts; ++x) bits += f.gap_bits[x];
+  for (uint32_t x = kGapContexts; x < kGapContexts + nc * kValueClasses; ++x) bits += tableBits(s.hist[x]);
+  return bits;
+}
+
+// The low 32 bits of round(scale * x / 4096) as the graph predictors compute them.
+inline uint32_t graphTerm(int64_t scale, int64_t x) { return uint32_t((uint64_t(scale * x) + 2048) >> 12); }
+
+// The estimated bits of the tokens of the channel of `f` under `p` (whose reference values or residuals are
+// in `terms`), as tokenize would give them.
+double predictorBits(const ChannelFacts& f, const PredictorChoice& p, const CandidateTerms& terms, Symbols& s) {
+  const uint32_t nc = f.nc;
+  const int64_t scale[4] = {p.scale[0], p.scale[1], p.scale[2], p.scale[3]};
+  const uint32_t* v = f.value.data();
+  switch (p.predictor) {
+    case rt::kPredictZero:
+      return candidateBits(f, s, [&](size_t, uint32_t* pred) {
+        for (uint32_t k = 0; k < nc; ++k) pred[k] = f.base_pred;
+      });
+    case rt::kPredictPrevious:
+      return candidateBits(f, s, [&](size_t e, uint32_t* pred) {
+        for (uint32_t k = 0; k < nc; ++k) pred[k] = e ? v[(e - 1) * nc + k] : f.base_pred;
+      });
+    case rt::kPredictReference:
+      return candidateBits(f, s, [&](size_t e, uint32_t* pred) {
+        for (uint32_t k = 0; k < nc; ++k) pred[k] = uint32_t(rt::scaleValue(p.scale[k], terms.ref_values[e * nc + k]));
+      });
+    case rt::kPredictReferenceGradient:
+      return candidateBits(f, s, [&](size_t e, uint32_t* pred) {
+        for (uint32_t k = 0; k < nc; ++k) {
+          const int64_t r = terms.ref_values[e * nc + k], r_prev = e ? terms.ref_values[(e - 1) * nc + k] : 0;
+          pred[k] = (e ? v[(e - 1) * nc + k] : f.base_pred) + uint32_t(rt::scaleValue(p.scale[k], r - r_prev));
+        }
+      });
+    case rt::kPredictNeighbours:
+      return candidateBits(f, s, [&](size_t e, uint32_t* pred) {
+        for (uint32_t k = 0; k < nc; ++k) pred[k] = uint32_t(f.nm[e * nc + k]);
+      });
+    case rt::kPredictMirror:
+      return candidateBits(f, s, [&](size_t e, uint32_t* pred) {
+        for (uint32_t k = 0; k < nc; ++k)
+          pred[k] = f.mirror_lower[e] ? graphTerm(scale[k], f.mirror_value[e * nc + k]) : uint32_t(f.nm[e * nc + k]);
+      });
+    default:  // 5 and 7: the neighbour mean plus a scaled residual where it applies
+      return candidateBits(f, s, [&](size_t e, uint32_t* pred) {
+        for (uint32_t k = 0; k < nc; ++k)
+          pred[k] = uint32_t(f.nm[e * nc + k]) +
+                    (terms.residual_on[e] ? graphTerm(scale[k], terms.residual[e * nc + k]) : 0u);
+      });
+  }
+}
+
+// The reference's values at the channel's entries, 0 where it stores none (n * nc).
+void alignReference(const Channel& c, const Channel& ref, std::vector<int32_t>& out) {
+  const uint32_t nc = c.components;
+  out.assign(c.indices.size() * nc, 0);
+  size_t rp = 0;
+  const size_t rn = ref.indices.size();
+  for (size_t e = 0; e < c.indices.size(); ++e) {
+    const uint32_t index = c.indices[e];
+    while (rp < rn && ref.indices[rp] < index) ++rp;
+    if (rp < rn && ref.indices[rp] == index)
+      for (uint32_t k = 0; k < nc; ++k) out[e * nc + k] = ref.quantized[rp * nc + k];
+  }
+}
+
+// The fixed-point (1/4096) least-squares scale of sums sxy, sxx, clamped to the format's range.
+int32_t fixedScale(double sxy, double sxx) {
+  double s = sxx > 0 ? sxy / sxx : 0;
+  double f = std::nearbyint(s * (1 << rt::kScaleBits));
+  return int32_t(std::max<double>(-rt::kMaxScale, std::min<double>(rt::kMaxScale, f)));
+}
+
+// Least-squares scale of the reference predictors 2 and 3, per component, from the aligned
+// reference values.
+void fitScales(const Channel& c, const int32_t* ref_values, uint32_t predictor, int32_t* scale) {
+  const uint32_t nc = c.components;
+  double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
+  double prev[4] = {0, 0, 0, 0}, rprev[4] = {0, 0, 0, 0};
+  for (size_t e = 0; e < c.indices.size(); ++e) {
+    for (uint32_t k = 0; k < nc; ++k) {
+      double q = c.quantized[e * nc + k];
+      double r = ref_values[e * nc + k];
+      double xv = predictor == rt::kPredictReference ? r : r - rprev[k];
+      double yv = predictor == rt::kPredictReference ? q : q - prev[k];
+      sxy[k] += xv * yv;
+      sxx[k] += xv * xv;
+      prev[k] = q;
+      rprev[k] = r;
+    }
+  }
+  for (uint32_t k = 0; k < nc; ++k) scale[k] = fixedScale(sxy[k], sxx[k]);
+}
+
+// Least-squares scales of graph predictor 6 (the mirror's value) or, for 5 and 7, of the
+// residual in `terms` against the channel's neighbour-mean residual, per component.
+void fitGraphScales(const Channel& c, const ChannelFacts& f, const CandidateTerms& terms, PredictorChoice& p) {
+  const uint32_t nc = c.components;
+  double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
+  const bool mirror = p.predictor == rt::kPredictMirror;
+  for (size_t e = 0; e < c.indices.size(); ++e) {
+    if (!(mirror ? f.mirror_lower[e] : terms.residual_on[e])) continue;
+    for (uint32_t k = 0; k < nc; ++k) {
+      const size_t j = e * nc + k;
+      double x = mirror ? double(f.mirror_value[j]) : double(terms.residual[j]);
+      double y = mirror ? double(c.quantized[j]) : double(c.quantized[j] - f.nm[j]);
+      sxy[k] += x * y;
+      sxx[k] += x * x;
+    }
+  }
+  for (uint32_t k = 0; k < nc; ++k) p.scale[k] = fixedScale(sxy[k], sxx[k]);
+}
+
+// The neighbour-mean residual ref[v] - NM_ref(v) of `ref_dense` at each entry's vertex i
+// (predictor 7: v = i) or at its mirror m (predictor 5: v = m, where m exists), and where it
+// applies.
+void residualsOf(const Channel& c, const rt::GraphView& g, const int32_t* ref_dense, bool at_mirror,
+                 std::vector<int64_t>& residual, std::vector<uint8_t>& on) {
+  const uint32_t nc = c.components;
+  residual.assign(c.indices.size() * nc, 0);
+  on.assign(c.indices.size(), 0);
+  for (size_t e = 0; e < c.indices.size(); ++e) {
+    const uint32_t i = c.indices[e];
+    const uint32_t v = at_mirror ? g.mirror[i] : i;
+    if (v == rt::kNoMirror) continue;
+    on[e] = 1;
+    int64_t rm[4];
+    neighbourMeanOf(g, ref_dense, nc, v, rm);
+    for (uint32_t k = 0; k < nc; ++k) residual[e * nc + k] = int64_t(ref_dense[size_t(v) * nc + k]) - rm[k];
   }
 }
 
@@ -577,18 +800,28 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
   // count.
   struct Work {
     Symbols s;
-    std::vector<int32_t> dense, ref_dense;
+    ChannelFacts facts;
+    std::vector<int32_t> dense, ref_dense, ref_values;
+    std::vector<int64_t> residual;
+    std::vector<uint8_t> residual_on;
   };
   auto encodeOne = [&](size_t k, Work& w) {
     Symbols& s = w.s;
     const Channel& c = *earlier[k].channel;
     const uint32_t base = earlier[k].base;
     const uint32_t vc = set.bases[base].vertex_count;
+    const bool sparse_quantized = c.storage == Storage::kSparseQuantized && !c.indices.empty();
+    const bool graph = sparse_quantized && views[base].first;
+    if (graph) scatter(c, vc, w.dense);
+    // Every candidate's cost is computed from the channel's facts (neighbour means, gap
+    // tokens) gathered once here; only the chosen predictor's symbols are produced.
+    gatherFacts(c, vc, graph ? &views[base] : nullptr, w.dense.data(), w.facts);
+    const ChannelFacts& f = w.facts;
     PredictorChoice best;
     double best_bits = 1e300, best_plain_bits = 1e300;
-    auto consider = [&](const PredictorChoice& p) {
-      tokenize(c, vc, p, false, s);
-      double bits = costOf(c, s) + (p.predictor >= rt::kPredictReference ? 8.0 * (2 + c.components * 2) : 0);
+    auto consider = [&](const PredictorChoice& p, const CandidateTerms& terms) {
+      double bits = predictorBits(f, p, terms, s) +
+                    (p.predictor >= rt::kPredictReference ? 8.0 * (2 + c.components * 2) : 0);
       if (!rt::usesGraph(p.predictor)) best_plain_bits = std::min(best_plain_bits, bits);
       if (bits < best_bits) {
         best_bits = bits;
@@ -597,10 +830,10 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
     };
     PredictorChoice p;
     p.predictor = rt::kPredictZero;
-    consider(p);
+    consider(p, {});
     p.predictor = rt::kPredictPrevious;
-    consider(p);
-    if (c.storage == Storage::kSparseQuantized && !c.indices.empty()) {
+    consider(p, {});
+    if (sparse_quantized) {
       // Reference candidates: the kReferenceWindow nearest eligible earlier channels, plus the
       // left/right twin by name wherever it is. Bounding the candidates keeps packing linear
       // in the number of targets (trying every earlier channel is quadratic).
@@ -617,26 +850,30 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
         else if (twin.empty()) break;
       }
       std::sort(candidates.begin(), candidates.end());
-      bool dense_ready = false;  // w.dense holds this channel
       for (size_t r : candidates) {
         const Channel& rc = *earlier[r].channel;
         // With a prediction graph the farther references stop paying (ICT-FaceKit: the same
         // bytes with 2 as with 8, in 35% less time); the twin stays.
-        if (views[base].first && k - r > kGraphReferenceWindow && *earlier[r].target_name != twin) continue;
+        if (graph && k - r > kGraphReferenceWindow && *earlier[r].target_name != twin) continue;
+        alignReference(c, rc, w.ref_values);
+        CandidateTerms terms;
+        terms.ref_values = w.ref_values.data();
         for (uint32_t pred : {uint32_t(rt::kPredictReference), uint32_t(rt::kPredictReferenceGradient)}) {
           PredictorChoice q;
           q.predictor = pred;
           q.ref = &rc;
           q.ref_distance = uint32_t(k - r);
-          fitScales(c, rc, pred, q.scale);
-          consider(q);
+          fitScales(c, w.ref_values.data(), pred, q.scale);
+          consider(q, terms);
         }
-        if (views[base].first) {
+        if (graph) {
           // Format 2.0: the neighbour mean plus the reference's neighbour-mean residual at
           // the same vertex (frame-to-frame correlated targets: animation rigs).
-          if (!dense_ready) scatter(c, vc, w.dense);
-          dense_ready = true;
           scatter(rc, vc, w.ref_dense);
+          residualsOf(c, views[base], w.ref_dense.data(), false, w.residual, w.residual_on);
+          CandidateTerms rterms;
+          rterms.residual = w.residual.data();
+          rterms.residual_on = w.residual_on.data();
           PredictorChoice q;
           q.predictor = rt::kPredictNeighbourResidual;
           q.graph = &views[base];
@@ -644,24 +881,26 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
           q.ref = &rc;
           q.ref_dense = w.ref_dense.data();
           q.ref_distance = uint32_t(k - r);
-          fitGraphScales(c, q);
-          consider(q);
+          fitGraphScales(c, f, rterms, q);
+          consider(q, rterms);
         }
       }
       // Format 2.0: the mesh-neighbour and mirror predictors.
-      if (views[base].first) {
-        if (!dense_ready) scatter(c, vc, w.dense);
+      if (graph) {
+        CandidateTerms self;  // predictor 5 from the channel's own mirror residual
+        self.residual = f.mirror_residual.data();
+        self.residual_on = f.mirror_lower.data();
         PredictorChoice q;
         q.graph = &views[base];
         q.dense = w.dense.data();
         q.predictor = rt::kPredictNeighbours;
-        consider(q);
+        consider(q, {});
         q.predictor = rt::kPredictMirror;
-        fitGraphScales(c, q);
-        consider(q);
+        fitGraphScales(c, f, {}, q);
+        consider(q, {});
         q.predictor = rt::kPredictMirrorResidual;
-        fitGraphScales(c, q);
-        consider(q);
+        fitGraphScales(c, f, self, q);
+        consider(q, self);
         if (!twin.empty()) {
           for (size_t r = k; r-- > 0;) {
             const Channel& rc = *earlier[r].channel;
@@ -670,18 +909,22 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
                 rc.semantic != c.semantic || rc.set != c.set || rc.name != c.name)
               continue;
             scatter(rc, vc, w.ref_dense);
+            residualsOf(c, views[base], w.ref_dense.data(), true, w.residual, w.residual_on);
+            CandidateTerms tterms;
+            tterms.residual = w.residual.data();
+            tterms.residual_on = w.residual_on.data();
             q.ref = &rc;
             q.ref_dense = w.ref_dense.data();
             q.ref_distance = uint32_t(k - r);
-            fitGraphScales(c, q);
-            consider(q);
+            fitGraphScales(c, f, tterms, q);
+            consider(q, tterms);
             // Least squares is not the cheapest: try the fitted scales shrunk and grown
             // (ICT-FaceKit: 1.7 KB).
             const PredictorChoice fitted = q;
-            for (int f : {2048, 3072, 3686, 4506}) {  // x 0.5, 0.75, 0.9, 1.1 (of 4096)
+            for (int fs : {2048, 3072, 3686, 4506}) {  // x 0.5, 0.75, 0.9, 1.1 (of 4096)
               for (uint32_t kk = 0; kk < c.components; ++kk)
-                q.scale[kk] = int32_t((int64_t(fitted.scale[kk]) * f + 2048) / 4096);
-              consider(q);
+                q.scale[kk] = int32_t((int64_t(fitted.scale[kk]) * fs + 2048) / 4096);
+              consider(q, tterms);
             }
             break;
           }
