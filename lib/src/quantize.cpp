@@ -154,13 +154,16 @@ struct TokenCost {
     extra_bits += extra;
   }
   /// Per component and token, the bits of that token under these counts (smoothed so that
-  /// unseen tokens stay finite), without the extra bits.
+  /// unseen tokens stay finite, and increasing in the token), without the extra bits.
   std::vector<double> table() const {
     std::vector<double> t(counts.size());
     for (size_t base = 0; base < counts.size(); base += 72) {
       uint64_t total = 0;
       for (size_t i = 0; i < 72; ++i) total += counts[base + i];
       for (size_t i = 0; i < 72; ++i) t[base + i] = -std::log2((double(counts[base + i]) + 0.5) / (double(total) + 36.0));
+      // Made increasing in the token (so in |r|): a smaller residual never costs more, and the
+      // prediction itself stays the cheapest point.
+      for (size_t i = 1; i < 72; ++i) t[base + i] = std::fmax(t[base + i], t[base + i - 1] + 1.0 / 64);
     }
     return t;
   }
