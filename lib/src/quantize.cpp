@@ -16,6 +16,9 @@ namespace morphpack {
 namespace {
 constexpr double kMaxQuantized = 1 << 30;  // |q| limit, leaves headroom for prediction
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// How many of the nearest earlier targets of the same base the graph rate choice aims at
+// (predictor 7), as many as the packed encoder tries as references with a graph.
+constexpr size_t kEarlierReferences = 2;
 // Adding and subtracting 1.5 * 2^52 rounds a double with |x| < 2^51 to the nearest integer,
 // ties to even, in the default rounding mode (as nearbyint does, without the libm call).
 constexpr double kRoundMagic = 6755399441055744.0;
@@ -415,11 +418,13 @@ std::vector<int32_t> denseOf(const Channel& c, uint32_t vertex_count) {
 
 /// The graph rate choice of one channel: each aim in turn, the one whose residuals the
 /// order-0 estimate makes cheapest kept (ties to the earlier aim: neighbours, mirror, mirror
-/// residual, twin mirror, twin vertex). The mirror aims are tried only when the graph has a
-/// mirror map, the twin aims only with `twin` (the twin target's quantized channel of the same
-/// identity, or null).
+/// residual, twin mirror, twin vertex, then predictor 7 on each of `earlier`). The mirror aims
+/// are tried only when the graph has a mirror map, the twin aims only with `twin` (the twin
+/// target's quantized channel of the same identity, or null); `earlier`: the quantized channels
+/// of the same identity of the nearest earlier targets of the base (the twin excluded).
 double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step, double bound,
                              const Channel& c, const PredictionGraph& graph, const Channel* twin,
+                             const std::vector<const Channel*>& earlier,
                              std::vector<uint32_t>& indices, std::vector<int32_t>& quantized) {
   rt::GraphView g;
   g.vertex_count = graph.vertex_count;
@@ -439,6 +444,13 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
   }
   std::vector<int32_t> twin_dense;
   if (twin) twin_dense = denseOf(*twin, g.vertex_count);
+  if (!earlier.empty() && near.empty()) {
+    std::vector<int32_t> q(v.size());
+    if (!std::isfinite(measureSquared(v, k, step, kInf, q.data()))) return kInf;
+    near.assign(size_t(g.vertex_count) * k, 0);
+    for (size_t e = 0; e * k < v.size(); ++e)
+      std::copy(&q[e * k], &q[e * k] + k, &near[size_t(c.vertexOf(e)) * k]);
+  }
   double best_cost = kInf, best_worst2 = kInf;
   Aim best_aim = Aim::kNeighbours;
   int64_t best_scale[4] = {0, 0, 0, 0};
@@ -465,6 +477,27 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
       best_cost = tokens.bits();
       best_worst2 = worst2;
       best_aim = aim;
+      std::copy(scale, scale + 4, best_scale);
+      best_term = std::move(term);
+      best_tokens = std::move(tokens);
+      indices = std::move(ind);
+      quantized = std::move(qu);
+    }
+  }
+  for (const Channel* r : earlier) {
+    std::vector<int32_t> rd = denseOf(*r, g.vertex_count);
+    int64_t scale[4] = {0, 0, 0, 0};
+    std::vector<int64_t> term = twinTerms(g, rd, k, Aim::kTwinVertex);
+    twinScales(g, near, term, k, scale);
+    std::vector<uint32_t> ind;
+    std::vector<int32_t> qu;
+    TokenCost tokens(k);
+    double worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, Aim::kTwinVertex, scale, term, nullptr, ind, qu, tokens);
+    if (!std::isfinite(worst2)) return kInf;
+    if (tokens.bits() < best_cost) {
+      best_cost = tokens.bits();
+      best_worst2 = worst2;
+      best_aim = Aim::kTwinVertex;
       std::copy(scale, scale + 4, best_scale);
       best_term = std::move(term);
       best_tokens = std::move(tokens);
@@ -507,7 +540,7 @@ std::string twinName(const std::string& name) {
 }
 
 Result<Target> quantizeTargetWithTwin(const Target& t, const BaseFingerprint& base, const QuantizeOptions& options,
-                                      const Target* twin);
+                                      const Target* twin, const std::vector<const Target*>& earlier = {});
 
 /// The step for `bits`: the largest absolute component `m` maps to at most 2^(bits-1)-1.
 float stepForBits(const std::vector<float>& v, int bits) {
@@ -562,7 +595,7 @@ Result<Target> quantizeTarget(const Target& t, const BaseFingerprint& base,
 
 namespace {
 Result<Target> quantizeTargetWithTwin(const Target& t, const BaseFingerprint& base, const QuantizeOptions& options,
-                                      const Target* twin) {
+                                      const Target* twin, const std::vector<const Target*>& earlier) {
   const bool by_error = options.max_error > 0;
   Target nt;
   nt.name = t.name;
@@ -616,7 +649,14 @@ Result<Target> quantizeTargetWithTwin(const Target& t, const BaseFingerprint& ba
           if (tc.semantic == c.semantic && tc.set == c.set && tc.name == c.name && tc.components == c.components &&
               tc.storage == Storage::kSparseQuantized && !tc.indices.empty())
             twin_channel = &tc;
-      err2 = chooseEntriesForGraph(v, c.components, step, bound, c, *graph, twin_channel, n.indices, n.quantized);
+      std::vector<const Channel*> earlier_channels;
+      for (const Target* et : earlier)
+        for (const Channel& tc : et->channels)
+          if (tc.semantic == c.semantic && tc.set == c.set && tc.name == c.name && tc.components == c.components &&
+              tc.storage == Storage::kSparseQuantized && !tc.indices.empty() && &tc != twin_channel)
+            earlier_channels.push_back(&tc);
+      err2 = chooseEntriesForGraph(v, c.components, step, bound, c, *graph, twin_channel, earlier_channels, n.indices,
+                                   n.quantized);
     } else if (rate) {
       err2 = chooseEntries(v, c.components, step, bound, c, n.indices, n.quantized);
     } else {
@@ -649,38 +689,37 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
   for (const Target& t : in.targets)
     if (t.base >= in.bases.size())
       return internalError("quantize: target '" + t.name + "' names a missing base");
-  // Targets are independent: workers take them in turn and each result depends on its target
-  // alone, so the set (and the first error, in target order) is the same for any thread count.
   std::vector<Result<Target>> results(in.targets.size(), Result<Target>(Status(ErrorCode::kInternal, "not quantized")));
-  // With graphs, a target whose left/right twin comes earlier in the set (same base) aims at
-  // the twin's chosen integers too: such targets run in a second round, after their twins.
-  std::vector<int64_t> twin_of(in.targets.size(), -1);
-  if (options.rounding == Rounding::kRate)
+  bool graphs = false;
+  for (size_t b = 0; b < in.bases.size() && b < options.graphs.size(); ++b)
+    graphs = graphs || (options.graphs[b] && options.rounding == Rounding::kRate);
+  if (graphs) {
+    // With graphs a target also aims at the chosen integers of earlier targets of its base (its
+    // left/right twin wherever it is, and the kEarlierReferences nearest, as the packed encoder's
+    // references), so the targets are quantized one after the other, in set order.
     for (size_t i = 0; i < in.targets.size(); ++i) {
       const Target& t = in.targets[i];
-      if (t.base >= options.graphs.size() || !options.graphs[t.base]) continue;
-      const std::string twin = twinName(t.name);
-      if (twin.empty()) continue;
-      for (size_t r = i; r-- > 0;)
-        if (in.targets[r].name == twin && in.targets[r].base == t.base && twin_of[r] < 0) {
-          twin_of[i] = int64_t(r);
-          break;
-        }
+      const std::string twin_name = twinName(t.name);
+      const Target* twin = nullptr;
+      std::vector<const Target*> earlier;
+      for (size_t r = i; r-- > 0;) {
+        if (in.targets[r].base != t.base) continue;
+        if (!results[r]) return results[r].status();
+        if (!twin && !twin_name.empty() && in.targets[r].name == twin_name) twin = &*results[r];
+        if (earlier.size() < kEarlierReferences) earlier.push_back(&*results[r]);
+      }
+      results[i] = quantizeTargetWithTwin(t, in.bases[t.base], options, twin, earlier);
     }
-  unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
-  for (bool second : {false, true}) {
-    std::vector<size_t> todo;
-    for (size_t i = 0; i < in.targets.size(); ++i)
-      if ((twin_of[i] >= 0) == second) todo.push_back(i);
+  } else {
+    // Targets are independent: workers take them in turn and each result depends on its target
+    // alone, so the set (and the first error, in target order) is the same for any thread count.
     std::atomic<size_t> next{0};
     auto work = [&]() {
-      for (size_t n; (n = next.fetch_add(1)) < todo.size();) {
-        const size_t i = todo[n];
-        const Target* twin = twin_of[i] >= 0 && results[size_t(twin_of[i])] ? &*results[size_t(twin_of[i])] : nullptr;
-        results[i] = quantizeTargetWithTwin(in.targets[i], in.bases[in.targets[i].base], options, twin);
-      }
+      for (size_t i; (i = next.fetch_add(1)) < in.targets.size();)
+        results[i] = quantizeTargetWithTwin(in.targets[i], in.bases[in.targets[i].base], options, nullptr);
     };
-    size_t workers = std::min<size_t>(threads, todo.size());
+    unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
+    size_t workers = std::min<size_t>(threads, in.targets.size());
     std::vector<std::thread> pool;
     for (size_t w = 1; w < workers; ++w) pool.emplace_back(work);
     work();
@@ -722,15 +761,26 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   bool graphs = false;
   for (size_t b = 0; b < in.bases.size() && b < options.graphs.size(); ++b)
     graphs = graphs || (options.graphs[b] && options.rounding == Rounding::kRate);
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, quantizeSet(in, options));
-  if (!graphs) return aimed;
+  if (!graphs) return quantizeSet(in, options);
+  // The graph-aimed set is quantized target after target; the previous-entry-aimed one (below)
+  // meanwhile on another thread when there is one.
+  QuantizeOptions plain = options;
+  plain.graphs.clear();
+  unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
+  Result<TargetSet> previous_set = internalError("quantize: not quantized");
+  std::thread side;
+  if (threads > 1) {
+    plain.threads = threads - 1;
+    side = std::thread([&]() { previous_set = quantizeSet(in, plain); });
+  }
+  Result<TargetSet> aimed_set = quantizeSet(in, options);
+  if (side.joinable()) side.join();
+  else previous_set = quantizeSet(in, plain);
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, std::move(aimed_set));
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, std::move(previous_set));
   // Aiming at the graph commits to format 2.0: where the graph does not pay (coarse bounds,
   // small meshes) the previous-entry aim packed as format 1.0 is smaller. Keep whichever set
   // packs smaller (payloads plus graph records).
-  QuantizeOptions plain = options;
-  plain.graphs.clear();
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain));
-  unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t aimed_bytes, packedBytes(aimed, threads, options.graphs));
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t previous_bytes, packedBytes(previous, threads, {}));
   if (options.report) {

@@ -168,13 +168,15 @@ int64_t neighbourMeanOf(const PredictionGraph& g, const std::vector<int32_t>& de
 }
 
 TEST(QuantizeGraph, KeptEntriesTakeTheNeighbourMeanWhenItIsWithinTheBound) {
-  // The rig plus a target far from symmetric and without a twin: its residuals against the
-  // mirror are large, so its aim is the neighbour mean of predictor 4.
+  // A target far from symmetric, first in the set and without a twin (so no earlier target to
+  // aim at): its residuals against the mirror are large, so its aim is the neighbour mean of
+  // predictor 4. The rig follows it so that the graph pays.
   const Mesh mesh = scrambledGrid(41, 41, 0);
   auto g = buildPredictionGraph(mesh);
   ASSERT_TRUE(g.isOk());
   TargetSet in = rig(mesh);
-  in.targets.push_back(fieldTarget("sneer", mesh, [](float x, float y, float* d) { bump(x, y, 12, 8, 22, d); }));
+  in.targets.insert(in.targets.begin(),
+                    fieldTarget("sneer", mesh, [](float x, float y, float* d) { bump(x, y, 12, 8, 22, d); }));
   const double e = 1e-3;
   QuantizeReport report;
   QuantizeOptions o = rateOptions(e, &*g);
@@ -182,8 +184,8 @@ TEST(QuantizeGraph, KeptEntriesTakeTheNeighbourMeanWhenItIsWithinTheBound) {
   Result<TargetSet> out = quantizeDeltas(in, o);
   ASSERT_TRUE(out.isOk()) << out.status().message();
   ASSERT_TRUE(report.graph_aimed) << report.graph_aimed_bytes << " " << report.previous_bytes;
-  const Channel& src = in.targets[3].channels[0];
-  const Channel& q = out->targets[3].channels[0];
+  const Channel& src = in.targets[0].channels[0];
+  const Channel& q = out->targets[0].channels[0];
   const uint32_t vc = mesh.vertexCount();
   std::vector<int32_t> dense(size_t(vc) * 3, 0);  // vertices not stored count as 0
   for (size_t e2 = 0; e2 < q.indices.size(); ++e2)
