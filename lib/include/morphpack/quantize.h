@@ -63,7 +63,20 @@ struct QuantizeOptions {
 /// Rounding::kRate entries no longer than E are not measured, they are dropped). Then, with
 /// kRate, each entry longer than E takes the lattice point within E (each component the nearest
 /// integer to delta/step or one next to it, the error measured in float32) that is closest to
-/// the previous stored entry in estimated coded bits; with kNearest (and with `bits`, whose
+/// the previous stored entry in estimated coded bits. With a graph in `graphs` for the target's
+/// base the rate choice aims at packed encoding 2.0 instead: each channel's entries are chosen
+/// in vertex order, each closest to a prediction from the integers already chosen for lower
+/// vertices (0 for vertices not stored) exactly as the decoder computes it: the neighbour mean
+/// of predictor 4, the own mirror of predictor 6, the neighbour mean plus the own mirror's
+/// neighbour-mean residual of predictor 5, and, from the chosen integers of earlier targets of
+/// the base, predictor 5 on the left/right twin (by name, `_L`/`_R`, `Left`/`Right`) and
+/// predictor 7 on the twin and on the 2 nearest earlier targets, with least-squares scales
+/// fitted on the nearest integers. Each aim is tried per channel and the one with the smallest
+/// order-0 estimate of the residuals' token bits is kept, then rerun once weighing residuals by
+/// those token bits. The targets are then quantized one after the other, and the whole set is
+/// also quantized without the graphs: the graph-aimed set is kept only when its packed payloads
+/// (format 2.0) plus graph records are no larger than the other set's payloads (format 1.0);
+/// see QuantizeReport. With kNearest (and with `bits`, whose
 /// step follows from the largest component) q = nearest integer to delta/step and entries
 /// whose integers are all 0 are dropped.
 /// With `step` every position channel uses that step and nearest rounding.
