@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "morphpack/block_codec.h"
 #include "morphpack/codec.h"
 #include "morphpack/formats/obj.h"
 #include "morphpack/formats/target_file.h"
@@ -66,6 +67,13 @@ struct Corpus {
   std::vector<uint8_t> file2;
   rt::TargetFile packed2;
   std::vector<uint64_t> scratch2;
+  // Format 3.0: the block layout (morph-pack --layout block).
+  std::vector<uint8_t> file3;
+  rt::TargetFile packed3;
+  std::vector<uint64_t> scratch3;
+  // A variant of the block payloads, measured for docs/format-block.md: values only (no
+  // residuals from the previous entry).
+  std::vector<std::vector<uint8_t>> block_values_only;
 };
 Corpus corpus;
 
@@ -138,6 +146,19 @@ std::string loadCorpus(const std::string& dir) {
   c.file2 = std::move(*file2);
   if (!c.packed2.open(c.file2.data(), c.file2.size(), &error)) return "runtime (2.0): " + error;
   c.scratch2.resize((c.packed2.scratchBytes() + 7) / 8);
+  WriteOptions wo3;
+  wo3.packed = true;
+  wo3.layout = PackedLayout::kBlock;
+  Result<std::vector<uint8_t>> file3 = writeTargetFile(c.q, wo3);
+  if (!file3) return "pack (3.0): " + file3.status().message();
+  c.file3 = std::move(*file3);
+  if (!c.packed3.open(c.file3.data(), c.file3.size(), &error)) return "runtime (3.0): " + error;
+  c.scratch3.resize((c.packed3.scratchBytes() + 7) / 8);
+  for (const Target& t : c.q.targets) {
+    Result<std::vector<uint8_t>> p = encodeBlockChannel(t.channels[0], BlockEncodeOptions{false});
+    if (!p) return "block (values only): " + p.status().message();
+    c.block_values_only.push_back(std::move(*p));
+  }
   for (size_t i = 0; i < c.packed.channelCount(); ++i) {
     c.payloads.push_back({c.packed.channel(i).payload, c.packed.channel(i).payload_size});
     c.counts.push_back(c.packed.channel(i).entries);
@@ -159,12 +180,36 @@ std::string loadCorpus(const std::string& dir) {
   for (size_t t = 0; t < c.weights.size(); ++t) c.weights[t] = 0.25f + float(t % 7) * 0.125f;
 
   // Every decoder must give the quantized values back.
-  rt::SparseTargets st, st2;
+  rt::SparseTargets st, st2, st3;
   if (!c.packed.decodeTargets(0, rt::kPosition, &st, c.scratch.data(), c.scratch.size() * 8, &error))
     return "decodeTargets: " + error;
   if (!c.packed2.decodeTargets(0, rt::kPosition, &st2, c.scratch2.data(), c.scratch2.size() * 8, &error))
     return "decodeTargets (2.0): " + error;
   if (st2.indices != st.indices || st2.values != st.values) return "decodeTargets (2.0) differs from 1.0";
+  if (!c.packed3.decodeTargets(0, rt::kPosition, &st3, c.scratch3.data(), c.scratch3.size() * 8, &error))
+    return "decodeTargets (3.0): " + error;
+  if (st3.indices != st.indices || st3.values != st.values) return "decodeTargets (3.0) differs from 1.0";
+  {
+    std::vector<uint32_t> idx(c.max_entries), val(c.max_entries * 3);
+    for (size_t i = 0; i < c.block_values_only.size(); ++i) {
+      const auto& p = c.block_values_only[i];
+      const rt::SparseTargets::Channel& sc = st.channels[i];
+      if (const char* err = rt::decodeBlockPayload(p.data(), p.size(), 3, sc.entries, c.q.bases[0].vertex_count,
+                                                   idx.data(), val.data()))
+        return std::string("block (values only): ") + err;
+      if (!std::equal(idx.begin(), idx.begin() + sc.entries, st.indices.begin() + sc.first) ||
+          !std::equal(val.begin(), val.begin() + size_t(sc.entries) * 3, st.values.begin() + size_t(sc.first) * 3))
+        return "block (values only): target " + std::to_string(i) + " differs";
+    }
+  }
+  {  // blending straight from the block payloads gives the decode-once blend, bit for bit
+    std::vector<float> a(size_t(c.q.bases[0].vertex_count) * 3, 0.0f), b(a.size(), 0.0f);
+    if (!c.packed3.accumulate(0, rt::kPosition, c.weights.data(), a.data(), c.scratch3.data(), c.scratch3.size() * 8,
+                              &error))
+      return "accumulate (3.0): " + error;
+    st.accumulate(c.weights.data(), b.data());
+    if (std::memcmp(a.data(), b.data(), a.size() * 4) != 0) return "accumulate (3.0) differs from the sparse blend";
+  }
   for (size_t i = 0; i < c.q.targets.size(); ++i) {
     const Channel& ch = c.q.targets[i].channels[0];
     const rt::SparseTargets::Channel& sc = st.channels[i];
@@ -227,6 +272,28 @@ void printSizes() {
                 c.file2.size(), c.file.size(), graph, payloads2, payloads2 * 8.0 / double(entries), modes[0],
                 modes[1], modes[2], modes[3], modes[4], modes[5], modes[6], c.packed2.scratchBytes());
   }
+  {
+    size_t payloads3 = 0, values_only = 0, blocks = 0, delta = 0;
+    for (size_t i = 0; i < c.packed3.channelCount(); ++i) {
+      const rt::ChannelInfo& ch = c.packed3.channel(i);
+      payloads3 += ch.payload_size;
+      size_t pos = 0;
+      for (uint32_t done = 0; done < ch.entries; done += rt::kBlockEntries, ++blocks) {
+        const uint32_t m = std::min(rt::kBlockEntries, ch.entries - done);
+        const uint8_t* h = ch.payload + pos;
+        pos += 8 + (size_t(m) * h[4] + 7) / 8;
+        for (int k = 0; k < 3; ++k) {
+          delta += (h[5 + k] & rt::kBlockDeltaFlag) != 0;
+          pos += (size_t(m) * (h[5 + k] & rt::kBlockWidthMask) + 7) / 8;
+        }
+      }
+    }
+    for (const auto& p : c.block_values_only) values_only += p.size();
+    std::printf("format 3.0 (--layout block): file %zu bytes, payloads %zu (%.2f bits/entry), %zu blocks, "
+                "%.1f%% of block components as residuals; values only: payloads %zu (%.2f bits/entry)\n",
+                c.file3.size(), payloads3, payloads3 * 8.0 / double(entries), blocks,
+                100.0 * double(delta) / double(3 * blocks), values_only, values_only * 8.0 / double(entries));
+  }
   std::printf("runtime: scratch %zu bytes; SparseTargets of all targets %zu bytes\n\n",
               c.packed.scratchBytes(), [&] {
                 rt::SparseTargets st;
@@ -254,13 +321,19 @@ void meshoptDecode(benchmark::State& state) {
   }
 }
 
+// The file of format kVersion (1, 2 or 3) and its scratch.
+template <int kVersion>
+const rt::TargetFile& fileOf(Corpus& c) { return kVersion == 3 ? c.packed3 : kVersion == 2 ? c.packed2 : c.packed; }
+template <int kVersion>
+std::vector<uint64_t>& scratchOf(Corpus& c) { return kVersion == 3 ? c.scratch3 : kVersion == 2 ? c.scratch2 : c.scratch; }
+
 // Every target into indices + quantized integers (what meshopt decodes to), each once; from the
-// 1.0 file, or (kV2) from the 2.0 file with the graph predictors.
-template <bool kV2>
+// 1.0 file, the 2.0 file with the graph predictors, or the 3.0 file (block layout).
+template <int kVersion>
 void runtimeDecodeTargets(benchmark::State& state) {
   Corpus& c = corpus;
-  const rt::TargetFile& file = kV2 ? c.packed2 : c.packed;
-  std::vector<uint64_t>& scratch = kV2 ? c.scratch2 : c.scratch;
+  const rt::TargetFile& file = fileOf<kVersion>(c);
+  std::vector<uint64_t>& scratch = scratchOf<kVersion>(c);
   rt::SparseTargets st;
   std::string error;
   for (auto _ : state) {
@@ -305,12 +378,13 @@ void libraryDecodePackedChannels(benchmark::State& state) {
   }
 }
 
-// Blend straight from the packed data (1.0, or kV2: 2.0): decode and accumulate every frame.
-template <bool kV2>
+// Blend straight from the packed data (format kVersion): decode and accumulate every frame
+// (3.0: scatter-added block by block from the payload bytes).
+template <int kVersion>
 void runtimeAccumulatePacked(benchmark::State& state) {
   Corpus& c = corpus;
-  const rt::TargetFile& file = kV2 ? c.packed2 : c.packed;
-  std::vector<uint64_t>& scratch = kV2 ? c.scratch2 : c.scratch;
+  const rt::TargetFile& file = fileOf<kVersion>(c);
+  std::vector<uint64_t>& scratch = scratchOf<kVersion>(c);
   std::vector<float> out(size_t(c.q.bases[0].vertex_count) * 3);
   std::string error;
   for (auto _ : state) {
@@ -319,6 +393,22 @@ void runtimeAccumulatePacked(benchmark::State& state) {
                          scratch.size() * 8, &error))
       state.SkipWithError(error.c_str());
     benchmark::DoNotOptimize(out.data());
+  }
+}
+
+// The values-only block variant, payload by payload into one buffer (as decodeTargets does).
+void blockValuesOnlyDecode(benchmark::State& state) {
+  Corpus& c = corpus;
+  size_t total = 0;
+  for (uint32_t n : c.counts) total += n;
+  std::vector<uint32_t> idx(total), val(total * 3);
+  for (auto _ : state) {
+    size_t at = 0;
+    for (size_t i = 0; i < c.block_values_only.size(); at += c.counts[i], ++i)
+      if (rt::decodeBlockPayload(c.block_values_only[i].data(), c.block_values_only[i].size(), 3, c.counts[i],
+                                 c.q.bases[0].vertex_count, idx.data() + at, val.data() + at * 3))
+        state.SkipWithError("decodeBlockPayload failed");
+    benchmark::DoNotOptimize(val.data());
   }
 }
 
@@ -375,13 +465,16 @@ int main(int argc, char** argv) {
   auto min = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
   for (auto [name, fn] : std::vector<std::pair<const char*, void (*)(benchmark::State&)>>{
            {"meshopt_decodeVertexBuffer", meshoptDecode},
-           {"rt_decodeTargets", runtimeDecodeTargets<false>},
+           {"rt_decodeTargets", runtimeDecodeTargets<1>},
            {"decodePackedChannels", libraryDecodePackedChannels},
-           {"rt_accumulate_packed", runtimeAccumulatePacked<false>},
+           {"rt_accumulate_packed", runtimeAccumulatePacked<1>},
            {"SparseTargets_accumulate", runtimeAccumulateSparse},
-           {"rt_decodeTargets_v2", runtimeDecodeTargets<true>},
+           {"rt_decodeTargets_v2", runtimeDecodeTargets<2>},
            {"rt_decodeChannel_each_v2", runtimeDecodeChannelV2},
-           {"rt_accumulate_packed_v2", runtimeAccumulatePacked<true>}})
+           {"rt_accumulate_packed_v2", runtimeAccumulatePacked<2>},
+           {"rt_decodeTargets_v3_block", runtimeDecodeTargets<3>},
+           {"rt_accumulate_packed_v3_block", runtimeAccumulatePacked<3>},
+           {"block_values_only_decode", blockValuesOnlyDecode}})
     benchmark::RegisterBenchmark(name, fn)
         ->Unit(benchmark::kMillisecond)
         ->Repetitions(5)

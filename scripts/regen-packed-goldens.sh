@@ -1,6 +1,7 @@
 #!/bin/sh
 # Regenerates the packed golden files testdata/golden/face.*.v1.mtp (and the format 2.0
-# face.{diff,quantize}.v2.mtp, packed with --base testdata/face/base.obj) from the plain goldens
+# face.{diff,quantize}.v2.mtp, packed with --base testdata/face/base.obj, and the format 3.0
+# face.quantize.v3.mtp, packed with --layout block) from the plain goldens
 # beside them (morph-pack of one file each) and prints their sizes. Review
 # `git diff --stat testdata/golden` before committing: a changed .mtp means the packed
 # encoding the tools write has changed (tests/lit/morph-pack/golden.test and the unit test
@@ -28,3 +29,7 @@ for name in diff quantize; do
   printf '%-24s %7s -> %7s bytes (--base)\n' face.$name.v2.mtp "$(wc -c < face.$name.v1.mtf | tr -d ' ')" \
     "$(wc -c < face.$name.v2.mtp | tr -d ' ')"
 done
+# Format 3.0: the quantized rig in the block layout (morph-pack --layout block).
+"$bin/morph-pack" face.quantize.v1.mtf --layout block -o face.quantize.v3.mtp
+printf '%-24s %7s -> %7s bytes (--layout block)\n' face.quantize.v3.mtp "$(wc -c < face.quantize.v1.mtf | tr -d ' ')" \
+  "$(wc -c < face.quantize.v3.mtp | tr -d ' ')"

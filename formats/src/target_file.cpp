@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "morphpack/block_codec.h"
 #include "morphpack/codec.h"
 #include "morphpack/prediction_graph.h"
 
@@ -204,6 +205,10 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   // Prediction bases: one graph per base of the set that some mesh matches.
   std::vector<PredictionGraph> graphs;
   std::vector<uint32_t> graph_bases;
+  const bool version3 = options.layout == PackedLayout::kBlock;
+  if (version3 && !options.packed) return usageError("the block layout needs the packed layout");
+  if (version3 && !options.prediction_bases.empty())
+    return usageError("the block layout stores no prediction graph (prediction bases given)");
   if (!options.prediction_bases.empty()) {
     if (!options.packed) return usageError("prediction bases need the packed layout");
     std::vector<int64_t> mesh_of(set.bases.size(), -1);
@@ -305,6 +310,19 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
                                " bytes on the channels, more than 1/16 of the estimated 1.0 payloads (" +
                                std::to_string(estimate) + " bytes)";
     }
+  } else if (version3) {
+    // Format 3.0: quantized channels in the block layout, float channels plain.
+    for (const Target& t : set.targets)
+      for (const Channel& c : t.channels) {
+        if (c.storage == Storage::kSparseQuantized) {
+          MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> p, encodeBlockChannel(c));
+          payloads.push_back(std::move(p));
+        } else {
+          Writer w;
+          putRawChannel(w, c);
+          payloads.push_back(std::move(w.b));
+        }
+      }
   } else if (options.packed) {
     MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads));
   } else {
@@ -339,8 +357,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   Writer out;
   out.b.reserve(file_size);
   out.b.insert(out.b.end(), kMagic, kMagic + 4);
-  out.u16(version2 ? kVersion2Major : kFormatVersionMajor);
-  out.u16(version2 ? 0 : kFormatVersionMinor);
+  out.u16(version3 ? kFormatVersion3Major : version2 ? kVersion2Major : kFormatVersionMajor);
+  out.u16(version2 || version3 ? 0 : kFormatVersionMinor);
   out.u32(options.packed ? kFlagPacked : 0);
   out.u32(uint32_t(sections.size()));
   out.u64(file_size);
@@ -372,7 +390,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     if (!keep2) return v1_file;
   }
   if (options.report && options.report->version_major == 0)
-    options.report->version_major = version2 ? kVersion2Major : kFormatVersionMajor;
+    options.report->version_major = version3 ? kFormatVersion3Major : version2 ? kVersion2Major : kFormatVersionMajor;
   return std::move(out.b);
 }
 }  // namespace
@@ -401,11 +419,13 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   uint64_t file_size = h.u64();
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
-  if (info.version_major != kFormatVersionMajor && info.version_major != kVersion2Major)
+  if (info.version_major != kFormatVersionMajor && info.version_major != kVersion2Major &&
+      info.version_major != kFormatVersion3Major)
     return unsupported("format version " + std::to_string(info.version_major) + "." +
                        std::to_string(info.version_minor) + " is not supported (this reader reads " +
-                       std::to_string(kFormatVersionMajor) + ".x) and 2.0 files");
+                       std::to_string(kFormatVersionMajor) + ".x, 2.0 and 3.0 files)");
   const bool version2 = info.version_major == kVersion2Major;
+  const bool version3 = info.version_major == kFormatVersion3Major;
   if (file_size != size)
     return invalidInput(file_size > size ? "truncated: header says " + std::to_string(file_size) +
                                                " bytes, file has " + std::to_string(size)
@@ -456,6 +476,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   if (version2 && (section_count < 3 || types[2] != kGrph))
     return invalidInput("a format 2.0 file must have section 2 'GRPH'");
   if (version2 && !info.packed()) return invalidInput("a format 2.0 file must be packed");
+  if (version3 && !info.packed()) return invalidInput("a format 3.0 file must be packed");
   for (uint32_t i = first_chan; i < section_count; ++i) {
     bool ancillary = (types[i] & 0xff) >= 'a' && (types[i] & 0xff) <= 'z';
     if (types[i] != kChan && !ancillary)
@@ -563,7 +584,10 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
         used[sec] = true;
         info.channel_sections[ti].push_back(sec);
         const ByteSpan& s = spans[sec];
-        if (info.packed()) {
+        if (version3 && c.storage == Storage::kSparseQuantized) {
+          Status st = decodeBlockChannel(s, entries, vc, c);
+          if (!st) return Status(st.code(), where + ": " + st.message());
+        } else if (info.packed() && !version3) {
           if (uint64_t(entries) * c.components > uint64_t(s.size) * kMaxValuesPerPackedByte)
             return invalidInput(where + ": " + std::to_string(entries) + " entries cannot fit in a packed payload of " + std::to_string(s.size) + " bytes");
           entry_counts.push_back(entries);
@@ -579,7 +603,8 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   for (uint32_t i = first_chan; i < section_count; ++i)
     if (types[i] == kChan && !used[i])
       return invalidInput("section " + std::to_string(i) + " ('CHAN') belongs to no channel");
-  if (info.packed()) MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(set, payloads, entry_counts, graph_of, version2));
+  if (info.packed() && !version3)
+    MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(set, payloads, entry_counts, graph_of, version2));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
   if (info_out) *info_out = std::move(info);
   return set;

@@ -1,5 +1,5 @@
-// Writes the sample target sets (sample_sets.h) as plain and packed target files into a folder:
-// the generated part of fuzz_target_file's seed corpus (scripts/fuzz.sh).
+// Writes the sample target sets (sample_sets.h) as plain, packed and block-layout (format 3.0)
+// target files into a folder: the generated part of fuzz_target_file's seed corpus (scripts/fuzz.sh).
 #include <cstdio>
 #include <string>
 
@@ -15,13 +15,16 @@ int main(int argc, char** argv) {
     return 1;
   }
   for (const auto& [name, set] : samples::sampleSets())
-    for (bool packed : {false, true}) {
-      Result<std::vector<uint8_t>> bytes = writeTargetFile(set, WriteOptions{packed});
+    for (int layout = 0; layout < 3; ++layout) {  // plain, packed (entropy), packed (block, 3.0)
+      const bool packed = layout > 0;
+      WriteOptions options{packed};
+      if (layout == 2) options.layout = PackedLayout::kBlock;
+      Result<std::vector<uint8_t>> bytes = writeTargetFile(set, options);
       if (!bytes) {
         std::fprintf(stderr, "make_fuzz_seeds: error: %s: %s\n", name.c_str(), bytes.status().message().c_str());
         return int(bytes.status().code());
       }
-      std::string path = std::string(argv[1]) + "/" + name + (packed ? ".packed" : ".plain") + ".mtp";
+      std::string path = std::string(argv[1]) + "/" + name + (layout == 2 ? ".block" : packed ? ".packed" : ".plain") + ".mtp";
       if (Status s = writeOutput(path, bytes->data(), bytes->size()); !s) {
         std::fprintf(stderr, "make_fuzz_seeds: error: '%s': %s\n", path.c_str(), s.message().c_str());
         return int(s.code());

@@ -552,13 +552,13 @@ TEST(CodecV2, VersionAndGraphSectionMustAgree) {
   ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
   EXPECT_EQ(r.status().message(), "a format 2.0 file must have section 2 'GRPH'");
-  // Version 3 is unsupported.
+  // Version 4 is unsupported (3.0 is the block layout, tests/unit/block_layout_test.cpp).
   v1 = slurp(g + "v1.mtp");
-  setMajor(v1, 3);
+  setMajor(v1, 4);
   r = readTargetFile(v1.data(), v1.size());
   ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
-  EXPECT_EQ(r.status().message(), "format version 3.0 is not supported (this reader reads 1.x) and 2.0 files");
+  EXPECT_EQ(r.status().message(), "format version 4.0 is not supported (this reader reads 1.x, 2.0 and 3.0 files)");
   // The runtime agrees.
   rt::TargetFile f;
   std::string error;

@@ -25,6 +25,12 @@ int main(int argc, char** argv) {
   wo.packed = true;
   app.add_flag("--force-v2", wo.force_version2,
                "With --base: write format 2.0 even when it is not smaller than format 1.0");
+  std::string layout = "entropy";
+  app.add_option("--layout", layout,
+                 "Payload layout: 'entropy' (entropy-coded, format 1.0/2.0: smallest) or 'block' "
+                 "(format 3.0: bit-packed blocks, fastest to decode and blend)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"entropy", "block"}));
   wo.threads = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--threads", wo.threads,
                  "Channels encoded in parallel (0 = all cores; output is the same for any value)")
@@ -32,6 +38,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   if (wo.force_version2 && base_paths.empty()) return tool.usage("--force-v2 needs --base MESH");
+  if (layout == "block") {
+    if (!base_paths.empty()) return tool.usage("--layout block stores no prediction graph: drop --base");
+    wo.layout = PackedLayout::kBlock;
+  }
 
   std::vector<TargetSet> sets;
   for (size_t i = 0; i < inputs.size(); ++i) {

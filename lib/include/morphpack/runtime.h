@@ -10,6 +10,7 @@
 
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -800,6 +801,172 @@ inline const char* decodeGraph(const uint8_t* data, size_t size, uint32_t vertex
 }
 
 // ---------------------------------------------------------------------------------------------
+// Block layout (format 3.0; docs/format-block.md): the payload of a sparse-quantized channel is
+// a sequence of blocks of up to 64 entries, each with a small header of bit widths followed by
+// bit-packed fields, no entropy coding. Decoding unpacks 64 values per field with a loop
+// specialized for the field's width (the compiler unrolls and vectorizes it).
+
+constexpr uint32_t kFormatMajor3 = 3;               ///< container version of the block layout
+constexpr uint32_t kBlockEntries = 64;              ///< entries per block (the last may have fewer)
+constexpr uint32_t kBlockMaxIndexBits = 26;         ///< index offsets are < 2^26 (kMaxVertexCount)
+constexpr uint32_t kBlockMaxValueBits = 32;
+constexpr uint8_t kBlockDeltaFlag = 0x80;           ///< value width byte: residuals from the previous entry
+constexpr uint8_t kBlockWidthMask = 0x3f;
+/// Largest block: header (4 + 1 + 4 bytes) and fields of 8 bytes per bit of width.
+constexpr size_t kBlockMaxBytes = 9 + 8 * (kBlockMaxIndexBits + 4 * kBlockMaxValueBits);
+/// Unpacking a field reads at most this many bytes past the end of its block.
+constexpr size_t kBlockOverread = 8;
+
+namespace detail {
+/// out[i] = bits [i * W, i * W + W) of the field at p (least significant bit first), for the 64
+/// entries of a block. Reads up to 8 * W + 8 bytes from p.
+template <uint32_t W>
+inline void unpackField(const uint8_t* p, uint32_t* out) {
+  if (W == 0) {
+    for (uint32_t i = 0; i < kBlockEntries; ++i) out[i] = 0;
+    return;
+  }
+  const uint64_t mask = W == 32 ? 0xffffffffu : (uint64_t(1) << W) - 1;
+  for (uint32_t i = 0; i < kBlockEntries; ++i) {
+    const uint32_t bit = i * W;
+    out[i] = uint32_t((load64(p + (bit >> 3)) >> (bit & 7)) & mask);
+  }
+}
+using UnpackFn = void (*)(const uint8_t*, uint32_t*);
+template <size_t... W>
+constexpr std::array<UnpackFn, sizeof...(W)> makeUnpackers(std::index_sequence<W...>) {
+  return {{&unpackField<uint32_t(W)>...}};
+}
+inline constexpr std::array<UnpackFn, kBlockMaxValueBits + 1> kUnpackers =
+    makeUnpackers(std::make_index_sequence<kBlockMaxValueBits + 1>());
+
+/// Bytes of a field of m entries at width w.
+inline size_t fieldBytes(uint32_t m, uint32_t w) { return (size_t(m) * w + 7) / 8; }
+
+/// One decoded block: m entries, their vertex indices and the integers of each component.
+struct Block {
+  uint32_t m = 0;
+  uint32_t index[kBlockEntries];
+  int32_t value[4][kBlockEntries];
+};
+
+/// Walks the blocks of a block-layout payload of `n` entries of `nc` components (kC: nc when
+/// known at compile time, else 0) for a base of `vertex_count` vertices, validating each, and
+/// calls sink(const Block&) for each. Returns nullptr or an error message; never reads outside
+/// the payload.
+template <uint32_t kC, class Sink>
+inline const char* forEachBlock(const uint8_t* payload, size_t size, uint32_t components, uint32_t n,
+                                uint32_t vertex_count, Sink&& sink) {
+  const uint32_t nc = kC ? kC : components;
+  Block b;
+  uint32_t z[kBlockEntries];
+  int32_t prev[4] = {0, 0, 0, 0};
+  uint8_t tail[kBlockMaxBytes + kBlockOverread];
+  size_t pos = 0;
+  int64_t last = -1;
+  for (uint32_t done = 0; done < n; done += b.m) {
+    b.m = n - done < kBlockEntries ? n - done : kBlockEntries;
+    const size_t header = 5 + nc;
+    if (size - pos < header) return "block payload is truncated (block header)";
+    const uint8_t* p = payload + pos;
+    const uint32_t first = uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
+    const uint32_t wi = p[4];
+    if (wi > kBlockMaxIndexBits) return "block index width is above 26 bits";
+    size_t bytes = header + fieldBytes(b.m, wi);
+    uint8_t wv[4];
+    for (uint32_t k = 0; k < nc; ++k) {
+      wv[k] = p[5 + k];
+      if ((wv[k] & ~(kBlockDeltaFlag | kBlockWidthMask)) || (wv[k] & kBlockWidthMask) > kBlockMaxValueBits)
+        return "block value width byte is not a width of 0..32 bits with the delta flag";
+      bytes += fieldBytes(b.m, wv[k] & kBlockWidthMask);
+    }
+    if (size - pos < bytes) return "block payload is truncated (block fields)";
+    if (b.m < kBlockEntries || size - pos - bytes < kBlockOverread) {
+      // A partial block (its fields are shorter than 64 entries) or the payload's last bytes:
+      // unpack from a zero-padded copy so that no read leaves the payload.
+      std::memset(tail, 0, sizeof tail);
+      std::memcpy(tail, p, bytes);
+      p = tail;
+    }
+    if (int64_t(first) <= last || first >= vertex_count) return "block first index is not above the previous block's last and below the vertex count";
+    const uint8_t* f = p + header;
+    kUnpackers[wi](f, z);
+    f += fieldBytes(b.m, wi);
+    uint32_t bad = 0;
+    for (uint32_t e = 0; e < b.m; ++e) b.index[e] = first + e + z[e];
+    for (uint32_t e = 1; e < b.m; ++e) bad |= uint32_t(z[e] < z[e - 1]);
+    if (bad) return "block index offsets decrease";
+    last = int64_t(b.index[b.m - 1]);
+    if (last >= int64_t(vertex_count)) return "block index is not below the vertex count";
+    for (uint32_t k = 0; k < nc; ++k) {
+      const uint32_t w = wv[k] & kBlockWidthMask;
+      kUnpackers[w](f, z);
+      f += fieldBytes(b.m, w);
+      int32_t* v = b.value[k];
+      for (uint32_t e = 0; e < kBlockEntries; ++e) v[e] = int32_t(unzigzag(z[e]));
+      if (wv[k] & kBlockDeltaFlag) {
+        uint32_t s = uint32_t(prev[k]);
+        for (uint32_t e = 0; e < b.m; ++e) v[e] = int32_t(s += uint32_t(v[e]));
+      }
+      prev[k] = v[b.m - 1];
+    }
+    sink(static_cast<const Block&>(b));
+    pos += bytes;
+  }
+  if (pos != size) return "block payload has bytes after its last block";
+  return nullptr;
+}
+}  // namespace detail
+
+/// Decodes a block-layout payload (format 3.0, sparse-quantized channel of `n` entries of
+/// `components` components, base of `vertex_count` vertices) into `indices` (n) and `values`
+/// (n * components int32 words, vertex-major). Returns nullptr or an error message.
+inline const char* decodeBlockPayload(const uint8_t* payload, size_t size, uint32_t components, uint32_t n,
+                                      uint32_t vertex_count, uint32_t* indices, uint32_t* values) {
+  if (components < 1 || components > 4) return "component count is not in 1..4";
+  size_t at = 0;
+  if (components == 3)
+    return detail::forEachBlock<3>(payload, size, 3, n, vertex_count, [&](const detail::Block& b) {
+      uint32_t* o = values + at * 3;
+      for (uint32_t e = 0; e < b.m; ++e) {
+        indices[at + e] = b.index[e];
+        o[e * 3] = uint32_t(b.value[0][e]);
+        o[e * 3 + 1] = uint32_t(b.value[1][e]);
+        o[e * 3 + 2] = uint32_t(b.value[2][e]);
+      }
+      at += b.m;
+    });
+  return detail::forEachBlock<0>(payload, size, components, n, vertex_count, [&](const detail::Block& b) {
+    for (uint32_t e = 0; e < b.m; ++e) {
+      indices[at + e] = b.index[e];
+      for (uint32_t k = 0; k < components; ++k) values[(at + e) * components + k] = uint32_t(b.value[k][e]);
+    }
+    at += b.m;
+  });
+}
+
+/// out[index * components + k] += float(q) * weighted_step for every entry of a block-layout
+/// payload, straight from its bytes (the same floats as accumulating the decoded channel).
+inline const char* accumulateBlockPayload(const uint8_t* payload, size_t size, uint32_t components, uint32_t n,
+                                          uint32_t vertex_count, float weighted_step, float* out) {
+  if (components < 1 || components > 4) return "component count is not in 1..4";
+  const float ws = weighted_step;
+  if (components == 3)
+    return detail::forEachBlock<3>(payload, size, 3, n, vertex_count, [&](const detail::Block& b) {
+      for (uint32_t e = 0; e < b.m; ++e) {
+        float* o = out + size_t(b.index[e]) * 3;
+        o[0] += float(b.value[0][e]) * ws;
+        o[1] += float(b.value[1][e]) * ws;
+        o[2] += float(b.value[2][e]) * ws;
+      }
+    });
+  return detail::forEachBlock<0>(payload, size, components, n, vertex_count, [&](const detail::Block& b) {
+    for (uint32_t e = 0; e < b.m; ++e)
+      for (uint32_t k = 0; k < components; ++k) out[size_t(b.index[e]) * components + k] += float(b.value[k][e]) * ws;
+  });
+}
+
+// ---------------------------------------------------------------------------------------------
 // The container (docs/format.md).
 
 inline uint32_t crc32(const uint8_t* data, size_t size, uint32_t crc = 0) {
@@ -922,8 +1089,8 @@ class TargetFile {
   bool open(const uint8_t* data, size_t size, std::string* error);
 
   bool packed() const { return packed_; }
-  /// 1 or 2 (format 2.0 holds prediction graphs).
-  uint32_t versionMajor() const { return version2_ ? 2 : 1; }
+  /// 1, 2 (format 2.0 holds prediction graphs) or 3 (format 3.0: the block layout).
+  uint32_t versionMajor() const { return version3_ ? 3 : version2_ ? 2 : 1; }
   size_t baseCount() const { return bases_.size(); }
   const BaseInfo& base(size_t i) const { return bases_[i]; }
   size_t targetCount() const { return targets_.size(); }
@@ -980,6 +1147,7 @@ class TargetFile {
   };
   bool packed_ = false;
   bool version2_ = false;
+  bool version3_ = false;  ///< block layout: quantized payloads are blocks, float ones plain
   std::vector<Graph> graphs_;
   std::vector<int32_t> base_graph_;  ///< per base: index into graphs_, or -1
   size_t dense_offset_ = 0;          ///< words from the start of the scratch to the dense arrays
@@ -1040,8 +1208,9 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   uint64_t file_size = h.u64();
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
-  if (major != 1 && major != kFormatMajor2) return fail(error, "unsupported format version");
+  if (major != 1 && major != kFormatMajor2 && major != kFormatMajor3) return fail(error, "unsupported format version");
   version2_ = major == kFormatMajor2;
+  version3_ = major == kFormatMajor3;
   if (file_size != size) return fail(error, "file size does not match the header");
   if (flags & ~1u) return fail(error, "unknown header flags");
   if (reserved) return fail(error, "reserved header field is not zero");
@@ -1072,6 +1241,7 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   const uint32_t first_chan = version2_ ? 3 : 2;
   if (version2_ && (section_count < 3 || sec[2].type != detail::fourcc("GRPH") || !packed_))
     return fail(error, "a format 2.0 file must be packed and have section 2 'GRPH'");
+  if (version3_ && !packed_) return fail(error, "a format 3.0 file must be packed");
   for (uint32_t i = first_chan; i < section_count; ++i) {
     bool ancillary = (sec[i].type & 0xff) >= 'a' && (sec[i].type & 0xff) <= 'z';
     if (sec[i].type != kChan && !ancillary) return fail(error, "unknown required section");
@@ -1168,7 +1338,12 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
         c.payload = sec[s].p;
         c.payload_size = sec[s].n;
         uint64_t words = uint64_t(c.entries) * c.components;
-        if (packed_) {
+        const bool block = version3_ && c.storage == kSparseQuantized;
+        if (block) {
+          // Block layout: validated block by block when decoded.
+          if (words > uint64_t(c.payload_size) * kMaxValuesPerPackedByte)
+            return fail(error, where + ": entry count cannot fit in its packed payload");
+        } else if (packed_ && !version3_) {
           if (words > uint64_t(c.payload_size) * kMaxValuesPerPackedByte)
             return fail(error, where + ": entry count cannot fit in its packed payload");
           PayloadHeader ph;
@@ -1227,7 +1402,9 @@ inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t
                                          const uint32_t* ref_indices, const int32_t* ref_values) const {
   const ChannelInfo& ch = channels_[c];
   uint32_t vc = bases_[targets_[ch.target].base].vertex_count;
-  if (!packed_) {
+  if (version3_ && ch.storage == kSparseQuantized)
+    return decodeBlockPayload(ch.payload, ch.payload_size, ch.components, ch.entries, vc, indices, values);
+  if (!packed_ || version3_) {  // plain payloads (format 3.0 stores float channels plain)
     const uint8_t* p = ch.payload;
     auto get = [&p]() { uint32_t v = uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24; p += 4; return v; };
     for (uint32_t e = 0; e < ch.entries; ++e) {
@@ -1320,6 +1497,12 @@ inline bool TargetFile::accumulate(uint32_t base, uint8_t semantic, const float*
   for (uint32_t c = 0; c < channels_.size(); ++c) {
     if (!needed[c]) continue;
     const ChannelInfo& ch = channels_[c];
+    if (version3_ && ch.storage == kSparseQuantized && (needed[c] & 1)) {  // straight from the packed bytes
+      if (const char* err = accumulateBlockPayload(ch.payload, ch.payload_size, ch.components, ch.entries,
+                                                   bases_[base].vertex_count, weights[ch.target] * ch.step, out))
+        return fail(error, err);
+      continue;
+    }
     uint32_t* idx = tmp_idx;
     uint32_t* val = tmp_val;
     if (ch.slot >= 0) { idx = slotIndices(slots, ch.slot); val = idx + max_entries_; }

@@ -18,9 +18,19 @@ constexpr uint32_t kFlagPacked = 1u;
 /// Largest vertex count a target file may declare for one base.
 constexpr uint32_t kMaxVertexCount = 1u << 26;
 
+/// Format 3.0: the block layout (docs/format-block.md).
+constexpr uint16_t kFormatVersion3Major = 3;
+
+/// How a packed file stores its channels (WriteOptions::layout).
+enum class PackedLayout : uint8_t {
+  kEntropy,  ///< entropy-coded payloads (format 1.0, or 2.0 with prediction bases): the smallest
+  kBlock,    ///< format 3.0: quantized channels as bit-packed blocks (fast decoding and blending
+             ///< straight from the packed bytes), float channels plain
+};
+
 /// What the writer decided (WriteOptions::report).
 struct WriteReport {
-  uint16_t version_major = 0;  ///< the format written: 1 or 2
+  uint16_t version_major = 0;  ///< the format written: 1, 2 or 3
   std::string reason;          ///< with prediction bases: why that format, in one sentence
 };
 
@@ -42,6 +52,9 @@ struct WriteOptions {
   std::vector<const Mesh*> prediction_bases = {};
   /// With prediction bases: write 2.0 even when it is not smaller (test vectors of the format).
   bool force_version2 = false;
+  /// packed: the payload layout. kBlock writes a format 3.0 file (no prediction graph: with
+  /// prediction bases it is a usage error); the default writes what it always did.
+  PackedLayout layout = PackedLayout::kEntropy;
   /// When not null, receives the format written and why.
   WriteReport* report = nullptr;
 };
