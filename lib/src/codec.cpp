@@ -769,14 +769,29 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
   return encodePackedChannels(set, threads, {}, nullptr);
 }
 
-Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
-                                                               const std::vector<const PredictionGraph*>& graphs,
-                                                               std::vector<uint64_t>* bytes_without_graph) {
-  if (threads > 1024)
-    return usageError("pack: threads must be at most 1024, got " + std::to_string(threads));
-  MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
+namespace {
+
+// One channel of the set in file order, as the encoder of a later channel sees it.
+struct EarlierChannel {
+  const Channel* channel;
+  uint32_t base;
+  const std::string* target_name;
+};
+
+// One encoding thread's buffers.
+struct EncodeScratch {
+  Symbols s;
+  ChannelFacts facts;
+  std::vector<int32_t> dense, ref_dense, ref_values;
+  std::vector<int64_t> residual;
+  std::vector<uint8_t> residual_on;
+};
+
+// Checks `graphs` against the bases of `set` and gives their views (empty where none).
+Status graphViews(const TargetSet& set, const std::vector<const PredictionGraph*>& graphs,
+                  std::vector<rt::GraphView>& views) {
   if (graphs.size() > set.bases.size()) return internalError("pack: more prediction graphs than bases");
-  std::vector<rt::GraphView> views(set.bases.size());
+  views.assign(set.bases.size(), rt::GraphView());
   for (size_t b = 0; b < graphs.size(); ++b) {
     if (!graphs[b]) continue;
     if (graphs[b]->vertex_count != set.bases[b].vertex_count)
@@ -786,182 +801,232 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
     MORPHPACK_RETURN_IF_ERROR(validatePredictionGraph(*graphs[b]));
     views[b] = viewOf(*graphs[b]);
   }
-  struct Earlier {
-    const Channel* channel;
-    uint32_t base;
-    const std::string* target_name;
-  };
-  std::vector<Earlier> earlier;  // every channel, in file order
-  for (const Target& t : set.targets)
-    for (const Channel& c : t.channels) earlier.push_back({&c, t.base, &t.name});
+  return Status::ok();
+}
 
-  // Channel k sees the channels before it (earlier[0, k)) as reference candidates, never what
-  // was encoded for them, so the channels encode independently: the same bytes for any thread
-  // count.
-  struct Work {
-    Symbols s;
-    ChannelFacts facts;
-    std::vector<int32_t> dense, ref_dense, ref_values;
-    std::vector<int64_t> residual;
-    std::vector<uint8_t> residual_on;
+// Encodes channel k of `earlier` (every channel of the set in file order, or at least those up
+// to k), choosing its predictor among those that read channels before it (earlier[0, k)),
+// never what was encoded for them: channels encode independently, the same bytes in any order
+// and on any thread. `without_graph` receives the payload's size without a graph predictor (or
+// the estimate of the best without one).
+std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, const std::vector<rt::GraphView>& views,
+                                   const std::vector<EarlierChannel>& earlier, size_t k, EncodeScratch& w,
+                                   uint64_t* without_graph) {
+  Symbols& s = w.s;
+  const Channel& c = *earlier[k].channel;
+  const uint32_t base = earlier[k].base;
+  const uint32_t vc = bases[base].vertex_count;
+  const bool sparse_quantized = c.storage == Storage::kSparseQuantized && !c.indices.empty();
+  const bool graph = sparse_quantized && views[base].first;
+  if (graph) scatter(c, vc, w.dense);
+  // Every candidate's cost is computed from the channel's facts (neighbour means, gap
+  // tokens) gathered once here; only the chosen predictor's symbols are produced.
+  gatherFacts(c, vc, graph ? &views[base] : nullptr, w.dense.data(), w.facts);
+  const ChannelFacts& f = w.facts;
+  PredictorChoice best;
+  double best_bits = 1e300, best_plain_bits = 1e300;
+  auto consider = [&](const PredictorChoice& p, const CandidateTerms& terms) {
+    double bits = predictorBits(f, p, terms, s) +
+                  (p.predictor >= rt::kPredictReference ? 8.0 * (2 + c.components * 2) : 0);
+    if (!rt::usesGraph(p.predictor)) best_plain_bits = std::min(best_plain_bits, bits);
+    if (bits < best_bits) {
+      best_bits = bits;
+      best = p;
+    }
   };
-  auto encodeOne = [&](size_t k, Work& w) {
-    Symbols& s = w.s;
-    const Channel& c = *earlier[k].channel;
-    const uint32_t base = earlier[k].base;
-    const uint32_t vc = set.bases[base].vertex_count;
-    const bool sparse_quantized = c.storage == Storage::kSparseQuantized && !c.indices.empty();
-    const bool graph = sparse_quantized && views[base].first;
-    if (graph) scatter(c, vc, w.dense);
-    // Every candidate's cost is computed from the channel's facts (neighbour means, gap
-    // tokens) gathered once here; only the chosen predictor's symbols are produced.
-    gatherFacts(c, vc, graph ? &views[base] : nullptr, w.dense.data(), w.facts);
-    const ChannelFacts& f = w.facts;
-    PredictorChoice best;
-    double best_bits = 1e300, best_plain_bits = 1e300;
-    auto consider = [&](const PredictorChoice& p, const CandidateTerms& terms) {
-      double bits = predictorBits(f, p, terms, s) +
-                    (p.predictor >= rt::kPredictReference ? 8.0 * (2 + c.components * 2) : 0);
-      if (!rt::usesGraph(p.predictor)) best_plain_bits = std::min(best_plain_bits, bits);
-      if (bits < best_bits) {
-        best_bits = bits;
-        best = p;
+  PredictorChoice p;
+  p.predictor = rt::kPredictZero;
+  consider(p, {});
+  p.predictor = rt::kPredictPrevious;
+  consider(p, {});
+  if (sparse_quantized) {
+    // Reference candidates: the kReferenceWindow nearest eligible earlier channels, plus the
+    // left/right twin by name wherever it is. Bounding the candidates keeps packing linear
+    // in the number of targets (trying every earlier channel is quadratic).
+    std::vector<size_t> candidates;
+    const std::string twin = twinName(*earlier[k].target_name);
+    for (size_t r = k; r-- > 0;) {
+      const Channel& rc = *earlier[r].channel;
+      if (earlier[r].base != base || rc.storage != Storage::kSparseQuantized ||
+          rc.components != c.components || rc.semantic != c.semantic || rc.set != c.set ||
+          rc.name != c.name || rc.indices.empty())
+        continue;
+      bool near = candidates.size() < kReferenceWindow;
+      if (near || (!twin.empty() && *earlier[r].target_name == twin)) candidates.push_back(r);
+      else if (twin.empty()) break;
+    }
+    std::sort(candidates.begin(), candidates.end());
+    for (size_t r : candidates) {
+      const Channel& rc = *earlier[r].channel;
+      // With a prediction graph the farther references stop paying (ICT-FaceKit: the same
+      // bytes with 2 as with 8, in 35% less time); the twin stays.
+      if (graph && k - r > kGraphReferenceWindow && *earlier[r].target_name != twin) continue;
+      alignReference(c, rc, w.ref_values);
+      CandidateTerms terms;
+      terms.ref_values = w.ref_values.data();
+      for (uint32_t pred : {uint32_t(rt::kPredictReference), uint32_t(rt::kPredictReferenceGradient)}) {
+        PredictorChoice q;
+        q.predictor = pred;
+        q.ref = &rc;
+        q.ref_distance = uint32_t(k - r);
+        fitScales(c, w.ref_values.data(), pred, q.scale);
+        consider(q, terms);
       }
-    };
-    PredictorChoice p;
-    p.predictor = rt::kPredictZero;
-    consider(p, {});
-    p.predictor = rt::kPredictPrevious;
-    consider(p, {});
-    if (sparse_quantized) {
-      // Reference candidates: the kReferenceWindow nearest eligible earlier channels, plus the
-      // left/right twin by name wherever it is. Bounding the candidates keeps packing linear
-      // in the number of targets (trying every earlier channel is quadratic).
-      std::vector<size_t> candidates;
-      const std::string twin = twinName(*earlier[k].target_name);
-      for (size_t r = k; r-- > 0;) {
-        const Channel& rc = *earlier[r].channel;
-        if (earlier[r].base != base || rc.storage != Storage::kSparseQuantized ||
-            rc.components != c.components || rc.semantic != c.semantic || rc.set != c.set ||
-            rc.name != c.name || rc.indices.empty())
-          continue;
-        bool near = candidates.size() < kReferenceWindow;
-        if (near || (!twin.empty() && *earlier[r].target_name == twin)) candidates.push_back(r);
-        else if (twin.empty()) break;
+      if (graph) {
+        // Format 2.0: the neighbour mean plus the reference's neighbour-mean residual at
+        // the same vertex (frame-to-frame correlated targets: animation rigs).
+        scatter(rc, vc, w.ref_dense);
+        residualsOf(c, views[base], w.ref_dense.data(), false, w.residual, w.residual_on);
+        CandidateTerms rterms;
+        rterms.residual = w.residual.data();
+        rterms.residual_on = w.residual_on.data();
+        PredictorChoice q;
+        q.predictor = rt::kPredictNeighbourResidual;
+        q.graph = &views[base];
+        q.dense = w.dense.data();
+        q.ref = &rc;
+        q.ref_dense = w.ref_dense.data();
+        q.ref_distance = uint32_t(k - r);
+        fitGraphScales(c, f, rterms, q);
+        consider(q, rterms);
       }
-      std::sort(candidates.begin(), candidates.end());
-      for (size_t r : candidates) {
-        const Channel& rc = *earlier[r].channel;
-        // With a prediction graph the farther references stop paying (ICT-FaceKit: the same
-        // bytes with 2 as with 8, in 35% less time); the twin stays.
-        if (graph && k - r > kGraphReferenceWindow && *earlier[r].target_name != twin) continue;
-        alignReference(c, rc, w.ref_values);
-        CandidateTerms terms;
-        terms.ref_values = w.ref_values.data();
-        for (uint32_t pred : {uint32_t(rt::kPredictReference), uint32_t(rt::kPredictReferenceGradient)}) {
-          PredictorChoice q;
-          q.predictor = pred;
-          q.ref = &rc;
-          q.ref_distance = uint32_t(k - r);
-          fitScales(c, w.ref_values.data(), pred, q.scale);
-          consider(q, terms);
-        }
-        if (graph) {
-          // Format 2.0: the neighbour mean plus the reference's neighbour-mean residual at
-          // the same vertex (frame-to-frame correlated targets: animation rigs).
+    }
+    // Format 2.0: the mesh-neighbour and mirror predictors.
+    if (graph) {
+      CandidateTerms self;  // predictor 5 from the channel's own mirror residual
+      self.residual = f.mirror_residual.data();
+      self.residual_on = f.mirror_lower.data();
+      PredictorChoice q;
+      q.graph = &views[base];
+      q.dense = w.dense.data();
+      q.predictor = rt::kPredictNeighbours;
+      consider(q, {});
+      q.predictor = rt::kPredictMirror;
+      fitGraphScales(c, f, {}, q);
+      consider(q, {});
+      q.predictor = rt::kPredictMirrorResidual;
+      fitGraphScales(c, f, self, q);
+      consider(q, self);
+      if (!twin.empty()) {
+        for (size_t r = k; r-- > 0;) {
+          const Channel& rc = *earlier[r].channel;
+          if (earlier[r].base != base || *earlier[r].target_name != twin ||
+              rc.storage != Storage::kSparseQuantized || rc.components != c.components ||
+              rc.semantic != c.semantic || rc.set != c.set || rc.name != c.name)
+            continue;
           scatter(rc, vc, w.ref_dense);
-          residualsOf(c, views[base], w.ref_dense.data(), false, w.residual, w.residual_on);
-          CandidateTerms rterms;
-          rterms.residual = w.residual.data();
-          rterms.residual_on = w.residual_on.data();
-          PredictorChoice q;
-          q.predictor = rt::kPredictNeighbourResidual;
-          q.graph = &views[base];
-          q.dense = w.dense.data();
+          residualsOf(c, views[base], w.ref_dense.data(), true, w.residual, w.residual_on);
+          CandidateTerms tterms;
+          tterms.residual = w.residual.data();
+          tterms.residual_on = w.residual_on.data();
           q.ref = &rc;
           q.ref_dense = w.ref_dense.data();
           q.ref_distance = uint32_t(k - r);
-          fitGraphScales(c, f, rterms, q);
-          consider(q, rterms);
-        }
-      }
-      // Format 2.0: the mesh-neighbour and mirror predictors.
-      if (graph) {
-        CandidateTerms self;  // predictor 5 from the channel's own mirror residual
-        self.residual = f.mirror_residual.data();
-        self.residual_on = f.mirror_lower.data();
-        PredictorChoice q;
-        q.graph = &views[base];
-        q.dense = w.dense.data();
-        q.predictor = rt::kPredictNeighbours;
-        consider(q, {});
-        q.predictor = rt::kPredictMirror;
-        fitGraphScales(c, f, {}, q);
-        consider(q, {});
-        q.predictor = rt::kPredictMirrorResidual;
-        fitGraphScales(c, f, self, q);
-        consider(q, self);
-        if (!twin.empty()) {
-          for (size_t r = k; r-- > 0;) {
-            const Channel& rc = *earlier[r].channel;
-            if (earlier[r].base != base || *earlier[r].target_name != twin ||
-                rc.storage != Storage::kSparseQuantized || rc.components != c.components ||
-                rc.semantic != c.semantic || rc.set != c.set || rc.name != c.name)
-              continue;
-            scatter(rc, vc, w.ref_dense);
-            residualsOf(c, views[base], w.ref_dense.data(), true, w.residual, w.residual_on);
-            CandidateTerms tterms;
-            tterms.residual = w.residual.data();
-            tterms.residual_on = w.residual_on.data();
-            q.ref = &rc;
-            q.ref_dense = w.ref_dense.data();
-            q.ref_distance = uint32_t(k - r);
-            fitGraphScales(c, f, tterms, q);
+          fitGraphScales(c, f, tterms, q);
+          consider(q, tterms);
+          // Least squares is not the cheapest: try the fitted scales shrunk and grown
+          // (ICT-FaceKit: 1.7 KB).
+          const PredictorChoice fitted = q;
+          for (int fs : {2048, 3072, 3686, 4506}) {  // x 0.5, 0.75, 0.9, 1.1 (of 4096)
+            for (uint32_t kk = 0; kk < c.components; ++kk)
+              q.scale[kk] = int32_t((int64_t(fitted.scale[kk]) * fs + 2048) / 4096);
             consider(q, tterms);
-            // Least squares is not the cheapest: try the fitted scales shrunk and grown
-            // (ICT-FaceKit: 1.7 KB).
-            const PredictorChoice fitted = q;
-            for (int fs : {2048, 3072, 3686, 4506}) {  // x 0.5, 0.75, 0.9, 1.1 (of 4096)
-              for (uint32_t kk = 0; kk < c.components; ++kk)
-                q.scale[kk] = int32_t((int64_t(fitted.scale[kk]) * fs + 2048) / 4096);
-              consider(q, tterms);
-            }
-            break;
           }
+          break;
         }
       }
     }
-    // w.ref_dense holds the last reference tried; give the chosen one back.
-    if (best.ref_dense) {
-      scatter(*best.ref, vc, w.ref_dense);
-      best.ref_dense = w.ref_dense.data();
-    }
-    std::vector<uint8_t> payload = assemble(c, vc, best, s);
-    if (bytes_without_graph)  // the payload itself, or the estimate of the best without the graph
-      (*bytes_without_graph)[k] = rt::usesGraph(best.predictor)
-                                      ? uint64_t(std::ceil(best_plain_bits / 8)) + 3
-                                      : uint64_t(payload.size());
-    return payload;
-  };
+  }
+  // w.ref_dense holds the last reference tried; give the chosen one back.
+  if (best.ref_dense) {
+    scatter(*best.ref, vc, w.ref_dense);
+    best.ref_dense = w.ref_dense.data();
+  }
+  std::vector<uint8_t> payload = assemble(c, vc, best, s);
+  // The payload itself, or the estimate of the best without the graph.
+  *without_graph = rt::usesGraph(best.predictor) ? uint64_t(std::ceil(best_plain_bits / 8)) + 3
+                                                 : uint64_t(payload.size());
+  return payload;
+}
 
+}  // namespace
+
+Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
+                                                               const std::vector<const PredictionGraph*>& graphs,
+                                                               std::vector<uint64_t>* bytes_without_graph) {
+  if (threads > 1024)
+    return usageError("pack: threads must be at most 1024, got " + std::to_string(threads));
+  MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
+  std::vector<rt::GraphView> views;
+  MORPHPACK_RETURN_IF_ERROR(graphViews(set, graphs, views));
+  std::vector<EarlierChannel> earlier;  // every channel, in file order
+  for (const Target& t : set.targets)
+    for (const Channel& c : t.channels) earlier.push_back({&c, t.base, &t.name});
+  std::vector<uint64_t> without_graph(earlier.size(), 0);
+  auto encodeOne = [&](size_t k, EncodeScratch& w) {
+    return encodeChannel(set.bases, views, earlier, k, w, &without_graph[k]);
+  };
   std::vector<std::vector<uint8_t>> out(earlier.size());
-  if (bytes_without_graph) bytes_without_graph->assign(earlier.size(), 0);
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   const size_t workers = std::min<size_t>(threads, earlier.size());
   if (workers <= 1) {
-    Work w;
+    EncodeScratch w;
     for (size_t k = 0; k < earlier.size(); ++k) out[k] = encodeOne(k, w);
+    if (bytes_without_graph) *bytes_without_graph = std::move(without_graph);
     return out;
   }
   std::atomic<size_t> next{0};
   auto work = [&]() {
-    Work w;
+    EncodeScratch w;
     for (size_t k; (k = next.fetch_add(1)) < earlier.size();) out[k] = encodeOne(k, w);
   };
   std::vector<std::thread> pool;
   for (size_t w = 1; w < workers; ++w) pool.emplace_back(work);
   work();
   for (std::thread& th : pool) th.join();
+  if (bytes_without_graph) *bytes_without_graph = std::move(without_graph);
+  return out;
+}
+
+PackedChannelEncoder::PackedChannelEncoder(std::vector<const PredictionGraph*> graphs) : graphs_(std::move(graphs)) {}
+
+Status PackedChannelEncoder::encodeTarget(const TargetSet& set, size_t t) {
+  if (t != next_target_ || t >= set.targets.size())
+    return internalError("pack: target " + std::to_string(t) + " given to the encoder, expected target " +
+                         std::to_string(next_target_) + " of " + std::to_string(set.targets.size()));
+  {
+    TargetSet one;  // the target alone, checked as validateTargetSet checks a whole set
+    one.bases = set.bases;
+    one.targets.push_back(set.targets[t]);
+    MORPHPACK_RETURN_IF_ERROR(validateTargetSet(one));
+  }
+  std::vector<rt::GraphView> views;
+  if (!graphs_checked_) {
+    MORPHPACK_RETURN_IF_ERROR(graphViews(set, graphs_, views));
+    graphs_checked_ = true;
+  } else {
+    views.assign(set.bases.size(), rt::GraphView());
+    for (size_t b = 0; b < graphs_.size(); ++b)
+      if (graphs_[b]) views[b] = viewOf(*graphs_[b]);
+  }
+  std::vector<EarlierChannel> earlier;  // the channels of targets 0..t, in file order
+  for (size_t i = 0; i <= t; ++i)
+    for (const Channel& c : set.targets[i].channels)
+      earlier.push_back({&c, set.targets[i].base, &set.targets[i].name});
+  EncodeScratch w;
+  for (size_t k = earlier.size() - set.targets[t].channels.size(); k < earlier.size(); ++k) {
+    uint64_t without_graph = 0;
+    encoded_.payloads.push_back(encodeChannel(set.bases, views, earlier, k, w, &without_graph));
+    encoded_.bytes_without_graph.push_back(without_graph);
+  }
+  ++next_target_;
+  return Status::ok();
+}
+
+EncodedChannels PackedChannelEncoder::take() {
+  EncodedChannels out = std::move(encoded_);
+  encoded_ = EncodedChannels();
+  next_target_ = 0;
   return out;
 }
 

@@ -40,6 +40,39 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
                                                                const std::vector<const PredictionGraph*>& graphs,
                                                                std::vector<uint64_t>* bytes_without_graph = nullptr);
 
+/// The packed payloads of a target set, encoded before the set is written (WriteOptions::encoded).
+struct EncodedChannels {
+  std::vector<std::vector<uint8_t>> payloads;  ///< one per channel, in target then channel order
+  std::vector<uint64_t> bytes_without_graph;   ///< per channel, as encodePackedChannels gives it
+};
+
+/// encodePackedChannels one target at a time, so that a tool can encode each target's channels
+/// as soon as the target is known, while later targets are still being read: after targets
+/// 0..n-1 of a set, take() holds exactly the payloads and bytes_without_graph that
+/// encodePackedChannels(set, threads, graphs, &bytes) gives for those n targets (a channel only
+/// reads the channels before it).
+class PackedChannelEncoder {
+ public:
+  /// `graphs`: as for encodePackedChannels (graphs[b] for base b; null or missing: none, and
+  /// none at all for format 1.0 payloads). They must outlive the encoder.
+  explicit PackedChannelEncoder(std::vector<const PredictionGraph*> graphs = {});
+  /// Encodes the channels of set.targets[t]. Targets come in order, t = 0, 1, 2 ... (otherwise
+  /// kInternal), and set.bases and the targets before t must be what they were at the earlier
+  /// calls (the set may grow between calls). The target and the graphs are checked as
+  /// encodePackedChannels checks the set (validateTargetSet, validatePredictionGraph).
+  Status encodeTarget(const TargetSet& set, size_t t);
+  /// How many targets are encoded.
+  size_t targetCount() const { return next_target_; }
+  /// Gives the payloads of the targets encoded so far away; the encoder starts over (target 0).
+  EncodedChannels take();
+
+ private:
+  std::vector<const PredictionGraph*> graphs_;
+  bool graphs_checked_ = false;
+  size_t next_target_ = 0;
+  EncodedChannels encoded_;
+};
+
 /// Encodes a prediction graph as the graph record of the GRPH section (docs/format-packed.md,
 /// "Prediction graph"); padded so that vertex_count + neighbours <= 16 * size. `graph` must be valid.
 std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& graph);
