@@ -192,6 +192,19 @@ uint32_t crc32(const void* data, size_t size, uint32_t crc) {
 }
 
 namespace {
+/// The caller's payloads (WriteOptions::encoded), one per channel of `set`.
+Status copyEncoded(const TargetSet& set, const EncodedChannels& encoded, std::vector<std::vector<uint8_t>>& payloads,
+                   std::vector<uint64_t>* without_graph) {
+  size_t channels = 0;
+  for (const Target& t : set.targets) channels += t.channels.size();
+  if (encoded.payloads.size() != channels || (without_graph && encoded.bytes_without_graph.size() != channels))
+    return internalError("pack: " + std::to_string(encoded.payloads.size()) + " payloads encoded for " +
+                         std::to_string(channels) + " channels");
+  payloads = encoded.payloads;
+  if (without_graph) *without_graph = encoded.bytes_without_graph;
+  return Status::ok();
+}
+
 /// writeTargetFile; with `consume` (== &set), each channel's arrays are released once
 /// serialized, so the set and the file's bytes are never both held whole.
 Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const WriteOptions& options,
@@ -228,7 +241,17 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     }
     for (size_t b = 0; b < set.bases.size(); ++b) {
       if (mesh_of[b] < 0) continue;
-      MORPHPACK_ASSIGN_OR_RETURN(PredictionGraph g, buildPredictionGraph(*options.prediction_bases[size_t(mesh_of[b])]));
+      const size_t m = size_t(mesh_of[b]);
+      if (m < options.prediction_graphs.size() && options.prediction_graphs[m]) {  // built by the caller
+        const PredictionGraph& g = *options.prediction_graphs[m];
+        if (g.vertex_count != set.bases[b].vertex_count)
+          return usageError("prediction graph " + std::to_string(m) + " is not the graph of its base");
+        MORPHPACK_RETURN_IF_ERROR(validatePredictionGraph(g));
+        graphs.push_back(g);
+        graph_bases.push_back(uint32_t(b));
+        continue;
+      }
+      MORPHPACK_ASSIGN_OR_RETURN(PredictionGraph g, buildPredictionGraph(*options.prediction_bases[m]));
       graphs.push_back(std::move(g));
       graph_bases.push_back(uint32_t(b));
     }
@@ -284,7 +307,11 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       grph.b.insert(grph.b.end(), record.begin(), record.end());
     }
     std::vector<uint64_t> without_graph;
-    MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads, by_base, &without_graph));
+    if (options.encoded) {
+      MORPHPACK_RETURN_IF_ERROR(copyEncoded(set, *options.encoded, payloads, &without_graph));
+    } else {
+      MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads, by_base, &without_graph));
+    }
     // The 2.0 file costs the graph (section, table entry, alignment) and saves on the channels
     // that use a graph predictor, against the encoder's estimate of their best without one.
     uint64_t estimate = 0, v2_payloads = 0;
@@ -301,6 +328,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     } else if (v2_cost + estimate / 16 >= estimate) {
       WriteOptions v1_options = options;
       v1_options.prediction_bases.clear();
+      v1_options.prediction_graphs.clear();
+      v1_options.encoded = nullptr;
       v1_options.report = nullptr;
       MORPHPACK_ASSIGN_OR_RETURN(v1_file, writeTargetFileImpl(set, v1_options, nullptr));
     } else if (options.report) {
@@ -323,6 +352,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
           payloads.push_back(std::move(w.b));
         }
       }
+  } else if (options.packed && options.encoded) {
+    MORPHPACK_RETURN_IF_ERROR(copyEncoded(set, *options.encoded, payloads, nullptr));
   } else if (options.packed) {
     MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads));
   } else {

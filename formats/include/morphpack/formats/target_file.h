@@ -12,6 +12,9 @@
 
 namespace morphpack {
 
+struct EncodedChannels;
+struct PredictionGraph;
+
 constexpr uint16_t kFormatVersionMajor = 1;
 constexpr uint16_t kFormatVersionMinor = 0;
 constexpr uint32_t kFlagPacked = 1u;
@@ -55,6 +58,15 @@ struct WriteOptions {
   /// packed: the payload layout. kBlock writes a format 3.0 file (no prediction graph: with
   /// prediction bases it is a usage error); the default writes what it always did.
   PackedLayout layout = PackedLayout::kEntropy;
+  /// With prediction bases: their graphs, already built by the caller (graphs[m], when given
+  /// and not null, is buildPredictionGraph(*prediction_bases[m])), so the writer does not
+  /// build them again. Empty: the writer builds them.
+  std::vector<const PredictionGraph*> prediction_graphs = {};
+  /// packed: the channel payloads already encoded by the caller (PackedChannelEncoder) for
+  /// exactly this set, with the graphs of the prediction bases (none without prediction bases:
+  /// 1.0 payloads), so the writer does not encode them again; when it falls back to the 1.0
+  /// file it encodes that one itself. Null: the writer encodes them.
+  const EncodedChannels* encoded = nullptr;
   /// When not null, receives the format written and why.
   WriteReport* report = nullptr;
 };
