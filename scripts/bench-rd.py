@@ -62,6 +62,7 @@ class Bench:
         self.transform = os.path.join(peers, "node_modules", ".bin", "gltf-transform")
         self.have_peers = os.path.exists(self.gltfpack) and os.path.exists(self.transform)
         self.pack_base = None
+        self.quantize_base = None
         self.notes = []
 
     def run(self, args, check=True):
@@ -135,7 +136,12 @@ class Bench:
         tag = bound.replace(" ", "") + "-" + rounding + ("-v2" if base else "")
         q = os.path.join(d, "q-%s.mtf" % tag)
         packed = os.path.join(d, "packed-%s.mtp" % tag)
-        self.run(["morph-quantize", ref, "--max-error", value, "--rounding", rounding] + relative + ["-o", q])
+        # --rounding rate with --base aims the rate choice at the prediction graph (when this
+        # morph-quantize has it).
+        if self.quantize_base is None:
+            self.quantize_base = "--base" in self.run(["morph-quantize", "--help"]).stdout
+        aim = list(base) if rounding == "rate" and self.quantize_base else []
+        self.run(["morph-quantize", ref, "--max-error", value, "--rounding", rounding] + relative + aim + ["-o", q])
         graph = self.pack(q, packed, list(base))
         report = self.json(["morph-stats", packed, "--reference", ref, "--samples", "0", "--json"])
         row = channel_totals(report, "position")
@@ -326,7 +332,7 @@ def main():
     inputs = [("ICT-FaceKit", "ict")] + GLTF_INPUTS
     started = time.time()
     lines = []
-    header = ("| input | bound | ours B | ours max / RMS | ours, --rounding rate: B (max) | ours without --base: B (graph in ours B) | dense f32 B | sparse f32 B | meshopt(q) B "
+    header = ("| input | bound | ours B | ours max / RMS | ours, --rounding rate --base: B (max) | ours without --base: B (graph in ours B) | dense f32 B | sparse f32 B | meshopt(q) B "
               "| gltfpack -cc, max ≥ ours: B (bits, max) | gltfpack -cc, max ≤ ours | glTF-Transform, max ≥ ours "
               "| glTF-Transform, max ≤ ours | peer≥ / ours | peer≤ / ours |")
     lines.append(header)
