@@ -60,7 +60,7 @@ void DiffFlags::addTo(CLI::App& app, std::string& output, const char* output_hel
 }
 
 int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, unsigned threads,
-               const TargetStep& step, TargetSet& set, Mesh* base_mesh) {
+               const TargetStep& step, TargetSet& set, Mesh* base_mesh, const DiffObserver* observer) {
   const std::vector<std::string>& inputs = flags.inputs;
   const std::string& format = flags.format;
   MeshReadOptions& read_options = flags.read_options;
@@ -202,14 +202,18 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
     }
   };
   std::vector<std::thread> pool;
-  if (workers > 1)
-    for (size_t w = 0; w < workers; ++w) pool.emplace_back(work);
-  else
-    work();  // one thread: no extra thread
   auto joinAll = [&]() {
     stop = true;
     for (std::thread& t : pool) t.join();
   };
+  if (workers > 1)
+    for (size_t w = 0; w < workers; ++w) pool.emplace_back(work);
+  if (observer && observer->base_read)
+    if (Status s = observer->base_read(*base); !s) {
+      joinAll();
+      return tool.fail(shownPath(base_path), s);
+    }
+  if (workers <= 1) work();  // one thread: no extra thread
   set.targets.reserve(n);
   for (size_t i = 0; i < n; ++i) {
     Slot slot;
@@ -231,6 +235,11 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
                 std::to_string(slot.differing[c]) + " of " + std::to_string(base->vertexCount()) +
                 " vertices differ");
     set.targets.push_back(std::move(*slot.target));
+    if (observer && observer->target_added)
+      if (Status s = observer->target_added(set, i); !s) {
+        joinAll();
+        return tool.fail(shownPath(targets[i]), s);
+      }
     if (n > 1) tool.progress("diffing", i + 1, n);
   }
   joinAll();

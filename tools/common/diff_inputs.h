@@ -33,14 +33,27 @@ struct DiffFlags {
 /// thread count. A failure is reported naming the target's mesh file.
 using TargetStep = std::function<Status(Target& target, const BaseFingerprint& base)>;
 
+/// Work on the set as it is assembled, on the calling thread while the workers read and diff
+/// later targets (morph-build encodes each target as soon as it is known). Only for a base and
+/// target meshes, not for a single glTF/GLB input. A failure is reported naming the base's or
+/// the target's file.
+struct DiffObserver {
+  /// Once the base is read (and its normals recomputed) and the workers have started.
+  std::function<Status(const Mesh& base)> base_read;
+  /// Once set.targets[t] is added, for t = 0, 1, ... in input order.
+  std::function<Status(const TargetSet& set, size_t t)> target_added;
+};
+
 /// Reads the base and the targets of `flags.inputs` and diffs each target against the base
 /// (`threads` targets at a time, 0 = all cores), running `step` (when set) on each diffed
 /// target; or, for a single glTF/GLB input, extracts the targets it carries and runs `step` on
 /// each. Warnings, --verbose notes, progress and the first error come in input order, and every
 /// file read is recorded for --depfile. `output` is only checked not to be an input.
 /// Returns -1 with `set` filled, or the exit code after printing the error. When `base_mesh` is
-/// given, it receives the parsed base (empty for a single glTF/GLB input).
+/// given, it receives the parsed base (empty for a single glTF/GLB input). `observer`, when
+/// given, sees the base and each target as they come.
 int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, unsigned threads,
-               const TargetStep& step, TargetSet& set, Mesh* base_mesh = nullptr);
+               const TargetStep& step, TargetSet& set, Mesh* base_mesh = nullptr,
+               const DiffObserver* observer = nullptr);
 
 }  // namespace morphpack

@@ -8,6 +8,8 @@
 #endif
 
 #include "diff_inputs.h"
+#include "morphpack/codec.h"
+#include "morphpack/prediction_graph.h"
 #include "morphpack/quantize.h"
 #include "morphpack/threshold.h"
 #include "tool.h"
@@ -114,16 +116,41 @@ int main(int argc, char** argv) {
     MORPHPACK_ASSIGN_OR_RETURN(t, quantizeTarget(t, base, qopt));
     return Status::ok();
   };
+  // The packer predicts from the base mesh, as morph-pack --base BASE does. A single glTF/GLB
+  // input brings its targets without a base mesh file: packed as morph-pack packs it then.
+  const bool graph = !plain && !no_base_prediction && flags.inputs.size() >= 2;
+  // Packing overlaps reading: the main thread builds the base's prediction graph, then encodes
+  // each target's channels as soon as the target is diffed, in input order, while the workers
+  // read later targets (a channel only reads the channels before it: the same bytes).
+  PredictionGraph base_graph;
+  PackedChannelEncoder encoder;
+  DiffObserver observer;
+  if (!plain) {
+    observer.base_read = [&](const Mesh& mesh) -> Status {
+      if (graph) {
+        MORPHPACK_ASSIGN_OR_RETURN(base_graph, buildPredictionGraph(mesh));
+      }
+      encoder = PackedChannelEncoder(graph ? std::vector<const PredictionGraph*>{&base_graph}
+                                           : std::vector<const PredictionGraph*>{});
+      return Status::ok();
+    };
+    observer.target_added = [&](const TargetSet& s, size_t t) { return encoder.encodeTarget(s, t); };
+  }
   TargetSet set;
   Mesh base;
-  if (int rc = diffInputs(tool, flags, output, threads, step, set, &base); rc >= 0) return rc;
+  if (int rc = diffInputs(tool, flags, output, threads, step, set, &base, &observer); rc >= 0) return rc;
 
   WriteOptions wo;
   wo.packed = !plain;
   wo.threads = threads;
-  // The packer predicts from the base mesh, as morph-pack --base BASE does. A single glTF/GLB
-  // input brings its targets without a base mesh file: packed as morph-pack packs it then.
-  if (!plain && !no_base_prediction && flags.inputs.size() >= 2) wo.prediction_bases = {&base};
+  if (graph) {
+    wo.prediction_bases = {&base};
+    wo.prediction_graphs = {&base_graph};
+  }
+  // (A single glTF/GLB input is encoded by the writer.)
+  const bool all_encoded = encoder.targetCount() == set.targets.size();
+  EncodedChannels encoded = encoder.take();
+  if (!plain && all_encoded) wo.encoded = &encoded;
   WriteReport report;
   wo.report = &report;
   if (Status s = tool.writeTargets(output, std::move(set), wo); !s)

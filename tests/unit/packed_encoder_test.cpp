@@ -1,0 +1,154 @@
+// PackedChannelEncoder (one target at a time) gives the payloads of encodePackedChannels, and
+// the writer given those payloads and the prebuilt graph writes the same file.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "morphpack/codec.h"
+#include "morphpack/formats/target_file.h"
+#include "morphpack/prediction_graph.h"
+
+using namespace morphpack;
+
+namespace {
+
+// A strip of quads mirrored in x (x = -(w-1)/2 .. (w-1)/2), with a bulge in z.
+Mesh strip(uint32_t w, uint32_t h) {
+  Mesh m;
+  for (uint32_t y = 0; y < h; ++y)
+    for (uint32_t x = 0; x < w; ++x) {
+      const float cx = float(x) - float(w - 1) / 2;
+      m.positions.insert(m.positions.end(), {cx, float(y), 0.02f * cx * cx});
+    }
+  for (uint32_t y = 0; y + 1 < h; ++y)
+    for (uint32_t x = 0; x + 1 < w; ++x) {
+      m.face_sizes.push_back(4);
+      for (uint32_t v : {y * w + x, y * w + x + 1, (y + 1) * w + x + 1, (y + 1) * w + x}) m.face_indices.push_back(v);
+    }
+  return m;
+}
+
+// Sparse-quantized targets over `mesh` (an _L/_R pair, a symmetric one, noise) and one dense
+// float target, so that every predictor family is tried.
+TargetSet rig(const Mesh& mesh, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int32_t> noise(-3, 3);
+  TargetSet s;
+  s.bases.push_back(fingerprintMesh(mesh));
+  const uint32_t vc = mesh.vertexCount();
+  auto sparse = [&](const std::string& name, float side, bool symmetric) {
+    Target t;
+    t.name = name;
+    Channel c;
+    c.storage = Storage::kSparseQuantized;
+    c.step = 0.001f;
+    for (uint32_t i = 0; i < vc; ++i) {
+      const float x = mesh.positions[3 * i] * side, y = mesh.positions[3 * i + 1];
+      const float d = symmetric ? y * y / 4 : (x - 5) * (x - 5) + (y - 6) * (y - 6);
+      if (d > 30) continue;
+      const int32_t a = int32_t(200 * (1 - d / 30));
+      c.indices.push_back(i);
+      c.quantized.insert(c.quantized.end(), {int32_t(side) * a + noise(rng), a / 2 + noise(rng), noise(rng)});
+    }
+    t.channels.push_back(c);
+    s.targets.push_back(t);
+  };
+  sparse("blink_L", 1, false);
+  sparse("blink_R", -1, false);
+  sparse("jaw", 1, true);
+  sparse("blink2_L", 1, false);
+  Target dense;
+  dense.name = "float";
+  Channel c;
+  c.storage = Storage::kDenseFloat;
+  for (uint32_t i = 0; i < vc * 3; ++i) c.values.push_back(0.001f * float(noise(rng)));
+  dense.channels.push_back(c);
+  s.targets.push_back(dense);
+  EXPECT_TRUE(validateTargetSet(s).isOk()) << validateTargetSet(s).message();
+  return s;
+}
+
+EncodedChannels encodeInTurn(const TargetSet& full, const std::vector<const PredictionGraph*>& graphs) {
+  PackedChannelEncoder encoder(graphs);
+  TargetSet growing;  // targets arrive one by one, as in morph-build
+  growing.bases = full.bases;
+  growing.targets.reserve(full.targets.size());
+  for (size_t t = 0; t < full.targets.size(); ++t) {
+    growing.targets.push_back(full.targets[t]);
+    Status s = encoder.encodeTarget(growing, t);
+    EXPECT_TRUE(s.isOk()) << s.message();
+  }
+  EXPECT_EQ(encoder.targetCount(), full.targets.size());
+  return encoder.take();
+}
+
+}  // namespace
+
+TEST(PackedChannelEncoder, GivesThePayloadsOfEncodePackedChannels) {
+  const Mesh mesh = strip(31, 20);
+  const TargetSet s = rig(mesh, 5);
+  auto graph = buildPredictionGraph(mesh);
+  ASSERT_TRUE(graph.isOk()) << graph.status().message();
+  for (bool with_graph : {false, true}) {
+    std::vector<const PredictionGraph*> graphs;
+    if (with_graph) graphs = {&*graph};
+    std::vector<uint64_t> without;
+    auto whole = encodePackedChannels(s, 2, graphs, &without);
+    ASSERT_TRUE(whole.isOk()) << whole.status().message();
+    EncodedChannels inTurn = encodeInTurn(s, graphs);
+    EXPECT_EQ(inTurn.payloads, *whole) << "graph " << with_graph;
+    EXPECT_EQ(inTurn.bytes_without_graph, without) << "graph " << with_graph;
+  }
+}
+
+TEST(PackedChannelEncoder, TheWriterGivenItsPayloadsWritesTheSameFile) {
+  const Mesh mesh = strip(31, 20);
+  const TargetSet s = rig(mesh, 9);
+  auto graph = buildPredictionGraph(mesh);
+  ASSERT_TRUE(graph.isOk());
+  for (bool force : {false, true}) {
+    WriteOptions wo;
+    wo.packed = true;
+    wo.prediction_bases = {&mesh};
+    wo.force_version2 = force;
+    auto plain = writeTargetFile(s, wo);
+    ASSERT_TRUE(plain.isOk()) << plain.status().message();
+    EncodedChannels encoded = encodeInTurn(s, {&*graph});
+    wo.prediction_graphs = {&*graph};
+    wo.encoded = &encoded;
+    auto given = writeTargetFile(s, wo);
+    ASSERT_TRUE(given.isOk()) << given.status().message();
+    EXPECT_EQ(*given, *plain) << "force " << force;
+  }
+  // Format 1.0 payloads without prediction bases.
+  auto v1 = writeTargetFile(s, WriteOptions{true});
+  ASSERT_TRUE(v1.isOk());
+  EncodedChannels encoded = encodeInTurn(s, {});
+  WriteOptions wo;
+  wo.packed = true;
+  wo.encoded = &encoded;
+  auto given = writeTargetFile(s, wo);
+  ASSERT_TRUE(given.isOk());
+  EXPECT_EQ(*given, *v1);
+  // Payloads of another set are refused before anything is written.
+  encoded.payloads.pop_back();
+  auto short_by_one = writeTargetFile(s, wo);
+  ASSERT_FALSE(short_by_one.isOk());
+  EXPECT_EQ(short_by_one.status().code(), ErrorCode::kInternal);
+  EXPECT_EQ(short_by_one.status().message(), "pack: 4 payloads encoded for 5 channels");
+}
+
+TEST(PackedChannelEncoder, TargetsMustComeInOrder) {
+  const Mesh mesh = strip(9, 6);
+  const TargetSet s = rig(mesh, 1);
+  PackedChannelEncoder encoder;
+  Status skipped = encoder.encodeTarget(s, 1);
+  EXPECT_EQ(skipped.code(), ErrorCode::kInternal);
+  EXPECT_EQ(skipped.message(), "pack: target 1 given to the encoder, expected target 0 of 5");
+  ASSERT_TRUE(encoder.encodeTarget(s, 0).isOk());
+  EXPECT_EQ(encoder.encodeTarget(s, 0).code(), ErrorCode::kInternal);
+  // A target with an index beyond its base is refused as validateTargetSet refuses it.
+  TargetSet bad = s;
+  bad.targets[1].channels[0].indices.back() = mesh.vertexCount();
+  EXPECT_EQ(encoder.encodeTarget(bad, 1).code(), ErrorCode::kInvalidInput);
+}
