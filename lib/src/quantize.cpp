@@ -2,6 +2,7 @@
 
 #include "morphpack/codec.h"
 #include "morphpack/runtime.h"
+#include "morphpack/twin.h"
 
 #include <algorithm>
 #include <atomic>
@@ -523,21 +524,6 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
   return best_worst2;
 }
 
-/// The name of a target's left/right twin ("smile_L" <-> "smile_R", "browLeft" <-> "browRight"),
-/// or "" when the name has no side marker: the twin the packed encoder predicts from.
-std::string twinName(const std::string& name) {
-  static const std::pair<const char*, const char*> kSides[] = {
-      {"_L", "_R"}, {"_l", "_r"}, {"Left", "Right"}, {"left", "right"}, {"_Left", "_Right"}};
-  for (const auto& [a, b] : kSides) {
-    for (const auto& [from, to] : {std::pair{a, b}, std::pair{b, a}}) {
-      std::string f(from);
-      size_t pos = name.rfind(f);
-      if (pos != std::string::npos && (pos + f.size() == name.size() || f[0] != '_' || name[pos + f.size()] == '.'))
-        return name.substr(0, pos) + to + name.substr(pos + f.size());
-    }
-  }
-  return "";
-}
 
 Result<Target> quantizeTargetWithTwin(const Target& t, const BaseFingerprint& base, const QuantizeOptions& options,
                                       const Target* twin, const std::vector<const Target*>& earlier = {});
@@ -699,7 +685,7 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
     // references), so the targets are quantized one after the other, in set order.
     for (size_t i = 0; i < in.targets.size(); ++i) {
       const Target& t = in.targets[i];
-      const std::string twin_name = twinName(t.name);
+      const std::string twin_name = twinTargetName(t.name);
       const Target* twin = nullptr;
       std::vector<const Target*> earlier;
       for (size_t r = i; r-- > 0;) {
