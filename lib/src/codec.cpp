@@ -6,7 +6,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
+#include <mutex>
 #include <string>
 #include <thread>
 
@@ -988,46 +990,109 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
   return out;
 }
 
-PackedChannelEncoder::PackedChannelEncoder(std::vector<const PredictionGraph*> graphs) : graphs_(std::move(graphs)) {}
+struct PackedChannelEncoder::State {
+  std::vector<BaseFingerprint> bases;
+  std::vector<rt::GraphView> views;
+  Status graph_status;
+  size_t targets = 0;
+  // Every channel added, in file order, and its payload once encoded. Guarded by `mu`; the
+  // encoding threads copy the entries they need (each once) and encode outside the lock.
+  std::mutex mu;
+  std::condition_variable cv;
+  std::vector<EarlierChannel> earlier;
+  size_t next = 0;  // the next channel to encode
+  bool closed = false;
+  EncodedChannels encoded;
+  std::vector<std::thread> pool;
+  EncodeScratch scratch;  // one thread: the caller's
 
-Status PackedChannelEncoder::encodeTarget(const TargetSet& set, size_t t) {
-  if (t != next_target_ || t >= set.targets.size())
-    return internalError("pack: target " + std::to_string(t) + " given to the encoder, expected target " +
-                         std::to_string(next_target_) + " of " + std::to_string(set.targets.size()));
+  void encodeNext(std::vector<EarlierChannel>& local, size_t k, EncodeScratch& w) {
+    uint64_t without_graph = 0;
+    std::vector<uint8_t> payload = encodeChannel(bases, views, local, k, w, &without_graph);
+    std::lock_guard<std::mutex> lock(mu);
+    encoded.payloads[k] = std::move(payload);
+    encoded.bytes_without_graph[k] = without_graph;
+  }
+  void work() {
+    EncodeScratch w;
+    std::vector<EarlierChannel> local;  // earlier[0, k] of the channel being encoded
+    for (;;) {
+      size_t k;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        cv.wait(lock, [&] { return next < earlier.size() || closed; });
+        if (next >= earlier.size()) return;  // closed, and every channel taken
+        k = next++;
+        local.insert(local.end(), earlier.begin() + ptrdiff_t(local.size()), earlier.begin() + ptrdiff_t(k + 1));
+      }
+      encodeNext(local, k, w);
+    }
+  }
+  void close() {
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      closed = true;
+    }
+    cv.notify_all();
+    for (std::thread& t : pool) t.join();
+    pool.clear();
+  }
+};
+
+PackedChannelEncoder::PackedChannelEncoder(std::vector<BaseFingerprint> bases,
+                                           std::vector<const PredictionGraph*> graphs, unsigned threads)
+    : state_(std::make_unique<State>()) {
+  State& st = *state_;
+  st.bases = std::move(bases);
+  TargetSet shape;  // the bases alone, to check the graphs against
+  shape.bases = st.bases;
+  st.graph_status = threads > 1024 ? usageError("pack: threads must be at most 1024, got " + std::to_string(threads))
+                                   : graphViews(shape, graphs, st.views);
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  if (st.graph_status && threads > 1)
+    for (unsigned t = 0; t < threads; ++t) st.pool.emplace_back([&st] { st.work(); });
+}
+
+PackedChannelEncoder::~PackedChannelEncoder() { state_->close(); }
+
+Status PackedChannelEncoder::add(const Target& target) {
+  State& st = *state_;
+  MORPHPACK_RETURN_IF_ERROR(st.graph_status);
   {
     TargetSet one;  // the target alone, checked as validateTargetSet checks a whole set
-    one.bases = set.bases;
-    one.targets.push_back(set.targets[t]);
+    one.bases = st.bases;
+    one.targets.push_back(target);
     MORPHPACK_RETURN_IF_ERROR(validateTargetSet(one));
   }
-  std::vector<rt::GraphView> views;
-  if (!graphs_checked_) {
-    MORPHPACK_RETURN_IF_ERROR(graphViews(set, graphs_, views));
-    graphs_checked_ = true;
-  } else {
-    views.assign(set.bases.size(), rt::GraphView());
-    for (size_t b = 0; b < graphs_.size(); ++b)
-      if (graphs_[b]) views[b] = viewOf(*graphs_[b]);
+  {
+    std::lock_guard<std::mutex> lock(st.mu);
+    if (st.closed) return internalError("pack: target added to the encoder after finish()");
+    for (const Channel& c : target.channels) st.earlier.push_back({&c, target.base, &target.name});
+    st.encoded.payloads.resize(st.earlier.size());
+    st.encoded.bytes_without_graph.resize(st.earlier.size());
+    ++st.targets;
   }
-  std::vector<EarlierChannel> earlier;  // the channels of targets 0..t, in file order
-  for (size_t i = 0; i <= t; ++i)
-    for (const Channel& c : set.targets[i].channels)
-      earlier.push_back({&c, set.targets[i].base, &set.targets[i].name});
-  EncodeScratch w;
-  for (size_t k = earlier.size() - set.targets[t].channels.size(); k < earlier.size(); ++k) {
-    uint64_t without_graph = 0;
-    encoded_.payloads.push_back(encodeChannel(set.bases, views, earlier, k, w, &without_graph));
-    encoded_.bytes_without_graph.push_back(without_graph);
+  if (!st.pool.empty()) {
+    st.cv.notify_all();
+    return Status::ok();
   }
-  ++next_target_;
+  // One thread: encode right here (earlier is not shared).
+  for (; st.next < st.earlier.size(); ++st.next) st.encodeNext(st.earlier, st.next, st.scratch);
   return Status::ok();
 }
 
-EncodedChannels PackedChannelEncoder::take() {
-  EncodedChannels out = std::move(encoded_);
-  encoded_ = EncodedChannels();
-  next_target_ = 0;
-  return out;
+size_t PackedChannelEncoder::targetCount() const {
+  std::lock_guard<std::mutex> lock(state_->mu);
+  return state_->targets;
+}
+
+Result<EncodedChannels> PackedChannelEncoder::finish() {
+  State& st = *state_;
+  st.close();
+  MORPHPACK_RETURN_IF_ERROR(st.graph_status);
+  std::lock_guard<std::mutex> lock(st.mu);
+  if (st.next != st.earlier.size()) return internalError("pack: the encoder did not encode every channel");
+  return std::move(st.encoded);
 }
 
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,

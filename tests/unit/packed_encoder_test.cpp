@@ -68,18 +68,20 @@ TargetSet rig(const Mesh& mesh, uint32_t seed) {
   return s;
 }
 
-EncodedChannels encodeInTurn(const TargetSet& full, const std::vector<const PredictionGraph*>& graphs) {
-  PackedChannelEncoder encoder(graphs);
+EncodedChannels encodeInTurn(const TargetSet& full, const std::vector<const PredictionGraph*>& graphs,
+                             unsigned threads) {
+  PackedChannelEncoder encoder(full.bases, graphs, threads);
   TargetSet growing;  // targets arrive one by one, as in morph-build
-  growing.bases = full.bases;
   growing.targets.reserve(full.targets.size());
   for (size_t t = 0; t < full.targets.size(); ++t) {
     growing.targets.push_back(full.targets[t]);
-    Status s = encoder.encodeTarget(growing, t);
+    Status s = encoder.add(growing.targets.back());
     EXPECT_TRUE(s.isOk()) << s.message();
   }
   EXPECT_EQ(encoder.targetCount(), full.targets.size());
-  return encoder.take();
+  auto encoded = encoder.finish();
+  EXPECT_TRUE(encoded.isOk()) << encoded.status().message();
+  return encoded.isOk() ? *encoded : EncodedChannels();
 }
 
 }  // namespace
@@ -95,9 +97,11 @@ TEST(PackedChannelEncoder, GivesThePayloadsOfEncodePackedChannels) {
     std::vector<uint64_t> without;
     auto whole = encodePackedChannels(s, 2, graphs, &without);
     ASSERT_TRUE(whole.isOk()) << whole.status().message();
-    EncodedChannels inTurn = encodeInTurn(s, graphs);
-    EXPECT_EQ(inTurn.payloads, *whole) << "graph " << with_graph;
-    EXPECT_EQ(inTurn.bytes_without_graph, without) << "graph " << with_graph;
+    for (unsigned threads : {1u, 2u, 3u}) {
+      EncodedChannels inTurn = encodeInTurn(s, graphs, threads);
+      EXPECT_EQ(inTurn.payloads, *whole) << "graph " << with_graph << " threads " << threads;
+      EXPECT_EQ(inTurn.bytes_without_graph, without) << "graph " << with_graph << " threads " << threads;
+    }
   }
 }
 
@@ -113,7 +117,7 @@ TEST(PackedChannelEncoder, TheWriterGivenItsPayloadsWritesTheSameFile) {
     wo.force_version2 = force;
     auto plain = writeTargetFile(s, wo);
     ASSERT_TRUE(plain.isOk()) << plain.status().message();
-    EncodedChannels encoded = encodeInTurn(s, {&*graph});
+    EncodedChannels encoded = encodeInTurn(s, {&*graph}, 2);
     wo.prediction_graphs = {&*graph};
     wo.encoded = &encoded;
     auto given = writeTargetFile(s, wo);
@@ -123,7 +127,7 @@ TEST(PackedChannelEncoder, TheWriterGivenItsPayloadsWritesTheSameFile) {
   // Format 1.0 payloads without prediction bases.
   auto v1 = writeTargetFile(s, WriteOptions{true});
   ASSERT_TRUE(v1.isOk());
-  EncodedChannels encoded = encodeInTurn(s, {});
+  EncodedChannels encoded = encodeInTurn(s, {}, 1);
   WriteOptions wo;
   wo.packed = true;
   wo.encoded = &encoded;
@@ -138,17 +142,24 @@ TEST(PackedChannelEncoder, TheWriterGivenItsPayloadsWritesTheSameFile) {
   EXPECT_EQ(short_by_one.status().message(), "pack: 4 payloads encoded for 5 channels");
 }
 
-TEST(PackedChannelEncoder, TargetsMustComeInOrder) {
+TEST(PackedChannelEncoder, RefusesBadTargetsAndGraphs) {
   const Mesh mesh = strip(9, 6);
   const TargetSet s = rig(mesh, 1);
-  PackedChannelEncoder encoder;
-  Status skipped = encoder.encodeTarget(s, 1);
-  EXPECT_EQ(skipped.code(), ErrorCode::kInternal);
-  EXPECT_EQ(skipped.message(), "pack: target 1 given to the encoder, expected target 0 of 5");
-  ASSERT_TRUE(encoder.encodeTarget(s, 0).isOk());
-  EXPECT_EQ(encoder.encodeTarget(s, 0).code(), ErrorCode::kInternal);
   // A target with an index beyond its base is refused as validateTargetSet refuses it.
   TargetSet bad = s;
   bad.targets[1].channels[0].indices.back() = mesh.vertexCount();
-  EXPECT_EQ(encoder.encodeTarget(bad, 1).code(), ErrorCode::kInvalidInput);
+  PackedChannelEncoder encoder(s.bases, {}, 2);
+  ASSERT_TRUE(encoder.add(s.targets[0]).isOk());
+  EXPECT_EQ(encoder.add(bad.targets[1]).code(), ErrorCode::kInvalidInput);
+  auto done = encoder.finish();
+  ASSERT_TRUE(done.isOk());
+  EXPECT_EQ(done->payloads.size(), 1u);
+  // A graph of another vertex count: every add() and finish() fail, naming it.
+  auto other = buildPredictionGraph(strip(5, 5));
+  ASSERT_TRUE(other.isOk());
+  PackedChannelEncoder wrong(s.bases, {&*other}, 2);
+  Status st = wrong.add(s.targets[0]);
+  EXPECT_EQ(st.code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(st.message(), "pack: the prediction graph of base 0 has 25 vertices, the base 54");
+  EXPECT_FALSE(wrong.finish().isOk());
 }

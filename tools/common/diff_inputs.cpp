@@ -209,7 +209,7 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
   if (workers > 1)
     for (size_t w = 0; w < workers; ++w) pool.emplace_back(work);
   if (observer && observer->base_read)
-    if (Status s = observer->base_read(*base); !s) {
+    if (Status s = observer->base_read(*base, set); !s) {
       joinAll();
       return tool.fail(shownPath(base_path), s);
     }

@@ -38,9 +38,11 @@ using TargetStep = std::function<Status(Target& target, const BaseFingerprint& b
 /// target meshes, not for a single glTF/GLB input. A failure is reported naming the base's or
 /// the target's file.
 struct DiffObserver {
-  /// Once the base is read (and its normals recomputed) and the workers have started.
-  std::function<Status(const Mesh& base)> base_read;
-  /// Once set.targets[t] is added, for t = 0, 1, ... in input order.
+  /// Once the base is read (and its normals recomputed; `set` holds its fingerprint and no
+  /// targets yet) and the workers have started.
+  std::function<Status(const Mesh& base, const TargetSet& set)> base_read;
+  /// Once set.targets[t] is added, for t = 0, 1, ... in input order. Each target stays at its
+  /// address, unchanged, until diffInputs returns (and after, while `set` is not changed).
   std::function<Status(const TargetSet& set, size_t t)> target_added;
 };
 

@@ -1,6 +1,7 @@
 // morph-build: base and target meshes in, packed target file out: morph-diff, morph-threshold,
 // morph-quantize and morph-pack in one process, with no intermediate files.
 #include <algorithm>
+#include <memory>
 #include <string>
 #include <thread>
 #ifdef __GLIBC__
@@ -119,25 +120,27 @@ int main(int argc, char** argv) {
   // The packer predicts from the base mesh, as morph-pack --base BASE does. A single glTF/GLB
   // input brings its targets without a base mesh file: packed as morph-pack packs it then.
   const bool graph = !plain && !no_base_prediction && flags.inputs.size() >= 2;
-  // Packing overlaps reading: the main thread builds the base's prediction graph, then encodes
-  // each target's channels as soon as the target is diffed, in input order, while the workers
-  // read later targets (a channel only reads the channels before it: the same bytes).
+  // Packing overlaps reading: the main thread builds the base's prediction graph while the
+  // workers read targets, then hands each target to the encoder as soon as it is diffed, in
+  // input order; the encoder's threads encode it while later targets are read (a channel only
+  // reads the channels before it: the same bytes for any --threads).
+  TargetSet set;  // before the encoder, whose threads read its targets: destroyed after it
+  Mesh base;
   PredictionGraph base_graph;
-  PackedChannelEncoder encoder;
+  std::unique_ptr<PackedChannelEncoder> encoder;
   DiffObserver observer;
   if (!plain) {
-    observer.base_read = [&](const Mesh& mesh) -> Status {
+    observer.base_read = [&](const Mesh& mesh, const TargetSet& s) -> Status {
       if (graph) {
         MORPHPACK_ASSIGN_OR_RETURN(base_graph, buildPredictionGraph(mesh));
       }
-      encoder = PackedChannelEncoder(graph ? std::vector<const PredictionGraph*>{&base_graph}
-                                           : std::vector<const PredictionGraph*>{});
+      encoder = std::make_unique<PackedChannelEncoder>(
+          s.bases, graph ? std::vector<const PredictionGraph*>{&base_graph} : std::vector<const PredictionGraph*>{},
+          threads);
       return Status::ok();
     };
-    observer.target_added = [&](const TargetSet& s, size_t t) { return encoder.encodeTarget(s, t); };
+    observer.target_added = [&](const TargetSet& s, size_t t) { return encoder->add(s.targets[t]); };
   }
-  TargetSet set;
-  Mesh base;
   if (int rc = diffInputs(tool, flags, output, threads, step, set, &base, &observer); rc >= 0) return rc;
 
   WriteOptions wo;
@@ -147,10 +150,13 @@ int main(int argc, char** argv) {
     wo.prediction_bases = {&base};
     wo.prediction_graphs = {&base_graph};
   }
-  // (A single glTF/GLB input is encoded by the writer.)
-  const bool all_encoded = encoder.targetCount() == set.targets.size();
-  EncodedChannels encoded = encoder.take();
-  if (!plain && all_encoded) wo.encoded = &encoded;
+  EncodedChannels encoded;
+  if (encoder) {  // (a single glTF/GLB input is encoded by the writer)
+    Result<EncodedChannels> e = encoder->finish();
+    if (!e) return tool.fail("", e.status());
+    encoded = std::move(*e);
+    wo.encoded = &encoded;
+  }
   WriteReport report;
   wo.report = &report;
   if (Status s = tool.writeTargets(output, std::move(set), wo); !s)

@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "morphpack/prediction_graph.h"
@@ -48,29 +49,34 @@ struct EncodedChannels {
 
 /// encodePackedChannels one target at a time, so that a tool can encode each target's channels
 /// as soon as the target is known, while later targets are still being read: after targets
-/// 0..n-1 of a set, take() holds exactly the payloads and bytes_without_graph that
+/// 0..n-1 of a set, finish() gives exactly the payloads and bytes_without_graph that
 /// encodePackedChannels(set, threads, graphs, &bytes) gives for those n targets (a channel only
-/// reads the channels before it).
+/// reads the channels before it), for any thread count.
 class PackedChannelEncoder {
  public:
-  /// `graphs`: as for encodePackedChannels (graphs[b] for base b; null or missing: none, and
-  /// none at all for format 1.0 payloads). They must outlive the encoder.
-  explicit PackedChannelEncoder(std::vector<const PredictionGraph*> graphs = {});
-  /// Encodes the channels of set.targets[t]. Targets come in order, t = 0, 1, 2 ... (otherwise
-  /// kInternal), and set.bases and the targets before t must be what they were at the earlier
-  /// calls (the set may grow between calls). The target and the graphs are checked as
-  /// encodePackedChannels checks the set (validateTargetSet, validatePredictionGraph).
-  Status encodeTarget(const TargetSet& set, size_t t);
-  /// How many targets are encoded.
-  size_t targetCount() const { return next_target_; }
-  /// Gives the payloads of the targets encoded so far away; the encoder starts over (target 0).
-  EncodedChannels take();
+  /// `bases`: the set's bases. `graphs`: as for encodePackedChannels (graphs[b] for base b;
+  /// null or missing: none; none at all for format 1.0 payloads); they must outlive the
+  /// encoder, and are checked as encodePackedChannels checks them (the first add() fails).
+  /// `threads`: channels encoded at once, on threads of the encoder's own while the caller
+  /// goes on (0 = one per hardware thread, at most 1024); 1: in add(), on the calling thread.
+  PackedChannelEncoder(std::vector<BaseFingerprint> bases, std::vector<const PredictionGraph*> graphs,
+                       unsigned threads);
+  ~PackedChannelEncoder();  ///< waits for the encoding threads
+  PackedChannelEncoder(const PackedChannelEncoder&) = delete;
+  PackedChannelEncoder& operator=(const PackedChannelEncoder&) = delete;
+
+  /// Adds the next target of the set (targets in file order) and starts encoding its channels.
+  /// The target is checked as validateTargetSet checks it; it must stay at its address,
+  /// unchanged, until finish() returns (as must the targets added before it).
+  Status add(const Target& target);
+  /// How many targets were added.
+  size_t targetCount() const;
+  /// Waits for every channel added and gives their payloads, in order. Call once, last.
+  Result<EncodedChannels> finish();
 
  private:
-  std::vector<const PredictionGraph*> graphs_;
-  bool graphs_checked_ = false;
-  size_t next_target_ = 0;
-  EncodedChannels encoded_;
+  struct State;
+  std::unique_ptr<State> state_;
 };
 
 /// Encodes a prediction graph as the graph record of the GRPH section (docs/format-packed.md,
