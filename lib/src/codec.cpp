@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "morphpack/runtime.h"
+#include "morphpack/twin.h"
 
 namespace morphpack {
 
@@ -388,22 +389,6 @@ namespace {
 // a prediction graph for the channel's base).
 constexpr size_t kReferenceWindow = 8;
 constexpr size_t kGraphReferenceWindow = 2;
-
-// The name of a target's mirror twin ("smile_L" <-> "smile_R", "browLeft" <-> "browRight"), or ""
-// when the name has no side marker.
-std::string twinName(const std::string& name) {
-  static const std::pair<const char*, const char*> kSides[] = {
-      {"_L", "_R"}, {"_l", "_r"}, {"Left", "Right"}, {"left", "right"}, {"_Left", "_Right"}};
-  for (const auto& [a, b] : kSides) {
-    for (const auto& [from, to] : {std::pair{a, b}, std::pair{b, a}}) {
-      std::string f(from);
-      size_t pos = name.rfind(f);
-      if (pos != std::string::npos && (pos + f.size() == name.size() || f[0] != '_' || name[pos + f.size()] == '.'))
-        return name.substr(0, pos) + to + name.substr(pos + f.size());
-    }
-  }
-  return "";
-}
 
 }  // namespace
 
@@ -836,6 +821,16 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
       best = p;
     }
   };
+  // Reference rc scattered into w.ref_dense, and its neighbour-mean residual at each entry's
+  // vertex (predictor 7) or mirror (predictor 5 from the twin).
+  auto residualTerms = [&](const Channel& rc, bool at_mirror) {
+    scatter(rc, vc, w.ref_dense);
+    residualsOf(c, views[base], w.ref_dense.data(), at_mirror, w.residual, w.residual_on);
+    CandidateTerms terms;
+    terms.residual = w.residual.data();
+    terms.residual_on = w.residual_on.data();
+    return terms;
+  };
   PredictorChoice p;
   p.predictor = rt::kPredictZero;
   consider(p, {});
@@ -846,7 +841,7 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
     // left/right twin by name wherever it is. Bounding the candidates keeps packing linear
     // in the number of targets (trying every earlier channel is quadratic).
     std::vector<size_t> candidates;
-    const std::string twin = twinName(*earlier[k].target_name);
+    const std::string twin = twinTargetName(*earlier[k].target_name);
     for (size_t r = k; r-- > 0;) {
       const Channel& rc = *earlier[r].channel;
       if (earlier[r].base != base || rc.storage != Storage::kSparseQuantized ||
@@ -877,11 +872,7 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
       if (graph) {
         // Format 2.0: the neighbour mean plus the reference's neighbour-mean residual at
         // the same vertex (frame-to-frame correlated targets: animation rigs).
-        scatter(rc, vc, w.ref_dense);
-        residualsOf(c, views[base], w.ref_dense.data(), false, w.residual, w.residual_on);
-        CandidateTerms rterms;
-        rterms.residual = w.residual.data();
-        rterms.residual_on = w.residual_on.data();
+        const CandidateTerms rterms = residualTerms(rc, false);
         PredictorChoice q;
         q.predictor = rt::kPredictNeighbourResidual;
         q.graph = &views[base];
@@ -916,11 +907,7 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
               rc.storage != Storage::kSparseQuantized || rc.components != c.components ||
               rc.semantic != c.semantic || rc.set != c.set || rc.name != c.name)
             continue;
-          scatter(rc, vc, w.ref_dense);
-          residualsOf(c, views[base], w.ref_dense.data(), true, w.residual, w.residual_on);
-          CandidateTerms tterms;
-          tterms.residual = w.residual.data();
-          tterms.residual_on = w.residual_on.data();
+          const CandidateTerms tterms = residualTerms(rc, true);
           q.ref = &rc;
           q.ref_dense = w.ref_dense.data();
           q.ref_distance = uint32_t(k - r);
