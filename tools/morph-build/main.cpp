@@ -84,8 +84,9 @@ int main(int argc, char** argv) {
 
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--threads", threads,
-                 "Targets read, diffed, thresholded and quantized in parallel, then channels "
-                 "packed in parallel (0 = all cores; output is the same for any value)")
+                 "Targets read, diffed, thresholded and quantized in parallel, and as many threads "
+                 "packing the channels of the targets already diffed (0 = all cores; output is the "
+                 "same for any value)")
       ->capture_default_str()
       ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
