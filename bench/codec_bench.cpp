@@ -281,10 +281,10 @@ void printSizes() {
       for (uint32_t done = 0; done < ch.entries; done += rt::kBlockEntries, ++blocks) {
         const uint32_t m = std::min(rt::kBlockEntries, ch.entries - done);
         const uint8_t* h = ch.payload + pos;
-        pos += 8 + (size_t(m) * h[4] + 7) / 8;
+        pos += 8 + rt::detail::fieldBytes(m, h[4]);
         for (int k = 0; k < 3; ++k) {
           delta += (h[5 + k] & rt::kBlockDeltaFlag) != 0;
-          pos += (size_t(m) * (h[5 + k] & rt::kBlockWidthMask) + 7) / 8;
+          pos += rt::detail::fieldBytes(m, h[5 + k] & rt::kBlockWidthMask);
         }
       }
     }

@@ -19,20 +19,24 @@ uint32_t bitWidth(uint32_t v) {
   return w;
 }
 
-/// Appends m values of w bits each, least significant bit first, in ceil(m * w / 8) bytes.
+/// Appends the field of width w of a block of m entries (fieldBytes(m, w) bytes): entry
+/// e = 4i + l goes to bits [i * w, i * w + w) of lane l; word j of lane l is the (4j + l)-th
+/// little-endian 32-bit word of the field.
 void putField(std::vector<uint8_t>& out, const uint32_t* v, uint32_t m, uint32_t w) {
-  uint64_t buf = 0;
-  uint32_t count = 0;
+  const size_t at = out.size();
+  out.resize(at + rt::detail::fieldBytes(m, w), 0);
+  if (w == 0) return;
   for (uint32_t e = 0; e < m; ++e) {
-    buf |= uint64_t(v[e]) << count;
-    count += w;
-    while (count >= 8) {
-      out.push_back(uint8_t(buf));
-      buf >>= 8;
-      count -= 8;
+    const uint32_t l = e % rt::kBlockLanes, i = e / rt::kBlockLanes;
+    const uint64_t bit = uint64_t(i) * w;
+    const uint64_t x = uint64_t(v[e]) << (bit & 31);  // spans at most two words of the lane
+    for (uint32_t h = 0; h < 2; ++h) {
+      const uint32_t word = uint32_t(x >> (32 * h));
+      if (!word) continue;
+      uint8_t* q = out.data() + at + 16 * ((bit >> 5) + h) + 4 * l;
+      for (int b = 0; b < 4; ++b) q[b] |= uint8_t(word >> (8 * b));
     }
   }
-  if (count > 0) out.push_back(uint8_t(buf));
 }
 
 }  // namespace

@@ -142,12 +142,13 @@ TEST(BlockLayout, LargeRigRoundTripsAndUsesBothValueModes) {
     size_t pos = 0;
     for (size_t done = 0; done < t.channels[0].indices.size(); done += rt::kBlockEntries) {
       const uint32_t m = uint32_t(std::min<size_t>(rt::kBlockEntries, t.channels[0].indices.size() - done));
+      ASSERT_GT(m, 0u);
       const uint8_t* h = p->data() + pos;
-      size_t bytes_of_block = 8 + (size_t(m) * h[4] + 7) / 8;
+      size_t bytes_of_block = 8 + rt::detail::fieldBytes(m, h[4]);
       for (int k = 0; k < 3; ++k) {
         (h[5 + k] & rt::kBlockDeltaFlag ? delta : plain)++;
         if ((h[5 + k] & rt::kBlockWidthMask) == 32) ++wide;
-        bytes_of_block += (size_t(m) * (h[5 + k] & rt::kBlockWidthMask) + 7) / 8;
+        bytes_of_block += rt::detail::fieldBytes(m, h[5 + k] & rt::kBlockWidthMask);
       }
       pos += bytes_of_block;
     }
@@ -185,13 +186,13 @@ TEST(BlockLayout, WriterRefusesWhatTheLayoutCannotHold) {
   EXPECT_EQ(r.status().message(), "the block layout stores no prediction graph (prediction bases given)");
 }
 
-// One payload of 70 entries (a full block and a partial one), then hand-made damage: each is
-// rejected with its reason by the library and by the runtime.
+// One payload of 140 entries (a full block of 128 and a partial one), then hand-made damage:
+// each is rejected with its reason by the library and by the runtime.
 TEST(BlockLayout, MalformedPayloadsAreRejectedWithTheirReason) {
   Channel c;
   c.storage = Storage::kSparseQuantized;
   c.components = 3;
-  for (uint32_t i = 0; i < 70; ++i) {
+  for (uint32_t i = 0; i < 140; ++i) {
     c.indices.push_back(10 + 2 * i);
     for (int k = 0; k < 3; ++k) c.quantized.push_back(int32_t(i * (k + 1)) - 30);
   }
@@ -215,49 +216,50 @@ TEST(BlockLayout, MalformedPayloadsAreRejectedWithTheirReason) {
     }
     return s.isOk() ? std::string() : s.message();
   };
-  EXPECT_EQ(decode(good, 70, 200), "");
+  EXPECT_EQ(decode(good, 140, 400), "");
   // Block 0 header: first index at 0..3, index width at 4, value widths at 5..7.
   std::vector<uint8_t> p = good;
   p.pop_back();
-  EXPECT_EQ(decode(p, 70, 200), "block payload is truncated (block fields)");
+  EXPECT_EQ(decode(p, 140, 400), "block payload is truncated (block fields)");
   p = good;
   p.push_back(0);
-  EXPECT_EQ(decode(p, 70, 200), "block payload has bytes after its last block");
+  EXPECT_EQ(decode(p, 140, 400), "block payload has bytes after its last block");
   p = good;
   p[4] = 27;
-  EXPECT_EQ(decode(p, 70, 200), "block index width is above 26 bits");
+  EXPECT_EQ(decode(p, 140, 400), "block index width is above 26 bits");
   p = good;
   p[5] = 33;
-  EXPECT_EQ(decode(p, 70, 200), "block value width byte is not a width of 0..32 bits with the delta flag");
+  EXPECT_EQ(decode(p, 140, 400), "block value width byte is not a width of 0..32 bits with the delta flag");
   p = good;
   p[6] |= 0x40;
-  EXPECT_EQ(decode(p, 70, 200), "block value width byte is not a width of 0..32 bits with the delta flag");
-  EXPECT_EQ(decode(good, 70, 100), "block index is not below the vertex count");
-  EXPECT_EQ(decode(good, 70, 10), "block first index is not above the previous block's last and below the vertex count");
-  // Offsets of block 0 (width 6, all 64 entries at offset 1 each: idx = 10 + 2e -> o = e):
-  // make the second entry's offset smaller than the first's.
-  ASSERT_EQ(good[4], 6);
+  EXPECT_EQ(decode(p, 140, 400), "block value width byte is not a width of 0..32 bits with the delta flag");
+  EXPECT_EQ(decode(good, 140, 200), "block index is not below the vertex count");
+  EXPECT_EQ(decode(good, 140, 10), "block first index is not above the previous block's last and below the vertex count");
+  // Offsets of block 0 (idx = 10 + 2e, so o(e) = e, width 7; entry 0 is bits 0..6 of lane 0's
+  // first word, at byte 8): make the first entry's offset larger than the second's.
+  ASSERT_EQ(good[4], 7);
+  ASSERT_EQ(good[8], 0);
   p = good;
-  p[8] = uint8_t((p[8] & ~0x3f) | 5);  // o(0) = 5 > o(1) = 1
-  EXPECT_EQ(decode(p, 70, 200), "block index offsets decrease");
+  p[8] = 5;  // o(0) = 5 > o(1) = 1
+  EXPECT_EQ(decode(p, 140, 400), "block index offsets decrease");
   // Block 1 starts at or below block 0's last index.
   p = good;
-  size_t at = 8 + 6 * 8;
-  for (int k = 0; k < 3; ++k) at += (good[5 + k] & rt::kBlockWidthMask) * 8;
+  size_t at = 8 + 7 * 16;
+  for (int k = 0; k < 3; ++k) at += (good[5 + k] & rt::kBlockWidthMask) * 16;
   const uint32_t first1 = uint32_t(good[at]) | uint32_t(good[at + 1]) << 8;
-  EXPECT_EQ(first1, 10u + 2 * 64);
-  p[at] = uint8_t(10 + 2 * 63);
-  EXPECT_EQ(decode(p, 70, 200), "block first index is not above the previous block's last and below the vertex count");
+  EXPECT_EQ(first1, 10u + 2 * 128);
+  p[at] = uint8_t((10 + 2 * 127) & 0xff);  // block 0 ends at 264
+  EXPECT_EQ(decode(p, 140, 400), "block first index is not above the previous block's last and below the vertex count");
   p = good;
   p.resize(at + 3);
-  EXPECT_EQ(decode(p, 70, 200), "block payload is truncated (block header)");
+  EXPECT_EQ(decode(p, 140, 400), "block payload is truncated (block header)");
   // The container's expansion rule still holds for block payloads.
   Channel d;
   d.storage = Storage::kSparseQuantized;
   d.components = 3;
-  Status s = decodeBlockChannel({good.data(), 1}, 70, 200, d);
+  Status s = decodeBlockChannel({good.data(), 2}, 140, 400, d);
   EXPECT_EQ(s.code(), ErrorCode::kInvalidInput);
-  EXPECT_EQ(s.message(), "block payload of 1 bytes cannot hold 70 entries");
+  EXPECT_EQ(s.message(), "block payload of 2 bytes cannot hold 140 entries");
 }
 
 // The golden 3.0 file: the writer reproduces it byte for byte from its plain source, and both

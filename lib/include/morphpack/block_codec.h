@@ -1,5 +1,5 @@
 // morphpack: the block layout of packed channel payloads (format 3.0, docs/format-block.md):
-// bit-packed blocks of 64 entries without entropy coding, for fast decoding and for blending
+// bit-packed blocks of 128 entries without entropy coding, for fast decoding and for blending
 // straight from the packed bytes.
 #pragma once
 

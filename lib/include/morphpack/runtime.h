@@ -802,34 +802,80 @@ inline const char* decodeGraph(const uint8_t* data, size_t size, uint32_t vertex
 
 // ---------------------------------------------------------------------------------------------
 // Block layout (format 3.0; docs/format-block.md): the payload of a sparse-quantized channel is
-// a sequence of blocks of up to 64 entries, each with a small header of bit widths followed by
-// bit-packed fields, no entropy coding. Decoding unpacks 64 values per field with a loop
-// specialized for the field's width (the compiler unrolls and vectorizes it).
+// a sequence of blocks of 128 entries (the last may hold fewer), each a small header of bit
+// widths followed by bit-packed fields, no entropy coding. A field packs entry e into lane
+// e % 4 (four interleaved streams of 32-bit words), so that unpacking shifts four entries at
+// once by the same amount: the loops, specialized per width, vectorize.
 
 constexpr uint32_t kFormatMajor3 = 3;               ///< container version of the block layout
-constexpr uint32_t kBlockEntries = 64;              ///< entries per block (the last may have fewer)
+constexpr uint32_t kBlockEntries = 128;             ///< entries per block (the last may have fewer)
+constexpr uint32_t kBlockLanes = 4;                 ///< a field is 4 interleaved lanes of 32-bit words
 constexpr uint32_t kBlockMaxIndexBits = 26;         ///< index offsets are < 2^26 (kMaxVertexCount)
 constexpr uint32_t kBlockMaxValueBits = 32;
 constexpr uint8_t kBlockDeltaFlag = 0x80;           ///< value width byte: residuals from the previous entry
 constexpr uint8_t kBlockWidthMask = 0x3f;
-/// Largest block: header (4 + 1 + 4 bytes) and fields of 8 bytes per bit of width.
-constexpr size_t kBlockMaxBytes = 9 + 8 * (kBlockMaxIndexBits + 4 * kBlockMaxValueBits);
-/// Unpacking a field reads at most this many bytes past the end of its block.
-constexpr size_t kBlockOverread = 8;
 
 namespace detail {
-/// out[i] = bits [i * W, i * W + W) of the field at p (least significant bit first), for the 64
-/// entries of a block. Reads up to 8 * W + 8 bytes from p.
+inline uint32_t load32(const uint8_t* p) {
+  uint32_t w;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  std::memcpy(&w, p, 4);
+#else
+  w = uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
+#endif
+  return w;
+}
+/// Bytes of a field of width w for a block of m entries: 4 lanes of the words that hold their
+/// first ceil(m / 4) numbers (w words each for a full block).
+inline size_t fieldBytes(uint32_t m, uint32_t w) {
+  return size_t(16) * ((size_t(m + kBlockLanes - 1) / kBlockLanes * w + 31) / 32);
+}
+/// Largest block: header (4 + 1 + 4 bytes) and full fields.
+constexpr size_t kBlockMaxBytes = 9 + 16 * (kBlockMaxIndexBits + 4 * kBlockMaxValueBits);
+#if defined(__GNUC__)
+/// Four lanes at once (GCC/Clang vector extension: SSE2 / NEON).
+typedef uint32_t Lanes __attribute__((vector_size(16)));
+#else
+struct Lanes {  // portable fallback with the same operations
+  uint32_t v[4];
+  Lanes operator>>(uint32_t s) const { return {{v[0] >> s, v[1] >> s, v[2] >> s, v[3] >> s}}; }
+  Lanes operator<<(uint32_t s) const { return {{v[0] << s, v[1] << s, v[2] << s, v[3] << s}}; }
+  Lanes operator|(const Lanes& o) const { return {{v[0] | o.v[0], v[1] | o.v[1], v[2] | o.v[2], v[3] | o.v[3]}}; }
+  Lanes operator&(uint32_t m) const { return {{v[0] & m, v[1] & m, v[2] & m, v[3] & m}}; }
+};
+#endif
+inline Lanes loadLanes(const uint8_t* p) {
+  Lanes v;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  std::memcpy(&v, p, 16);
+#else
+  uint32_t w[4];
+  for (int l = 0; l < 4; ++l) w[l] = load32(p + 4 * l);
+  std::memcpy(&v, w, 16);
+#endif
+  return v;
+}
+/// out[e] for the 128 entries of a field of width W at p: entry e = 4i + l is bits
+/// [i * W, i * W + W) of lane l, whose word j is at p + 16j + 4l. Reads the 16 * W bytes of
+/// a full field.
 template <uint32_t W>
 inline void unpackField(const uint8_t* p, uint32_t* out) {
   if (W == 0) {
-    for (uint32_t i = 0; i < kBlockEntries; ++i) out[i] = 0;
+    std::memset(out, 0, kBlockEntries * 4);
     return;
   }
-  const uint64_t mask = W == 32 ? 0xffffffffu : (uint64_t(1) << W) - 1;
-  for (uint32_t i = 0; i < kBlockEntries; ++i) {
-    const uint32_t bit = i * W;
-    out[i] = uint32_t((load64(p + (bit >> 3)) >> (bit & 7)) & mask);
+  const uint32_t mask = W == 32 ? 0xffffffffu : (1u << W) - 1;
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC unroll 32
+#elif defined(__clang__)
+#pragma unroll
+#endif
+  for (uint32_t i = 0; i < kBlockEntries / kBlockLanes; ++i) {
+    const uint32_t bit = i * W, j = bit >> 5, sh = bit & 31;
+    Lanes v = loadLanes(p + 16 * j) >> sh;
+    if (sh + W > 32) v = v | (loadLanes(p + 16 * (j + 1)) << ((32 - sh) & 31));  // sh > 0 here
+    v = v & mask;
+    std::memcpy(out + i * kBlockLanes, &v, 16);
   }
 }
 using UnpackFn = void (*)(const uint8_t*, uint32_t*);
@@ -840,10 +886,8 @@ constexpr std::array<UnpackFn, sizeof...(W)> makeUnpackers(std::index_sequence<W
 inline constexpr std::array<UnpackFn, kBlockMaxValueBits + 1> kUnpackers =
     makeUnpackers(std::make_index_sequence<kBlockMaxValueBits + 1>());
 
-/// Bytes of a field of m entries at width w.
-inline size_t fieldBytes(uint32_t m, uint32_t w) { return (size_t(m) * w + 7) / 8; }
-
-/// One decoded block: m entries, their vertex indices and the integers of each component.
+/// One decoded block: m entries, their vertex indices and the integers of each component
+/// (entries m..127 hold unspecified values).
 struct Block {
   uint32_t m = 0;
   uint32_t index[kBlockEntries];
@@ -861,29 +905,30 @@ inline const char* forEachBlock(const uint8_t* payload, size_t size, uint32_t co
   Block b;
   uint32_t z[kBlockEntries];
   int32_t prev[4] = {0, 0, 0, 0};
-  uint8_t tail[kBlockMaxBytes + kBlockOverread];
+  uint8_t tail[kBlockMaxBytes];
   size_t pos = 0;
   int64_t last = -1;
   for (uint32_t done = 0; done < n; done += b.m) {
-    b.m = n - done < kBlockEntries ? n - done : kBlockEntries;
+    const uint32_t m = n - done < kBlockEntries ? n - done : kBlockEntries;
+    b.m = m;
     const size_t header = 5 + nc;
     if (size - pos < header) return "block payload is truncated (block header)";
     const uint8_t* p = payload + pos;
-    const uint32_t first = uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24;
+    const uint32_t first = load32(p);
     const uint32_t wi = p[4];
     if (wi > kBlockMaxIndexBits) return "block index width is above 26 bits";
-    size_t bytes = header + fieldBytes(b.m, wi);
+    size_t bytes = header + fieldBytes(m, wi);
     uint8_t wv[4];
     for (uint32_t k = 0; k < nc; ++k) {
       wv[k] = p[5 + k];
       if ((wv[k] & ~(kBlockDeltaFlag | kBlockWidthMask)) || (wv[k] & kBlockWidthMask) > kBlockMaxValueBits)
         return "block value width byte is not a width of 0..32 bits with the delta flag";
-      bytes += fieldBytes(b.m, wv[k] & kBlockWidthMask);
+      bytes += fieldBytes(m, wv[k] & kBlockWidthMask);
     }
     if (size - pos < bytes) return "block payload is truncated (block fields)";
-    if (b.m < kBlockEntries || size - pos - bytes < kBlockOverread) {
-      // A partial block (its fields are shorter than 64 entries) or the payload's last bytes:
-      // unpack from a zero-padded copy so that no read leaves the payload.
+    if (m < kBlockEntries) {
+      // A partial block's fields are shorter than the 128 entries unpacked: unpack from a
+      // zero-padded copy so that no read leaves the payload.
       std::memset(tail, 0, sizeof tail);
       std::memcpy(tail, p, bytes);
       p = tail;
@@ -891,24 +936,27 @@ inline const char* forEachBlock(const uint8_t* payload, size_t size, uint32_t co
     if (int64_t(first) <= last || first >= vertex_count) return "block first index is not above the previous block's last and below the vertex count";
     const uint8_t* f = p + header;
     kUnpackers[wi](f, z);
-    f += fieldBytes(b.m, wi);
+    f += fieldBytes(m, wi);
+    // Fixed trip counts (entries past m are computed and ignored) so that the loops vectorize.
+    for (uint32_t e = m; e < kBlockEntries; ++e) z[e] = z[m - 1];
+    // Offsets are < 2^26: z[e] < z[e - 1] exactly when z[e] - z[e - 1] has bit 31 set.
     uint32_t bad = 0;
-    for (uint32_t e = 0; e < b.m; ++e) b.index[e] = first + e + z[e];
-    for (uint32_t e = 1; e < b.m; ++e) bad |= uint32_t(z[e] < z[e - 1]);
-    if (bad) return "block index offsets decrease";
-    last = int64_t(b.index[b.m - 1]);
+    for (uint32_t e = 1; e < kBlockEntries; ++e) bad |= z[e] - z[e - 1];
+    if (bad >> 31) return "block index offsets decrease";
+    for (uint32_t e = 0; e < kBlockEntries; ++e) b.index[e] = first + e + z[e];
+    last = int64_t(b.index[m - 1]);
     if (last >= int64_t(vertex_count)) return "block index is not below the vertex count";
     for (uint32_t k = 0; k < nc; ++k) {
       const uint32_t w = wv[k] & kBlockWidthMask;
       kUnpackers[w](f, z);
-      f += fieldBytes(b.m, w);
+      f += fieldBytes(m, w);
       int32_t* v = b.value[k];
       for (uint32_t e = 0; e < kBlockEntries; ++e) v[e] = int32_t(unzigzag(z[e]));
       if (wv[k] & kBlockDeltaFlag) {
         uint32_t s = uint32_t(prev[k]);
-        for (uint32_t e = 0; e < b.m; ++e) v[e] = int32_t(s += uint32_t(v[e]));
+        for (uint32_t e = 0; e < m; ++e) v[e] = int32_t(s += uint32_t(v[e]));
       }
-      prev[k] = v[b.m - 1];
+      prev[k] = v[m - 1];
     }
     sink(static_cast<const Block&>(b));
     pos += bytes;
@@ -952,12 +1000,16 @@ inline const char* accumulateBlockPayload(const uint8_t* payload, size_t size, u
   if (components < 1 || components > 4) return "component count is not in 1..4";
   const float ws = weighted_step;
   if (components == 3)
-    return detail::forEachBlock<3>(payload, size, 3, n, vertex_count, [&](const detail::Block& b) {
+    return detail::forEachBlock<3>(payload, size, 3, n, vertex_count, [out, ws](const detail::Block& b) {
+      // The products first (vectorized, the same floats), then the scatter-add.
+      float d[3][kBlockEntries];
+      for (uint32_t k = 0; k < 3; ++k)
+        for (uint32_t e = 0; e < kBlockEntries; ++e) d[k][e] = float(b.value[k][e]) * ws;
       for (uint32_t e = 0; e < b.m; ++e) {
         float* o = out + size_t(b.index[e]) * 3;
-        o[0] += float(b.value[0][e]) * ws;
-        o[1] += float(b.value[1][e]) * ws;
-        o[2] += float(b.value[2][e]) * ws;
+        o[0] += d[0][e];
+        o[1] += d[1][e];
+        o[2] += d[2][e];
       }
     });
   return detail::forEachBlock<0>(payload, size, components, n, vertex_count, [&](const detail::Block& b) {
