@@ -417,15 +417,16 @@ std::vector<int32_t> denseOf(const Channel& c, uint32_t vertex_count) {
   return d;
 }
 
-/// The graph rate choice of one channel: each aim in turn, the one whose residuals the
-/// order-0 estimate makes cheapest kept (ties to the earlier aim: neighbours, mirror, mirror
-/// residual, twin mirror, twin vertex, then predictor 7 on each of `earlier`). The mirror aims
-/// are tried only when the graph has a mirror map, the twin aims only with `twin` (the twin
-/// target's quantized channel of the same identity, or null); `earlier`: the quantized channels
-/// of the same identity of the nearest earlier targets of the base (the twin excluded).
+/// The graph rate choice of one channel: every aim, the one whose residuals the order-0
+/// estimate makes cheapest kept (ties to the earlier aim: neighbours, mirror, mirror residual,
+/// twin mirror, twin vertex, then predictor 7 on each of `earlier`). The mirror aims are tried
+/// only when the graph has a mirror map, the twin aims only with `twin` (the twin target's
+/// quantized channel of the same identity, or null); `earlier`: the quantized channels of the
+/// same identity of the nearest earlier targets of the base (the twin excluded). The aims run
+/// on up to `threads` threads; the result does not depend on the count.
 double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step, double bound,
                              const Channel& c, const PredictionGraph& graph, const Channel* twin,
-                             const std::vector<const Channel*>& earlier,
+                             const std::vector<const Channel*>& earlier, unsigned threads,
                              std::vector<uint32_t>& indices, std::vector<int32_t>& quantized) {
   rt::GraphView g;
   g.vertex_count = graph.vertex_count;
@@ -436,94 +437,82 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
   for (uint32_t m : graph.mirror) has_mirror = has_mirror || m != kNoMirror;
   // The nearest integers (dense) fit the scales.
   std::vector<int32_t> near;
-  if (has_mirror || twin) {
+  if (has_mirror || twin || !earlier.empty()) {
     std::vector<int32_t> q(v.size());
     if (!std::isfinite(measureSquared(v, k, step, kInf, q.data()))) return kInf;
     near.assign(size_t(g.vertex_count) * k, 0);
     for (size_t e = 0; e * k < v.size(); ++e)
       std::copy(&q[e * k], &q[e * k] + k, &near[size_t(c.vertexOf(e)) * k]);
   }
-  std::vector<int32_t> twin_dense;
-  if (twin) twin_dense = denseOf(*twin, g.vertex_count);
-  if (!earlier.empty() && near.empty()) {
-    std::vector<int32_t> q(v.size());
-    if (!std::isfinite(measureSquared(v, k, step, kInf, q.data()))) return kInf;
-    near.assign(size_t(g.vertex_count) * k, 0);
-    for (size_t e = 0; e * k < v.size(); ++e)
-      std::copy(&q[e * k], &q[e * k] + k, &near[size_t(c.vertexOf(e)) * k]);
-  }
-  double best_cost = kInf, best_worst2 = kInf;
-  Aim best_aim = Aim::kNeighbours;
-  int64_t best_scale[4] = {0, 0, 0, 0};
-  std::vector<int64_t> best_term;
-  TokenCost best_tokens(k);
+  // One job per aim: its scales and terms, then its entries.
+  struct Job {
+    Aim aim = Aim::kNeighbours;
+    const Channel* ref = nullptr;  // the twin or earlier channel of the reference aims
+    int64_t scale[4] = {0, 0, 0, 0};
+    std::vector<int64_t> term;
+    std::vector<uint32_t> indices;
+    std::vector<int32_t> quantized;
+    TokenCost tokens{1};
+    double worst2 = kInf;
+  };
+  std::vector<Job> jobs;
   for (Aim aim : {Aim::kNeighbours, Aim::kMirror, Aim::kMirrorResidual, Aim::kTwinMirror, Aim::kTwinVertex}) {
     const bool twin_aim = aim == Aim::kTwinMirror || aim == Aim::kTwinVertex;
     if ((aim == Aim::kMirror || aim == Aim::kMirrorResidual || aim == Aim::kTwinMirror) && !has_mirror) continue;
     if (twin_aim && !twin) continue;
-    int64_t scale[4] = {0, 0, 0, 0};
-    std::vector<int64_t> term;
-    if (twin_aim) {
-      term = twinTerms(g, twin_dense, k, aim);
-      twinScales(g, near, term, k, scale);
-    } else if (aim != Aim::kNeighbours) {
-      mirrorScales(g, near, k, aim, scale);
-    }
-    std::vector<uint32_t> ind;
-    std::vector<int32_t> qu;
-    TokenCost tokens(k);
-    double worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, aim, scale, term, nullptr, ind, qu, tokens);
-    if (!std::isfinite(worst2)) return kInf;
-    if (tokens.bits() < best_cost) {
-      best_cost = tokens.bits();
-      best_worst2 = worst2;
-      best_aim = aim;
-      std::copy(scale, scale + 4, best_scale);
-      best_term = std::move(term);
-      best_tokens = std::move(tokens);
-      indices = std::move(ind);
-      quantized = std::move(qu);
-    }
+    jobs.emplace_back();
+    jobs.back().aim = aim;
+    jobs.back().ref = twin_aim ? twin : nullptr;
   }
   for (const Channel* r : earlier) {
-    std::vector<int32_t> rd = denseOf(*r, g.vertex_count);
-    int64_t scale[4] = {0, 0, 0, 0};
-    std::vector<int64_t> term = twinTerms(g, rd, k, Aim::kTwinVertex);
-    twinScales(g, near, term, k, scale);
-    std::vector<uint32_t> ind;
-    std::vector<int32_t> qu;
-    TokenCost tokens(k);
-    double worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, Aim::kTwinVertex, scale, term, nullptr, ind, qu, tokens);
-    if (!std::isfinite(worst2)) return kInf;
-    if (tokens.bits() < best_cost) {
-      best_cost = tokens.bits();
-      best_worst2 = worst2;
-      best_aim = Aim::kTwinVertex;
-      std::copy(scale, scale + 4, best_scale);
-      best_term = std::move(term);
-      best_tokens = std::move(tokens);
-      indices = std::move(ind);
-      quantized = std::move(qu);
-    }
+    jobs.emplace_back();
+    jobs.back().aim = Aim::kTwinVertex;
+    jobs.back().ref = r;
   }
+  auto run = [&](Job& j) {
+    if (j.ref) {
+      j.term = twinTerms(g, denseOf(*j.ref, g.vertex_count), k, j.aim);
+      twinScales(g, near, j.term, k, j.scale);
+    } else if (j.aim != Aim::kNeighbours) {
+      mirrorScales(g, near, k, j.aim, j.scale);
+    }
+    j.tokens = TokenCost(k);
+    j.worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, j.aim, j.scale, j.term, nullptr, j.indices,
+                                     j.quantized, j.tokens);
+  };
+  std::atomic<size_t> next{0};
+  auto work = [&]() {
+    for (size_t i; (i = next.fetch_add(1)) < jobs.size();) run(jobs[i]);
+  };
+  std::vector<std::thread> pool;
+  for (size_t w = 1; w < std::min<size_t>(threads, jobs.size()); ++w) pool.emplace_back(work);
+  work();
+  for (std::thread& th : pool) th.join();
+  Job* best = nullptr;
+  for (Job& j : jobs) {
+    if (!std::isfinite(j.worst2)) return kInf;
+    if (!best || j.tokens.bits() < best->tokens.bits()) best = &j;
+  }
+  double best_worst2 = best->worst2;
+  indices = std::move(best->indices);
+  quantized = std::move(best->quantized);
   // The best aim once more, each entry now weighing its residual by the token bits the first
   // pass produced (an order-0 table per component) instead of the smooth cost; kept when the
   // estimate is lower.
-  std::vector<double> token_bits = best_tokens.table();
+  std::vector<double> token_bits = best->tokens.table();
   std::vector<uint32_t> ind;
   std::vector<int32_t> qu;
   TokenCost tokens(k);
-  double worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, best_aim, best_scale, best_term, token_bits.data(),
+  double worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, best->aim, best->scale, best->term, token_bits.data(),
                                         ind, qu, tokens);
   if (!std::isfinite(worst2)) return kInf;
-  if (tokens.bits() < best_cost) {
+  if (tokens.bits() < best->tokens.bits()) {
     best_worst2 = worst2;
     indices = std::move(ind);
     quantized = std::move(qu);
   }
   return best_worst2;
 }
-
 
 Result<Target> quantizeTargetWithTwin(const Target& t, const BaseFingerprint& base, const QuantizeOptions& options,
                                       const Target* twin, const std::vector<const Target*>& earlier = {});
@@ -641,8 +630,10 @@ Result<Target> quantizeTargetWithTwin(const Target& t, const BaseFingerprint& ba
           if (tc.semantic == c.semantic && tc.set == c.set && tc.name == c.name && tc.components == c.components &&
               tc.storage == Storage::kSparseQuantized && !tc.indices.empty() && &tc != twin_channel)
             earlier_channels.push_back(&tc);
-      err2 = chooseEntriesForGraph(v, c.components, step, bound, c, *graph, twin_channel, earlier_channels, n.indices,
-                                   n.quantized);
+      const unsigned threads =
+          options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
+      err2 = chooseEntriesForGraph(v, c.components, step, bound, c, *graph, twin_channel, earlier_channels, threads,
+                                   n.indices, n.quantized);
     } else if (rate) {
       err2 = chooseEntries(v, c.components, step, bound, c, n.indices, n.quantized);
     } else {
@@ -723,8 +714,10 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
 }
 
 /// Bytes of the packed payloads of `set` (format 1.0 without graphs; with them the 2.0
-/// payloads plus the graph records of the bases that have one).
-Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const std::vector<const PredictionGraph*>& graphs) {
+/// payloads plus the graph records of the bases that have one). With graphs, `without_graph`
+/// (when given) receives the encoder's estimate of the same payloads without graph predictors.
+Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const std::vector<const PredictionGraph*>& graphs,
+                             uint64_t* without_graph = nullptr) {
   uint64_t total = 0;
   std::vector<const PredictionGraph*> used(set.bases.size(), nullptr);
   for (size_t b = 0; b < used.size() && b < graphs.size(); ++b) used[b] = graphs[b];
@@ -734,10 +727,15 @@ Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const std::
       any = true;
       total += encodePredictionGraph(*g).size();
     }
+  std::vector<uint64_t> estimate;
   Result<std::vector<std::vector<uint8_t>>> payloads =
-      any ? encodePackedChannels(set, threads, used) : encodePackedChannels(set, threads);
+      any ? encodePackedChannels(set, threads, used, &estimate) : encodePackedChannels(set, threads);
   if (!payloads) return payloads.status();
   for (const std::vector<uint8_t>& p : *payloads) total += p.size();
+  if (without_graph) {
+    *without_graph = 0;
+    for (uint64_t e : estimate) *without_graph += e;
+  }
   return total;
 }
 }  // namespace
@@ -748,30 +746,30 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   for (size_t b = 0; b < in.bases.size() && b < options.graphs.size(); ++b)
     graphs = graphs || (options.graphs[b] && options.rounding == Rounding::kRate);
   if (!graphs) return quantizeSet(in, options);
-  // The graph-aimed set is quantized target after target; the previous-entry-aimed one (below)
-  // meanwhile on another thread when there is one.
+  unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, quantizeSet(in, options));
+  uint64_t estimate = 0;
+  MORPHPACK_ASSIGN_OR_RETURN(uint64_t aimed_bytes, packedBytes(aimed, threads, options.graphs, &estimate));
+  if (options.report) {
+    options.report->graph_aimed_bytes = aimed_bytes;
+    options.report->aimed_without_graph_bytes = estimate;
+  }
+  // Aiming at the graph commits to format 2.0: where the graph does not pay (coarse bounds,
+  // small meshes) the previous-entry aim packed as format 1.0 is smaller. When the graph-aimed
+  // integers' 2.0 payloads and graphs are smaller than 7/8 of the encoder's estimate of their
+  // 1.0 payloads, the graph pays by far more than the previous-entry aim can win back (2.7% on
+  // ICT-FaceKit); otherwise the set is also quantized without the graphs, packed as 1.0, and
+  // the smaller kept.
+  if (aimed_bytes * 8 <= estimate * 7) {
+    if (options.report) options.report->graph_aimed = true;
+    return aimed;
+  }
   QuantizeOptions plain = options;
   plain.graphs.clear();
-  unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
-  Result<TargetSet> previous_set = internalError("quantize: not quantized");
-  std::thread side;
-  if (threads > 1) {
-    plain.threads = threads - 1;
-    side = std::thread([&]() { previous_set = quantizeSet(in, plain); });
-  }
-  Result<TargetSet> aimed_set = quantizeSet(in, options);
-  if (side.joinable()) side.join();
-  else previous_set = quantizeSet(in, plain);
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, std::move(aimed_set));
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, std::move(previous_set));
-  // Aiming at the graph commits to format 2.0: where the graph does not pay (coarse bounds,
-  // small meshes) the previous-entry aim packed as format 1.0 is smaller. Keep whichever set
-  // packs smaller (payloads plus graph records).
-  MORPHPACK_ASSIGN_OR_RETURN(uint64_t aimed_bytes, packedBytes(aimed, threads, options.graphs));
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain));
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t previous_bytes, packedBytes(previous, threads, {}));
   if (options.report) {
     options.report->graph_aimed = aimed_bytes <= previous_bytes;
-    options.report->graph_aimed_bytes = aimed_bytes;
     options.report->previous_bytes = previous_bytes;
   }
   return aimed_bytes <= previous_bytes ? std::move(aimed) : std::move(previous);

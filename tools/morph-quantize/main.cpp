@@ -53,7 +53,8 @@ int main(int argc, char** argv) {
                  "the rate choice aims at, as morph-pack --base will predict from it (needs --rounding rate)");
   opt.threads = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--threads", opt.threads,
-                 "Targets quantized in parallel (0 = all cores; output is the same for any value)")
+                 "Targets quantized in parallel (with --base: the aims of a channel and the deciding "
+                 "packing; 0 = all cores; output is the same for any value)")
       ->capture_default_str()
       ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
@@ -97,13 +98,15 @@ int main(int argc, char** argv) {
   opt.report = &report;
   Result<TargetSet> out = quantizeDeltas(*in, opt);
   if (!out) return tool.fail(input, out.status());
-  if (report.graph_aimed_bytes > 0)
-    tool.note(report.graph_aimed ? "aimed at the prediction graph: " + std::to_string(report.graph_aimed_bytes) +
-                                       " packed bytes (format 2.0) against " + std::to_string(report.previous_bytes) +
-                                       " aimed at the previous entry (1.0)"
-                                 : "aimed at the previous entry: " + std::to_string(report.previous_bytes) +
-                                       " packed bytes (format 1.0) against " + std::to_string(report.graph_aimed_bytes) +
-                                       " aimed at the prediction graph (2.0, graph included)");
+  const std::string aimed = std::to_string(report.graph_aimed_bytes), previous = std::to_string(report.previous_bytes);
+  if (report.graph_aimed_bytes > 0 && report.previous_bytes == 0)
+    tool.note("aimed at the prediction graph: " + aimed + " packed bytes (format 2.0), at most 7/8 of the " +
+              std::to_string(report.aimed_without_graph_bytes) + " estimated for 1.0");
+  else if (report.graph_aimed_bytes > 0)
+    tool.note(report.graph_aimed ? "aimed at the prediction graph: " + aimed + " packed bytes (format 2.0) against " +
+                                       previous + " aimed at the previous entry (1.0)"
+                                 : "aimed at the previous entry: " + previous + " packed bytes (format 1.0) against " +
+                                       aimed + " aimed at the prediction graph (2.0, graph included)");
   for (size_t ti = 0; ti < out->targets.size(); ++ti)
     for (size_t ci = 0; ci < out->targets[ti].channels.size(); ++ci) {
       const Channel& c = out->targets[ti].channels[ci];

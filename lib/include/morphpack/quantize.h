@@ -19,9 +19,11 @@ enum class Rounding : uint8_t {
 
 /// What quantizeDeltas did with QuantizeOptions::graphs (filled only when a graph was used).
 struct QuantizeReport {
-  bool graph_aimed = false;        ///< the graph-aimed integers were kept
-  uint64_t graph_aimed_bytes = 0;  ///< their packed payloads (format 2.0) plus graph records
-  uint64_t previous_bytes = 0;     ///< the previous-entry-aimed integers' payloads (format 1.0)
+  bool graph_aimed = false;                ///< the graph-aimed integers were kept
+  uint64_t graph_aimed_bytes = 0;          ///< their packed payloads (format 2.0) plus graph records
+  uint64_t aimed_without_graph_bytes = 0;  ///< the encoder's estimate of their 1.0 payloads
+  uint64_t previous_bytes = 0;  ///< the previous-entry-aimed integers' 1.0 payloads; 0 when not
+                                ///< measured (graph_aimed_bytes <= 7/8 of the estimate above)
 };
 
 /// What to quantize and how finely. Exactly one of `max_error`, `bits` and `step` drives positions.
@@ -73,10 +75,11 @@ struct QuantizeOptions {
 /// predictor 7 on the twin and on the 2 nearest earlier targets, with least-squares scales
 /// fitted on the nearest integers. Each aim is tried per channel and the one with the smallest
 /// order-0 estimate of the residuals' token bits is kept, then rerun once weighing residuals by
-/// those token bits. The targets are then quantized one after the other, and the whole set is
-/// also quantized without the graphs: the graph-aimed set is kept only when its packed payloads
-/// (format 2.0) plus graph records are no larger than the other set's payloads (format 1.0);
-/// see QuantizeReport. With kNearest (and with `bits`, whose
+/// those token bits. The targets are then quantized one after the other. Unless the graph-aimed
+/// set's packed payloads (format 2.0) plus graph records are at most 7/8 of the encoder's
+/// estimate of its 1.0 payloads, the whole set is also quantized without the graphs, and the
+/// graph-aimed set is kept only when no larger than that set's payloads (format 1.0); see
+/// QuantizeReport. With kNearest (and with `bits`, whose
 /// step follows from the largest component) q = nearest integer to delta/step and entries
 /// whose integers are all 0 are dropped.
 /// With `step` every position channel uses that step and nearest rounding.
