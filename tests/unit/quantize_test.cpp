@@ -580,6 +580,12 @@ TEST(QuantizeGraph, BoundHoldsAndPacksSmallerThanThePreviousEntryAim) {
       EXPECT_EQ(c.step, previous->targets[t].channels[0].step);
     }
     EXPECT_TRUE(report.graph_aimed);
+    // Either the graph pays by far against the 1.0 estimate of the same integers, or the
+    // previous-entry set packed as 1.0 was measured and is no smaller.
+    if (report.previous_bytes == 0)
+      EXPECT_LE(report.graph_aimed_bytes * 8, report.aimed_without_graph_bytes * 7);
+    else
+      EXPECT_LE(report.graph_aimed_bytes, report.previous_bytes);
     const size_t a = packedBytes(*aimed, *g), p = packedBytes(*previous, *g);
     EXPECT_EQ(report.graph_aimed_bytes, a);
     EXPECT_LT(double(a), 0.99 * double(p)) << "aimed " << a << " previous " << p;
