@@ -10,7 +10,10 @@ BUILD/bench/rd_bench). For every float input of ../shared/corpus and every bound
 {1e-4, 1e-3, 1e-2} x the base's bounding-box diagonal it runs
 
     morph-diff (OBJ diff or glTF extraction) -> morph-threshold (drops the non-position channels)
-    -> morph-quantize --max-error B --relative -> morph-pack -> morph-stats --reference --json
+    -> morph-quantize --max-error B --relative -> morph-pack --base -> morph-stats --reference --json
+
+(and the same with --rounding rate, which passes --base to morph-quantize too, so that the rate
+choice aims at the prediction graph),
 
 and reports the packed position payload bytes with the measured max / RMS error, next to dense
 and sparse float32 (morph-stats' baselines), the same quantized integers through meshopt's vertex
