@@ -514,8 +514,11 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
   return best_worst2;
 }
 
-Result<Target> quantizeTargetWithTwin(const Target& t, const BaseFingerprint& base, const QuantizeOptions& options,
-                                      const Target* twin, const std::vector<const Target*>& earlier = {});
+/// quantizeTarget with, for the graph rate choice, the already quantized left/right twin (or
+/// null) and nearest earlier targets of the same base to aim at.
+Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerprint& base,
+                                            const QuantizeOptions& options, const Target* twin,
+                                            const std::vector<const Target*>& earlier = {});
 
 /// The step for `bits`: the largest absolute component `m` maps to at most 2^(bits-1)-1.
 float stepForBits(const std::vector<float>& v, int bits) {
@@ -565,12 +568,13 @@ Status checkQuantizeOptions(const QuantizeOptions& options) {
 
 Result<Target> quantizeTarget(const Target& t, const BaseFingerprint& base,
                               const QuantizeOptions& options) {
-  return quantizeTargetWithTwin(t, base, options, nullptr);
+  return quantizeTargetWithReferences(t, base, options, nullptr);
 }
 
 namespace {
-Result<Target> quantizeTargetWithTwin(const Target& t, const BaseFingerprint& base, const QuantizeOptions& options,
-                                      const Target* twin, const std::vector<const Target*>& earlier) {
+Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerprint& base,
+                                            const QuantizeOptions& options, const Target* twin,
+                                            const std::vector<const Target*>& earlier) {
   const bool by_error = options.max_error > 0;
   Target nt;
   nt.name = t.name;
@@ -685,7 +689,7 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
         if (!twin && !twin_name.empty() && in.targets[r].name == twin_name) twin = &*results[r];
         if (earlier.size() < kEarlierReferences) earlier.push_back(&*results[r]);
       }
-      results[i] = quantizeTargetWithTwin(t, in.bases[t.base], options, twin, earlier);
+      results[i] = quantizeTargetWithReferences(t, in.bases[t.base], options, twin, earlier);
     }
   } else {
     // Targets are independent: workers take them in turn and each result depends on its target
@@ -693,7 +697,7 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
     std::atomic<size_t> next{0};
     auto work = [&]() {
       for (size_t i; (i = next.fetch_add(1)) < in.targets.size();)
-        results[i] = quantizeTargetWithTwin(in.targets[i], in.bases[in.targets[i].base], options, nullptr);
+        results[i] = quantizeTargetWithReferences(in.targets[i], in.bases[in.targets[i].base], options, nullptr);
     };
     unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
     size_t workers = std::min<size_t>(threads, in.targets.size());
