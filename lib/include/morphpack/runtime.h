@@ -1,7 +1,8 @@
 // morphpack runtime: a self-contained, header-only reader of morphpack target files (plain and
 // packed) for game and engine runtimes. C++17, standard library only, every function inline:
 // copy this one file into a project and include it. docs/runtime.md shows how to use it;
-// docs/format.md (container) and docs/format-packed.md (packed payloads) are the normative specs.
+// docs/format.md (container), docs/format-packed.md (packed payloads) and docs/format-block.md
+// (format 3.0's block layout) are the normative specs.
 //
 // Everything that reads the file is bounds-checked and validated: corrupted or truncated input
 // makes a function return false with a message, never read out of bounds or loop forever.
@@ -841,6 +842,7 @@ struct Lanes {  // portable fallback with the same operations
   Lanes operator>>(uint32_t s) const { return {{v[0] >> s, v[1] >> s, v[2] >> s, v[3] >> s}}; }
   Lanes operator<<(uint32_t s) const { return {{v[0] << s, v[1] << s, v[2] << s, v[3] << s}}; }
   Lanes operator|(const Lanes& o) const { return {{v[0] | o.v[0], v[1] | o.v[1], v[2] | o.v[2], v[3] | o.v[3]}}; }
+  Lanes operator-(const Lanes& o) const { return {{v[0] - o.v[0], v[1] - o.v[1], v[2] - o.v[2], v[3] - o.v[3]}}; }
   Lanes operator&(uint32_t m) const { return {{v[0] & m, v[1] & m, v[2] & m, v[3] & m}}; }
 };
 #endif
@@ -939,9 +941,20 @@ inline const char* forEachBlock(const uint8_t* payload, size_t size, uint32_t co
     f += fieldBytes(m, wi);
     // Fixed trip counts (entries past m are computed and ignored) so that the loops vectorize.
     for (uint32_t e = m; e < kBlockEntries; ++e) z[e] = z[m - 1];
-    // Offsets are < 2^26: z[e] < z[e - 1] exactly when z[e] - z[e - 1] has bit 31 set.
-    uint32_t bad = 0;
-    for (uint32_t e = 1; e < kBlockEntries; ++e) bad |= z[e] - z[e - 1];
+    // Offsets are < 2^26: z[e] < z[e - 1] exactly when z[e] - z[e - 1] has bit 31 set. Four
+    // differences at a time, then the last three.
+    Lanes acc;
+    std::memset(&acc, 0, sizeof acc);
+    for (uint32_t e = 0; e + 4 < kBlockEntries; e += 4) {
+      Lanes lo, hi;
+      std::memcpy(&lo, z + e, 16);
+      std::memcpy(&hi, z + e + 1, 16);
+      acc = acc | (hi - lo);
+    }
+    uint32_t lanes[4];
+    std::memcpy(lanes, &acc, 16);
+    uint32_t bad = lanes[0] | lanes[1] | lanes[2] | lanes[3];
+    for (uint32_t e = kBlockEntries - 3; e < kBlockEntries; ++e) bad |= z[e] - z[e - 1];
     if (bad >> 31) return "block index offsets decrease";
     for (uint32_t e = 0; e < kBlockEntries; ++e) b.index[e] = first + e + z[e];
     last = int64_t(b.index[m - 1]);
@@ -1136,7 +1149,7 @@ struct SparseTargets {
 class TargetFile {
  public:
   /// Validates header, section table, checksums, BASE and TGTS (and the reference structure of
-  /// packed payloads); reads format 1.x and 2.0 and decodes 2.0's prediction graphs (GRPH) into
+  /// packed payloads); reads format 1.x, 2.0 and 3.0 (block layout) and decodes 2.0's prediction graphs (GRPH) into
   /// memory it owns. Payload contents are validated when they are decoded.
   bool open(const uint8_t* data, size_t size, std::string* error);
 
