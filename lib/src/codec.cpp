@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
-#include <condition_variable>
 #include <cstring>
 #include <mutex>
 #include <string>
@@ -978,51 +977,52 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
 }
 
 struct PackedChannelEncoder::State {
+  // One encoding thread's buffers and its copy of earlier[0, k] (a prefix of `earlier`; it may
+  // hold more than the channel being encoded needs).
+  struct Scratch {
+    EncodeScratch w;
+    std::vector<EarlierChannel> local;
+  };
   std::vector<BaseFingerprint> bases;
   std::vector<rt::GraphView> views;
   Status graph_status;
+  unsigned threads = 1;
   size_t targets = 0;
-  // Every channel added, in file order, and its payload once encoded. Guarded by `mu`; the
-  // encoding threads copy the entries they need (each once) and encode outside the lock.
+  // Every channel added, in file order, and its payload once encoded. Guarded by `mu`; each
+  // channel is encoded outside the lock, with a scratch taken from `spare`.
   std::mutex mu;
-  std::condition_variable cv;
   std::vector<EarlierChannel> earlier;
   size_t next = 0;  // the next channel to encode
-  bool closed = false;
+  size_t done = 0;  // channels encoded
+  bool finished = false;
   EncodedChannels encoded;
-  std::vector<std::thread> pool;
-  EncodeScratch scratch;  // one thread: the caller's
+  std::vector<std::unique_ptr<Scratch>> spare;
 
-  void encodeNext(std::vector<EarlierChannel>& local, size_t k, EncodeScratch& w) {
+  // Encodes channel `next` on the calling thread; false when every channel added is taken.
+  bool encodeOne() {
+    size_t k;
+    std::unique_ptr<Scratch> sc;
+    {
+      std::lock_guard<std::mutex> lock(mu);
+      if (next >= earlier.size()) return false;
+      k = next++;
+      if (!spare.empty()) {
+        sc = std::move(spare.back());
+        spare.pop_back();
+      } else {
+        sc = std::make_unique<Scratch>();
+      }
+      if (sc->local.size() < k + 1)
+        sc->local.insert(sc->local.end(), earlier.begin() + ptrdiff_t(sc->local.size()), earlier.begin() + ptrdiff_t(k + 1));
+    }
     uint64_t without_graph = 0;
-    std::vector<uint8_t> payload = encodeChannel(bases, views, local, k, w, &without_graph);
+    std::vector<uint8_t> payload = encodeChannel(bases, views, sc->local, k, sc->w, &without_graph);
     std::lock_guard<std::mutex> lock(mu);
     encoded.payloads[k] = std::move(payload);
     encoded.bytes_without_graph[k] = without_graph;
-  }
-  void work() {
-    EncodeScratch w;
-    std::vector<EarlierChannel> local;  // earlier[0, k] of the channel being encoded
-    for (;;) {
-      size_t k;
-      {
-        std::unique_lock<std::mutex> lock(mu);
-        cv.wait(lock, [&] { return next < earlier.size() || closed; });
-        if (next >= earlier.size()) return;  // closed, and every channel taken
-        k = next++;
-        local.insert(local.end(), earlier.begin() + ptrdiff_t(local.size()), earlier.begin() + ptrdiff_t(k + 1));
-      }
-      encodeNext(local, k, w);
-    }
-  }
-  void close() {
-    {
-      std::lock_guard<std::mutex> lock(mu);
-      closed = true;
-    }
-    cv.notify_all();
-    for (std::thread& t : pool) t.join();
-    pool.clear();
+    ++done;
+    spare.push_back(std::move(sc));
+    return true;
   }
 };
 
@@ -1035,12 +1035,10 @@ PackedChannelEncoder::PackedChannelEncoder(std::vector<BaseFingerprint> bases,
   shape.bases = st.bases;
   st.graph_status = threads > 1024 ? usageError("pack: threads must be at most 1024, got " + std::to_string(threads))
                                    : graphViews(shape, graphs, st.views);
-  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
-  if (st.graph_status && threads > 1)
-    for (unsigned t = 0; t < threads; ++t) st.pool.emplace_back([&st] { st.work(); });
+  st.threads = threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : threads;
 }
 
-PackedChannelEncoder::~PackedChannelEncoder() { state_->close(); }
+PackedChannelEncoder::~PackedChannelEncoder() = default;
 
 Status PackedChannelEncoder::add(const Target& target) {
   State& st = *state_;
@@ -1053,20 +1051,19 @@ Status PackedChannelEncoder::add(const Target& target) {
   }
   {
     std::lock_guard<std::mutex> lock(st.mu);
-    if (st.closed) return internalError("pack: target added to the encoder after finish()");
+    if (st.finished) return internalError("pack: target added to the encoder after finish()");
     for (const Channel& c : target.channels) st.earlier.push_back({&c, target.base, &target.name});
     st.encoded.payloads.resize(st.earlier.size());
     st.encoded.bytes_without_graph.resize(st.earlier.size());
     ++st.targets;
   }
-  if (!st.pool.empty()) {
-    st.cv.notify_all();
-    return Status::ok();
-  }
-  // One thread: encode right here (earlier is not shared).
-  for (; st.next < st.earlier.size(); ++st.next) st.encodeNext(st.earlier, st.next, st.scratch);
+  if (st.threads == 1)  // one thread: encode right here
+    while (st.encodeOne()) {
+    }
   return Status::ok();
 }
+
+bool PackedChannelEncoder::encodeWaiting() { return state_->encodeOne(); }
 
 size_t PackedChannelEncoder::targetCount() const {
   std::lock_guard<std::mutex> lock(state_->mu);
@@ -1075,10 +1072,24 @@ size_t PackedChannelEncoder::targetCount() const {
 
 Result<EncodedChannels> PackedChannelEncoder::finish() {
   State& st = *state_;
-  st.close();
   MORPHPACK_RETURN_IF_ERROR(st.graph_status);
+  {
+    std::lock_guard<std::mutex> lock(st.mu);
+    if (st.finished) return internalError("pack: finish() called twice");
+    st.finished = true;
+  }
+  // The channels no thread has taken: on `threads` threads, this one included.
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < st.threads; ++t)
+    pool.emplace_back([&st] {
+      while (st.encodeOne()) {
+      }
+    });
+  while (st.encodeOne()) {
+  }
+  for (std::thread& t : pool) t.join();
   std::lock_guard<std::mutex> lock(st.mu);
-  if (st.next != st.earlier.size()) return internalError("pack: the encoder did not encode every channel");
+  if (st.done != st.earlier.size()) return internalError("pack: the encoder did not encode every channel");
   return std::move(st.encoded);
 }
 

@@ -167,6 +167,9 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
   auto work = [&]() {
     std::vector<uint8_t> bytes;  // one buffer per worker, reused: no fresh pages per file
     for (;;) {
+      if (observer && observer->lend_thread)
+        while (!stop.load() && observer->lend_thread()) {
+        }
       size_t i = next.fetch_add(1);
       if (i >= n || stop.load()) return;
       Slot local;

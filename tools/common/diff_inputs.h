@@ -44,6 +44,10 @@ struct DiffObserver {
   /// Once set.targets[t] is added, for t = 0, 1, ... in input order. Each target stays at its
   /// address, unchanged, until diffInputs returns (and after, while `set` is not changed).
   std::function<Status(const TargetSet& set, size_t t)> target_added;
+  /// Called by each worker before it takes the next target, and again while it returns true:
+  /// other work to run on the worker's thread first (morph-build: encoding the targets added).
+  /// Called from the workers at once; it must be safe to.
+  std::function<bool()> lend_thread;
 };
 
 /// Reads the base and the targets of `flags.inputs` and diffs each target against the base

@@ -1,6 +1,7 @@
 // morph-build: base and target meshes in, packed target file out: morph-diff, morph-threshold,
 // morph-quantize and morph-pack in one process, with no intermediate files.
 #include <algorithm>
+#include <atomic>
 #include <memory>
 #include <string>
 #include <thread>
@@ -123,12 +124,13 @@ int main(int argc, char** argv) {
   const bool graph = !plain && !no_base_prediction && flags.inputs.size() >= 2;
   // Packing overlaps reading: the main thread builds the base's prediction graph while the
   // workers read targets, then hands each target to the encoder as soon as it is diffed, in
-  // input order; the encoder's threads encode it while later targets are read (a channel only
-  // reads the channels before it: the same bytes for any --threads).
+  // input order; the workers encode the targets handed over before they read the next one
+  // (a channel only reads the channels before it: the same bytes for any --threads).
   TargetSet set;  // before the encoder, whose threads read its targets: destroyed after it
   Mesh base;
   PredictionGraph base_graph;
   std::unique_ptr<PackedChannelEncoder> encoder;
+  std::atomic<PackedChannelEncoder*> encoder_ready{nullptr};  // for the readers' threads
   DiffObserver observer;
   if (!plain) {
     observer.base_read = [&](const Mesh& mesh, const TargetSet& s) -> Status {
@@ -138,9 +140,15 @@ int main(int argc, char** argv) {
       encoder = std::make_unique<PackedChannelEncoder>(
           s.bases, graph ? std::vector<const PredictionGraph*>{&base_graph} : std::vector<const PredictionGraph*>{},
           threads);
+      encoder_ready = encoder.get();
       return Status::ok();
     };
     observer.target_added = [&](const TargetSet& s, size_t t) { return encoder->add(s.targets[t]); };
+    // The readers encode between targets, so no more threads run than --threads.
+    observer.lend_thread = [&]() {
+      PackedChannelEncoder* e = encoder_ready.load();
+      return e && e->encodeWaiting();
+    };
   }
   if (int rc = diffInputs(tool, flags, output, threads, step, set, &base, &observer); rc >= 0) return rc;
 

@@ -57,21 +57,27 @@ class PackedChannelEncoder {
   /// `bases`: the set's bases. `graphs`: as for encodePackedChannels (graphs[b] for base b;
   /// null or missing: none; none at all for format 1.0 payloads); they must outlive the
   /// encoder, and are checked as encodePackedChannels checks them (the first add() fails).
-  /// `threads`: channels encoded at once, on threads of the encoder's own while the caller
-  /// goes on (0 = one per hardware thread, at most 1024); 1: in add(), on the calling thread.
+  /// `threads` (0 = one per hardware thread, at most 1024): 1 encodes each target in add(), on
+  /// the calling thread; more leaves the channels to encodeWaiting() on the caller's threads
+  /// and to finish(), which encodes those still waiting on that many threads.
   PackedChannelEncoder(std::vector<BaseFingerprint> bases, std::vector<const PredictionGraph*> graphs,
                        unsigned threads);
-  ~PackedChannelEncoder();  ///< waits for the encoding threads
+  ~PackedChannelEncoder();
   PackedChannelEncoder(const PackedChannelEncoder&) = delete;
   PackedChannelEncoder& operator=(const PackedChannelEncoder&) = delete;
 
-  /// Adds the next target of the set (targets in file order) and starts encoding its channels.
-  /// The target is checked as validateTargetSet checks it; it must stay at its address,
-  /// unchanged, until finish() returns (as must the targets added before it).
+  /// Adds the next target of the set (targets in file order). The target is checked as
+  /// validateTargetSet checks it; it must stay at its address, unchanged, until finish()
+  /// returns (as must the targets added before it).
   Status add(const Target& target);
+  /// Encodes one channel added and not yet taken, on the calling thread; false when there is
+  /// none. Any number of threads may call it at once, and while add() is called: a tool lends
+  /// its own threads (morph-build's readers, between targets), so no more threads run than it has.
+  bool encodeWaiting();
   /// How many targets were added.
   size_t targetCount() const;
-  /// Waits for every channel added and gives their payloads, in order. Call once, last.
+  /// Encodes the channels still waiting and gives every payload, in order. Call once, last,
+  /// when no thread is in encodeWaiting() any more.
   Result<EncodedChannels> finish();
 
  private:
