@@ -2,7 +2,9 @@
 // the writer given those payloads and the prebuilt graph writes the same file.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <random>
+#include <thread>
 
 #include "morphpack/codec.h"
 #include "morphpack/formats/target_file.h"
@@ -73,11 +75,21 @@ EncodedChannels encodeInTurn(const TargetSet& full, const std::vector<const Pred
   PackedChannelEncoder encoder(full.bases, graphs, threads);
   TargetSet growing;  // targets arrive one by one, as in morph-build
   growing.targets.reserve(full.targets.size());
+  // With threads, a helper encodes what is waiting while targets are added (morph-build's
+  // readers between targets).
+  std::atomic<bool> adding{true};
+  std::thread helper([&] {
+    while (adding.load() || encoder.encodeWaiting()) {
+      if (threads > 1) encoder.encodeWaiting();
+    }
+  });
   for (size_t t = 0; t < full.targets.size(); ++t) {
     growing.targets.push_back(full.targets[t]);
     Status s = encoder.add(growing.targets.back());
     EXPECT_TRUE(s.isOk()) << s.message();
   }
+  adding = false;
+  helper.join();
   EXPECT_EQ(encoder.targetCount(), full.targets.size());
   auto encoded = encoder.finish();
   EXPECT_TRUE(encoded.isOk()) << encoded.status().message();
