@@ -83,6 +83,14 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"rate", "nearest"}))
       ->capture_default_str();
 
+  std::string layout = "entropy";
+  app.add_option("--layout", layout,
+                 "Payload layout, as morph-pack --layout: 'entropy' (format 2.0 with the base's "
+                 "prediction graph, or 1.0: smallest) or 'block' (format 3.0: fastest to decode, "
+                 "no prediction graph)")
+      ->check(CLI::IsMember({"entropy", "block"}))
+      ->capture_default_str();
+
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--threads", threads,
                  "Targets read, diffed, thresholded and quantized in parallel, and as many threads "
@@ -110,18 +118,28 @@ int main(int argc, char** argv) {
     if (app.count(flag) && !(v > 0)) return tool.usage(std::string(flag) + " must be > 0, got " + formatFloat(v));
   if (quantize)
     if (Status s = checkQuantizeOptions(qopt); !s) return tool.fail("", s);
+  const bool block = layout == "block";
+  if (block && plain) return tool.usage("--layout is the layout of a packed file: drop --plain");
+
+  // The packer predicts from the base mesh, as morph-pack --base BASE does. A single glTF/GLB
+  // input brings its targets without a base mesh file: packed as morph-pack packs it then.
+  // The block layout stores no graph (as morph-pack --layout block without --base).
+  const bool graph = !plain && !block && !no_base_prediction && flags.inputs.size() >= 2;
+  // With --rounding rate and the graph, the rate choice aims at the graph's predictions, as
+  // morph-quantize --rounding rate --base BASE does: a target aims at earlier targets and the
+  // whole set is compared with the previous-entry aim, so the thresholded set is quantized
+  // once every target is read, and the writer encodes it.
+  const bool aim_graph = graph && quantize && qopt.rounding == Rounding::kRate;
 
   // Each target is thresholded and quantized in the worker that diffed it, right after its
-  // diff: no dense target and no unquantized set is ever held whole.
+  // diff: no dense target and no unquantized set is ever held whole (with aim_graph the
+  // thresholded sparse set is).
   TargetStep step = [&](Target& t, const BaseFingerprint& base) -> Status {
     if (threshold) MORPHPACK_RETURN_IF_ERROR(thresholdTargetInPlace(t, base, topt));
-    if (!quantize) return Status::ok();
+    if (!quantize || aim_graph) return Status::ok();
     MORPHPACK_ASSIGN_OR_RETURN(t, quantizeTarget(t, base, qopt));
     return Status::ok();
   };
-  // The packer predicts from the base mesh, as morph-pack --base BASE does. A single glTF/GLB
-  // input brings its targets without a base mesh file: packed as morph-pack packs it then.
-  const bool graph = !plain && !no_base_prediction && flags.inputs.size() >= 2;
   // Packing overlaps reading: the main thread builds the base's prediction graph while the
   // workers read targets, then hands each target to the encoder as soon as it is diffed, in
   // input order; the workers encode the targets handed over before they read the next one
@@ -132,7 +150,7 @@ int main(int argc, char** argv) {
   std::unique_ptr<PackedChannelEncoder> encoder;
   std::atomic<PackedChannelEncoder*> encoder_ready{nullptr};  // for the readers' threads
   DiffObserver observer;
-  if (!plain) {
+  if (!plain && !block && !aim_graph) {
     observer.base_read = [&](const Mesh& mesh, const TargetSet& s) -> Status {
       if (graph) {
         MORPHPACK_ASSIGN_OR_RETURN(base_graph, buildPredictionGraph(mesh));
@@ -151,10 +169,21 @@ int main(int argc, char** argv) {
     };
   }
   if (int rc = diffInputs(tool, flags, output, threads, step, set, &base, &observer); rc >= 0) return rc;
+  if (aim_graph) {
+    Result<PredictionGraph> g = buildPredictionGraph(base);
+    if (!g) return tool.fail(flags.inputs[0], g.status());
+    base_graph = std::move(*g);
+    qopt.threads = threads;
+    qopt.graphs = {&base_graph};
+    Result<TargetSet> q = quantizeDeltas(set, qopt);
+    if (!q) return tool.fail("", q.status());
+    set = std::move(*q);
+  }
 
   WriteOptions wo;
   wo.packed = !plain;
   wo.threads = threads;
+  if (block) wo.layout = PackedLayout::kBlock;
   if (graph) {
     wo.prediction_bases = {&base};
     wo.prediction_graphs = {&base_graph};
