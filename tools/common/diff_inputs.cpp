@@ -6,11 +6,21 @@
 #include <mutex>
 #include <optional>
 #include <thread>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "morphpack/formats/file_io.h"  // pathStem, sameFile, readInputInto
 #include "morphpack/normals.h"
 
 namespace morphpack {
+
+void keepFreedMeshMemory() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+#endif
+}
 
 namespace {
 std::string shownPath(const std::string& p) { return p == "-" ? "<stdin>" : p; }

@@ -28,6 +28,12 @@ struct DiffFlags {
   void addTo(CLI::App& app, std::string& output, const char* output_help);
 };
 
+/// Call first in main() of a tool that reads many meshes in turn: each target's file buffer
+/// and parsed mesh (about 1-6 MB) are allocated and freed one after another, so keep freed
+/// memory in the heap for the next target instead of mapping and faulting in fresh pages every
+/// time (glibc; ICT-FaceKit: about 10 % less wall time; the bytes written do not change).
+void keepFreedMeshMemory();
+
 /// Work on one target right after its diff, in the worker that diffed it (threshold, quantize).
 /// It must depend on the target and its base alone, so that the set is the same for any
 /// thread count. A failure is reported naming the target's mesh file.

@@ -5,9 +5,6 @@
 #include <memory>
 #include <string>
 #include <thread>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 
 #include "diff_inputs.h"
 #include "morphpack/codec.h"
@@ -19,13 +16,7 @@
 using namespace morphpack;
 
 int main(int argc, char** argv) {
-#ifdef __GLIBC__
-  // Each target's file buffer and parsed mesh (about 1-6 MB) are allocated and freed in turn:
-  // keep that memory in the heap for the next target instead of mapping and faulting in fresh
-  // pages every time (ICT-FaceKit: about 10 % less CPU; the bytes written do not change).
-  mallopt(M_MMAP_THRESHOLD, 64 << 20);
-  mallopt(M_TRIM_THRESHOLD, 256 << 20);
-#endif
+  keepFreedMeshMemory();
   Tool tool("morph-build", "Diff, threshold, quantize and pack target meshes against their base "
                            "into one target file, in one process.");
   DiffFlags flags;

@@ -9,6 +9,7 @@
 using namespace morphpack;
 
 int main(int argc, char** argv) {
+  keepFreedMeshMemory();
   Tool tool("morph-diff", "Diff target meshes against their base mesh into one target file.");
   DiffFlags flags;
   std::string output;
