@@ -13,6 +13,7 @@
 #include "../fuzz/check.h"
 #include "../fuzz/sample_sets.h"
 #include "../fuzz/targets.h"
+#include "mutation_sweep.h"
 #include "morphpack/block_codec.h"
 #include "morphpack/formats/target_file.h"
 #include "morphpack/runtime.h"
@@ -293,26 +294,9 @@ TEST(BlockLayout, MutatedPayloadsWithRepairedChecksums) {
   TargetFileInfo info;
   ASSERT_TRUE(readTargetFile(bytes->data(), bytes->size(), &info).isOk());
   const size_t from = size_t(info.sections[2].offset);
-  std::mt19937 rng(2026);
-  size_t rejected = 0, accepted = 0;
-  for (int i = 0; i < 1500; ++i) {
-    std::vector<uint8_t> m = *bytes;
-    for (int k = 0, n = 1 + int(rng() % 3); k < n; ++k) m[from + rng() % (m.size() - from)] ^= uint8_t(1 + rng() % 255);
-    fuzzcheck::fixChecksums(m);
-    Result<TargetSet> r = readTargetFile(m.data(), m.size());
-    if (r.isOk()) {
-      ++accepted;
-      EXPECT_TRUE(validateTargetSet(*r).isOk());
-    } else {
-      ++rejected;
-      EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput) << i << ": " << r.status().message();
-      EXPECT_EQ(fuzzcheck::cleanErrorProblem(r.status()), "") << i;
-    }
-#ifdef MORPHPACK_HAVE_RUNTIME
-    fuzzcheck::fuzzRuntime(m.data(), m.size(), false);
-#endif
-  }
+  const MutationCounts n = sweepRepairedMutations(
+      *bytes, 1500, [&](int) { return std::make_pair(from, bytes->size()); }, "block layout");
   std::printf("[ sweep    ] block layout payload mutations with repaired checksums: %zu rejected, %zu decoded "
-              "to another valid set\n", rejected, accepted);
-  EXPECT_GT(rejected, 100u);
+              "to another valid set\n", n.rejected, n.accepted);
+  EXPECT_GT(n.rejected, 100u);
 }

@@ -20,6 +20,7 @@
 #include "../fuzz/check.h"
 #include "../fuzz/sample_sets.h"
 #include "../fuzz/targets.h"
+#include "mutation_sweep.h"
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/mesh_io.h"
 #include "morphpack/formats/obj.h"
@@ -269,30 +270,12 @@ TEST(CorruptionSweep, Format2GraphsAndPayloadsWithRepairedChecksums) {
     ASSERT_TRUE(original.isOk()) << original.status().message();
     ASSERT_EQ(info.sections[2].type, "GRPH");
     const size_t from = size_t(info.sections[2].offset);
-    std::mt19937 rng(2026);
-    size_t rejected = 0, accepted = 0;
-    for (int i = 0; i < 3000; ++i) {
-      std::vector<uint8_t> m = file;
-      // Mostly the graph (i even), else anywhere in the payloads.
-      const size_t lo = from, hi = i % 2 == 0 ? from + size_t(info.sections[2].size) : file.size();
-      for (int k = 0, n = 1 + int(rng() % 3); k < n; ++k) m[lo + rng() % (hi - lo)] ^= uint8_t(1 + rng() % 255);
-      fuzzcheck::fixChecksums(m);
-      Result<TargetSet> r = readTargetFile(m.data(), m.size());
-      if (r.isOk()) {
-        ++accepted;
-        EXPECT_TRUE(validateTargetSet(*r).isOk());
-      } else {
-        ++rejected;
-        EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput) << name << " " << i << ": " << r.status().message();
-        std::string problem = fuzzcheck::cleanErrorProblem(r.status());
-        EXPECT_TRUE(problem.empty()) << name << " " << i << ": " << problem;
-      }
-#ifdef MORPHPACK_HAVE_RUNTIME
-      fuzzcheck::fuzzRuntime(m.data(), m.size(), false);
-#endif
-    }
+    // Mostly the graph (i even), else anywhere in the payloads.
+    const size_t graph_end = from + size_t(info.sections[2].size);
+    const MutationCounts n = sweepRepairedMutations(
+        file, 3000, [&](int i) { return std::make_pair(from, i % 2 == 0 ? graph_end : file.size()); }, name);
     std::printf("[ sweep    ] %-28s graph/payload mutations with repaired checksums: %zu rejected, %zu "
-                "decoded to another valid set\n", name, rejected, accepted);
-    EXPECT_GT(rejected, 1000u);
+                "decoded to another valid set\n", name, n.rejected, n.accepted);
+    EXPECT_GT(n.rejected, 1000u);
   }
 }
