@@ -100,7 +100,10 @@ void expectRuntimeAgrees(const std::vector<uint8_t>& file, const TargetSet& set)
     ASSERT_TRUE(f.accumulate(base, rt::kPosition, weights.data(), a.data(), scratch.data(), scratch.size() * 8, &error))
         << error;
     st.accumulate(weights.data(), b.data());
-    EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * 4)) << "base " << base;
+    // (a base of 0 vertices has empty buffers, whose data() may be null: nothing to compare)
+    if (!a.empty()) {
+      EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * 4)) << "base " << base;
+    }
   }
 }
 
