@@ -56,23 +56,46 @@ double lengthSquared(const float* v, uint32_t k) {
 /// error far below 1e-9, so an entry dropped under bound^2 * (1 - 1e-9) is truly within it.
 double dropLimitSquared(double bound) { return bound * bound * (1 - 1e-9); }
 
+/// The nearest lattice point to the entry `x` (k components) at `step` (inv = 1 / step), its
+/// squared error measured in float32 reconstruction in `err2`. On the cubic lattice each
+/// component is the nearest integer to x / step. On the coupled lattice (`coupled`, the
+/// body-centred cubic lattice for k = 3) the integers of an entry share one parity: the
+/// nearer (by the measured error; ties to even) of the nearest all-even and the nearest
+/// all-odd point. False when a value does not fit the integer range.
+bool nearestPoint(const float* x, uint32_t k, float step, double inv, bool coupled, int32_t* q, double* err2) {
+  double best = kInf;
+  for (int parity = 0; parity < (coupled ? 2 : 1); ++parity) {
+    int32_t c[4];
+    double e2 = 0;
+    for (uint32_t j = 0; j < k; ++j) {
+      double xs = static_cast<double>(x[j]) * inv;
+      if (!(std::fabs(xs) <= kMaxQuantized)) return false;
+      double r = coupled ? 2 * (((xs - parity) * 0.5 + kRoundMagic) - kRoundMagic) + parity
+                         : (xs + kRoundMagic) - kRoundMagic;
+      c[j] = static_cast<int32_t>(r);
+      float rec = static_cast<float>(c[j]) * step;
+      double d = static_cast<double>(rec) - static_cast<double>(x[j]);
+      e2 += d * d;
+    }
+    if (e2 < best) {
+      best = e2;
+      std::copy(c, c + k, q);
+    }
+  }
+  *err2 = best;
+  return true;
+}
+
 double measureSquared(const std::vector<float>& v, uint32_t k, float step, double limit2,
-                      int32_t* q, double skip2 = -1) {
+                      int32_t* q, double skip2 = -1, bool coupled = false) {
   const double inv = 1.0 / static_cast<double>(step);
   double worst2 = 0;
+  int32_t point[4];
   for (size_t i = 0; i < v.size(); i += k) {
     if (lengthSquared(&v[i], k) <= skip2) continue;
     double err2 = 0;
-    for (uint32_t j = 0; j < k; ++j) {
-      double x = static_cast<double>(v[i + j]) * inv;
-      if (!(std::fabs(x) <= kMaxQuantized)) return kInf;
-      double r = (x + kRoundMagic) - kRoundMagic;
-      int32_t qi = static_cast<int32_t>(r);
-      float rec = static_cast<float>(qi) * step;
-      double d = static_cast<double>(rec) - static_cast<double>(v[i + j]);
-      err2 += d * d;
-      if (q) q[i + j] = qi;
-    }
+    if (!nearestPoint(&v[i], k, step, inv, coupled, point, &err2)) return kInf;
+    if (q) std::copy(point, point + k, q + i);
     if (err2 > worst2) {
       if (err2 > limit2) return kInf;
       worst2 = err2;
@@ -84,9 +107,9 @@ double measureSquared(const std::vector<float>& v, uint32_t k, float step, doubl
 /// Measured error (rounded up) of `step`, or +inf when some entry exceeds `bound`.
 /// With `skip_droppable`, entries no longer than the bound are not measured.
 double measure(const std::vector<float>& v, uint32_t k, float step, double bound,
-               bool skip_droppable) {
+               bool skip_droppable, bool coupled) {
   double e2 = measureSquared(v, k, step, bound * bound * (1 + 1e-9), nullptr,
-                             skip_droppable ? dropLimitSquared(bound) : -1);
+                             skip_droppable ? dropLimitSquared(bound) : -1, coupled);
   double e = std::isfinite(e2) ? sqrtUp(e2) : kInf;
   return e <= bound ? e : kInf;
 }
@@ -97,22 +120,31 @@ double maxAbsComponent(const std::vector<float>& v) {
   return m;
 }
 
-/// A large step whose measured error stays within `bound`. Rounding every component to the
-/// nearest multiple of s errs by at most s/2 per component, so s0 = 2 * bound / sqrt(k) always
-/// works in exact arithmetic; s0 is shrunk a little when float32 reconstruction rounding
+/// The covering radius of the lattice of k components at step 1 (the farthest any point lies
+/// from its nearest lattice point): sqrt(k) / 2 for the cubic lattice; for the coupled one
+/// (one parity per entry) sqrt(k / 2) for even k and sqrt(2k - 1) / 2 for odd k (the deep hole
+/// of the body-centred cubic lattice, k = 3: (1, 1/2, 0), sqrt(5) / 2).
+double coveringRadius(uint32_t k, bool coupled) {
+  if (!coupled) return std::sqrt(static_cast<double>(k)) / 2;
+  return k % 2 == 0 ? std::sqrt(k / 2.0) : std::sqrt(2.0 * k - 1) / 2;
+}
+
+/// A large step whose measured error stays within `bound`. Rounding an entry to its nearest
+/// lattice point errs by at most the covering radius times s, so s0 = bound / coveringRadius
+/// (2 * bound / sqrt(k) on the cubic lattice) always works in exact arithmetic; s0 is shrunk a little when float32 reconstruction rounding
 /// pushes an entry over. The measured error is not monotonic in the step, so a bisection
 /// between s0 and 2 * bound (the largest step that can work for a non-zero entry) then
 /// looks for a larger step that is still measured within the bound. Every step returned has
 /// been measured.
 Result<float> stepForBound(const std::vector<float>& v, uint32_t k, double bound,
-                           bool skip_droppable, const std::string& where) {
+                           bool skip_droppable, bool coupled, const std::string& where) {
   const double hi_limit = 2.0 * bound;
-  double s = 2.0 * bound / std::sqrt(static_cast<double>(k));
+  double s = bound / coveringRadius(k, coupled);
   float good = 0;
   for (int i = 0; i < 64 && good == 0; ++i) {
     float f = static_cast<float>(s);
     if (!(f > 0) || !std::isfinite(f)) break;
-    if (std::isfinite(measure(v, k, f, bound, skip_droppable))) good = f;
+    if (std::isfinite(measure(v, k, f, bound, skip_droppable, coupled))) good = f;
     else s *= i < 16 ? 0.999 : 0.9;
   }
   if (good == 0)
@@ -123,7 +155,7 @@ Result<float> stepForBound(const std::vector<float>& v, uint32_t k, double bound
     double mid = 0.5 * (lo + hi);
     float f = static_cast<float>(mid);
     if (f <= good) break;
-    if (std::isfinite(measure(v, k, f, bound, skip_droppable))) {
+    if (std::isfinite(measure(v, k, f, bound, skip_droppable, coupled))) {
       lo = mid;
       good = f;
     } else {
@@ -183,42 +215,54 @@ struct TokenCost {
   }
 };
 
+/// What the packed coder codes of residual r of component j: on the coupled lattice the
+/// components after the first are coded as half residuals (floor(r / 2); their parity follows
+/// from the first component's), see docs/format-packed.md.
+inline int64_t codedResidual(int64_t r, uint32_t j, bool coupled) { return coupled && j > 0 ? (r >> 1) : r; }
+
 /// One entry of the rate choice: of the lattice points float(q) * step within the bound
 /// (each component q_j is one of nearest - 1, nearest, nearest + 1, its error measured in
-/// float32 reconstruction exactly as measureSquared does), the one closest in estimated coded
-/// bits (residualCost per component) to `pred`; ties go to the smaller error, then to the first
-/// in lexicographic order. The nearest point is always a candidate (the step was measured with
-/// it), so the bound holds. Writes the integers to `out` and their squared error to `err2`;
-/// false when a value does not fit the integer range.
+/// float32 reconstruction exactly as measureSquared does; on the coupled lattice only the
+/// combinations whose integers share one parity), the one closest in estimated coded bits
+/// (residualCost per component of the coded residual) to `pred`; ties go to the smaller error,
+/// then to the first in lexicographic order. The nearest lattice point is always a candidate
+/// (the step was measured with it), so the bound holds. Writes the integers to `out` and their
+/// squared error to `err2`; false when a value does not fit the integer range.
 bool chooseEntry(const float* x, uint32_t k, float step, double inv, double limit2, double drop2,
-                 const int64_t* pred, const double* token_bits, int32_t* out, double* err2_out) {
+                 const int64_t* pred, const double* token_bits, bool coupled, int32_t* out, double* err2_out) {
+  int32_t nearest[4];
+  double nearest_err2;
+  if (!nearestPoint(x, k, step, inv, coupled, nearest, &nearest_err2)) return false;
   // Per component: up to three candidate integers and their squared errors.
   int32_t cand[4][3];
   double cerr[4][3];
   uint32_t count[4];
   for (uint32_t j = 0; j < k; ++j) {
     double xs = static_cast<double>(x[j]) * inv;
-    if (!(std::fabs(xs) <= kMaxQuantized)) return false;
     int32_t n = static_cast<int32_t>((xs + kRoundMagic) - kRoundMagic);
     count[j] = 0;
     for (int32_t q : {n, n - 1, n + 1}) {
       float rec = static_cast<float>(q) * step;
       double d = static_cast<double>(rec) - static_cast<double>(x[j]);
-      if (d * d > limit2 && q != n) continue;
+      if (d * d > limit2 && q != nearest[j]) continue;
       cand[j][count[j]] = q;
       cerr[j][count[j]] = d * d;
       ++count[j];
     }
   }
-  // Enumerate the combinations (at most 3^4); the nearest point (index 0 everywhere) is
-  // within the bound because the step was measured with it.
+  // Enumerate the combinations (at most 3^4); the nearest lattice point is within the bound
+  // because the step was measured with it.
   uint32_t pick[4] = {0, 0, 0, 0}, best[4] = {0, 0, 0, 0};
   double best_cost = kInf, best_err2 = kInf;
   for (;;) {
     double err2 = 0, cost = 0;
+    bool all_nearest = true, one_parity = true;
     for (uint32_t j = 0; j < k; ++j) {
+      const int32_t q = cand[j][pick[j]];
+      all_nearest = all_nearest && q == nearest[j];
+      one_parity = one_parity && ((q ^ cand[0][pick[0]]) & 1) == 0;
       err2 += cerr[j][pick[j]];
-      const int64_t r = int64_t(cand[j][pick[j]]) - pred[j];
+      const int64_t r = codedResidual(int64_t(q) - pred[j], j, coupled);
       if (token_bits) {
         uint32_t extra = 0;
         uint32_t t = TokenCost::tokenOf(r, &extra);
@@ -227,9 +271,7 @@ bool chooseEntry(const float* x, uint32_t k, float step, double inv, double limi
         cost += residualCost(r);
       }
     }
-    bool all_nearest = true;
-    for (uint32_t j = 0; j < k; ++j) all_nearest = all_nearest && pick[j] == 0;
-    if ((err2 <= drop2 || all_nearest) &&
+    if ((one_parity || !coupled) && (err2 <= drop2 || all_nearest) &&
         (cost < best_cost || (cost == best_cost && err2 < best_err2))) {
       best_cost = cost;
       best_err2 = err2;
@@ -253,7 +295,7 @@ bool chooseEntry(const float* x, uint32_t k, float step, double inv, double limi
 ///    the packed encoding version 1 predicts from, 0 before the first).
 /// Returns the largest squared error of any entry, stored or dropped, or +inf when a value
 /// does not fit the integer range.
-double chooseEntries(const std::vector<float>& v, uint32_t k, float step, double bound,
+double chooseEntries(const std::vector<float>& v, uint32_t k, float step, double bound, bool coupled,
                      const Channel& c, std::vector<uint32_t>& indices, std::vector<int32_t>& quantized) {
   const double inv = 1.0 / static_cast<double>(step);
   const double drop2 = dropLimitSquared(bound);
@@ -268,7 +310,7 @@ double chooseEntries(const std::vector<float>& v, uint32_t k, float step, double
     }
     int64_t pred[4] = {prev[0], prev[1], prev[2], prev[3]};
     double err2 = 0;
-    if (!chooseEntry(&v[i], k, step, inv, limit2, drop2, pred, nullptr, prev, &err2)) return kInf;
+    if (!chooseEntry(&v[i], k, step, inv, limit2, drop2, pred, nullptr, coupled, prev, &err2)) return kInf;
     bool zero = true;
     for (uint32_t j = 0; j < k; ++j) zero = zero && prev[j] == 0;
     worst2 = std::fmax(worst2, err2);
@@ -327,7 +369,7 @@ void mirrorScales(const rt::GraphView& g, const std::vector<int32_t>& near, uint
 /// lower-index vertices of the same channel (0 where an entry was dropped or is not stored),
 /// exactly as the packed decoder computes it. `cost` receives the order-0 token estimate of
 /// the residuals against that prediction. Returns as chooseEntries.
-double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step, double bound,
+double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step, double bound, bool coupled,
                              const Channel& c, const rt::GraphView& g, Aim aim, const int64_t* scale,
                              const std::vector<int64_t>& twin_term, const double* token_bits,
                              std::vector<uint32_t>& indices, std::vector<int32_t>& quantized,
@@ -362,11 +404,11 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
     }
     int32_t* q = &dense[size_t(i) * k];
     double err2 = 0;
-    if (!chooseEntry(&v[x], k, step, inv, limit2, drop2, pred, token_bits, q, &err2)) return kInf;
+    if (!chooseEntry(&v[x], k, step, inv, limit2, drop2, pred, token_bits, coupled, q, &err2)) return kInf;
     bool zero = true;
     for (uint32_t j = 0; j < k; ++j) {
       zero = zero && q[j] == 0;
-      tokens.add(j, int64_t(q[j]) - pred[j]);
+      tokens.add(j, codedResidual(int64_t(q[j]) - pred[j], j, coupled));
     }
     worst2 = std::fmax(worst2, err2);
     if (zero) continue;  // cannot happen for an entry longer than the bound; kept for safety
@@ -424,7 +466,7 @@ std::vector<int32_t> denseOf(const Channel& c, uint32_t vertex_count) {
 /// quantized channel of the same identity, or null); `earlier`: the quantized channels of the
 /// same identity of the nearest earlier targets of the base (the twin excluded). The aims run
 /// on up to `threads` threads; the result does not depend on the count.
-double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step, double bound,
+double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step, double bound, bool coupled,
                              const Channel& c, const PredictionGraph& graph, const Channel* twin,
                              const std::vector<const Channel*>& earlier, unsigned threads,
                              std::vector<uint32_t>& indices, std::vector<int32_t>& quantized) {
@@ -439,7 +481,7 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
   std::vector<int32_t> near;
   if (has_mirror || twin || !earlier.empty()) {
     std::vector<int32_t> q(v.size());
-    if (!std::isfinite(measureSquared(v, k, step, kInf, q.data()))) return kInf;
+    if (!std::isfinite(measureSquared(v, k, step, kInf, q.data(), -1, coupled))) return kInf;
     near.assign(size_t(g.vertex_count) * k, 0);
     for (size_t e = 0; e * k < v.size(); ++e)
       std::copy(&q[e * k], &q[e * k] + k, &near[size_t(c.vertexOf(e)) * k]);
@@ -477,7 +519,7 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
       mirrorScales(g, near, k, j.aim, j.scale);
     }
     j.tokens = TokenCost(k);
-    j.worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, j.aim, j.scale, j.term, nullptr, j.indices,
+    j.worst2 = chooseEntriesForGraph(v, k, step, bound, coupled, c, g, j.aim, j.scale, j.term, nullptr, j.indices,
                                      j.quantized, j.tokens);
   };
   std::atomic<size_t> next{0};
@@ -503,7 +545,7 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
   std::vector<uint32_t> ind;
   std::vector<int32_t> qu;
   TokenCost tokens(k);
-  double worst2 = chooseEntriesForGraph(v, k, step, bound, c, g, best->aim, best->scale, best->term, token_bits.data(),
+  double worst2 = chooseEntriesForGraph(v, k, step, bound, coupled, c, g, best->aim, best->scale, best->term, token_bits.data(),
                                         ind, qu, tokens);
   if (!std::isfinite(worst2)) return kInf;
   if (tokens.bits() < best->tokens.bits()) {
@@ -593,7 +635,7 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
     std::string where = "target '" + t.name + "' channel " + c.label();
     const std::vector<float>& v = c.values;
     float step = 0;
-    bool rate = false;
+    bool rate = false, coupled = false;
     double bound = 0;
     if (c.semantic == Semantic::kPosition && options.step > 0) {
       step = float(options.step);
@@ -611,7 +653,8 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
         continue;
       }
       rate = options.rounding == Rounding::kRate;
-      MORPHPACK_ASSIGN_OR_RETURN(step, stepForBound(v, c.components, bound, rate, where));
+      coupled = options.lattice == Lattice::kBcc && c.components >= 3;
+      MORPHPACK_ASSIGN_OR_RETURN(step, stepForBound(v, c.components, bound, rate, coupled, where));
     }
     Channel n;
     n.semantic = c.semantic;
@@ -636,13 +679,13 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
             earlier_channels.push_back(&tc);
       const unsigned threads =
           options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
-      err2 = chooseEntriesForGraph(v, c.components, step, bound, c, *graph, twin_channel, earlier_channels, threads,
+      err2 = chooseEntriesForGraph(v, c.components, step, bound, coupled, c, *graph, twin_channel, earlier_channels, threads,
                                    n.indices, n.quantized);
     } else if (rate) {
-      err2 = chooseEntries(v, c.components, step, bound, c, n.indices, n.quantized);
+      err2 = chooseEntries(v, c.components, step, bound, coupled, c, n.indices, n.quantized);
     } else {
       std::vector<int32_t> q(v.size());
-      err2 = measureSquared(v, c.components, step, kInf, q.data());
+      err2 = measureSquared(v, c.components, step, kInf, q.data(), -1, coupled);
       size_t entries = std::isfinite(err2) ? c.entryCount(vc) : 0;
       for (size_t e = 0; e < entries; ++e) {
         const int32_t* qe = q.data() + e * c.components;

@@ -74,6 +74,13 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"rate", "nearest"}))
       ->capture_default_str();
 
+  std::string lattice = "cubic";
+  app.add_option("--lattice", lattice,
+                 "Lattice of --max-error channels of 3 or more components: 'cubic' or 'bcc' (see "
+                 "morph-quantize; bcc writes format 4.0)")
+      ->check(CLI::IsMember({"cubic", "bcc"}))
+      ->capture_default_str();
+
   std::string layout = "entropy";
   app.add_option("--layout", layout,
                  "Payload layout, as morph-pack --layout: 'entropy' (format 2.0 with the base's "
@@ -99,14 +106,18 @@ int main(int argc, char** argv) {
   for (const char* f : {"--position", "--threshold-relative", "--normal", "--tangent", "--other"})
     threshold = threshold || app.count(f) > 0;
   qopt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;
+  qopt.lattice = lattice == "bcc" ? Lattice::kBcc : Lattice::kCubic;
   const bool quantize = app.count("--max-error") + app.count("--bits") + app.count("--step") > 0;
   for (const char* f : {"--relative", "--normal-max-error", "--normal-step", "--tangent-max-error",
-                        "--other-max-error", "--rounding"})
+                        "--other-max-error", "--rounding", "--lattice"})
     if (!quantize && app.count(f))
       return tool.usage(std::string(f) + " needs --max-error E, --bits N or --step S");
   // A zero --max-error or --step would read as "not given" to the library: say what is wrong.
   for (auto [flag, v] : {std::pair<const char*, double>{"--max-error", qopt.max_error}, {"--step", qopt.step}})
     if (app.count(flag) && !(v > 0)) return tool.usage(std::string(flag) + " must be > 0, got " + formatFloat(v));
+  if (qopt.lattice == Lattice::kBcc && !app.count("--max-error") && !(qopt.normal_max_error > 0) &&
+      !(qopt.tangent_max_error > 0) && !(qopt.other_max_error > 0))
+    return tool.usage("--lattice bcc applies to --max-error bounds only (--bits and --step use the cubic lattice)");
   if (quantize)
     if (Status s = checkQuantizeOptions(qopt); !s) return tool.fail("", s);
   const bool block = layout == "block";

@@ -17,6 +17,18 @@ enum class Rounding : uint8_t {
              ///< previous stored entry
 };
 
+/// The lattice that `max_error` quantizes channels of 3 or more components on (channels of 1
+/// or 2 components, and `bits` and `step`, always use the cubic lattice).
+enum class Lattice : uint8_t {
+  kCubic,  ///< every component the nearest integer to delta / step (on its own)
+  kBcc,    ///< the integers of each stored entry share one parity (all even or all odd): for 3
+           ///< components the body-centred cubic lattice, which covers the error ball with
+           ///< fewer points (about 1.86 x fewer in a given volume), so the step can be finer by
+           ///< sqrt(5)/2 against 2/sqrt(3) of the bound and still hold it; the packed coder
+           ///< (format 4.0) codes the components after the first as half residuals. Needs
+           ///< format 4.0 readers.
+};
+
 /// What quantizeDeltas did with QuantizeOptions::graphs (filled only when a graph was used).
 struct QuantizeReport {
   bool graph_aimed = false;                ///< the graph-aimed integers were kept
@@ -47,6 +59,7 @@ struct QuantizeOptions {
                               ///< most 1024); the result is the same for any count
   Rounding rounding = Rounding::kNearest;  ///< how bounded channels choose their integers;
                                            ///< `bits` always rounds to nearest
+  Lattice lattice = Lattice::kCubic;       ///< the lattice of bounded channels of >= 3 components
   /// With Rounding::kRate only: per base of the set (indexed like TargetSet::bases, i.e. by
   /// Target::base; a missing or null entry means none), the prediction graph that packed
   /// encoding 2.0 will predict that base's channels from (buildPredictionGraph of the base

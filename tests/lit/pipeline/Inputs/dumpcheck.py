@@ -12,6 +12,11 @@ text only (so that the C++ code is not checked against itself).
       between its reconstructed deltas and REF's is <= MAX and <= OUT's recorded bound.
       Prints one line per channel and a summary; exits 1 on the first violation.
 
+  dumpcheck.py parity OUT.txt
+      For every sparse-quantized channel of OUT: how many entries have integers of one parity
+      (all even or all odd, the coupled lattice of morph-quantize --lattice bcc) and how many
+      do not. Prints one line per channel.
+
 Exit status: 0 all checks hold, 1 a check failed, 2 bad input text.
 """
 import math
@@ -47,7 +52,7 @@ def parse(path):
             if target is None:
                 sys.exit("dumpcheck: %s: channel outside a target" % path)
             channel = {"storage": m.group(2), "components": int(m.group(3)),
-                       "entries": int(m.group(4)), "bound": float(m.group(6)), "values": {}}
+                       "entries": int(m.group(4)), "bound": float(m.group(6)), "values": {}, "ints": []}
             channels[(target, m.group(1))] = channel
             continue
         m = ENTRY.match(line)
@@ -57,6 +62,9 @@ def parse(path):
             fields = m.group(2).split()
             if "=" in fields:
                 fields = fields[fields.index("=") + 1:]
+            if "=" in m.group(2).split():
+                ints = m.group(2).split()
+                channel["ints"].append([int(f) for f in ints[:ints.index("=")]])
             values = [f32(f) for f in fields]
             if len(values) != channel["components"]:
                 sys.exit("dumpcheck: %s: bad entry line '%s'" % (path, line))
@@ -132,7 +140,18 @@ def check_error(ref, out, limit):
     return 1 if failed else 0
 
 
+def check_parity(out):
+    for key, c in out.items():
+        if c["storage"] != "sparse-quantized":
+            continue
+        one = sum(1 for q in c["ints"] if len(set(x & 1 for x in q)) == 1)
+        print("%s: %d components, one parity %d, mixed %d" % (label(key), c["components"], one, len(c["ints"]) - one))
+    return 0
+
+
 def main(argv):
+    if len(argv) == 3 and argv[1] == "parity":
+        return check_parity(parse(argv[2]))
     if len(argv) != 5 or argv[1] not in ("threshold", "error"):
         sys.stderr.write(__doc__)
         return 2
