@@ -56,7 +56,8 @@ Result<std::vector<uint8_t>> encodeBlockChannel(const Channel& c, const BlockEnc
     const uint32_t m = uint32_t(n - b0 < rt::kBlockEntries ? n - b0 : rt::kBlockEntries);
     const uint32_t first = c.indices[b0];
     for (uint32_t e = 0; e < m; ++e) {
-      if (e > 0 && c.indices[b0 + e] <= c.indices[b0 + e - 1])
+      // (entry 0 against the previous block's last: the decoder requires that too)
+      if (b0 + e > 0 && c.indices[b0 + e] <= c.indices[b0 + e - 1])
         return invalidInput("block layout: channel " + c.label() + " indices are not increasing");
       field[e] = c.indices[b0 + e] - first - e;
     }

@@ -1,0 +1,58 @@
+// Review of the packed encoder, block layout and morph-build overlap work: each test here
+// reproduces a defect found by reading the code (see the comment above each test).
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "morphpack/block_codec.h"
+#include "morphpack/formats/target_file.h"
+
+using namespace morphpack;
+
+namespace {
+
+/// A position channel of quantized entries at `indices` (values 1, 2, 3, ...).
+Channel quantizedChannel(const std::vector<uint32_t>& indices) {
+  Channel c;
+  c.semantic = Semantic::kPosition;
+  c.storage = Storage::kSparseQuantized;
+  c.components = 3;
+  c.step = 0.001f;
+  c.indices = indices;
+  for (size_t e = 0; e < indices.size(); ++e)
+    for (int k = 0; k < 3; ++k) c.quantized.push_back(int32_t(e + 1) * (k + 1));
+  return c;
+}
+
+}  // namespace
+
+// encodeBlockChannel checked that indices increase only inside each 128-entry block: a
+// channel whose second block starts at or below the first block's last index was encoded
+// without error into a payload that both decoders reject ("block first index is not above the
+// previous block's last ..."), so a bad channel became an unreadable file instead of an error.
+TEST(Review, BlockEncoderRefusesIndicesThatDoNotIncreaseAcrossBlocks) {
+  for (uint32_t second_first : {200u, 254u, 10u}) {  // below, equal to and far below entry 127's 254
+    std::vector<uint32_t> indices;
+    for (uint32_t e = 0; e < 128; ++e) indices.push_back(2 * e);  // block 0 ends at 254
+    for (uint32_t e = 0; e < 5; ++e) indices.push_back(second_first + e);
+    const Channel c = quantizedChannel(indices);
+    auto enc = encodeBlockChannel(c);
+    ASSERT_FALSE(enc.isOk()) << "second block starting at " << second_first << " was encoded";
+    EXPECT_EQ(enc.status().code(), ErrorCode::kInvalidInput);
+    EXPECT_EQ(enc.status().message(), "block layout: channel " + c.label() + " indices are not increasing");
+  }
+  // Increasing across the boundary stays fine and round-trips.
+  std::vector<uint32_t> indices;
+  for (uint32_t e = 0; e < 133; ++e) indices.push_back(2 * e);
+  const Channel c = quantizedChannel(indices);
+  auto enc = encodeBlockChannel(c);
+  ASSERT_TRUE(enc.isOk()) << enc.status().message();
+  Channel d;
+  d.storage = Storage::kSparseQuantized;
+  d.components = 3;
+  ASSERT_TRUE(decodeBlockChannel({enc->data(), enc->size()}, 133, 300, d).isOk());
+  EXPECT_EQ(d.indices, c.indices);
+  EXPECT_EQ(d.quantized, c.quantized);
+}
