@@ -1,8 +1,9 @@
 #!/bin/sh
 # Regenerates the packed golden files testdata/golden/face.*.v1.mtp (and the format 2.0
-# face.{diff,quantize}.v2.mtp, packed with --base testdata/face/base.obj, and the format 3.0
-# face.quantize.v3.mtp, packed with --layout block) from the plain goldens
-# beside them (morph-pack of one file each) and prints their sizes. Review
+# face.{diff,quantize}.v2.mtp, packed with --base testdata/face/base.obj, the format 3.0
+# face.quantize.v3.mtp, packed with --layout block, and the format 4.0 face.quantize.v4.mtp,
+# packed from face.quantize.v1.mtf moved onto the parity lattice by scripts/make-parity-input.py)
+# from the plain goldens beside them (morph-pack of one file each) and prints their sizes. Review
 # `git diff --stat testdata/golden` before committing: a changed .mtp means the packed
 # encoding the tools write has changed (tests/lit/morph-pack/golden.test and the unit test
 # Codec.GoldenPackedFilesDecodeExactly check both directions).
@@ -33,3 +34,12 @@ done
 "$bin/morph-pack" face.quantize.v1.mtf --layout block -o face.quantize.v3.mtp
 printf '%-24s %7s -> %7s bytes (--layout block)\n' face.quantize.v3.mtp "$(wc -c < face.quantize.v1.mtf | tr -d ' ')" \
   "$(wc -c < face.quantize.v3.mtp | tr -d ' ')"
+# Format 4.0: the quantized rig with every entry's integers of one parity (make-parity-input.py;
+# the input is not kept: tests/lit/morph-pack/parity.test makes it again). Its channels of 16
+# or more entries use the parity bit, the two of 9 entries do not.
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+python3 "$root/scripts/make-parity-input.py" face.quantize.v1.mtf -o "$tmp/face.parity.mtf"
+"$bin/morph-pack" "$tmp/face.parity.mtf" -o face.quantize.v4.mtp
+printf '%-24s %7s -> %7s bytes (parity lattice)\n' face.quantize.v4.mtp "$(wc -c < "$tmp/face.parity.mtf" | tr -d ' ')" \
+  "$(wc -c < face.quantize.v4.mtp | tr -d ' ')"

@@ -2,6 +2,7 @@
 // docs/format.md is the normative description; keep the two in step.
 #include "morphpack/formats/target_file.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -38,6 +39,7 @@ const uint32_t kTgts = fourcc("TGTS");
 const uint32_t kChan = fourcc("CHAN");
 const uint32_t kGrph = fourcc("GRPH");
 constexpr uint16_t kVersion2Major = 2;
+constexpr uint16_t kVersion4Major = kFormatVersion4Major;
 
 // ---- little-endian writer ----
 struct Writer {
@@ -256,7 +258,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       graph_bases.push_back(uint32_t(b));
     }
   }
-  const bool version2 = !graph_bases.empty();
+  // A GRPH section: format 2.0, or 4.0 with graphs when a payload uses the parity bit.
+  const bool with_graph = !graph_bases.empty();
   std::vector<std::pair<uint32_t, std::vector<uint8_t>>> sections;
 
   Writer base;
@@ -275,7 +278,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
 
   Writer tg;
   tg.u32(uint32_t(set.targets.size()));
-  uint32_t section = version2 ? 3 : 2;
+  uint32_t section = with_graph ? 3 : 2;
   for (const Target& t : set.targets) {
     tg.str(t.name);
     tg.u32(t.base);
@@ -295,8 +298,12 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   }
   std::vector<std::vector<uint8_t>> payloads;
   Writer grph;
-  std::vector<uint8_t> v1_file;  // the 1.0 file, when the estimate leaves the choice in doubt
-  if (version2) {
+  std::vector<uint8_t> v1_file;  // the file without graphs, when the estimate leaves the choice in doubt
+  bool parity = false;           // a payload uses the parity bit: format 4.0
+  auto anyParity = [&] {
+    return std::any_of(payloads.begin(), payloads.end(), [](const std::vector<uint8_t>& p) { return payloadUsesParity(p); });
+  };
+  if (with_graph) {
     std::vector<const PredictionGraph*> by_base(set.bases.size(), nullptr);
     grph.u32(uint32_t(graphs.size()));
     for (size_t g = 0; g < graphs.size(); ++g) {
@@ -312,6 +319,10 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     } else {
       MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads, by_base, &without_graph));
     }
+    // The parity rule reads the channel's integers alone: the file without graphs uses the
+    // parity bit exactly when this one does, so the choice is 4.0 with or without graphs then.
+    parity = anyParity();
+    const std::string with_name = parity ? "format 4.0 with the prediction graph" : "format 2.0";
     // The 2.0 file costs the graph (section, table entry, alignment) and saves on the channels
     // that use a graph predictor, against the encoder's estimate of their best without one.
     uint64_t estimate = 0, v2_payloads = 0;
@@ -322,8 +333,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     const uint64_t v2_cost = v2_payloads + grph.b.size() + kSectionEntrySize + 8;
     if (options.force_version2) {
       if (options.report) {
-        options.report->version_major = kVersion2Major;
-        options.report->reason = "format 2.0: forced (--force-v2)";
+        options.report->version_major = parity ? kVersion4Major : kVersion2Major;
+        options.report->reason = with_name + ": forced (--force-v2)";
       }
     } else if (v2_cost + estimate / 16 >= estimate) {
       WriteOptions v1_options = options;
@@ -333,10 +344,11 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       v1_options.report = nullptr;
       MORPHPACK_ASSIGN_OR_RETURN(v1_file, writeTargetFileImpl(set, v1_options, nullptr));
     } else if (options.report) {
-      options.report->version_major = kVersion2Major;
-      options.report->reason = "format 2.0: the prediction graph (" + std::to_string(grph.b.size()) +
+      options.report->version_major = parity ? kVersion4Major : kVersion2Major;
+      options.report->reason = with_name + ": the prediction graph (" + std::to_string(grph.b.size()) +
                                " bytes) saves an estimated " + std::to_string(estimate - v2_payloads) +
-                               " bytes on the channels, more than 1/16 of the estimated 1.0 payloads (" +
+                               " bytes on the channels, more than 1/16 of the estimated " +
+                               (parity ? "payloads without it" : "1.0 payloads") + " (" +
                                std::to_string(estimate) + " bytes)";
     }
   } else if (version3) {
@@ -354,8 +366,10 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       }
   } else if (options.packed && options.encoded) {
     MORPHPACK_RETURN_IF_ERROR(copyEncoded(set, *options.encoded, payloads, nullptr));
+    parity = anyParity();
   } else if (options.packed) {
     MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads));
+    parity = anyParity();
   } else {
     for (size_t ti = 0; ti < set.targets.size(); ++ti)
       for (size_t ci = 0; ci < set.targets[ti].channels.size(); ++ci) {
@@ -372,7 +386,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   }
 
   sections.emplace_back(kTgts, std::move(tg.b));
-  if (version2) sections.emplace_back(kGrph, std::move(grph.b));
+  if (with_graph) sections.emplace_back(kGrph, std::move(grph.b));
   for (auto& p : payloads) sections.emplace_back(kChan, std::move(p));
 
   // Lay out: header, table, then payloads at 8-byte aligned offsets with zero padding.
@@ -388,8 +402,12 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   Writer out;
   out.b.reserve(file_size);
   out.b.insert(out.b.end(), kMagic, kMagic + 4);
-  out.u16(version3 ? kFormatVersion3Major : version2 ? kVersion2Major : kFormatVersionMajor);
-  out.u16(version2 || version3 ? 0 : kFormatVersionMinor);
+  const uint16_t major = version3 ? kFormatVersion3Major
+                         : parity  ? kVersion4Major
+                         : with_graph ? kVersion2Major
+                                      : kFormatVersionMajor;
+  out.u16(major);
+  out.u16(major == kFormatVersionMajor ? kFormatVersionMinor : 0);
   out.u32(options.packed ? kFlagPacked : 0);
   out.u32(uint32_t(sections.size()));
   out.u64(file_size);
@@ -409,19 +427,24 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   uint32_t tcrc = crc32(out.b.data(), 24);
   tcrc = crc32(out.b.data() + kHeaderSize, kSectionEntrySize * sections.size(), tcrc);
   for (int i = 0; i < 4; ++i) out.b[24 + i] = uint8_t(tcrc >> (8 * i));
-  if (!v1_file.empty()) {  // in doubt: the smaller file, 1.0 on a tie
+  if (!v1_file.empty()) {  // in doubt: the smaller file, the one without graphs on a tie
     const bool keep2 = out.b.size() < v1_file.size();
     if (options.report) {
-      options.report->version_major = keep2 ? kVersion2Major : kFormatVersionMajor;
-      options.report->reason = std::string(keep2 ? "format 2.0" : "format 1.0") + ": the 2.0 file (" +
-                               std::to_string(out.b.size()) + " bytes, prediction graph included) is " +
-                               (keep2 ? "smaller than" : "not smaller than") + " the 1.0 file (" +
-                               std::to_string(v1_file.size()) + " bytes)";
+      options.report->version_major = parity ? kVersion4Major : keep2 ? kVersion2Major : kFormatVersionMajor;
+      if (parity)
+        options.report->reason = std::string(keep2 ? "format 4.0 with the prediction graph" : "format 4.0 without a prediction graph") +
+                                 ": the file with the graph (" + std::to_string(out.b.size()) + " bytes, graph included) is " +
+                                 (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
+                                 std::to_string(v1_file.size()) + " bytes)";
+      else
+        options.report->reason = std::string(keep2 ? "format 2.0" : "format 1.0") + ": the 2.0 file (" +
+                                 std::to_string(out.b.size()) + " bytes, prediction graph included) is " +
+                                 (keep2 ? "smaller than" : "not smaller than") + " the 1.0 file (" +
+                                 std::to_string(v1_file.size()) + " bytes)";
     }
     if (!keep2) return v1_file;
   }
-  if (options.report && options.report->version_major == 0)
-    options.report->version_major = version3 ? kFormatVersion3Major : version2 ? kVersion2Major : kFormatVersionMajor;
+  if (options.report && options.report->version_major == 0) options.report->version_major = major;
   return std::move(out.b);
 }
 }  // namespace
@@ -451,12 +474,13 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
   if (info.version_major != kFormatVersionMajor && info.version_major != kVersion2Major &&
-      info.version_major != kFormatVersion3Major)
+      info.version_major != kFormatVersion3Major && info.version_major != kVersion4Major)
     return unsupported("format version " + std::to_string(info.version_major) + "." +
                        std::to_string(info.version_minor) + " is not supported (this reader reads " +
-                       std::to_string(kFormatVersionMajor) + ".x, 2.0 and 3.0 files)");
+                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0 and 4.0 files)");
   const bool version2 = info.version_major == kVersion2Major;
   const bool version3 = info.version_major == kFormatVersion3Major;
+  const bool version4 = info.version_major == kVersion4Major;
   if (file_size != size)
     return invalidInput(file_size > size ? "truncated: header says " + std::to_string(file_size) +
                                                " bytes, file has " + std::to_string(size)
@@ -503,11 +527,14 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   }
   if (section_count < 2 || types[0] != kBase || types[1] != kTgts)
     return invalidInput("the first two sections must be 'BASE' and 'TGTS'");
-  const uint32_t first_chan = version2 ? 3 : 2;
+  // GRPH: section 2 of every 2.0 file, and of the 4.0 files that have prediction graphs.
+  const bool with_graph = version2 || (version4 && section_count >= 3 && types[2] == kGrph);
+  const uint32_t first_chan = with_graph ? 3 : 2;
   if (version2 && (section_count < 3 || types[2] != kGrph))
     return invalidInput("a format 2.0 file must have section 2 'GRPH'");
   if (version2 && !info.packed()) return invalidInput("a format 2.0 file must be packed");
   if (version3 && !info.packed()) return invalidInput("a format 3.0 file must be packed");
+  if (version4 && !info.packed()) return invalidInput("a format 4.0 file must be packed");
   for (uint32_t i = first_chan; i < section_count; ++i) {
     bool ancillary = (types[i] & 0xff) >= 'a' && (types[i] & 0xff) <= 'z';
     if (types[i] != kChan && !ancillary)
@@ -541,10 +568,10 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
     if (r.remaining() != 0) return invalidInput("'BASE' section has trailing bytes");
   }
 
-  // GRPH (2.0): u32 count, then per graph u32 base (increasing), u32 size and the record.
+  // GRPH (2.0, 4.0): u32 count, then per graph u32 base (increasing), u32 size and the record.
   std::vector<PredictionGraph> graphs;
   std::vector<const PredictionGraph*> graph_of(set.bases.size(), nullptr);
-  if (version2) {
+  if (with_graph) {
     Reader r(spans[2].data, spans[2].size);
     uint32_t n = r.u32();
     if (r.failed || n > set.bases.size() || uint64_t(n) * 8 > r.remaining())
@@ -635,7 +662,9 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
     if (types[i] == kChan && !used[i])
       return invalidInput("section " + std::to_string(i) + " ('CHAN') belongs to no channel");
   if (info.packed() && !version3)
-    MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(set, payloads, entry_counts, graph_of, version2));
+    MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(
+        set, payloads, entry_counts, graph_of,
+        version4 ? PackedVersion::k4 : version2 ? PackedVersion::k2 : PackedVersion::k1));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
   if (info_out) *info_out = std::move(info);
   return set;

@@ -27,6 +27,9 @@ using rt::kTokenCount;
 using rt::kValueClasses;
 
 static_assert(rt::kMaxValuesPerPackedByte == kMaxValuesPerPackedByte, "rule shared with the container");
+static_assert(uint8_t(PackedVersion::k1) == rt::kPayloadV1 && uint8_t(PackedVersion::k2) == rt::kPayloadV2 &&
+                  uint8_t(PackedVersion::k4) == rt::kPayloadV4,
+              "the same version numbers");
 
 // Context ids of the encoder: 0..2 gap contexts, 3 + k * 4 + class value contexts.
 constexpr uint32_t kValueContextBase = kGapContexts;
@@ -95,10 +98,24 @@ struct PredictorChoice {
   const int32_t* ref_dense = nullptr;
 };
 
+// The encoder's rule for the parity bit (format 4.0): a sparse-quantized channel of 2 or more
+// components and at least kParityMinEntries entries, every entry's components of one parity.
+bool parityCoupled(const Channel& c) {
+  const uint32_t nc = c.components;
+  if (c.storage != Storage::kSparseQuantized || nc < 2 || c.indices.size() < kParityMinEntries) return false;
+  for (size_t e = 0; e < c.indices.size(); ++e) {
+    const uint32_t p = uint32_t(c.quantized[e * nc]) & 1u;
+    for (uint32_t k = 1; k < nc; ++k)
+      if ((uint32_t(c.quantized[e * nc + k]) & 1u) != p) return false;
+  }
+  return true;
+}
+
 // Produces the tokens of `c` under `p` (the chosen predictor; the candidates are costed by
 // predictorBits without producing their tokens).
 void tokenize(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& s) {
   s.clear();
+  const bool parity = parityCoupled(c);
   const bool dense = c.storage == Storage::kDenseFloat;
   const bool quantized = c.storage == Storage::kSparseQuantized;
   const uint32_t nc = c.components;
@@ -168,7 +185,8 @@ void tokenize(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& 
       }
       prev[k] = v;
       uint32_t ctx = kValueContextBase + k * kValueClasses + rt::valueClass(tok_prev[k], left, dense ? 0 : gap_prev);
-      tok_prev[k] = emit(ctx, rt::zigzag(v - pred));
+      // Parity: components 1.. code half their residual (the decoder knows the low bit).
+      tok_prev[k] = emit(ctx, rt::zigzag(parity && k != 0 ? rt::halfResidual(v - pred) : v - pred));
       left = tok_prev[k];
     }
   }
@@ -368,7 +386,7 @@ std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoi
   const bool dense = c.storage == Storage::kDenseFloat;
   const size_t n = c.entryCount(vc);
   std::vector<uint8_t> out;
-  out.push_back(uint8_t(p.predictor));
+  out.push_back(uint8_t(p.predictor | (parityCoupled(c) ? rt::kParityBit : 0u)));
   if (rt::hasRefDistance(p.predictor)) putVarint(out, p.ref_distance);
   if (rt::hasScales(p.predictor))
     for (uint32_t k = 0; k < c.components; ++k) putVarint(out, rt::zigzag(uint32_t(p.scale[k])));
@@ -441,6 +459,7 @@ struct ChannelFacts {
   size_t n = 0;
   bool dense = false;
   uint32_t base_pred = 0;        // the zero predictor's value (and "previous" before entry 0)
+  bool parity = false;           // parityCoupled: components 1.. cost half their residual
   std::vector<uint32_t> value;   // n * nc
   std::vector<uint8_t> gap_set;  // sparse: per entry, whether its gap token is not 0
   uint64_t gap_extra_bits = 0;
@@ -464,6 +483,7 @@ void gatherFacts(const Channel& c, uint32_t vc, const rt::GraphView* g, const in
   f.n = c.entryCount(vc);
   f.dense = c.storage == Storage::kDenseFloat;
   f.base_pred = quantized ? 0u : 0x80000000u;
+  f.parity = parityCoupled(c);
   const size_t nv = f.n * f.nc;
   f.value.resize(nv);
   for (size_t i = 0; i < nv; ++i) {
@@ -525,9 +545,9 @@ struct CandidateTerms {
 // The estimated payload bits of the tokens tokenize(c, vc, p, s) would give: their extra
 // bits plus chooseTable(hist).bits of each context in context order (every candidate is costed
 // the same way, so the choice is deterministic), from the facts: `predict(e, pred)` gives the
-// predictions of entry e.
-template <class Predict>
-double candidateBits(const ChannelFacts& f, Symbols& s, Predict&& predict) {
+// predictions of entry e. kParity: components 1.. cost their halved residuals (f.parity).
+template <bool kParity, class Predict>
+double tokenBits(const ChannelFacts& f, Symbols& s, Predict& predict) {
   std::memset(&s.hist[kValueContextBase][0], 0, sizeof(uint32_t) * kTokenCount * (kMaxContexts - kValueContextBase));
   // rt::valueClass(max(prev, left), 0, 0) of every token, looked up.
   static const std::vector<uint8_t> class_of = [] {
@@ -545,7 +565,8 @@ double candidateBits(const ChannelFacts& f, Symbols& s, Predict&& predict) {
     uint32_t left = 0;
     for (uint32_t k = 0; k < nc; ++k) {
       uint32_t nx;
-      const uint32_t t = tokenAndExtraBits(rt::zigzag(f.value[e * nc + k] - pred[k]), &nx);
+      const uint32_t r = f.value[e * nc + k] - pred[k];
+      const uint32_t t = tokenAndExtraBits(rt::zigzag(kParity && k != 0 ? rt::halfResidual(r) : r), &nx);
       extra += nx;
       s.hist[kValueContextBase + k * kValueClasses + class_of[std::max(tok_prev[k], left)] + gap][t]++;
       tok_prev[k] = t;
@@ -557,6 +578,10 @@ double candidateBits(const ChannelFacts& f, Symbols& s, Predict&& predict) {
     for (uint32_t x = 0; x < kGapContexts; ++x) bits += f.gap_bits[x];
   for (uint32_t x = kGapContexts; x < kGapContexts + nc * kValueClasses; ++x) bits += tableBits(s.hist[x]);
   return bits;
+}
+template <class Predict>
+double candidateBits(const ChannelFacts& f, Symbols& s, Predict&& predict) {
+  return f.parity ? tokenBits<true>(f, s, predict) : tokenBits<false>(f, s, predict);
 }
 
 // The low 32 bits of round(scale * x / 4096) as the graph predictors compute them.
@@ -939,6 +964,50 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
 
 }  // namespace
 
+Result<std::vector<uint8_t>> encodePackedChannelWith(const TargetSet& set,
+                                                     const std::vector<const PredictionGraph*>& graphs,
+                                                     size_t channel, uint32_t predictor, uint32_t ref_distance,
+                                                     const int32_t* scale) {
+  MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
+  std::vector<rt::GraphView> views;
+  MORPHPACK_RETURN_IF_ERROR(graphViews(set, graphs, views));
+  std::vector<EarlierChannel> earlier;
+  for (const Target& t : set.targets)
+    for (const Channel& c : t.channels) earlier.push_back({&c, t.base, &t.name});
+  if (channel >= earlier.size()) return usageError("pack: no channel " + std::to_string(channel));
+  const Channel& c = *earlier[channel].channel;
+  const uint32_t base = earlier[channel].base;
+  const uint32_t vc = set.bases[base].vertex_count;
+  if (predictor > rt::kMaxPredictor) return usageError("pack: no predictor " + std::to_string(predictor));
+  if (predictor >= rt::kPredictReference && c.storage != Storage::kSparseQuantized)
+    return usageError("pack: predictor " + std::to_string(predictor) + " needs a sparse-quantized channel");
+  if (rt::usesGraph(predictor) && !views[base].first)
+    return usageError("pack: predictor " + std::to_string(predictor) + " needs the base's prediction graph");
+  PredictorChoice p;
+  p.predictor = predictor;
+  if (rt::hasScales(predictor))
+    for (uint32_t k = 0; k < c.components; ++k) p.scale[k] = scale[k];
+  EncodeScratch w;
+  if (rt::hasRefDistance(predictor)) p.ref_distance = ref_distance;
+  if (rt::usesReferenceChannel(predictor, p.ref_distance)) {
+    if (ref_distance == 0 || ref_distance > channel) return usageError("pack: no channel at that reference distance");
+    const EarlierChannel& r = earlier[channel - ref_distance];
+    if (r.base != base || r.channel->storage != Storage::kSparseQuantized || r.channel->components != c.components)
+      return usageError("pack: the reference is not a quantized channel of the same shape and base");
+    p.ref = r.channel;
+    if (rt::usesGraph(predictor)) {
+      scatter(*p.ref, vc, w.ref_dense);
+      p.ref_dense = w.ref_dense.data();
+    }
+  }
+  if (rt::usesGraph(predictor)) {
+    scatter(c, vc, w.dense);
+    p.graph = &views[base];
+    p.dense = w.dense.data();
+  }
+  return assemble(c, vc, p, w.s);
+}
+
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
                                                                const std::vector<const PredictionGraph*>& graphs,
                                                                std::vector<uint64_t>* bytes_without_graph) {
@@ -1093,14 +1162,19 @@ Result<EncodedChannels> PackedChannelEncoder::finish() {
   return std::move(st.encoded);
 }
 
+bool payloadUsesParity(const std::vector<uint8_t>& payload) {
+  return !payload.empty() && (payload[0] & rt::kParityBit) != 0;
+}
+
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts) {
-  return decodePackedChannels(set, payloads, entry_counts, {}, false);
+  return decodePackedChannels(set, payloads, entry_counts, {}, PackedVersion::k1);
 }
 
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts,
-                            const std::vector<const PredictionGraph*>& graphs, bool version2) {
+                            const std::vector<const PredictionGraph*>& graphs, PackedVersion version) {
+  const rt::PayloadVersion rules = rt::PayloadVersion(uint8_t(version));
   if (payloads.size() != entry_counts.size()) return internalError("payload and entry counts differ");
   if (graphs.size() > set.bases.size()) return internalError("more prediction graphs than bases");
   std::vector<rt::GraphView> views(set.bases.size());
@@ -1128,7 +1202,7 @@ Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payload
       const bool dense = c.storage == Storage::kDenseFloat;
       if (uint8_t(c.storage) > uint8_t(Storage::kSparseQuantized)) return unsupported(where + "unknown storage");
       rt::PayloadHeader h;
-      if (const char* err = rt::readPayloadHeader(s.data, s.size, uint8_t(c.storage), c.components, &h, version2))
+      if (const char* err = rt::readPayloadHeader(s.data, s.size, uint8_t(c.storage), c.components, &h, rules))
         return invalidInput(where + err);
       const Channel* ref = nullptr;
       if (rt::usesReferenceChannel(h.predictor, h.ref_distance)) {
@@ -1146,7 +1220,7 @@ Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payload
           ref ? ref->indices.data() : nullptr, ref ? ref->quantized.data() : nullptr,
           ref ? uint32_t(ref->indices.size()) : 0, dense ? nullptr : c.indices.data(), words.data(),
           tables.data(), views[t.base].first ? &views[t.base] : nullptr,
-          views[t.base].first ? dense_values.data() : nullptr, version2);
+          views[t.base].first ? dense_values.data() : nullptr, rules);
       if (err) return invalidInput(where + err);
       if (c.storage == Storage::kSparseQuantized) {
         c.quantized.resize(words.size());

@@ -552,13 +552,14 @@ TEST(CodecV2, VersionAndGraphSectionMustAgree) {
   ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
   EXPECT_EQ(r.status().message(), "a format 2.0 file must have section 2 'GRPH'");
-  // Version 4 is unsupported (3.0 is the block layout, tests/unit/block_layout_test.cpp).
+  // Version 5 is unsupported (3.0 is the block layout, tests/unit/block_layout_test.cpp; 4.0
+  // the parity bit, tests/unit/parity_test.cpp).
   v1 = slurp(g + "v1.mtp");
-  setMajor(v1, 4);
+  setMajor(v1, 5);
   r = readTargetFile(v1.data(), v1.size());
   ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
-  EXPECT_EQ(r.status().message(), "format version 4.0 is not supported (this reader reads 1.x, 2.0 and 3.0 files)");
+  EXPECT_EQ(r.status().message(), "format version 5.0 is not supported (this reader reads 1.x, 2.0, 3.0 and 4.0 files)");
   // The runtime agrees.
   rt::TargetFile f;
   std::string error;
@@ -784,11 +785,11 @@ TEST(CodecV2, NeighbourResidualPredictsFramesFromThePreviousFrame) {
   // Predictor 7 needs a reference: ref_distance 0 is malformed.
   std::vector<uint8_t> p7 = {uint8_t(rt::kPredictNeighbourResidual), 0, 0, 0, 0, 0, 0};
   rt::PayloadHeader ph;
-  EXPECT_STREQ(rt::readPayloadHeader(p7.data(), p7.size(), rt::kSparseQuantized, 3, &ph, true),
+  EXPECT_STREQ(rt::readPayloadHeader(p7.data(), p7.size(), rt::kSparseQuantized, 3, &ph, rt::kPayloadV2),
                "packed payload has a malformed reference distance");
   p7[1] = 1;
-  EXPECT_EQ(rt::readPayloadHeader(p7.data(), p7.size(), rt::kSparseQuantized, 3, &ph, true), nullptr);
-  EXPECT_STREQ(rt::readPayloadHeader(p7.data(), p7.size(), rt::kSparseQuantized, 3, &ph, false),
+  EXPECT_EQ(rt::readPayloadHeader(p7.data(), p7.size(), rt::kSparseQuantized, 3, &ph, rt::kPayloadV2), nullptr);
+  EXPECT_STREQ(rt::readPayloadHeader(p7.data(), p7.size(), rt::kSparseQuantized, 3, &ph, rt::kPayloadV1),
                "packed payload header has reserved bits set");
 }
 

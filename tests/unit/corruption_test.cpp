@@ -279,3 +279,34 @@ TEST(CorruptionSweep, Format2GraphsAndPayloadsWithRepairedChecksums) {
     EXPECT_GT(n.rejected, 1000u);
   }
 }
+
+// Format 4.0: corruption inside the payloads of the parity golden (channels 0, 1, 2 and 5 use
+// the parity bit) with every checksum repaired: mostly the mode bytes and stream heads of the
+// payloads (i even: the first 8 bytes of a payload), else anywhere in them.
+TEST(CorruptionSweep, Format4ParityPayloadsWithRepairedChecksums) {
+  const char* name = "face.quantize.v4.mtp";
+  fs::path p = fs::path(MORPHPACK_TESTDATA) / "golden" / name;
+  std::vector<uint8_t> file = readBytes(p);
+  ASSERT_FALSE(file.empty()) << p;
+  TargetFileInfo info;
+  auto original = readTargetFile(file.data(), file.size(), &info);
+  ASSERT_TRUE(original.isOk()) << original.status().message();
+  ASSERT_EQ(info.version_major, 4u);
+  ASSERT_EQ(info.sections[2].type, "CHAN");
+  std::vector<size_t> heads;
+  for (const SectionInfo& s : info.sections)
+    if (s.type == "CHAN") heads.push_back(size_t(s.offset));
+  const size_t from = size_t(info.sections[2].offset);
+  std::mt19937 pick(4);
+  const MutationCounts n = sweepRepairedMutations(
+      file, 3000,
+      [&](int i) {
+        if (i % 2) return std::make_pair(from, file.size());
+        const size_t h = heads[pick() % heads.size()];
+        return std::make_pair(h, std::min(h + 8, file.size()));
+      },
+      name);
+  std::printf("[ sweep    ] %-28s payload mutations with repaired checksums: %zu rejected, %zu "
+              "decoded to another valid set\n", name, n.rejected, n.accepted);
+  EXPECT_GT(n.rejected, 1000u);
+}

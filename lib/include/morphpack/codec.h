@@ -23,8 +23,27 @@ struct ByteSpan {
 /// file size before decoding. See docs/format.md.
 constexpr size_t kMaxValuesPerPackedByte = 64;
 
+/// The encoder sets the parity bit (format 4.0, docs/format-packed.md) on a sparse-quantized
+/// channel of 2 or more components with at least this many entries whose every entry has all
+/// its components of one parity (entries may differ from each other); never below it, so that
+/// data that is not on such a lattice does not switch by accident.
+constexpr size_t kParityMinEntries = 16;
+
+/// The payload rules of a packed file's major version (docs/format-packed.md, "Payload layout").
+enum class PackedVersion : uint8_t {
+  k1 = 1,  ///< format 1.x: predictors 0..3
+  k2 = 2,  ///< format 2.0: predictors 0..7 (4..7 read the base's prediction graph)
+  k4 = 4,  ///< format 4.0: as 2.0, plus the parity bit
+};
+
+/// True when `payload` (one of encodePackedChannels' payloads) has the parity bit set: it can
+/// be stored only in a format 4.0 file.
+bool payloadUsesParity(const std::vector<uint8_t>& payload);
+
 /// Encodes the deltas of every channel of `set`, in target order then channel order, into one
-/// payload per channel. Channels may be predicted from channels that come before them.
+/// payload per channel. Channels may be predicted from channels that come before them. A
+/// payload that couples the parity of its components (kParityMinEntries; payloadUsesParity)
+/// must be stored in a format 4.0 file.
 /// `set` must be valid (validateTargetSet). Returns one byte vector per channel.
 /// `threads`: channels encoded at once (0 = one per hardware thread, at most 1024); the bytes
 /// are the same for any count.
@@ -32,7 +51,8 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
 /// The same with prediction graphs (packed encoding of format 2.0): `graphs[b]`, when given and
 /// not null, is the graph of base b (its vertex count; validatePredictionGraph must pass), and
 /// lets that base's sparse-quantized channels use the graph predictors 4..7
-/// (docs/format-packed.md). The payloads must then be stored in a 2.0 file with those graphs.
+/// (docs/format-packed.md). The payloads must then be stored in a 2.0 file (4.0 when one uses
+/// the parity bit) with those graphs.
 /// `bytes_without_graph`, when not null, receives per channel the payload's size when it uses
 /// no graph predictor, else an estimate (exact token costs, +3 header bytes) of the cheapest
 /// payload without one among those tried (with a graph the encoder tries fewer references, so
@@ -40,6 +60,16 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
                                                                const std::vector<const PredictionGraph*>& graphs,
                                                                std::vector<uint64_t>* bytes_without_graph = nullptr);
+
+/// For tests of the decoders: the payload of channel `channel` (file order) of `set` under
+/// the given predictor (0..7), whatever the encoder would choose: `ref_distance` for the
+/// predictors that carry one, `scale` (C numbers, 1/4096, |scale| <= 65536) for those with
+/// scales; the parity bit as the encoder's rule sets it. `graphs` as for encodePackedChannels.
+/// kUsage when the predictor does not fit the channel (storage, reference, graph).
+Result<std::vector<uint8_t>> encodePackedChannelWith(const TargetSet& set,
+                                                     const std::vector<const PredictionGraph*>& graphs,
+                                                     size_t channel, uint32_t predictor, uint32_t ref_distance,
+                                                     const int32_t* scale);
 
 /// The packed payloads of a target set, encoded before the set is written (WriteOptions::encoded).
 struct EncodedChannels {
@@ -97,10 +127,11 @@ Result<PredictionGraph> decodePredictionGraph(ByteSpan record, uint32_t vertex_c
 /// count, in the same order as `payloads`. Fails with kInvalidInput on any inconsistency.
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts);
-/// The same for a format 2.0 file (`version2`: predictors 4..6 allowed) whose base b has the
-/// prediction graph `graphs[b]` (null or missing: none).
+/// The same for a file of payload rules `version` (PackedVersion::k2 and k4: predictors 4..7
+/// allowed; k4: also the parity bit) whose base b has the prediction graph `graphs[b]` (null or
+/// missing: none).
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts,
-                            const std::vector<const PredictionGraph*>& graphs, bool version2);
+                            const std::vector<const PredictionGraph*>& graphs, PackedVersion version);
 
 }  // namespace morphpack

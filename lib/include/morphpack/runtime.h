@@ -43,7 +43,7 @@ enum StorageCode : uint8_t { kDenseFloat = 0, kSparseFloat = 1, kSparseQuantized
 enum SemanticCode : uint8_t {
   kPosition = 0, kNormal = 1, kTangent = 2, kColor = 3, kTexCoord = 4, kCustom = 5
 };
-/// Payload predictors (a packed payload's first byte: bits 0-1 in version 1, 0-3 in 2.0).
+/// Payload predictors (a packed payload's first byte: bits 0-1 in version 1, 0-3 in 2.0 and 4.0).
 enum Predictor : uint8_t {
   kPredictZero = 0,               ///< residual = value
   kPredictPrevious = 1,           ///< residual = value - previous entry's value
@@ -60,6 +60,16 @@ constexpr uint32_t kMaxGraphNeighbours = 16;        ///< lower-index neighbours 
 constexpr uint32_t kNoMirror = 0xffffffffu;         ///< mirror entry of a vertex without mirror
 constexpr uint32_t kGraphContexts = 11;             ///< contexts of a graph record
 constexpr uint32_t kFormatMajor2 = 2;               ///< container version using GRPH
+constexpr uint32_t kFormatMajor4 = 4;               ///< container version with the parity bit (GRPH optional)
+constexpr uint8_t kParityBit = 0x10;                ///< format 4.0 mode bit 4: parity-coupled components
+
+/// Which payload rules apply: those of the file's major version (docs/format-packed.md,
+/// "Payload layout"). Not a bool, so that no caller passes a stale `version2` flag.
+enum PayloadVersion : uint8_t {
+  kPayloadV1 = 1,  ///< format 1.x (and 3.0's float channels): predictors 0..3
+  kPayloadV2 = 2,  ///< format 2.0: predictors 0..7
+  kPayloadV4 = 4,  ///< format 4.0: predictors 0..7 and the parity bit
+};
 constexpr size_t kMaxGraphItemsPerByte = 16;         ///< graph record: vertices + neighbours <= 16 * bytes
 
 /// True for predictors that read another channel (ref_distance >= 1 in the header).
@@ -104,6 +114,15 @@ inline uint32_t valueClass(uint32_t prev, uint32_t left, uint32_t gap) {
 }
 inline uint32_t zigzag(uint32_t v) { return (v << 1) ^ (0u - (v >> 31)); }
 inline uint32_t unzigzag(uint32_t z) { return (z >> 1) ^ (0u - (z & 1)); }
+/// Parity-coupled components (format 4.0, mode bit 4), component k >= 1 of an entry whose
+/// component 0 decoded to `w0`: the word pred + 2 * unzigzag(z) + ((w0 - pred) and 1), which has
+/// the parity of w0 (all mod 2^32).
+inline uint32_t parityWord(uint32_t pred, uint32_t z, uint32_t w0) {
+  return pred + (unzigzag(z) << 1) + ((w0 - pred) & 1u);
+}
+/// The encoder's side of parityWord: floor(r / 2) of the residual r = w - pred as an int32 (an
+/// arithmetic shift), as a word; zigzag of it is the coded z.
+inline uint32_t halfResidual(uint32_t r) { return (r >> 1) | (r & 0x80000000u); }
 /// Order-preserving map of float32 bit patterns to unsigned integers, and its inverse.
 inline uint32_t floatOrder(uint32_t b) { return (b & 0x80000000u) ? ~b : (b | 0x80000000u); }
 inline uint32_t floatUnorder(uint32_t o) { return (o & 0x80000000u) ? (o & 0x7fffffffu) : ~o; }
@@ -410,7 +429,8 @@ struct SymbolReader {
 
 /// The fixed part of a packed payload (docs/format-packed.md, "Payload header").
 struct PayloadHeader {
-  uint32_t predictor = 0;
+  uint32_t predictor = 0;     ///< mode bits 0-3
+  bool parity = false;        ///< format 4.0 mode bit 4: components 1..C-1 coupled to the parity of 0
   uint32_t ref_distance = 0;  ///< predictors 2 and 3: the reference is this many channels back
   int32_t scale[4] = {0, 0, 0, 0};
   const uint8_t* rans = nullptr;
@@ -420,15 +440,21 @@ struct PayloadHeader {
 };
 
 /// Parses a payload's header and stream layout. Returns nullptr or an error message.
-/// `version2`: the file is format 2.0 (predictors 4..7 allowed).
+/// `version`: the rules of the file's major version (2.0: predictors 4..7 allowed; 4.0: also
+/// the parity bit, on sparse-quantized channels of 2 or more components only).
 inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t storage,
-                                     uint32_t components, PayloadHeader* h, bool version2 = false) {
+                                     uint32_t components, PayloadHeader* h, PayloadVersion version = kPayloadV1) {
   const uint8_t* p = data;
   const uint8_t* end = data + size;
   if (p >= end) return "packed payload is empty";
   uint8_t mode = *p++;
-  if (mode & (version2 ? 0xf0 : 0xfc)) return "packed payload header has reserved bits set";
+  const uint8_t reserved = version == kPayloadV4 ? 0xe0 : version == kPayloadV2 ? 0xf0 : 0xfc;
+  if (mode & reserved) return "packed payload header has reserved bits set";
+  h->parity = (mode & kParityBit) != 0;
+  mode &= uint8_t(~kParityBit);
   if (mode > kMaxPredictor) return "packed payload has an unknown predictor";
+  if (h->parity && storage != kSparseQuantized) return "parity bit on a float channel";
+  if (h->parity && components < 2) return "parity bit on a channel of one component";
   h->predictor = mode;
   h->ref_distance = 0;
   if (h->predictor >= kPredictReference) {
@@ -472,8 +498,10 @@ inline uint32_t scaleValueLow(int64_t scale, int64_t v) {
 }
 
 /// The entry loop of decodePayload for predictor kP, `kC` components (0: `components`),
-/// sparse or dense storage. Returns nullptr or an error message.
-template <uint32_t kP, uint32_t kC, bool kSparse>
+/// sparse or dense storage, with or without parity-coupled components (kParity: format 4.0's
+/// mode bit 4, a template parameter so that payloads without it decode by the same loop as
+/// before). Returns nullptr or an error message.
+template <uint32_t kP, uint32_t kC, bool kSparse, bool kParity = false>
 inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tables, const PayloadHeader& h,
                                  uint32_t components, bool quantized, uint32_t entries,
                                  uint32_t vertex_count, const uint32_t* ref_indices,
@@ -520,6 +548,7 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
     }
     uint32_t* out = values + size_t(e) * nc;
     uint32_t left = 0;
+    uint32_t w0 = 0;  // kParity: the entry's component 0
     for (uint32_t k = 0; k < nc; ++k) {
       const uint32_t cls = (aux_prev[k] > left ? aux_prev[k] : left) + gap_bit;
       const uint32_t s = sr.decode(safe, t.slots, t.context[kGapContexts + k * kValueClasses + cls]);
@@ -539,7 +568,13 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
       } else {
         pred = gp[k];
       }
-      const uint32_t v = pred + unzigzag(z);
+      uint32_t v;
+      if (kParity && k != 0) {
+        v = parityWord(pred, z, w0);
+      } else {
+        v = pred + unzigzag(z);
+        w0 = v;
+      }
       prev[k] = v;
       if (kP >= kPredictNeighbours) dense[size_t(index) * nc + k] = int32_t(v);
       out[k] = quantized ? v : floatUnorder(v);
@@ -554,9 +589,14 @@ inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, co
                                     uint32_t components, bool quantized, uint32_t entries,
                                     uint32_t vertex_count, const uint32_t* ref_indices,
                                     const int32_t* ref_values, uint32_t ref_entries,
-                                    uint32_t* indices, uint32_t* values, bool dense,
+                                    uint32_t* indices, uint32_t* values, bool dense, bool parity,
                                     const GraphView* graph = nullptr, int32_t* dense_values = nullptr,
                                     const int32_t* ref_dense = nullptr) {
+  if (parity) {  // sparse-quantized channels of 2..4 components only (readPayloadHeader)
+    if (components == 3)
+      return decodeEntries<kP, 3, true, true>(sr, t, h, 3, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
+    return decodeEntries<kP, 0, true, true>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
+  }
   if (components == 3 && !dense)
     return decodeEntries<kP, 3, true>(sr, t, h, 3, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
   if (dense)
@@ -570,7 +610,8 @@ inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, co
 /// channel's decoded indices and quantized values (`ref_entries` entries, same components).
 /// Writes `entries` indices (sparse storages only; may be null for dense) and
 /// entries * components value words (int32 for quantized, float32 bit patterns otherwise).
-/// `tables` must hold kTableScratchWords words. Format 2.0 (`version2`): predictors 4..7 need
+/// `tables` must hold kTableScratchWords words. `version`: the payload rules of the file's
+/// major version (readPayloadHeader). Formats 2.0 and 4.0: predictors 4..7 need
 /// `graph`, the prediction graph of the channel's base (vertex_count vertices), and `dense_scratch`,
 /// 2 * vertex_count * components int32 words that are all zero, and zero again on return.
 /// Returns nullptr or an error message.
@@ -579,14 +620,14 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
                                  const uint32_t* ref_indices, const int32_t* ref_values,
                                  uint32_t ref_entries, uint32_t* indices, uint32_t* values,
                                  uint32_t* tables, const GraphView* graph = nullptr,
-                                 int32_t* dense_scratch = nullptr, bool version2 = false) {
+                                 int32_t* dense_scratch = nullptr, PayloadVersion version = kPayloadV1) {
   if (storage > kSparseQuantized) return "unknown storage";
   if (components < 1 || components > 4) return "component count not in 1..4";
   if (entries > vertex_count) return "more entries than vertices";
   const bool dense = storage == kDenseFloat;
   if (dense && entries != vertex_count) return "dense channel entry count is not the vertex count";
   PayloadHeader h;
-  if (const char* err = readPayloadHeader(data, size, storage, components, &h, version2)) return err;
+  if (const char* err = readPayloadHeader(data, size, storage, components, &h, version)) return err;
   const bool quantized = storage == kSparseQuantized;
   if (usesReferenceChannel(h.predictor, h.ref_distance) && (!ref_indices || !ref_values))
     return "reference channel is missing";
@@ -618,10 +659,10 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
   sr.initBits(h.raw, h.raw_size, br.bitsRead());
   const char* err;
   switch (h.predictor) {
-    case kPredictZero: err = detail::decodeEntriesFor<kPredictZero>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
-    case kPredictPrevious: err = detail::decodeEntriesFor<kPredictPrevious>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
-    case kPredictReference: err = detail::decodeEntriesFor<kPredictReference>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
-    case kPredictReferenceGradient: err = detail::decodeEntriesFor<kPredictReferenceGradient>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense); break;
+    case kPredictZero: err = detail::decodeEntriesFor<kPredictZero>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense, h.parity); break;
+    case kPredictPrevious: err = detail::decodeEntriesFor<kPredictPrevious>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense, h.parity); break;
+    case kPredictReference: err = detail::decodeEntriesFor<kPredictReference>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense, h.parity); break;
+    case kPredictReferenceGradient: err = detail::decodeEntriesFor<kPredictReferenceGradient>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, dense, h.parity); break;
     default: {
       // Graph predictors: the channel's decoded integers and the reference's, vertex-major.
       const size_t words = size_t(vertex_count) * components;
@@ -633,13 +674,13 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
             ref_dense[size_t(ref_indices[r]) * components + k] = ref_values[size_t(r) * components + k];
       }
       if (h.predictor == kPredictNeighbours)
-        err = detail::decodeEntriesFor<kPredictNeighbours>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, graph, dense_scratch, ref_dense);
+        err = detail::decodeEntriesFor<kPredictNeighbours>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense);
       else if (h.predictor == kPredictMirrorResidual)
-        err = detail::decodeEntriesFor<kPredictMirrorResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, graph, dense_scratch, ref_dense);
+        err = detail::decodeEntriesFor<kPredictMirrorResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense);
       else if (h.predictor == kPredictNeighbourResidual)
-        err = detail::decodeEntriesFor<kPredictNeighbourResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, graph, dense_scratch, ref_dense);
+        err = detail::decodeEntriesFor<kPredictNeighbourResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense);
       else
-        err = detail::decodeEntriesFor<kPredictMirror>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, graph, dense_scratch, ref_dense);
+        err = detail::decodeEntriesFor<kPredictMirror>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense);
       // Leave the scratch zero.
       if (err) {
         std::memset(dense_scratch, 0, words * 4);
@@ -1149,13 +1190,15 @@ struct SparseTargets {
 class TargetFile {
  public:
   /// Validates header, section table, checksums, BASE and TGTS (and the reference structure of
-  /// packed payloads); reads format 1.x, 2.0 and 3.0 (block layout) and decodes 2.0's prediction graphs (GRPH) into
+  /// packed payloads); reads format 1.x, 2.0, 3.0 (block layout) and 4.0 (parity-coupled payloads) and decodes the
+  /// prediction graphs (GRPH) of 2.0 and 4.0 files into
   /// memory it owns. Payload contents are validated when they are decoded.
   bool open(const uint8_t* data, size_t size, std::string* error);
 
   bool packed() const { return packed_; }
-  /// 1, 2 (format 2.0 holds prediction graphs) or 3 (format 3.0: the block layout).
-  uint32_t versionMajor() const { return version3_ ? 3 : version2_ ? 2 : 1; }
+  /// 1, 2 (format 2.0 holds prediction graphs), 3 (format 3.0: the block layout) or 4 (format
+  /// 4.0: payloads may couple the parity of their components; prediction graphs optional).
+  uint32_t versionMajor() const { return version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
   size_t baseCount() const { return bases_.size(); }
   const BaseInfo& base(size_t i) const { return bases_[i]; }
   size_t targetCount() const { return targets_.size(); }
@@ -1213,6 +1256,8 @@ class TargetFile {
   bool packed_ = false;
   bool version2_ = false;
   bool version3_ = false;  ///< block layout: quantized payloads are blocks, float ones plain
+  bool version4_ = false;  ///< 2.0's payloads and the parity bit; GRPH optional
+  PayloadVersion payload_version_ = kPayloadV1;
   std::vector<Graph> graphs_;
   std::vector<int32_t> base_graph_;  ///< per base: index into graphs_, or -1
   size_t dense_offset_ = 0;          ///< words from the start of the scratch to the dense arrays
@@ -1273,9 +1318,12 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   uint64_t file_size = h.u64();
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
-  if (major != 1 && major != kFormatMajor2 && major != kFormatMajor3) return fail(error, "unsupported format version");
+  if (major != 1 && major != kFormatMajor2 && major != kFormatMajor3 && major != kFormatMajor4)
+    return fail(error, "unsupported format version");
   version2_ = major == kFormatMajor2;
   version3_ = major == kFormatMajor3;
+  version4_ = major == kFormatMajor4;
+  payload_version_ = version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
   if (file_size != size) return fail(error, "file size does not match the header");
   if (flags & ~1u) return fail(error, "unknown header flags");
   if (reserved) return fail(error, "reserved header field is not zero");
@@ -1302,11 +1350,14 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   const uint32_t kChan = detail::fourcc("CHAN");
   if (section_count < 2 || sec[0].type != detail::fourcc("BASE") || sec[1].type != detail::fourcc("TGTS"))
     return fail(error, "the first two sections must be 'BASE' and 'TGTS'");
-  // Format 2.0: section 2 is 'GRPH' and the file is packed.
-  const uint32_t first_chan = version2_ ? 3 : 2;
+  // Format 2.0: section 2 is 'GRPH' and the file is packed. Format 4.0: packed, and section 2
+  // is 'GRPH' when the file has prediction graphs.
+  const bool graph_section = version2_ || (version4_ && section_count >= 3 && sec[2].type == detail::fourcc("GRPH"));
+  const uint32_t first_chan = graph_section ? 3 : 2;
   if (version2_ && (section_count < 3 || sec[2].type != detail::fourcc("GRPH") || !packed_))
     return fail(error, "a format 2.0 file must be packed and have section 2 'GRPH'");
   if (version3_ && !packed_) return fail(error, "a format 3.0 file must be packed");
+  if (version4_ && !packed_) return fail(error, "a format 4.0 file must be packed");
   for (uint32_t i = first_chan; i < section_count; ++i) {
     bool ancillary = (sec[i].type & 0xff) >= 'a' && (sec[i].type & 0xff) <= 'z';
     if (sec[i].type != kChan && !ancillary) return fail(error, "unknown required section");
@@ -1331,7 +1382,7 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   }
   base_graph_.assign(bases_.size(), -1);
   size_t max_graph_vertices = 0;
-  if (version2_) {
+  if (graph_section) {
     Cursor r{sec[2].p, sec[2].n};
     uint32_t n = r.u32();
     if (r.bad || n > bases_.size() || uint64_t(n) * 8 > r.n - r.pos) return fail(error, "'GRPH' section: graph count does not fit");
@@ -1412,7 +1463,7 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
           if (words > uint64_t(c.payload_size) * kMaxValuesPerPackedByte)
             return fail(error, where + ": entry count cannot fit in its packed payload");
           PayloadHeader ph;
-          if (const char* err = readPayloadHeader(c.payload, c.payload_size, c.storage, c.components, &ph, version2_))
+          if (const char* err = readPayloadHeader(c.payload, c.payload_size, c.storage, c.components, &ph, payload_version_))
             return fail(error, where + ": " + err);
           if (usesGraph(ph.predictor) && base_graph_[t.base] < 0)
             return fail(error, where + ": graph predictor on a base without a prediction graph");
@@ -1492,7 +1543,7 @@ inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t
   const int32_t g = base_graph_[targets_[ch.target].base];
   return decodePayload(ch.payload, ch.payload_size, ch.storage, ch.components, ch.entries, vc, ri,
                        rv, rn, indices, values, tables, g >= 0 ? &graphs_[size_t(g)].view : nullptr,
-                       g >= 0 ? reinterpret_cast<int32_t*>(tables) + dense_offset_ : nullptr, version2_);
+                       g >= 0 ? reinterpret_cast<int32_t*>(tables) + dense_offset_ : nullptr, payload_version_);
 }
 
 inline const char* TargetFile::decodeChain(uint32_t c, uint32_t* tables, uint32_t* slots) const {

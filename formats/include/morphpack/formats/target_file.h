@@ -23,6 +23,9 @@ constexpr uint32_t kMaxVertexCount = 1u << 26;
 
 /// Format 3.0: the block layout (docs/format-block.md).
 constexpr uint16_t kFormatVersion3Major = 3;
+/// Format 4.0: the packed payloads of 2.0 plus the parity bit (docs/format-packed.md); written
+/// exactly when a payload uses it, with a GRPH section only when there are prediction graphs.
+constexpr uint16_t kFormatVersion4Major = 4;
 
 /// How a packed file stores its channels (WriteOptions::layout).
 enum class PackedLayout : uint8_t {
@@ -33,7 +36,7 @@ enum class PackedLayout : uint8_t {
 
 /// What the writer decided (WriteOptions::report).
 struct WriteReport {
-  uint16_t version_major = 0;  ///< the format written: 1, 2 or 3
+  uint16_t version_major = 0;  ///< the format written: 1, 2, 3 or 4
   std::string reason;          ///< with prediction bases: why that format, in one sentence
 };
 
@@ -48,7 +51,8 @@ struct WriteOptions {
   /// graph (buildPredictionGraph) and stores it in the file, so decoding needs nothing else.
   /// Empty (the default): a version 1.0 file, byte for byte what it was before.
   /// The writer writes 2.0 only when the file is smaller than the 1.0 file of the same targets
-  /// (graph included); otherwise it writes that 1.0 file (docs/format.md "Versioning"). It
+  /// (graph included); otherwise it writes that 1.0 file (docs/format.md "Versioning"); when a
+  /// payload uses the parity bit, the same rule chooses between 4.0 with and without graphs. It
   /// decides from the encoder's estimate of each channel without the graph predictors when the
   /// 2.0 file is smaller by more than 1/16 of it, and else encodes the 1.0 file and compares
   /// the exact sizes (a tie writes 1.0).
