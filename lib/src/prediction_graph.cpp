@@ -2,6 +2,7 @@
 #include "morphpack/prediction_graph.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <string>
@@ -23,17 +24,37 @@ struct Grid {
   int64_t coord(double v) const { return int64_t(std::floor(v / cell)); }
 };
 
+// Of the vertices at one position (the same three float bit patterns), the grid holds only the
+// lowest index: the others are exactly as far from any point and lose the tie to it, so
+// nearest() gives the same answers, without scanning a cluster of coincident vertices (unused
+// vertices parked at the origin, a triangle soup) once per vertex: quadratic time otherwise.
 Grid makeGrid(const std::vector<float>& pos, uint32_t vc, double cell) {
   Grid g;
   g.cell = cell;
-  std::vector<std::pair<uint64_t, uint32_t>> keyed(vc);
-  for (uint32_t i = 0; i < vc; ++i)
-    keyed[i] = {Grid::key(g.coord(pos[3 * i]), g.coord(pos[3 * i + 1]), g.coord(pos[3 * i + 2])), i};
+  auto bits = [&pos](uint32_t i) {
+    uint32_t b[3];
+    std::memcpy(b, &pos[3 * size_t(i)], 12);
+    return std::array<uint32_t, 3>{b[0], b[1], b[2]};
+  };
+  std::vector<uint32_t> by_position(vc);
+  for (uint32_t i = 0; i < vc; ++i) by_position[i] = i;
+  std::sort(by_position.begin(), by_position.end(), [&](uint32_t x, uint32_t y) {
+    const auto bx = bits(x), by = bits(y);
+    return bx != by ? bx < by : x < y;
+  });
+  std::vector<std::pair<uint64_t, uint32_t>> keyed;
+  keyed.reserve(vc);
+  for (uint32_t k = 0; k < vc; ++k) {
+    const uint32_t i = by_position[k];
+    if (k > 0 && bits(by_position[k - 1]) == bits(i)) continue;  // a lower index is there already
+    keyed.push_back({Grid::key(g.coord(pos[3 * size_t(i)]), g.coord(pos[3 * size_t(i) + 1]), g.coord(pos[3 * size_t(i) + 2])), i});
+  }
   std::sort(keyed.begin(), keyed.end());
-  g.order.resize(vc);
-  for (uint32_t k = 0; k < vc;) {
+  const uint32_t n = uint32_t(keyed.size());
+  g.order.resize(n);
+  for (uint32_t k = 0; k < n;) {
     uint32_t e = k;
-    while (e < vc && keyed[e].first == keyed[k].first) {
+    while (e < n && keyed[e].first == keyed[k].first) {
       g.order[e] = keyed[e].second;
       ++e;
     }

@@ -8,6 +8,7 @@
 
 #include "morphpack/block_codec.h"
 #include "morphpack/formats/target_file.h"
+#include "morphpack/prediction_graph.h"
 
 using namespace morphpack;
 
@@ -55,4 +56,34 @@ TEST(Review, BlockEncoderRefusesIndicesThatDoNotIncreaseAcrossBlocks) {
   ASSERT_TRUE(decodeBlockChannel({enc->data(), enc->size()}, 133, 300, d).isOk());
   EXPECT_EQ(d.indices, c.indices);
   EXPECT_EQ(d.quantized, c.quantized);
+}
+
+// buildPredictionGraph's mirror search scanned, for every vertex, every vertex in the grid
+// cells around its mirror point: a base whose vertices coincide in large numbers (unused
+// vertices parked at the origin) took quadratic time: 80,000 coincident vertices 18.6 s,
+// 1,000,000 about 50 minutes (release build; morph-build and morph-pack --base build the graph).
+// The grid now holds one vertex per position (the lowest index, which wins every tie anyway):
+// the same graphs (every mesh of testdata and the corpus compared), in about a second here.
+// Before the fix this test does not finish.
+TEST(Review, PredictionGraphOfAMillionCoincidentVerticesIsNotQuadratic) {
+  const uint32_t n = 1000000;
+  Mesh m;
+  m.positions.assign(size_t(n) * 3, 0.0f);
+  for (float p : {-1.0f, 1.0f, 0.0f, 1.0f, 1.0f, 0.0f, 0.0f, 2.0f, 0.0f}) m.positions.push_back(p);
+  m.face_sizes = {3};
+  m.face_indices = {n, n + 1, n + 2};
+  auto g = buildPredictionGraph(m);
+  ASSERT_TRUE(g.isOk()) << g.status().message();
+  ASSERT_TRUE(validatePredictionGraph(*g).isOk());
+  // The plane x = 0 (the first axis that mirrors every sampled vertex): the cluster maps to
+  // its lowest vertex, the triangle's two side corners to each other, its apex to itself.
+  ASSERT_EQ(g->mirror.size(), size_t(n) + 3);
+  for (uint32_t i = 0; i < n; ++i) ASSERT_EQ(g->mirror[i], 0u) << i;
+  EXPECT_EQ(g->mirror[n], n + 1);
+  EXPECT_EQ(g->mirror[n + 1], n);
+  EXPECT_EQ(g->mirror[n + 2], n + 2);
+  // Coincident vertices take the coincident ones below them, nearest first.
+  EXPECT_EQ(g->first[1] - g->first[0], 0u);
+  ASSERT_EQ(g->first[n] - g->first[n - 1], kMaxGraphNeighbours);
+  EXPECT_EQ(g->neighbours[g->first[n - 1]], n - 2);
 }
