@@ -7,7 +7,8 @@
 // The directory defaults to $MORPHPACK_ICT_DIR, else /tmp/morphpack-bench/ict/FaceXModel (where
 // scripts/bench-pipeline.py unpacks the corpus). Reads the OBJ `v` lines itself (so that it
 // depends on nothing but lib/ and the target file writer), thresholds the position deltas at
-// 1e-4, quantizes them to a max error of 1e-3, packs them into a target file in memory, checks
+// 1e-4, quantizes them to a max error of 1e-3 (and again on the parity lattice, --lattice bcc,
+// for the format 4.0 rows), packs them into target files in memory, checks
 // that every decoder gives the quantized values back, prints the sizes, runs the benchmarks and
 // ends with a table of their times relative to meshopt's.
 #include <benchmark/benchmark.h>
@@ -71,6 +72,12 @@ struct Corpus {
   std::vector<uint8_t> file3;
   rt::TargetFile packed3;
   std::vector<uint64_t> scratch3;
+  // Format 4.0: the targets quantized on the parity lattice (morph-quantize --lattice bcc)
+  // packed with the base's prediction graph (morph-pack --base): the parity bit.
+  TargetSet q4;
+  std::vector<uint8_t> file4;
+  rt::TargetFile packed4;
+  std::vector<uint64_t> scratch4;
   // A variant of the block payloads, measured for docs/format-block.md: values only (no
   // residuals from the previous entry).
   std::vector<std::vector<uint8_t>> block_values_only;
@@ -154,6 +161,16 @@ std::string loadCorpus(const std::string& dir) {
   c.file3 = std::move(*file3);
   if (!c.packed3.open(c.file3.data(), c.file3.size(), &error)) return "runtime (3.0): " + error;
   c.scratch3.resize((c.packed3.scratchBytes() + 7) / 8);
+  qo.lattice = Lattice::kBcc;
+  Result<TargetSet> q4 = quantizeDeltas(*th, qo);
+  if (!q4) return "quantize (bcc): " + q4.status().message();
+  c.q4 = std::move(*q4);
+  Result<std::vector<uint8_t>> file4 = writeTargetFile(c.q4, wo2);
+  if (!file4) return "pack (4.0): " + file4.status().message();
+  c.file4 = std::move(*file4);
+  if (!c.packed4.open(c.file4.data(), c.file4.size(), &error)) return "runtime (4.0): " + error;
+  if (c.packed4.versionMajor() != 4) return "pack (4.0): the parity lattice did not give a 4.0 file";
+  c.scratch4.resize((c.packed4.scratchBytes() + 7) / 8);
   for (const Target& t : c.q.targets) {
     Result<std::vector<uint8_t>> p = encodeBlockChannel(t.channels[0], BlockEncodeOptions{false});
     if (!p) return "block (values only): " + p.status().message();
@@ -180,7 +197,7 @@ std::string loadCorpus(const std::string& dir) {
   for (size_t t = 0; t < c.weights.size(); ++t) c.weights[t] = 0.25f + float(t % 7) * 0.125f;
 
   // Every decoder must give the quantized values back.
-  rt::SparseTargets st, st2, st3;
+  rt::SparseTargets st, st2, st3, st4;
   if (!c.packed.decodeTargets(0, rt::kPosition, &st, c.scratch.data(), c.scratch.size() * 8, &error))
     return "decodeTargets: " + error;
   if (!c.packed2.decodeTargets(0, rt::kPosition, &st2, c.scratch2.data(), c.scratch2.size() * 8, &error))
@@ -189,6 +206,15 @@ std::string loadCorpus(const std::string& dir) {
   if (!c.packed3.decodeTargets(0, rt::kPosition, &st3, c.scratch3.data(), c.scratch3.size() * 8, &error))
     return "decodeTargets (3.0): " + error;
   if (st3.indices != st.indices || st3.values != st.values) return "decodeTargets (3.0) differs from 1.0";
+  if (!c.packed4.decodeTargets(0, rt::kPosition, &st4, c.scratch4.data(), c.scratch4.size() * 8, &error))
+    return "decodeTargets (4.0): " + error;
+  for (size_t i = 0; i < c.q4.targets.size(); ++i) {
+    const Channel& ch = c.q4.targets[i].channels[0];
+    const rt::SparseTargets::Channel& sc = st4.channels[i];
+    if (sc.entries != ch.indices.size() || !std::equal(ch.indices.begin(), ch.indices.end(), st4.indices.begin() + sc.first) ||
+        std::memcmp(ch.quantized.data(), &st4.values[size_t(sc.first) * 3], ch.quantized.size() * 4) != 0)
+      return "decodeTargets (4.0): target " + std::to_string(i) + " differs";
+  }
   {
     std::vector<uint32_t> idx(c.max_entries), val(c.max_entries * 3);
     for (size_t i = 0; i < c.block_values_only.size(); ++i) {
@@ -294,6 +320,18 @@ void printSizes() {
                 c.file3.size(), payloads3, payloads3 * 8.0 / double(entries), blocks,
                 100.0 * double(delta) / double(3 * blocks), values_only, values_only * 8.0 / double(entries));
   }
+  {
+    size_t entries4 = 0, payloads4 = 0, parity = 0;
+    for (const Target& t : c.q4.targets) entries4 += t.channels[0].indices.size();
+    for (size_t i = 0; i < c.packed4.channelCount(); ++i) {
+      payloads4 += c.packed4.channel(i).payload_size;
+      parity += (c.packed4.channel(i).payload[0] & rt::kParityBit) != 0;
+    }
+    std::printf("format 4.0 (--lattice bcc, --base): file %zu bytes (cubic 2.0: %zu), stored entries %zu, payloads %zu "
+                "(%.2f bits/entry), %zu of %zu payloads with the parity bit\n",
+                c.file4.size(), c.file2.size(), entries4, payloads4, payloads4 * 8.0 / double(entries4), parity,
+                c.packed4.channelCount());
+  }
   std::printf("runtime: scratch %zu bytes; SparseTargets of all targets %zu bytes\n\n",
               c.packed.scratchBytes(), [&] {
                 rt::SparseTargets st;
@@ -321,14 +359,19 @@ void meshoptDecode(benchmark::State& state) {
   }
 }
 
-// The file of format kVersion (1, 2 or 3) and its scratch.
+// The file of format kVersion (1, 2, 3 or 4) and its scratch.
 template <int kVersion>
-const rt::TargetFile& fileOf(Corpus& c) { return kVersion == 3 ? c.packed3 : kVersion == 2 ? c.packed2 : c.packed; }
+const rt::TargetFile& fileOf(Corpus& c) {
+  return kVersion == 4 ? c.packed4 : kVersion == 3 ? c.packed3 : kVersion == 2 ? c.packed2 : c.packed;
+}
 template <int kVersion>
-std::vector<uint64_t>& scratchOf(Corpus& c) { return kVersion == 3 ? c.scratch3 : kVersion == 2 ? c.scratch2 : c.scratch; }
+std::vector<uint64_t>& scratchOf(Corpus& c) {
+  return kVersion == 4 ? c.scratch4 : kVersion == 3 ? c.scratch3 : kVersion == 2 ? c.scratch2 : c.scratch;
+}
 
 // Every target into indices + quantized integers (what meshopt decodes to), each once; from the
-// 1.0 file, the 2.0 file with the graph predictors, or the 3.0 file (block layout).
+// 1.0 file, the 2.0 file with the graph predictors, the 3.0 file (block layout) or the 4.0
+// file (the parity lattice's integers, with the graph predictors and the parity bit).
 template <int kVersion>
 void runtimeDecodeTargets(benchmark::State& state) {
   Corpus& c = corpus;
@@ -472,6 +515,8 @@ int main(int argc, char** argv) {
            {"rt_decodeTargets_v2", runtimeDecodeTargets<2>},
            {"rt_decodeChannel_each_v2", runtimeDecodeChannelV2},
            {"rt_accumulate_packed_v2", runtimeAccumulatePacked<2>},
+           {"rt_decodeTargets_v4_parity", runtimeDecodeTargets<4>},
+           {"rt_accumulate_packed_v4_parity", runtimeAccumulatePacked<4>},
            {"rt_decodeTargets_v3_block", runtimeDecodeTargets<3>},
            {"rt_accumulate_packed_v3_block", runtimeAccumulatePacked<3>},
            {"block_values_only_decode", blockValuesOnlyDecode}})

@@ -345,6 +345,20 @@ inline uint64_t load64(const uint8_t* p) {
   return w;
 }
 
+// The per-symbol steps are inlined whatever the compiler's unit-growth limits (with the entry
+// loops of every predictor, storage and parity in one unit, GCC 12 stopped inlining one call of
+// decode() and 1.0 files decoded 10% slower); the rare loops, out of line.
+#if defined(__GNUC__)
+#define MORPHPACK_RT_HOT inline __attribute__((always_inline))
+#define MORPHPACK_RT_NOINLINE __attribute__((noinline))
+#elif defined(_MSC_VER)
+#define MORPHPACK_RT_HOT __forceinline
+#define MORPHPACK_RT_NOINLINE __declspec(noinline)
+#else
+#define MORPHPACK_RT_HOT inline
+#define MORPHPACK_RT_NOINLINE
+#endif
+
 /// Two interleaved rANS states over the entropy-coded stream, and the raw bit stream of the
 /// extra bits (read past its end as zero bits, which the final checks detect).
 struct SymbolReader {
@@ -392,7 +406,7 @@ struct SymbolReader {
   /// Decodes a symbol with state 0 in `context` (a context word, its table in `tables`), swaps
   /// the states (symbols alternate between them) and returns the symbol's slot. `safe`: the
   /// stream may end within the next two bytes.
-  uint32_t decode(bool safe, const uint32_t* tables, uint32_t context) {
+  MORPHPACK_RT_HOT uint32_t decode(bool safe, const uint32_t* tables, uint32_t context) {
     uint32_t x = x0;
     const uint32_t e = tables[(context & 0xffff) + (x & ((context >> 16) & 0x3ff))];
     x = (e >> 17 & 0x7ff) * (x >> (context >> 26)) + ((e >> 7) & 0x3ff);
@@ -414,7 +428,7 @@ struct SymbolReader {
     return e;
   }
   /// The value of the token in slot `e`, with its extra bits.
-  uint32_t value(uint32_t e) {
+  MORPHPACK_RT_HOT uint32_t value(uint32_t e) {
     const uint32_t s = e & 0x7f;
     const uint32_t n = kTokens.extra[s];
     if (count < n) refill();
@@ -430,13 +444,13 @@ struct SymbolReader {
 /// The fixed part of a packed payload (docs/format-packed.md, "Payload header").
 struct PayloadHeader {
   uint32_t predictor = 0;     ///< mode bits 0-3
-  bool parity = false;        ///< format 4.0 mode bit 4: components 1..C-1 coupled to the parity of 0
   uint32_t ref_distance = 0;  ///< predictors 2 and 3: the reference is this many channels back
   int32_t scale[4] = {0, 0, 0, 0};
   const uint8_t* rans = nullptr;
   size_t rans_size = 0;
   const uint8_t* raw = nullptr;
   size_t raw_size = 0;
+  bool parity = false;        ///< format 4.0 mode bit 4: components 1..C-1 coupled to the parity of 0
 };
 
 /// Parses a payload's header and stream layout. Returns nullptr or an error message.
@@ -568,13 +582,8 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
       } else {
         pred = gp[k];
       }
-      uint32_t v;
-      if (kParity && k != 0) {
-        v = parityWord(pred, z, w0);
-      } else {
-        v = pred + unzigzag(z);
-        w0 = v;
-      }
+      const uint32_t v = kParity && k != 0 ? parityWord(pred, z, w0) : pred + unzigzag(z);
+      if (kParity && k == 0) w0 = v;
       prev[k] = v;
       if (kP >= kPredictNeighbours) dense[size_t(index) * nc + k] = int32_t(v);
       out[k] = quantized ? v : floatUnorder(v);
@@ -582,6 +591,19 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
   }
   reader = sr;
   return nullptr;
+}
+
+/// decodeEntries with the parity bit (sparse-quantized channels of 2..4 components only,
+/// readPayloadHeader), out of line: decodePayload inlines the loops of payloads without it
+/// as it did before the bit existed.
+template <uint32_t kP>
+MORPHPACK_RT_NOINLINE inline const char* decodeParityEntries(
+    SymbolReader& sr, const PayloadTables& t, const PayloadHeader& h, uint32_t components, uint32_t entries,
+    uint32_t vertex_count, const uint32_t* ref_indices, const int32_t* ref_values, uint32_t ref_entries,
+    uint32_t* indices, uint32_t* values, const GraphView* graph, int32_t* dense_values, const int32_t* ref_dense) {
+  if (components == 3)
+    return decodeEntries<kP, 3, true, true>(sr, t, h, 3, true, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
+  return decodeEntries<kP, 0, true, true>(sr, t, h, components, true, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
 }
 
 template <uint32_t kP>
@@ -592,11 +614,9 @@ inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, co
                                     uint32_t* indices, uint32_t* values, bool dense, bool parity,
                                     const GraphView* graph = nullptr, int32_t* dense_values = nullptr,
                                     const int32_t* ref_dense = nullptr) {
-  if (parity) {  // sparse-quantized channels of 2..4 components only (readPayloadHeader)
-    if (components == 3)
-      return decodeEntries<kP, 3, true, true>(sr, t, h, 3, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
-    return decodeEntries<kP, 0, true, true>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
-  }
+  if (parity)
+    return decodeParityEntries<kP>(sr, t, h, components, entries, vertex_count, ref_indices, ref_values, ref_entries,
+                                   indices, values, graph, dense_values, ref_dense);
   if (components == 3 && !dense)
     return decodeEntries<kP, 3, true>(sr, t, h, 3, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
   if (dense)
