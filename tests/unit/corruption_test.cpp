@@ -133,6 +133,16 @@ std::vector<uint8_t> readBytes(const fs::path& p) {
   return std::vector<uint8_t>((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
 }
 
+// testdata/golden/`name` and its layout in `info`; empty (a failure) when it does not read.
+std::vector<uint8_t> readGolden(const char* name, TargetFileInfo& info) {
+  fs::path p = fs::path(MORPHPACK_TESTDATA) / "golden" / name;
+  std::vector<uint8_t> file = readBytes(p);
+  EXPECT_FALSE(file.empty()) << p;
+  auto original = readTargetFile(file.data(), file.size(), &info);
+  EXPECT_TRUE(original.isOk()) << p << ": " << original.status().message();
+  return original.isOk() ? file : std::vector<uint8_t>{};
+}
+
 }  // namespace
 
 TEST(CorruptionSweep, BuiltInFilesRejectEveryCorruption) {
@@ -262,12 +272,9 @@ TEST(ObjValues, HugeFiniteCoordinatesAreExact) {
 // the library (fuzz_runtime's differential check; a violation aborts).
 TEST(CorruptionSweep, Format2GraphsAndPayloadsWithRepairedChecksums) {
   for (const char* name : {"face.quantize.v2.mtp", "face.diff.v2.mtp"}) {
-    fs::path p = fs::path(MORPHPACK_TESTDATA) / "golden" / name;
-    std::vector<uint8_t> file = readBytes(p);
-    ASSERT_FALSE(file.empty()) << p;
     TargetFileInfo info;
-    auto original = readTargetFile(file.data(), file.size(), &info);
-    ASSERT_TRUE(original.isOk()) << original.status().message();
+    const std::vector<uint8_t> file = readGolden(name, info);
+    ASSERT_FALSE(file.empty());
     ASSERT_EQ(info.sections[2].type, "GRPH");
     const size_t from = size_t(info.sections[2].offset);
     // Mostly the graph (i even), else anywhere in the payloads.
@@ -285,12 +292,9 @@ TEST(CorruptionSweep, Format2GraphsAndPayloadsWithRepairedChecksums) {
 // payloads (i even: the first 8 bytes of a payload), else anywhere in them.
 TEST(CorruptionSweep, Format4ParityPayloadsWithRepairedChecksums) {
   const char* name = "face.quantize.v4.mtp";
-  fs::path p = fs::path(MORPHPACK_TESTDATA) / "golden" / name;
-  std::vector<uint8_t> file = readBytes(p);
-  ASSERT_FALSE(file.empty()) << p;
   TargetFileInfo info;
-  auto original = readTargetFile(file.data(), file.size(), &info);
-  ASSERT_TRUE(original.isOk()) << original.status().message();
+  const std::vector<uint8_t> file = readGolden(name, info);
+  ASSERT_FALSE(file.empty());
   ASSERT_EQ(info.version_major, 4u);
   ASSERT_EQ(info.sections[2].type, "CHAN");
   std::vector<size_t> heads;
