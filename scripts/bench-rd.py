@@ -131,12 +131,13 @@ class Bench:
                 graph += int(line.rsplit("size=", 1)[1].split()[0])
         return graph
 
-    def ours(self, d, ref, bound, rounding="nearest", base=()):
+    def ours(self, d, ref, bound, rounding="nearest", base=(), lattice="cubic"):
         """bound: a fraction of the diagonal, or "E abs" for E model units. `base`: morph-pack's
-        --base arguments; the bytes then include the prediction graph."""
+        --base arguments; the bytes then include the prediction graph. `lattice`: morph-quantize's
+        --lattice (bcc: the integers of an entry share one parity, packed as format 4.0)."""
         value = bound.split()[0]
         relative = [] if bound.endswith(" abs") else ["--relative"]
-        tag = bound.replace(" ", "") + "-" + rounding + ("-v2" if base else "")
+        tag = bound.replace(" ", "") + "-" + rounding + ("-v2" if base else "") + ("-" + lattice if lattice != "cubic" else "")
         q = os.path.join(d, "q-%s.mtf" % tag)
         packed = os.path.join(d, "packed-%s.mtp" % tag)
         # --rounding rate with --base aims the rate choice at the prediction graph (when this
@@ -144,7 +145,8 @@ class Bench:
         if self.quantize_base is None:
             self.quantize_base = "--base" in self.run(["morph-quantize", "--help"]).stdout
         aim = list(base) if rounding == "rate" and self.quantize_base else []
-        self.run(["morph-quantize", ref, "--max-error", value, "--rounding", rounding] + relative + aim + ["-o", q])
+        extra = ["--lattice", lattice] if lattice != "cubic" else []
+        self.run(["morph-quantize", ref, "--max-error", value, "--rounding", rounding] + relative + aim + extra + ["-o", q])
         graph = self.pack(q, packed, list(base))
         report = self.json(["morph-stats", packed, "--reference", ref, "--samples", "0", "--json"])
         row = channel_totals(report, "position")
@@ -335,11 +337,13 @@ def main():
     inputs = [("ICT-FaceKit", "ict")] + GLTF_INPUTS
     started = time.time()
     lines = []
-    header = ("| input | bound | ours B | ours max / RMS | ours, --rounding rate --base: B (max) | ours without --base: B (graph in ours B) | dense f32 B | sparse f32 B | meshopt(q) B "
+    header = ("| input | bound | ours B | ours max / RMS | ours, --rounding rate --base: B (max) "
+              "| ours, --rounding rate --base --lattice auto: B (max) | ours without --base: B (graph in ours B) "
+              "| dense f32 B | sparse f32 B | meshopt(q) B "
               "| gltfpack -cc, max ≥ ours: B (bits, max) | gltfpack -cc, max ≤ ours | glTF-Transform, max ≥ ours "
-              "| glTF-Transform, max ≤ ours | peer≥ / ours | peer≤ / ours |")
+              "| glTF-Transform, max ≤ ours | peer≥ / ours | peer≤ / ours | peer≥ / our smallest | peer≤ / our smallest |")
     lines.append(header)
-    lines.append("|" + "---|" * 15)
+    lines.append("|" + "---|" * 18)
     normal_lines = [
         "| input | normal bound | ours B | ours max / RMS | ours max angle (°) | dense f32 B | sparse f32 B "
         "| gltfpack -cc, RMS ≥ ours: B (-vn bits, max, RMS) | gltfpack -cc, RMS ≤ ours | glTF-Transform, RMS ≥ ours "
@@ -356,14 +360,18 @@ def main():
             base = bench.base_args(mesh_path, bases)
             o = bench.ours(d, ref, bound, base=base)
             rate = bench.ours(d, ref, bound, "rate", base=base)
+            bcc = bench.ours(d, ref, bound, "rate", base=base, lattice="auto")
             v1 = bench.ours(d, ref, bound) if base else o
             mo = min(o["meshopt"]["sparse"], o["meshopt"]["dense"])
             cells, ratios = compare(peers, o, args.no_peers)
-            lines.append("| %s | %s | %d | %.3g / %.3g | %d (%.3g) | %s | %d | %d | %d | %s | %s | %s | %s | %s | %s |" % (
-                name, bound, o["bytes"], o["max"], o["rms"], rate["bytes"], rate["max"],
+            # The smallest of our three configurations, compared at its own measured error.
+            smallest = min((o, rate, bcc), key=lambda r: r["bytes"])
+            _, best_ratios = compare(peers, smallest, args.no_peers)
+            lines.append("| %s | %s | %d | %.3g / %.3g | %d (%.3g) | %d (%.3g) | %s | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+                name, bound, o["bytes"], o["max"], o["rms"], rate["bytes"], rate["max"], bcc["bytes"], bcc["max"],
                 "%d (graph %d)" % (v1["bytes"], o["graph"]) if base else "same",
                 o["dense"], o["sparse"], mo,
-                cells[0], cells[1], cells[2], cells[3], ratios[0], ratios[1]))
+                cells[0], cells[1], cells[2], cells[3], ratios[0], ratios[1], best_ratios[0], best_ratios[1]))
             print(lines[-1], flush=True)
         refn = bench.normal_reference(d) if spec != "ict" else None
         if refn:

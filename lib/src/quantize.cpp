@@ -469,7 +469,7 @@ std::vector<int32_t> denseOf(const Channel& c, uint32_t vertex_count) {
 double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step, double bound, bool coupled,
                              const Channel& c, const PredictionGraph& graph, const Channel* twin,
                              const std::vector<const Channel*>& earlier, unsigned threads,
-                             std::vector<uint32_t>& indices, std::vector<int32_t>& quantized) {
+                             std::vector<uint32_t>& indices, std::vector<int32_t>& quantized, double* bits) {
   rt::GraphView g;
   g.vertex_count = graph.vertex_count;
   g.first = graph.first.data();
@@ -548,12 +548,31 @@ double chooseEntriesForGraph(const std::vector<float>& v, uint32_t k, float step
   double worst2 = chooseEntriesForGraph(v, k, step, bound, coupled, c, g, best->aim, best->scale, best->term, token_bits.data(),
                                         ind, qu, tokens);
   if (!std::isfinite(worst2)) return kInf;
+  *bits = best->tokens.bits();
   if (tokens.bits() < best->tokens.bits()) {
     best_worst2 = worst2;
     indices = std::move(ind);
     quantized = std::move(qu);
+    *bits = tokens.bits();
   }
   return best_worst2;
+}
+
+/// The order-0 estimate of the coded bits of a quantized channel's index gaps, plus (unless
+/// `values` is false) of its residuals against the previous stored entry (the packed coder's
+/// predictor 1; components after the first halved on the coupled lattice). Compares lattices.
+double estimatedBits(const Channel& n, bool coupled, bool values) {
+  TokenCost gaps(1), residuals(n.components);
+  const uint32_t k = n.components;
+  for (size_t e = 0; e < n.indices.size(); ++e) {
+    gaps.add(0, e == 0 ? int64_t(n.indices[0]) : int64_t(n.indices[e]) - n.indices[e - 1] - 1);
+    if (!values) continue;
+    for (uint32_t j = 0; j < k; ++j) {
+      const int64_t prev = e == 0 ? 0 : n.quantized[(e - 1) * k + j];
+      residuals.add(j, codedResidual(int64_t(n.quantized[e * k + j]) - prev, j, coupled));
+    }
+  }
+  return gaps.bits() + (values ? residuals.bits() : 0.0);
 }
 
 /// quantizeTarget with, for the graph rate choice, the already quantized left/right twin (or
@@ -635,7 +654,7 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
     std::string where = "target '" + t.name + "' channel " + c.label();
     const std::vector<float>& v = c.values;
     float step = 0;
-    bool rate = false, coupled = false;
+    bool rate = false, coupled = false, auto_lattice = false;
     double bound = 0;
     if (c.semantic == Semantic::kPosition && options.step > 0) {
       step = float(options.step);
@@ -654,46 +673,68 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
       }
       rate = options.rounding == Rounding::kRate;
       coupled = options.lattice == Lattice::kBcc && c.components >= 3;
+      auto_lattice = options.lattice == Lattice::kAuto && c.components >= 3;
       MORPHPACK_ASSIGN_OR_RETURN(step, stepForBound(v, c.components, bound, rate, coupled, where));
     }
+    // The channel quantized on one lattice, its squared error and its estimated coded bits.
+    auto quantizeOn = [&](bool coupled, float step, Channel& n, double& err2, double& bits) {
+      n.semantic = c.semantic;
+      n.set = c.set;
+      n.name = c.name;
+      n.components = c.components;
+      n.storage = Storage::kSparseQuantized;
+      n.step = step;
+      err2 = 0;
+      bits = 0;
+      if (rate && graph) {
+        const Channel* twin_channel = nullptr;
+        if (twin)
+          for (const Channel& tc : twin->channels)
+            if (tc.semantic == c.semantic && tc.set == c.set && tc.name == c.name && tc.components == c.components &&
+                tc.storage == Storage::kSparseQuantized && !tc.indices.empty())
+              twin_channel = &tc;
+        std::vector<const Channel*> earlier_channels;
+        for (const Target* et : earlier)
+          for (const Channel& tc : et->channels)
+            if (tc.semantic == c.semantic && tc.set == c.set && tc.name == c.name && tc.components == c.components &&
+                tc.storage == Storage::kSparseQuantized && !tc.indices.empty() && &tc != twin_channel)
+              earlier_channels.push_back(&tc);
+        const unsigned threads =
+            options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
+        err2 = chooseEntriesForGraph(v, c.components, step, bound, coupled, c, *graph, twin_channel, earlier_channels,
+                                     threads, n.indices, n.quantized, &bits);
+        if (std::isfinite(err2)) bits += estimatedBits(n, coupled, false);
+        return;
+      }
+      if (rate) {
+        err2 = chooseEntries(v, c.components, step, bound, coupled, c, n.indices, n.quantized);
+      } else {
+        std::vector<int32_t> q(v.size());
+        err2 = measureSquared(v, c.components, step, kInf, q.data(), -1, coupled);
+        size_t entries = std::isfinite(err2) ? c.entryCount(vc) : 0;
+        for (size_t e = 0; e < entries; ++e) {
+          const int32_t* qe = q.data() + e * c.components;
+          bool zero = true;
+          for (uint32_t k = 0; k < c.components; ++k) zero = zero && qe[k] == 0;
+          if (zero) continue;  // reconstructs to 0 whether stored or not
+          n.indices.push_back(c.vertexOf(e));
+          n.quantized.insert(n.quantized.end(), qe, qe + c.components);
+        }
+      }
+      if (std::isfinite(err2) && auto_lattice) bits = estimatedBits(n, coupled, true);
+    };
     Channel n;
-    n.semantic = c.semantic;
-    n.set = c.set;
-    n.name = c.name;
-    n.components = c.components;
-    n.storage = Storage::kSparseQuantized;
-    n.step = step;
-    double err2 = 0;
-    if (rate && graph) {
-      const Channel* twin_channel = nullptr;
-      if (twin)
-        for (const Channel& tc : twin->channels)
-          if (tc.semantic == c.semantic && tc.set == c.set && tc.name == c.name && tc.components == c.components &&
-              tc.storage == Storage::kSparseQuantized && !tc.indices.empty())
-            twin_channel = &tc;
-      std::vector<const Channel*> earlier_channels;
-      for (const Target* et : earlier)
-        for (const Channel& tc : et->channels)
-          if (tc.semantic == c.semantic && tc.set == c.set && tc.name == c.name && tc.components == c.components &&
-              tc.storage == Storage::kSparseQuantized && !tc.indices.empty() && &tc != twin_channel)
-            earlier_channels.push_back(&tc);
-      const unsigned threads =
-          options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
-      err2 = chooseEntriesForGraph(v, c.components, step, bound, coupled, c, *graph, twin_channel, earlier_channels, threads,
-                                   n.indices, n.quantized);
-    } else if (rate) {
-      err2 = chooseEntries(v, c.components, step, bound, coupled, c, n.indices, n.quantized);
-    } else {
-      std::vector<int32_t> q(v.size());
-      err2 = measureSquared(v, c.components, step, kInf, q.data(), -1, coupled);
-      size_t entries = std::isfinite(err2) ? c.entryCount(vc) : 0;
-      for (size_t e = 0; e < entries; ++e) {
-        const int32_t* qe = q.data() + e * c.components;
-        bool zero = true;
-        for (uint32_t k = 0; k < c.components; ++k) zero = zero && qe[k] == 0;
-        if (zero) continue;  // reconstructs to 0 whether stored or not
-        n.indices.push_back(c.vertexOf(e));
-        n.quantized.insert(n.quantized.end(), qe, qe + c.components);
+    double err2 = 0, bits = 0;
+    quantizeOn(coupled, step, n, err2, bits);
+    if (auto_lattice && std::isfinite(err2)) {
+      // Lattice::kAuto: the coupled lattice too, kept when its estimate is smaller.
+      MORPHPACK_ASSIGN_OR_RETURN(float coupled_step, stepForBound(v, c.components, bound, rate, true, where));
+      Channel nb;
+      double err2b = 0, bitsb = 0;
+      quantizeOn(true, coupled_step, nb, err2b, bitsb);
+      if (std::isfinite(err2b) && bitsb < bits) {
+        n = std::move(nb);
+        err2 = err2b;
       }
     }
     if (!std::isfinite(err2))

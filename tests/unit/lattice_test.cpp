@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "morphpack/codec.h"
 #include "morphpack/mesh.h"
 #include "morphpack/prediction_graph.h"
 #include "morphpack/quantize.h"
@@ -234,6 +235,57 @@ TEST(Lattice, BccWithTheGraphAimStaysWithinTheBound) {
     for (size_t t = 0; t < in.targets.size(); ++t)
       EXPECT_EQ(again->targets[t].channels[0].quantized, out->targets[t].channels[0].quantized);
   }
+}
+
+// Bytes of the packed payloads of `set` (format 1.0 or, with parity channels, 4.0; no graph).
+size_t payloadBytes(const TargetSet& set) {
+  Result<std::vector<std::vector<uint8_t>>> p = encodePackedChannels(set, 1);
+  EXPECT_TRUE(p.isOk()) << p.status().message();
+  size_t n = 0;
+  if (p.isOk())
+    for (const auto& b : *p) n += b.size();
+  return n;
+}
+
+TEST(Lattice, AutoKeepsPerChannelTheLatticeThatPacksSmaller) {
+  // Noise far larger than the bound (every residual many steps: the coupled lattice's finer
+  // covering pays) and a smooth field (small residuals along the vertex order: the cubic
+  // lattice's coarser step pays); auto must take exactly the integers of the lattice whose
+  // payload is smaller.
+  const uint32_t vc = 3000;
+  for (Rounding rounding : {Rounding::kNearest, Rounding::kRate})
+    for (bool noise : {true, false}) {
+      SCOPED_TRACE("rate " + std::to_string(rounding == Rounding::kRate) + " noise " + std::to_string(noise));
+      Channel in = randomChannel(vc, 0.05f, 5, Semantic::kPosition, 3);
+      if (!noise)
+        for (uint32_t v = 0; v < vc; ++v) {
+          const float t = float(v) / vc;
+          in.values[v * 3] = 0.2f * std::sin(9 * t);
+          in.values[v * 3 + 1] = 0.2f * std::cos(7 * t);
+          in.values[v * 3 + 2] = 0.1f * std::sin(5 * t + 1);
+        }
+      const TargetSet set = setOf({targetOf("smile", {in})}, vc);
+      QuantizeOptions o = bccOptions(1e-3, rounding);
+      Result<TargetSet> bcc = quantizeDeltas(set, o);
+      o.lattice = Lattice::kCubic;
+      Result<TargetSet> cubic = quantizeDeltas(set, o);
+      o.lattice = Lattice::kAuto;
+      Result<TargetSet> autod = quantizeDeltas(set, o);
+      ASSERT_TRUE(bcc.isOk() && cubic.isOk() && autod.isOk());
+      const size_t b = payloadBytes(*bcc), c = payloadBytes(*cubic);
+      ASSERT_NE(b, c);
+      const Channel& chosen = autod->targets[0].channels[0];
+      const Channel& smaller = (b < c ? *bcc : *cubic).targets[0].channels[0];
+      EXPECT_EQ(chosen.step, smaller.step) << "bcc " << b << " B, cubic " << c << " B";
+      EXPECT_EQ(chosen.quantized, smaller.quantized);
+      EXPECT_EQ(chosen.indices, smaller.indices);
+      EXPECT_LE(measuredError(in, chosen, vc), 1e-3);
+      if (noise) {
+        EXPECT_LT(b, c) << "many steps: the coupled lattice should pack smaller";
+      } else {
+        EXPECT_GT(b, c) << "small residuals: the cubic lattice should pack smaller";
+      }
+    }
 }
 
 }  // namespace

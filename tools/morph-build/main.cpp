@@ -76,9 +76,9 @@ int main(int argc, char** argv) {
 
   std::string lattice = "cubic";
   app.add_option("--lattice", lattice,
-                 "Lattice of --max-error channels of 3 or more components: 'cubic' or 'bcc' (see "
-                 "morph-quantize; bcc writes format 4.0)")
-      ->check(CLI::IsMember({"cubic", "bcc"}))
+                 "Lattice of --max-error channels of 3 or more components: 'cubic', 'bcc' or "
+                 "'auto' (see morph-quantize; bcc channels pack as format 4.0)")
+      ->check(CLI::IsMember({"cubic", "bcc", "auto"}))
       ->capture_default_str();
 
   std::string layout = "entropy";
@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
   for (const char* f : {"--position", "--threshold-relative", "--normal", "--tangent", "--other"})
     threshold = threshold || app.count(f) > 0;
   qopt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;
-  qopt.lattice = lattice == "bcc" ? Lattice::kBcc : Lattice::kCubic;
+  qopt.lattice = lattice == "bcc" ? Lattice::kBcc : lattice == "auto" ? Lattice::kAuto : Lattice::kCubic;
   const bool quantize = app.count("--max-error") + app.count("--bits") + app.count("--step") > 0;
   for (const char* f : {"--relative", "--normal-max-error", "--normal-step", "--tangent-max-error",
                         "--other-max-error", "--rounding", "--lattice"})
@@ -115,9 +115,10 @@ int main(int argc, char** argv) {
   // A zero --max-error or --step would read as "not given" to the library: say what is wrong.
   for (auto [flag, v] : {std::pair<const char*, double>{"--max-error", qopt.max_error}, {"--step", qopt.step}})
     if (app.count(flag) && !(v > 0)) return tool.usage(std::string(flag) + " must be > 0, got " + formatFloat(v));
-  if (qopt.lattice == Lattice::kBcc && !app.count("--max-error") && !(qopt.normal_max_error > 0) &&
+  if (qopt.lattice != Lattice::kCubic && !app.count("--max-error") && !(qopt.normal_max_error > 0) &&
       !(qopt.tangent_max_error > 0) && !(qopt.other_max_error > 0))
-    return tool.usage("--lattice bcc applies to --max-error bounds only (--bits and --step use the cubic lattice)");
+    return tool.usage("--lattice " + lattice +
+                      " applies to --max-error bounds only (--bits and --step use the cubic lattice)");
   if (quantize)
     if (Status s = checkQuantizeOptions(qopt); !s) return tool.fail("", s);
   const bool block = layout == "block";

@@ -51,8 +51,9 @@ int main(int argc, char** argv) {
   app.add_option("--lattice", lattice,
                  "Lattice of --max-error channels of 3 or more components: 'cubic' (each component "
                  "on its own), or 'bcc' (the integers of an entry share one parity: a finer step at "
-                 "the same bound, about 0.9 bits an entry smaller packed; needs format 4.0 readers)")
-      ->check(CLI::IsMember({"cubic", "bcc"}))
+                 "the same bound; packs as format 4.0), or 'auto' (per channel the one estimated "
+                 "smaller: bcc at fine bounds, cubic at coarse ones)")
+      ->check(CLI::IsMember({"cubic", "bcc", "auto"}))
       ->capture_default_str();
   std::vector<std::string> base_paths;
   app.add_option("--base", base_paths,
@@ -66,7 +67,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   opt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;
-  opt.lattice = lattice == "bcc" ? Lattice::kBcc : Lattice::kCubic;
+  opt.lattice = lattice == "bcc" ? Lattice::kBcc : lattice == "auto" ? Lattice::kAuto : Lattice::kCubic;
   bool by_error = app.count("--max-error") > 0;
   bool by_step = app.count("--step") > 0;
   if (!by_error && !by_step && !app.count("--bits")) return tool.usage("give --max-error E, --bits N or --step S");
@@ -78,9 +79,10 @@ int main(int argc, char** argv) {
     return tool.usage("--max-error must be finite, got " + formatFloat(opt.max_error));
   if (!base_paths.empty() && opt.rounding != Rounding::kRate) return tool.usage("--base needs --rounding rate");
   if (opt.relative && !by_error) return tool.usage("--relative applies to --max-error only");
-  if (opt.lattice == Lattice::kBcc && !by_error && !(opt.normal_max_error > 0) && !(opt.tangent_max_error > 0) &&
+  if (opt.lattice != Lattice::kCubic && !by_error && !(opt.normal_max_error > 0) && !(opt.tangent_max_error > 0) &&
       !(opt.other_max_error > 0))
-    return tool.usage("--lattice bcc applies to --max-error bounds only (--bits and --step use the cubic lattice)");
+    return tool.usage("--lattice " + lattice +
+                      " applies to --max-error bounds only (--bits and --step use the cubic lattice)");
   if (!by_error && !by_step && (opt.bits < 2 || opt.bits > 24))
     return tool.usage("--bits must be in 2..24, got " + std::to_string(opt.bits));
   for (auto [flag, v] : {std::pair<const char*, double>{"--normal-max-error", opt.normal_max_error},

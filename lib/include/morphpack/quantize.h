@@ -27,6 +27,10 @@ enum class Lattice : uint8_t {
            ///< sqrt(5)/2 against 2/sqrt(3) of the bound and still hold it; the packed coder
            ///< (format 4.0) codes the components after the first as half residuals. Needs
            ///< format 4.0 readers.
+  kAuto,   ///< per channel, whichever of the two gives the smaller order-0 estimate of the coded
+           ///< bits (index gaps, and the residuals the rate choice aimed at: the graph aim's, or
+           ///< those against the previous stored entry); the coupled lattice pays at fine bounds
+           ///< and high rates, the cubic one at coarse bounds where most residuals are 0
 };
 
 /// What quantizeDeltas did with QuantizeOptions::graphs (filled only when a graph was used).
