@@ -986,7 +986,11 @@ Result<std::vector<uint8_t>> encodePackedChannelWith(const TargetSet& set,
   PredictorChoice p;
   p.predictor = predictor;
   if (rt::hasScales(predictor))
-    for (uint32_t k = 0; k < c.components; ++k) p.scale[k] = scale[k];
+    for (uint32_t k = 0; k < c.components; ++k) {
+      if (scale[k] > rt::kMaxScale || scale[k] < -rt::kMaxScale)
+        return usageError("pack: scale " + std::to_string(scale[k]) + " is out of range");
+      p.scale[k] = scale[k];
+    }
   EncodeScratch w;
   if (rt::hasRefDistance(predictor)) p.ref_distance = ref_distance;
   if (rt::usesReferenceChannel(predictor, p.ref_distance)) {
