@@ -66,7 +66,7 @@ constexpr uint8_t kParityBit = 0x10;                ///< format 4.0 mode bit 4: 
 /// Which payload rules apply: those of the file's major version (docs/format-packed.md,
 /// "Payload layout"). Not a bool, so that no caller passes a stale `version2` flag.
 enum PayloadVersion : uint8_t {
-  kPayloadV1 = 1,  ///< format 1.x (and 3.0's float channels): predictors 0..3
+  kPayloadV1 = 1,  ///< format 1.x: predictors 0..3
   kPayloadV2 = 2,  ///< format 2.0: predictors 0..7
   kPayloadV4 = 4,  ///< format 4.0: predictors 0..7 and the parity bit
 };
