@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "../fuzz/check.h"
 #include "morphpack/block_codec.h"
 #include "morphpack/formats/target_file.h"
 #include "morphpack/prediction_graph.h"
@@ -86,4 +87,36 @@ TEST(Review, PredictionGraphOfAMillionCoincidentVerticesIsNotQuadratic) {
   EXPECT_EQ(g->first[1] - g->first[0], 0u);
   ASSERT_EQ(g->first[n] - g->first[n - 1], kMaxGraphNeighbours);
   EXPECT_EQ(g->neighbours[g->first[n - 1]], n - 2);
+}
+
+// REPORT-ONLY (formats/src/target_file.cpp, not the reviewer's to fix): target names are read
+// as any bytes and put into error messages as they are, so a file whose target name holds a
+// line break gives a multi-line error ("target 'jaw<LF>Open' channel position: block value
+// width byte ..."; readTargetFile's `where` at target_file.cpp:632 and the base check at :617,
+// likewise codec.cpp:1201). Found by fuzz_target_file_fixcrc on a 3.0 file; the same holds for
+// 1.0 and 2.0. Enable once the reader refuses control characters in names or escapes them.
+TEST(Review, DISABLED_ReaderErrorsStayOneLineForNamesWithLineBreaks) {
+  TargetSet set;
+  BaseFingerprint b;
+  b.vertex_count = 300;
+  set.bases.push_back(b);
+  Target t;
+  t.name = "jaw\nOpen";
+  std::vector<uint32_t> indices;
+  for (uint32_t e = 0; e < 140; ++e) indices.push_back(2 * e);
+  t.channels.push_back(quantizedChannel(indices));
+  set.targets.push_back(t);
+  WriteOptions o;
+  o.packed = true;
+  o.layout = PackedLayout::kBlock;
+  auto bytes = writeTargetFile(set, o);
+  ASSERT_TRUE(bytes.isOk()) << bytes.status().message();
+  TargetFileInfo info;
+  ASSERT_TRUE(readTargetFile(bytes->data(), bytes->size(), &info).isOk());
+  std::vector<uint8_t> bad = *bytes;
+  bad[size_t(info.sections[2].offset) + 5] = 0x40;  // block 0's first value width: a reserved bit
+  fuzzcheck::fixChecksums(bad);
+  auto r = readTargetFile(bad.data(), bad.size());
+  ASSERT_FALSE(r.isOk());
+  EXPECT_EQ(fuzzcheck::cleanErrorProblem(r.status()), "");
 }
