@@ -614,7 +614,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
       // Each channel needs at least 32 bytes.
       if (r.failed || uint64_t(cn) * 32 > r.remaining()) return invalidInput("'TGTS' section is truncated");
       if (t.base >= set.bases.size())
-        return invalidInput("target '" + t.name + "' refers to base " + std::to_string(t.base) + " of " + std::to_string(set.bases.size()));
+        return invalidInput("target " + quotedName(t.name) + " refers to base " + std::to_string(t.base) + " of " + std::to_string(set.bases.size()));
       uint32_t vc = set.bases[t.base].vertex_count;
       t.channels.resize(cn);
       for (Channel& c : t.channels) {
@@ -629,7 +629,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
         c.error_bound = r.f64();
         uint32_t sec = r.u32();
         if (r.failed) return invalidInput("'TGTS' section is truncated");
-        std::string where = "target '" + t.name + "' channel " + c.label();
+        std::string where = "target " + quotedName(t.name) + " channel " + printableText(c.label());
         if (pad != 0) return invalidInput(where + ": reserved byte is not zero");
         if (uint8_t(c.semantic) > uint8_t(Semantic::kCustom)) return unsupported(where + ": unknown semantic " + std::to_string(int(c.semantic)));
         if (uint8_t(c.storage) > uint8_t(Storage::kSparseQuantized)) return unsupported(where + ": unknown storage " + std::to_string(int(c.storage)));

@@ -241,20 +241,20 @@ Result<BlendResult> blendTargets(const Mesh& base, const TargetSet& set, uint32_
       Destination dst;
       if (ch.semantic == Semantic::kPosition) {
         if (ch.components != 3)
-          return invalidInput("target '" + target.name + "' channel position has " +
+          return invalidInput("target " + quotedName(target.name) + " channel position has " +
                               std::to_string(ch.components) + " components, not 3");
         dst.acc = &pos;
         dst.stride = 3;
       } else {
         const VertexAttribute* a = base.findAttribute(ch.semantic, ch.set, ch.name);
         if (!a)
-          return invalidInput("target '" + target.name + "' has a " + ch.label() +
+          return invalidInput("target " + quotedName(target.name) + " has a " + ch.label() +
                               " channel but the mesh has no " + ch.label() + " attribute");
         size_t ai = static_cast<size_t>(a - base.attributes.data());
         bool tangent_xyz = ch.semantic == Semantic::kTangent && ch.components == 3 &&
                            (a->components == 3 || a->components == 4);
         if (a->components != ch.components && !tangent_xyz)
-          return invalidInput("target '" + target.name + "' channel " + ch.label() + " has " +
+          return invalidInput("target " + quotedName(target.name) + " channel " + ch.label() + " has " +
                               std::to_string(ch.components) + " components, the mesh's has " +
                               std::to_string(a->components));
         dst.acc = &attr[ai];

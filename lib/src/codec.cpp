@@ -1198,7 +1198,7 @@ Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payload
   size_t k = 0;
   for (Target& t : set.targets)
     for (Channel& c : t.channels) {
-      std::string where = "target '" + t.name + "' channel " + c.label() + ": ";
+      std::string where = "target " + quotedName(t.name) + " channel " + printableText(c.label()) + ": ";
       if (k >= payloads.size()) return invalidInput("fewer packed payloads than channels");
       const ByteSpan s = payloads[k];
       const uint32_t n = entry_counts[k++];

@@ -22,7 +22,7 @@ Result<TargetSet> mergeTargetSets(const std::vector<TargetSet>& sets) {
                             " than the first input");
     for (const Target& t : s.targets) {
       if (!names.insert({t.base, t.name}).second)
-        return invalidInput("target '" + t.name + "' appears in more than one input");
+        return invalidInput("target " + quotedName(t.name) + " appears in more than one input");
       out.targets.push_back(t);
     }
   }

@@ -30,6 +30,31 @@ std::string channelLabel(Semantic semantic, uint32_t set, const std::string& nam
   }
 }
 
+std::string printableText(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (unsigned char c : s) {
+    if (c < 0x20 || c == 0x7f) {
+      static const char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[c >> 4];
+      out += kHex[c & 15];
+    } else {
+      out += static_cast<char>(c);
+    }
+  }
+  return out;
+}
+
+std::string quotedName(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'' || c == '\\') out += '\\';
+    out += c;
+  }
+  return printableText(out) + "'";
+}
+
 const VertexAttribute* Mesh::findAttribute(Semantic semantic, uint32_t set,
                                            const std::string& name) const {
   for (const VertexAttribute& a : attributes)

@@ -651,7 +651,7 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
       nt.channels.push_back(c);
       continue;
     }
-    std::string where = "target '" + t.name + "' channel " + c.label();
+    std::string where = "target " + quotedName(t.name) + " channel " + printableText(c.label());
     const std::vector<float>& v = c.values;
     float step = 0;
     bool rate = false, coupled = false, auto_lattice = false;

@@ -96,7 +96,7 @@ Result<DiffField> diffChannel(const Target& t, const Channel* fc, const Channel*
                               uint32_t vertex_count, ChannelError& out) {
   const Channel& any = fc ? *fc : *rc;
   if (fc && rc && fc->components != rc->components)
-    return invalidInput("target '" + t.name + "' channel " + fc->label() + " has " +
+    return invalidInput("target " + quotedName(t.name) + " channel " + fc->label() + " has " +
                         std::to_string(fc->components) + " components, the reference's has " +
                         std::to_string(rc->components));
   DiffField f;
@@ -341,7 +341,7 @@ Result<ErrorReport> measureErrors(const TargetSet& file, const TargetSet& refere
     const Target& t = file.targets[ti];
     const uint32_t rb = base_map[t.base];
     const Target* rt = findTarget(reference, t.name, rb);
-    if (!rt) return invalidInput("target '" + t.name + "' is not in the reference");
+    if (!rt) return invalidInput("target " + quotedName(t.name) + " is not in the reference");
     ref_used[size_t(rt - reference.targets.data())] = true;
     const uint32_t vc = file.bases[t.base].vertex_count;
     TargetError te;
@@ -469,14 +469,14 @@ std::vector<GateFailure> checkGates(const TargetSet& file, const ErrorReport* er
       double limit = limitFor(diag);
       for (const Channel& c : t.channels)
         if (c.semantic == Semantic::kPosition && c.error_bound > limit)
-          out.push_back({"target '" + t.name + "' " + c.label() + " recorded error bound " +
+          out.push_back({"target " + quotedName(t.name) + " " + c.label() + " recorded error bound " +
                          text(c.error_bound) + " exceeds " + limitText(limit, diag)});
     }
     return out;
   }
   for (const TargetError& t : errors->targets) {
     for (const ChannelError& c : t.channels) {
-      std::string what = "target '" + t.name + "' " + c.label;
+      std::string what = "target " + quotedName(t.name) + " " + c.label;
       if (o.max_error && c.semantic == Semantic::kPosition) {
         double limit = limitFor(t.base_diagonal);
         if (c.max_error > limit)
@@ -548,7 +548,7 @@ Result<std::vector<double>> positionErrors(const TargetSet& file, uint32_t targe
   const int rb = matchBase(file.bases[t.base], reference);
   if (rb < 0) return invalidInput("base " + std::to_string(t.base) + " matches no base of the reference");
   const Target* rt = findTarget(reference, t.name, uint32_t(rb));
-  if (!rt) return invalidInput("target '" + t.name + "' is not in the reference");
+  if (!rt) return invalidInput("target " + quotedName(t.name) + " is not in the reference");
   const uint32_t vc = file.bases[t.base].vertex_count;
   const Channel* fc = t.findChannel(Semantic::kPosition);
   const Channel* rc = rt->findChannel(Semantic::kPosition);

@@ -24,7 +24,7 @@ const Channel* Target::findChannel(Semantic semantic, uint32_t set,
 
 namespace {
 Status channelError(const Target& t, const Channel& c, const std::string& what) {
-  return invalidInput("target '" + t.name + "' channel " + c.label() + ": " + what);
+  return invalidInput("target " + quotedName(t.name) + " channel " + printableText(c.label()) + ": " + what);
 }
 
 Status validateChannel(const Target& t, const Channel& c, uint32_t vertex_count) {
@@ -85,7 +85,7 @@ Status validateTargetSet(const TargetSet& set) {
   std::set<std::pair<uint32_t, std::string>> names;
   for (const Target& t : set.targets) {
     if (t.base >= set.bases.size())
-      return invalidInput("target '" + t.name + "' refers to base " + std::to_string(t.base) +
+      return invalidInput("target " + quotedName(t.name) + " refers to base " + std::to_string(t.base) +
                           " of " + std::to_string(set.bases.size()));
     if (!names.insert({t.base, t.name}).second)
       return invalidInput("duplicate target name '" + t.name + "'");

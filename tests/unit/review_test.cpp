@@ -89,13 +89,10 @@ TEST(Review, PredictionGraphOfAMillionCoincidentVerticesIsNotQuadratic) {
   EXPECT_EQ(g->neighbours[g->first[n - 1]], n - 2);
 }
 
-// REPORT-ONLY (formats/src/target_file.cpp, not the reviewer's to fix): target names are read
-// as any bytes and put into error messages as they are, so a file whose target name holds a
-// line break gives a multi-line error ("target 'jaw<LF>Open' channel position: block value
-// width byte ..."; readTargetFile's `where` at target_file.cpp:632 and the base check at :617,
-// likewise codec.cpp:1201). Found by fuzz_target_file_fixcrc on a 3.0 file; the same holds for
-// 1.0 and 2.0. Enable once the reader refuses control characters in names or escapes them.
-TEST(Review, DISABLED_ReaderErrorsStayOneLineForNamesWithLineBreaks) {
+// Target names are read as any bytes; error messages quote them with control bytes escaped
+// (quotedName), so a file whose target name holds a line break still gives a one-line error.
+// Found by fuzz_target_file_fixcrc on a 3.0 file; 1.0 and 2.0 took the same path.
+TEST(Review, ReaderErrorsStayOneLineForNamesWithLineBreaks) {
   TargetSet set;
   BaseFingerprint b;
   b.vertex_count = 300;
@@ -119,4 +116,6 @@ TEST(Review, DISABLED_ReaderErrorsStayOneLineForNamesWithLineBreaks) {
   auto r = readTargetFile(bad.data(), bad.size());
   ASSERT_FALSE(r.isOk());
   EXPECT_EQ(fuzzcheck::cleanErrorProblem(r.status()), "");
+  EXPECT_NE(r.status().message().find("target 'jaw\\x0aOpen' channel position"), std::string::npos)
+      << r.status().message();
 }

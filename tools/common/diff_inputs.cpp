@@ -244,7 +244,7 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
     }
     const Target& t = *slot.target;
     for (size_t c = 0; c < t.channels.size(); ++c)
-      tool.note("target '" + t.name + "' " + t.channels[c].label() + ": " +
+      tool.note("target " + quotedName(t.name) + " " + t.channels[c].label() + ": " +
                 std::to_string(slot.differing[c]) + " of " + std::to_string(base->vertexCount()) +
                 " vertices differ");
     set.targets.push_back(std::move(*slot.target));

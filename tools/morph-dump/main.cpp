@@ -28,23 +28,6 @@ std::string f32(float v) {
   return b;
 }
 
-/// A name in single quotes; quote, backslash and control bytes are escaped.
-std::string quoteName(const std::string& s) {
-  std::string out = "'";
-  for (unsigned char c : s) {
-    if (c == '\'' || c == '\\') {
-      out += '\\';
-      out += static_cast<char>(c);
-    } else if (c < 0x20 || c == 0x7f) {
-      char b[8];
-      std::snprintf(b, sizeof b, "\\x%02x", c);
-      out += b;
-    } else {
-      out += static_cast<char>(c);
-    }
-  }
-  return out + "'";
-}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -64,12 +47,12 @@ int main(int argc, char** argv) {
               info.sections.size());
   for (size_t i = 0; i < info.sections.size(); ++i)
     std::printf("section %zu %s: offset=%" PRIu64 " size=%" PRIu64 "\n", i,
-                quoteName(info.sections[i].type).c_str(), info.sections[i].offset,
+                quotedName(info.sections[i].type).c_str(), info.sections[i].offset,
                 info.sections[i].size);
   for (size_t b = 0; b < set->bases.size(); ++b) {
     const BaseFingerprint& fp = set->bases[b];
     std::printf("base %zu %s: mesh=%u primitive=%u vertices=%u position-hash=%s topology-hash=%s\n",
-                b, quoteName(fp.name).c_str(), fp.mesh_index, fp.primitive_index, fp.vertex_count,
+                b, quotedName(fp.name).c_str(), fp.mesh_index, fp.primitive_index, fp.vertex_count,
                 hex64(fp.position_hash).c_str(), hex64(fp.topology_hash).c_str());
     std::printf("  bbox-min=%s,%s,%s bbox-max=%s,%s,%s diagonal=%s\n", f32(fp.bbox_min[0]).c_str(),
                 f32(fp.bbox_min[1]).c_str(), f32(fp.bbox_min[2]).c_str(),
@@ -80,7 +63,7 @@ int main(int argc, char** argv) {
   uint64_t payload_bytes = 0;
   for (size_t ti = 0; ti < set->targets.size(); ++ti) {
     const Target& t = set->targets[ti];
-    std::printf("target %zu %s: base=%u channels=%zu\n", ti, quoteName(t.name).c_str(), t.base,
+    std::printf("target %zu %s: base=%u channels=%zu\n", ti, quotedName(t.name).c_str(), t.base,
                 t.channels.size());
     uint32_t vc = set->bases[t.base].vertex_count;
     for (size_t ci = 0; ci < t.channels.size(); ++ci) {

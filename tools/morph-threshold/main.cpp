@@ -54,7 +54,7 @@ int main(int argc, char** argv) {
     size_t k = 0;
     for (const Target& t : set->targets)
       for (const Channel& c : t.channels)
-        tool.note("target '" + t.name + "' " + c.label() + ": kept " +
+        tool.note("target " + quotedName(t.name) + " " + c.label() + ": kept " +
                   std::to_string(c.entryCount(set->bases[t.base].vertex_count)) + " of " +
                   std::to_string(before[k++]) + " entries, bound " + formatFloat(c.error_bound));
   }
