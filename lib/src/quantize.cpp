@@ -769,11 +769,12 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
       std::vector<const Target*> earlier;
       for (size_t r = i; r-- > 0;) {
         if (in.targets[r].base != t.base) continue;
-        if (!results[r]) return results[r].status();
         if (!twin && !twin_name.empty() && in.targets[r].name == twin_name) twin = &*results[r];
         if (earlier.size() < kEarlierReferences) earlier.push_back(&*results[r]);
       }
       results[i] = quantizeTargetWithReferences(t, in.bases[t.base], options, twin, earlier);
+      // In set order, so the first error is the first target's, whatever its base.
+      if (!results[i]) return results[i].status();
     }
   } else {
     // Targets are independent: workers take them in turn and each result depends on its target
