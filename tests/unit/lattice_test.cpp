@@ -14,6 +14,7 @@
 #include "morphpack/codec.h"
 #include "morphpack/mesh.h"
 #include "morphpack/prediction_graph.h"
+#include "measured_error.h"
 #include "morphpack/quantize.h"
 
 namespace morphpack {
@@ -51,20 +52,6 @@ Target targetOf(const std::string& name, std::vector<Channel> channels) {
   t.name = name;
   t.channels = std::move(channels);
   return t;
-}
-
-double measuredError(const Channel& in, const Channel& q, uint32_t vertices) {
-  std::vector<float> a = denseDeltas(in, vertices), b = denseDeltas(q, vertices);
-  double worst = 0;
-  for (uint32_t v = 0; v < vertices; ++v) {
-    double e2 = 0;
-    for (uint32_t k = 0; k < in.components; ++k) {
-      double d = double(a[v * in.components + k]) - double(b[v * in.components + k]);
-      e2 += d * d;
-    }
-    worst = std::fmax(worst, std::sqrt(e2));
-  }
-  return worst;
 }
 
 // Whether the integers of every stored entry of `q` share one parity.

@@ -15,6 +15,7 @@
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/target_file.h"
 #include "morphpack/prediction_graph.h"
+#include "measured_error.h"
 
 namespace morphpack {
 namespace {
@@ -48,22 +49,6 @@ Channel randomChannel(uint32_t vertices, uint32_t stride, float sigma, unsigned 
     for (uint32_t k = 0; k < components; ++k) c.values.push_back(nd(rng));
   }
   return c;
-}
-
-// The largest Euclidean distance between the reconstructed deltas of `q` and those of `in`
-// (both densified; a vertex missing from either side counts as 0).
-double measuredError(const Channel& in, const Channel& q, uint32_t vertices) {
-  std::vector<float> a = denseDeltas(in, vertices), b = denseDeltas(q, vertices);
-  double worst = 0;
-  for (uint32_t v = 0; v < vertices; ++v) {
-    double e2 = 0;
-    for (uint32_t k = 0; k < in.components; ++k) {
-      double d = double(a[v * in.components + k]) - double(b[v * in.components + k]);
-      e2 += d * d;
-    }
-    worst = std::fmax(worst, std::sqrt(e2));
-  }
-  return worst;
 }
 
 QuantizeOptions maxError(double e) {
