@@ -458,6 +458,11 @@ Result<std::vector<uint8_t>> writeTargetFile(TargetSet&& set, const WriteOptions
 }
 
 Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInfo* info_out) {
+  return readTargetFile(data, size, info_out, ReadOptions{});
+}
+
+Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInfo* info_out, const ReadOptions& read_options) {
+  (void)read_options;  // derived graphs: not read yet
   if (size < kHeaderSize) {
     if (size >= 4 && std::memcmp(data, kMagic, 4) != 0) return invalidInput("not a morphpack target file (bad magic)");
     return invalidInput("truncated: " + std::to_string(size) + " bytes is shorter than the header");

@@ -57,6 +57,12 @@ struct WriteOptions {
   /// 2.0 file is smaller by more than 1/16 of it, and else encodes the 1.0 file and compares
   /// the exact sizes (a tie writes 1.0).
   std::vector<const Mesh*> prediction_bases = {};
+  /// With prediction bases: store only each graph's mirror map and let decoders derive the
+  /// neighbours from the base mesh's faces (format 5.0, docs/format.md "GRPH"): smaller files,
+  /// but reading them needs the base meshes (ReadOptions::base_meshes, rt::TargetFile::
+  /// setBaseMesh). The choice between the file with graphs and the 1.0/4.0 file without is made
+  /// as for stored graphs.
+  bool derive_graphs = false;
   /// With prediction bases: write 2.0 even when it is not smaller (test vectors of the format).
   bool force_version2 = false;
   /// packed: the payload layout. kBlock writes a format 3.0 file (no prediction graph: with
@@ -103,10 +109,21 @@ Result<std::vector<uint8_t>> writeTargetFile(const TargetSet& set, const WriteOp
 /// channels with empty arrays.
 Result<std::vector<uint8_t>> writeTargetFile(TargetSet&& set, const WriteOptions& options);
 
+/// How to read a target file.
+struct ReadOptions {
+  /// Base meshes for the prediction graphs that a 5.0 file derives from its bases' faces
+  /// (WriteOptions::derive_graphs). Each is matched to the file's bases by fingerprint (vertex
+  /// count, position and topology hash); meshes that match no base are ignored. A file with a
+  /// derived graph whose base none of them matches fails with kUsage, naming the base.
+  std::vector<const Mesh*> base_meshes = {};
+};
+
 /// Parses and fully validates a target file held in memory. Every count is checked against the
 /// sizes before anything is allocated; every section checksum is verified. On success the set
 /// passes validateTargetSet. `info`, when given, receives the layout.
 Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInfo* info = nullptr);
+/// The same with base meshes for derived prediction graphs.
+Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInfo* info, const ReadOptions& options);
 
 /// CRC-32 (IEEE 802.3, reflected, init and xorout 0xFFFFFFFF) of `size` bytes.
 uint32_t crc32(const void* data, size_t size, uint32_t crc = 0);
