@@ -10,6 +10,7 @@
 #include "morphpack/block_codec.h"
 #include "morphpack/codec.h"
 #include "morphpack/prediction_graph.h"
+#include "morphpack/runtime.h"
 
 namespace morphpack {
 
@@ -40,6 +41,7 @@ const uint32_t kChan = fourcc("CHAN");
 const uint32_t kGrph = fourcc("GRPH");
 constexpr uint16_t kVersion2Major = 2;
 constexpr uint16_t kVersion4Major = kFormatVersion4Major;
+constexpr uint16_t kVersion5Major = rt::kFormatMajor5;
 
 // ---- little-endian writer ----
 struct Writer {
@@ -260,6 +262,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   }
   // A GRPH section: format 2.0, or 4.0 with graphs when a payload uses the parity bit.
   const bool with_graph = !graph_bases.empty();
+  // Format 5.0: every graph record is a kind byte and, for derived graphs, the mirror map only.
+  const bool derive = with_graph && options.derive_graphs;
   std::vector<std::pair<uint32_t, std::vector<uint8_t>>> sections;
 
   Writer base;
@@ -308,9 +312,10 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     grph.u32(uint32_t(graphs.size()));
     for (size_t g = 0; g < graphs.size(); ++g) {
       by_base[graph_bases[g]] = &graphs[g];
-      std::vector<uint8_t> record = encodePredictionGraph(graphs[g]);
+      std::vector<uint8_t> record = encodePredictionGraph(graphs[g], derive);
       grph.u32(graph_bases[g]);
-      grph.u32(uint32_t(record.size()));
+      grph.u32(uint32_t(record.size() + (derive ? 1 : 0)));
+      if (derive) grph.u8(rt::kGraphDerived);
       grph.b.insert(grph.b.end(), record.begin(), record.end());
     }
     std::vector<uint64_t> without_graph;
@@ -322,7 +327,9 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     // The parity rule reads the channel's integers alone: the file without graphs uses the
     // parity bit exactly when this one does, so the choice is 4.0 with or without graphs then.
     parity = anyParity();
-    const std::string with_name = parity ? "format 4.0 with the prediction graph" : "format 2.0";
+    const std::string with_name = derive   ? "format 5.0 (derived prediction graph)"
+                                  : parity ? "format 4.0 with the prediction graph"
+                                           : "format 2.0";
     // The 2.0 file costs the graph (section, table entry, alignment) and saves on the channels
     // that use a graph predictor, against the encoder's estimate of their best without one.
     uint64_t estimate = 0, v2_payloads = 0;
@@ -333,7 +340,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     const uint64_t v2_cost = v2_payloads + grph.b.size() + kSectionEntrySize + 8;
     if (options.force_version2) {
       if (options.report) {
-        options.report->version_major = parity ? kVersion4Major : kVersion2Major;
+        options.report->version_major = derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
         options.report->reason = with_name + ": forced (--force-v2)";
       }
     } else if (v2_cost + estimate / 16 >= estimate) {
@@ -344,7 +351,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       v1_options.report = nullptr;
       MORPHPACK_ASSIGN_OR_RETURN(v1_file, writeTargetFileImpl(set, v1_options, nullptr));
     } else if (options.report) {
-      options.report->version_major = parity ? kVersion4Major : kVersion2Major;
+      options.report->version_major = derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
       options.report->reason = with_name + ": the prediction graph (" + std::to_string(grph.b.size()) +
                                " bytes) saves an estimated " + std::to_string(estimate - v2_payloads) +
                                " bytes on the channels, more than 1/16 of the estimated " +
@@ -403,6 +410,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   out.b.reserve(file_size);
   out.b.insert(out.b.end(), kMagic, kMagic + 4);
   const uint16_t major = version3 ? kFormatVersion3Major
+                         : derive  ? kVersion5Major
                          : parity  ? kVersion4Major
                          : with_graph ? kVersion2Major
                                       : kFormatVersionMajor;
@@ -430,8 +438,16 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   if (!v1_file.empty()) {  // in doubt: the smaller file, the one without graphs on a tie
     const bool keep2 = out.b.size() < v1_file.size();
     if (options.report) {
-      options.report->version_major = parity ? kVersion4Major : keep2 ? kVersion2Major : kFormatVersionMajor;
-      if (parity)
+      options.report->version_major = keep2 && derive ? kVersion5Major
+                                      : parity        ? kVersion4Major
+                                      : keep2         ? kVersion2Major
+                                                      : kFormatVersionMajor;
+      if (derive)
+        options.report->reason = std::string(keep2 ? "format 5.0 (derived prediction graph)" : parity ? "format 4.0 without a prediction graph" : "format 1.0") +
+                                 ": the file with the derived graph (" + std::to_string(out.b.size()) + " bytes, mirror map included) is " +
+                                 (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
+                                 std::to_string(v1_file.size()) + " bytes)";
+      else if (parity)
         options.report->reason = std::string(keep2 ? "format 4.0 with the prediction graph" : "format 4.0 without a prediction graph") +
                                  ": the file with the graph (" + std::to_string(out.b.size()) + " bytes, graph included) is " +
                                  (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
@@ -462,7 +478,6 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
 }
 
 Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInfo* info_out, const ReadOptions& read_options) {
-  (void)read_options;  // derived graphs: not read yet
   if (size < kHeaderSize) {
     if (size >= 4 && std::memcmp(data, kMagic, 4) != 0) return invalidInput("not a morphpack target file (bad magic)");
     return invalidInput("truncated: " + std::to_string(size) + " bytes is shorter than the header");
@@ -479,13 +494,15 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
   if (info.version_major != kFormatVersionMajor && info.version_major != kVersion2Major &&
-      info.version_major != kFormatVersion3Major && info.version_major != kVersion4Major)
+      info.version_major != kFormatVersion3Major && info.version_major != kVersion4Major &&
+      info.version_major != kVersion5Major)
     return unsupported("format version " + std::to_string(info.version_major) + "." +
                        std::to_string(info.version_minor) + " is not supported (this reader reads " +
-                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0 and 4.0 files)");
-  const bool version2 = info.version_major == kVersion2Major;
+                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0 and 5.0 files)");
+  const bool version5 = info.version_major == kVersion5Major;  // 4.0's payloads, GRPH with kind bytes
+  const bool version2 = info.version_major == kVersion2Major || version5;
   const bool version3 = info.version_major == kFormatVersion3Major;
-  const bool version4 = info.version_major == kVersion4Major;
+  const bool version4 = info.version_major == kVersion4Major || version5;
   if (file_size != size)
     return invalidInput(file_size > size ? "truncated: header says " + std::to_string(file_size) +
                                                " bytes, file has " + std::to_string(size)
@@ -535,9 +552,10 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   // GRPH: section 2 of every 2.0 file, and of the 4.0 files that have prediction graphs.
   const bool with_graph = version2 || (version4 && section_count >= 3 && types[2] == kGrph);
   const uint32_t first_chan = with_graph ? 3 : 2;
+  const std::string vname = version5 ? "5.0" : "2.0";
   if (version2 && (section_count < 3 || types[2] != kGrph))
-    return invalidInput("a format 2.0 file must have section 2 'GRPH'");
-  if (version2 && !info.packed()) return invalidInput("a format 2.0 file must be packed");
+    return invalidInput("a format " + vname + " file must have section 2 'GRPH'");
+  if (version2 && !info.packed()) return invalidInput("a format " + vname + " file must be packed");
   if (version3 && !info.packed()) return invalidInput("a format 3.0 file must be packed");
   if (version4 && !info.packed()) return invalidInput("a format 4.0 file must be packed");
   for (uint32_t i = first_chan; i < section_count; ++i) {
@@ -591,8 +609,28 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
       if (int64_t(b) <= prev || b >= set.bases.size())
         return invalidInput("'GRPH' section: base " + std::to_string(b) + " is out of order or range");
       prev = b;
-      Result<PredictionGraph> gr = decodePredictionGraph({r.p + r.pos, len}, set.bases[b].vertex_count);
+      ByteSpan record{r.p + r.pos, len};
+      bool derived = false;
+      if (version5) {  // a kind byte first
+        if (len == 0) return invalidInput("'GRPH' section: base " + std::to_string(b) + ": graph record has no kind byte");
+        if (record.data[0] > rt::kGraphDerived)
+          return invalidInput("'GRPH' section: base " + std::to_string(b) + ": unknown graph record kind " + std::to_string(record.data[0]));
+        derived = record.data[0] == rt::kGraphDerived;
+        record = {record.data + 1, record.size - 1};
+      }
+      Result<PredictionGraph> gr = decodePredictionGraph(record, set.bases[b].vertex_count, derived);
       if (!gr) return invalidInput("'GRPH' section: base " + std::to_string(b) + ": " + gr.status().message());
+      if (derived) {  // the neighbours come from the base mesh the caller gives
+        const Mesh* mesh = nullptr;
+        for (const Mesh* m : read_options.base_meshes)
+          if (m && set.bases[b].sameGeometry(fingerprintMesh(*m))) { mesh = m; break; }
+        if (!mesh)
+          return usageError("base " + std::to_string(b) + " (" + quotedName(set.bases[b].name) + ", " +
+                            std::to_string(set.bases[b].vertex_count) +
+                            " vertices) has a prediction graph derived from its mesh's faces (format 5.0): "
+                            "give that mesh (--base-mesh FILE)");
+        MORPHPACK_RETURN_IF_ERROR(buildGraphNeighbours(*mesh, gr.value()));
+      }
       r.pos += len;
       graphs.push_back(std::move(gr).value());
       graph_base.push_back(b);

@@ -713,7 +713,7 @@ void residualsOf(const Channel& c, const rt::GraphView& g, const int32_t* ref_de
 
 }  // namespace
 
-std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& g) {
+std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& g, bool mirror_only) {
   Symbols s;
   s.clear();
   rt::GraphState state;  // what the decoder knows so far
@@ -730,6 +730,7 @@ std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& g) {
     prev_symbol = sym;
     if (m != kNoMirror) prev_mirror = m;
     state.mirror[i] = m;
+    if (mirror_only) continue;
     const uint32_t* nb = g.neighbours.data() + g.first[i];
     const uint32_t n = g.first[i + 1] - g.first[i];
     auto listed = [&](uint32_t x) { return std::find(nb, nb + n, x) != nb + n; };
@@ -757,16 +758,16 @@ std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& g) {
   std::vector<uint8_t> out;
   appendStreams(s, 0, rt::kGraphContexts, g.vertex_count == 0, out);
   // Pad so that vertices + neighbours <= 16 * bytes (readers bound allocations by it).
-  const size_t items = size_t(g.vertex_count) + g.neighbours.size();
+  const size_t items = size_t(g.vertex_count) + (mirror_only ? 0 : g.neighbours.size());
   const size_t min_size = (items + rt::kMaxGraphItemsPerByte - 1) / rt::kMaxGraphItemsPerByte;
   if (out.size() < min_size) out.resize(min_size, 0);
   return out;
 }
 
-Result<PredictionGraph> decodePredictionGraph(ByteSpan record, uint32_t vertex_count) {
+Result<PredictionGraph> decodePredictionGraph(ByteSpan record, uint32_t vertex_count, bool mirror_only) {
   rt::GraphState state;
   std::vector<uint32_t> tables(rt::kTableScratchWords);
-  if (const char* err = rt::decodeGraph(record.data, record.size, vertex_count, &state, tables.data()))
+  if (const char* err = rt::decodeGraph(record.data, record.size, vertex_count, &state, tables.data(), mirror_only))
     return invalidInput(err);
   PredictionGraph g;
   g.vertex_count = vertex_count;

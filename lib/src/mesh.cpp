@@ -1,5 +1,7 @@
 #include "morphpack/mesh.h"
 
+#include "morphpack/runtime.h"
+
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -86,31 +88,12 @@ uint64_t fnv1a64(const void* data, size_t size, uint64_t seed) {
   return h;
 }
 
-namespace {
-uint64_t hashU32(uint64_t h, uint32_t v) {
-  unsigned char b[4] = {static_cast<unsigned char>(v), static_cast<unsigned char>(v >> 8),
-                        static_cast<unsigned char>(v >> 16), static_cast<unsigned char>(v >> 24)};
-  return fnv1a64(b, 4, h);
-}
-}  // namespace
 
 BaseFingerprint fingerprintMesh(const Mesh& mesh) {
   BaseFingerprint fp;
   fp.vertex_count = mesh.vertexCount();
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (float f : mesh.positions) {
-    uint32_t bits;
-    std::memcpy(&bits, &f, 4);
-    h = hashU32(h, bits);
-  }
-  fp.position_hash = h;
-  uint64_t t = hashU32(0xcbf29ce484222325ull, mesh.faceCount());
-  size_t k = 0;
-  for (uint32_t size : mesh.face_sizes) {
-    t = hashU32(t, size);
-    for (uint32_t i = 0; i < size; ++i) t = hashU32(t, mesh.face_indices[k++]);
-  }
-  fp.topology_hash = t;
+  fp.position_hash = rt::positionHash(mesh.positions.data(), fp.vertex_count);
+  fp.topology_hash = rt::topologyHash(mesh.face_sizes.data(), mesh.face_sizes.size(), mesh.face_indices.data());
   if (fp.vertex_count > 0) {
     for (int c = 0; c < 3; ++c) {
       fp.bbox_min[c] = std::numeric_limits<float>::infinity();

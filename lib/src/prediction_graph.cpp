@@ -1,6 +1,8 @@
 // The prediction graph of a base mesh: lower-index neighbours and the mirror map.
 #include "morphpack/prediction_graph.h"
 
+#include "morphpack/runtime.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -103,60 +105,18 @@ uint32_t mirrorOf(const Grid& g, const std::vector<float>& pos, uint32_t i, int 
   return nearest(g, pos, q, tol);
 }
 
-// Vertices at the very same position (a triangle list, or corners split at UV or normal seams)
-// usually move alike. Where there are any, a vertex with coincident lower-index vertices takes
-// those as its neighbours (the neighbour mean then repeats their decoded value), and the
-// first vertex of each position takes the first vertices of the positions its corners share
-// an edge with. `low` holds the lower-index edge neighbours and is rewritten.
-void weldCoincident(const Mesh& mesh, std::vector<std::vector<uint32_t>>& low) {
-  const uint32_t vc = uint32_t(low.size());
-  std::vector<uint32_t> order(vc);
-  for (uint32_t i = 0; i < vc; ++i) order[i] = i;
-  auto bitsOf = [&](uint32_t i, int a) {
-    float f = mesh.positions[3 * size_t(i) + a];
-    if (f == 0) f = 0;  // -0 and +0 coincide
-    uint32_t b;
-    std::memcpy(&b, &f, 4);
-    return b;
-  };
-  auto less = [&](uint32_t x, uint32_t y) {
-    for (int a = 0; a < 3; ++a)
-      if (bitsOf(x, a) != bitsOf(y, a)) return bitsOf(x, a) < bitsOf(y, a);
-    return x < y;
-  };
-  std::sort(order.begin(), order.end(), less);
-  std::vector<uint32_t> rep(vc);
-  bool any = false;
-  for (uint32_t k = 0; k < vc; ++k) {
-    const uint32_t i = order[k];
-    const bool same = k > 0 && bitsOf(order[k - 1], 0) == bitsOf(i, 0) && bitsOf(order[k - 1], 1) == bitsOf(i, 1) &&
-                      bitsOf(order[k - 1], 2) == bitsOf(i, 2);
-    rep[i] = same ? rep[order[k - 1]] : i;
-    any = any || same;
-  }
-  if (!any) return;
-  // Edges between positions, by their first vertices.
-  std::vector<std::vector<uint32_t>> welded(vc);
-  for (uint32_t a = 0; a < vc; ++a)
-    for (uint32_t b : low[a]) {
-      const uint32_t ra = rep[a], rb = rep[b];
-      if (ra == rb) continue;
-      if (ra > rb) welded[ra].push_back(rb);
-      else welded[rb].push_back(ra);
-    }
-  for (uint32_t k = 0; k < vc; ++k) {
-    const uint32_t i = order[k];
-    std::vector<uint32_t>& l = low[i];
-    l.clear();
-    if (rep[i] == i) {
-      l = std::move(welded[i]);
-    } else {  // the coincident vertices below it, nearest first
-      for (uint32_t q = k; q-- > 0 && rep[order[q]] == rep[i] && l.size() < kMaxGraphNeighbours;) l.push_back(order[q]);
-    }
-  }
-}
-
 }  // namespace
+
+Status buildGraphNeighbours(const Mesh& mesh, PredictionGraph& g) {
+  g.vertex_count = mesh.vertexCount();
+  if (mesh.positions.size() != size_t(g.vertex_count) * 3)
+    return invalidInput("prediction graph: positions do not match the vertex count");
+  if (const char* err = rt::buildNeighbours(mesh.positions.data(), g.vertex_count, mesh.face_sizes.data(),
+                                            mesh.face_sizes.size(), mesh.face_indices.data(),
+                                            mesh.face_indices.size(), &g.first, &g.neighbours))
+    return invalidInput(err);
+  return Status::ok();
+}
 
 Result<PredictionGraph> buildPredictionGraph(const Mesh& mesh, const PredictionGraphOptions& options) {
   if (!(options.mirror_tolerance > 0) || !std::isfinite(options.mirror_tolerance))
@@ -167,33 +127,8 @@ Result<PredictionGraph> buildPredictionGraph(const Mesh& mesh, const PredictionG
   PredictionGraph g;
   g.vertex_count = vc;
 
-  // Lower-index neighbours along polygon edges.
-  std::vector<std::vector<uint32_t>> low(vc);
-  size_t at = 0;
-  for (uint32_t f = 0; f < mesh.faceCount(); ++f) {
-    const uint32_t n = mesh.face_sizes[f];
-    if (at + n > mesh.face_indices.size()) return invalidInput("prediction graph: face list is truncated");
-    for (uint32_t t = 0; t < n; ++t) {
-      uint32_t a = mesh.face_indices[at + t], b = mesh.face_indices[at + (t + 1) % n];
-      if (a >= vc || b >= vc) return invalidInput("prediction graph: face index out of range");
-      if (a == b) continue;
-      if (a < b) std::swap(a, b);
-      low[a].push_back(b);
-    }
-    at += n;
-  }
-  weldCoincident(mesh, low);
-  g.first.resize(size_t(vc) + 1);
-  for (uint32_t i = 0; i < vc; ++i) {
-    std::vector<uint32_t>& l = low[i];
-    std::sort(l.begin(), l.end(), [](uint32_t x, uint32_t y) { return x > y; });
-    l.erase(std::unique(l.begin(), l.end()), l.end());
-    if (l.size() > kMaxGraphNeighbours) l.resize(kMaxGraphNeighbours);
-    g.first[i] = uint32_t(g.neighbours.size());
-    g.neighbours.insert(g.neighbours.end(), l.begin(), l.end());
-    std::vector<uint32_t>().swap(l);
-  }
-  g.first[vc] = uint32_t(g.neighbours.size());
+  // Lower-index neighbours along polygon edges (the rule decoders of derived graphs apply).
+  MORPHPACK_RETURN_IF_ERROR(buildGraphNeighbours(mesh, g));
 
   // Mirror map: the axis plane (through the bounding-box centre, the centroid or the median)
   // that matches the most vertices of a sample, then every vertex through it.

@@ -552,14 +552,20 @@ TEST(CodecV2, VersionAndGraphSectionMustAgree) {
   ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
   EXPECT_EQ(r.status().message(), "a format 2.0 file must have section 2 'GRPH'");
-  // Version 5 is unsupported (3.0 is the block layout, tests/unit/block_layout_test.cpp; 4.0
-  // the parity bit, tests/unit/parity_test.cpp).
+  // Version 6 is unsupported (3.0 is the block layout, tests/unit/block_layout_test.cpp; 4.0
+  // the parity bit, tests/unit/parity_test.cpp; 5.0 derived graphs, derived_graph_test.cpp,
+  // whose files need GRPH as 2.0 files do).
   v1 = slurp(g + "v1.mtp");
   setMajor(v1, 5);
   r = readTargetFile(v1.data(), v1.size());
   ASSERT_FALSE(r.isOk());
+  EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(r.status().message(), "a format 5.0 file must have section 2 'GRPH'");
+  setMajor(v1, 6);
+  r = readTargetFile(v1.data(), v1.size());
+  ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
-  EXPECT_EQ(r.status().message(), "format version 5.0 is not supported (this reader reads 1.x, 2.0, 3.0 and 4.0 files)");
+  EXPECT_EQ(r.status().message(), "format version 6.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0 and 5.0 files)");
   // The runtime agrees.
   rt::TargetFile f;
   std::string error;

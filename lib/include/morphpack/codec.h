@@ -117,9 +117,12 @@ class PackedChannelEncoder {
 
 /// Encodes a prediction graph as the graph record of the GRPH section (docs/format-packed.md,
 /// "Prediction graph"); padded so that vertex_count + neighbours <= 16 * size. `graph` must be valid.
-std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& graph);
+/// `mirror_only`: the record of a derived graph (format 5.0, after its kind byte): the mirror
+/// symbols alone, padded so that vertex_count <= 16 * size.
+std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& graph, bool mirror_only = false);
 /// Decodes a graph record of a base of `vertex_count` vertices; kInvalidInput when malformed.
-Result<PredictionGraph> decodePredictionGraph(ByteSpan record, uint32_t vertex_count);
+/// `mirror_only`: a derived graph's record; the result has the mirror map and no neighbours.
+Result<PredictionGraph> decodePredictionGraph(ByteSpan record, uint32_t vertex_count, bool mirror_only = false);
 
 /// Decodes packed payloads into `set`, whose channel descriptors (semantic, storage, components,
 /// step, error bound) and base fingerprints are already filled and whose channels have

@@ -45,6 +45,12 @@ struct PredictionGraphOptions {
 /// of range.
 Result<PredictionGraph> buildPredictionGraph(const Mesh& mesh, const PredictionGraphOptions& options = {});
 
+/// Fills the lower-index neighbours of `graph` (vertex_count, first, neighbours; the mirror map
+/// is left as it is) from `mesh` by the rule above, which is rt::buildNeighbours: the one the
+/// decoders of derived graphs (format 5.0) apply to the base mesh they are given. Fails with
+/// kInvalidInput on face indices out of range.
+Status buildGraphNeighbours(const Mesh& mesh, PredictionGraph& graph);
+
 /// Checks the invariants above (offsets, order, ranges). The message says what is wrong.
 Status validatePredictionGraph(const PredictionGraph& graph);
 

@@ -11,6 +11,7 @@
 
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -783,8 +784,10 @@ struct GraphState {
 /// nullptr or an error message. Checks vertex_count + neighbours <= 16 * size (before it
 /// allocates for the vertices, and as the neighbours come), so it allocates at most 3 words
 /// per vertex and per neighbour: 192 bytes per record byte.
+/// `mirror_only` (the record of a derived graph, format 5.0): the record holds the mirror symbols
+/// alone; `g` receives the mirror map and no neighbours (buildNeighbours gives them).
 inline const char* decodeGraph(const uint8_t* data, size_t size, uint32_t vertex_count, GraphState* g,
-                               uint32_t* tables) {
+                               uint32_t* tables, bool mirror_only = false) {
   if (uint64_t(vertex_count) > uint64_t(size) * kMaxGraphItemsPerByte)
     return "prediction graph record is too short for its vertex count";
   const uint8_t* p = data;
@@ -825,6 +828,7 @@ inline const char* decodeGraph(const uint8_t* data, size_t size, uint32_t vertex
       g->mirror[i] = uint32_t(m);
       prev_mirror = m;
     }
+    if (mirror_only) continue;
     uint32_t n = 0;
     if (g->mirror[i] < i) {
       const uint32_t nc = g->candidates(i, cand);
@@ -854,11 +858,132 @@ inline const char* decodeGraph(const uint8_t* data, size_t size, uint32_t vertex
       g->add(i, list[a]);
     }
   }
+  if (mirror_only) std::fill(g->first.begin(), g->first.end(), 0u);
   g->first[vertex_count] = uint32_t(g->neighbours.size());
   if (!sr.finished()) return "prediction graph entropy-coded stream does not end where it should (corrupted)";
   const uint64_t bits = sr.bitsRead();
   if ((bits + 7) / 8 != ws) return "prediction graph raw bit stream length does not match its contents";
   if (bits % 8 && (p[rs + ws - 1] >> (bits % 8)) != 0) return "prediction graph raw bit stream padding is not zero";
+  return nullptr;
+}
+
+/// The first byte of a graph record in a format 5.0 file: the 2.0 record follows, or only its
+/// mirror symbols (the neighbours are derived from the base's faces: buildNeighbours).
+constexpr uint8_t kGraphStored = 0;
+constexpr uint8_t kGraphDerived = 1;
+constexpr uint32_t kFormatMajor5 = 5;               ///< container version with derived graphs
+
+/// FNV-1a 64 of the u32 `v` as 4 little-endian bytes, continuing `h`.
+inline uint64_t fnvU32(uint64_t h, uint32_t v) {
+  for (int b = 0; b < 4; ++b) h = (h ^ ((v >> (8 * b)) & 0xffu)) * 0x100000001b3ull;
+  return h;
+}
+constexpr uint64_t kFnvBasis = 0xcbf29ce484222325ull;
+/// position_hash of a base (docs/format.md, BASE): over the f32 bit patterns, vertex-major.
+inline uint64_t positionHash(const float* positions, uint32_t vertex_count) {
+  uint64_t h = kFnvBasis;
+  for (size_t i = 0; i < size_t(vertex_count) * 3; ++i) {
+    uint32_t b;
+    std::memcpy(&b, &positions[i], 4);
+    h = fnvU32(h, b);
+  }
+  return h;
+}
+/// topology_hash of a base: the face count, then each face's size and vertex indices.
+/// `face_sizes` null: `face_count` triangles.
+inline uint64_t topologyHash(const uint32_t* face_sizes, size_t face_count, const uint32_t* indices) {
+  uint64_t h = fnvU32(kFnvBasis, uint32_t(face_count));
+  size_t k = 0;
+  for (size_t f = 0; f < face_count; ++f) {
+    const uint32_t n = face_sizes ? face_sizes[f] : 3;
+    h = fnvU32(h, n);
+    for (uint32_t t = 0; t < n; ++t) h = fnvU32(h, indices[k++]);
+  }
+  return h;
+}
+
+/// The lower-index neighbours of every vertex of a base (docs/format-packed.md, "Derived
+/// graphs"): along the polygon edges of its faces, except where vertices share the very same
+/// position (the same three f32 bit patterns, -0 equal to +0), where a vertex with coincident
+/// lower-index vertices takes those (nearest first) and the first vertex of each position takes
+/// the first vertices of the positions its corners share an edge with; each list descending,
+/// distinct, the 16 largest. `face_sizes` null: `face_count` triangles. `first` receives
+/// vertex_count + 1 offsets into `neighbours`. Returns nullptr or an error message.
+inline const char* buildNeighbours(const float* positions, uint32_t vertex_count, const uint32_t* face_sizes,
+                                   size_t face_count, const uint32_t* indices, size_t index_count,
+                                   std::vector<uint32_t>* first, std::vector<uint32_t>* neighbours) {
+  const uint32_t vc = vertex_count;
+  std::vector<std::vector<uint32_t>> low(vc);
+  size_t at = 0;
+  for (size_t f = 0; f < face_count; ++f) {
+    const uint32_t n = face_sizes ? face_sizes[f] : 3;
+    if (n > index_count - at) return "prediction graph: face list is truncated";
+    for (uint32_t t = 0; t < n; ++t) {
+      uint32_t a = indices[at + t], b = indices[at + (t + 1) % n];
+      if (a >= vc || b >= vc) return "prediction graph: face index out of range";
+      if (a == b) continue;
+      if (a < b) std::swap(a, b);
+      low[a].push_back(b);
+    }
+    at += n;
+  }
+  // Coincident vertices.
+  auto bitsOf = [&](uint32_t i, int a) {
+    float f = positions[3 * size_t(i) + a];
+    if (f == 0) f = 0;  // -0 and +0 coincide
+    uint32_t b;
+    std::memcpy(&b, &f, 4);
+    return b;
+  };
+  std::vector<uint32_t> order(vc);
+  for (uint32_t i = 0; i < vc; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](uint32_t x, uint32_t y) {
+    for (int a = 0; a < 3; ++a)
+      if (bitsOf(x, a) != bitsOf(y, a)) return bitsOf(x, a) < bitsOf(y, a);
+    return x < y;
+  });
+  std::vector<uint32_t> rep(vc);
+  bool any = false;
+  for (uint32_t k = 0; k < vc; ++k) {
+    const uint32_t i = order[k];
+    const bool same = k > 0 && bitsOf(order[k - 1], 0) == bitsOf(i, 0) && bitsOf(order[k - 1], 1) == bitsOf(i, 1) &&
+                      bitsOf(order[k - 1], 2) == bitsOf(i, 2);
+    rep[i] = same ? rep[order[k - 1]] : i;
+    any = any || same;
+  }
+  if (any) {
+    // Edges between positions, by their first vertices.
+    std::vector<std::vector<uint32_t>> welded(vc);
+    for (uint32_t a = 0; a < vc; ++a)
+      for (uint32_t b : low[a]) {
+        const uint32_t ra = rep[a], rb = rep[b];
+        if (ra == rb) continue;
+        if (ra > rb) welded[ra].push_back(rb);
+        else welded[rb].push_back(ra);
+      }
+    for (uint32_t k = 0; k < vc; ++k) {
+      const uint32_t i = order[k];
+      std::vector<uint32_t>& l = low[i];
+      l.clear();
+      if (rep[i] == i) {
+        l = std::move(welded[i]);
+      } else {  // the coincident vertices below it, nearest first
+        for (uint32_t q = k; q-- > 0 && rep[order[q]] == rep[i] && l.size() < kMaxGraphNeighbours;) l.push_back(order[q]);
+      }
+    }
+  }
+  first->assign(size_t(vc) + 1, 0);
+  neighbours->clear();
+  for (uint32_t i = 0; i < vc; ++i) {
+    std::vector<uint32_t>& l = low[i];
+    std::sort(l.begin(), l.end(), [](uint32_t x, uint32_t y) { return x > y; });
+    l.erase(std::unique(l.begin(), l.end()), l.end());
+    if (l.size() > kMaxGraphNeighbours) l.resize(kMaxGraphNeighbours);
+    (*first)[i] = uint32_t(neighbours->size());
+    neighbours->insert(neighbours->end(), l.begin(), l.end());
+    std::vector<uint32_t>().swap(l);
+  }
+  (*first)[vc] = uint32_t(neighbours->size());
   return nullptr;
 }
 
@@ -1115,6 +1240,8 @@ inline uint32_t crc32(const uint8_t* data, size_t size, uint32_t crc = 0) {
 struct BaseInfo {
   std::string name;
   uint32_t vertex_count = 0;
+  uint64_t position_hash = 0;  ///< the fingerprint of docs/format.md, BASE
+  uint64_t topology_hash = 0;
 };
 
 /// One channel of a target.
@@ -1132,6 +1259,7 @@ struct ChannelInfo {
   size_t payload_size = 0;
   int32_t ref = -1;       ///< packed: ordinal of the reference channel, or -1
   int32_t slot = -1;      ///< packed: scratch slot holding this channel while others need it
+  bool uses_graph = false; ///< packed: its predictor reads its base's prediction graph
 };
 
 /// One target.
@@ -1210,15 +1338,15 @@ struct SparseTargets {
 class TargetFile {
  public:
   /// Validates header, section table, checksums, BASE and TGTS (and the reference structure of
-  /// packed payloads); reads format 1.x, 2.0, 3.0 (block layout) and 4.0 (parity-coupled payloads) and decodes the
-  /// prediction graphs (GRPH) of 2.0 and 4.0 files into
+  /// packed payloads); reads format 1.x, 2.0, 3.0 (block layout), 4.0 (parity-coupled payloads) and 5.0 (derived prediction graphs) and decodes the
+  /// prediction graphs (GRPH) of 2.0, 4.0 and 5.0 files (5.0: derived graphs wait for setBaseMesh) into
   /// memory it owns. Payload contents are validated when they are decoded.
   bool open(const uint8_t* data, size_t size, std::string* error);
 
   bool packed() const { return packed_; }
   /// 1, 2 (format 2.0 holds prediction graphs), 3 (format 3.0: the block layout) or 4 (format
   /// 4.0: payloads may couple the parity of their components; prediction graphs optional).
-  uint32_t versionMajor() const { return version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
+  uint32_t versionMajor() const { return version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
   size_t baseCount() const { return bases_.size(); }
   const BaseInfo& base(size_t i) const { return bases_[i]; }
   size_t targetCount() const { return targets_.size(); }
@@ -1234,6 +1362,21 @@ class TargetFile {
         return int32_t(c);
     return -1;
   }
+  /// True when base `base` has a prediction graph derived from its mesh's faces (format 5.0)
+  /// that setBaseMesh has not given yet: its channels that predict from the graph fail to decode.
+  bool needsBaseMesh(uint32_t base) const {
+    if (base >= base_graph_.size() || base_graph_[base] < 0) return false;
+    return graphs_[size_t(base_graph_[base])].view.first == nullptr;
+  }
+  /// Gives the mesh of base `base` for its derived prediction graph: `vertex_count` positions (3
+  /// floats each) and `face_count` faces of `face_sizes[f]` vertices each (null: triangles)
+  /// whose vertex indices are `indices` (`index_count` of them) — exactly the base the file was
+  /// packed from (checked against its position and topology hashes; a glTF primitive's triangle
+  /// list, an OBJ's polygons). Derives the neighbours (buildNeighbours) once; a base without a
+  /// derived graph needs nothing (true). Fails on another mesh.
+  bool setBaseMesh(uint32_t base, const float* positions, uint32_t vertex_count, const uint32_t* face_sizes,
+                   size_t face_count, const uint32_t* indices, size_t index_count, std::string* error);
+
   /// Bytes of scratch memory that decodeChannel and accumulate need (8-byte aligned pointer).
   size_t scratchBytes() const { return scratch_words_ * 4; }
 
@@ -1277,6 +1420,7 @@ class TargetFile {
   bool version2_ = false;
   bool version3_ = false;  ///< block layout: quantized payloads are blocks, float ones plain
   bool version4_ = false;  ///< 2.0's payloads and the parity bit; GRPH optional
+  bool version5_ = false;  ///< 4.0's payloads; GRPH required, records with a kind byte (derived graphs)
   PayloadVersion payload_version_ = kPayloadV1;
   std::vector<Graph> graphs_;
   std::vector<int32_t> base_graph_;  ///< per base: index into graphs_, or -1
@@ -1338,11 +1482,13 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   uint64_t file_size = h.u64();
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
-  if (major != 1 && major != kFormatMajor2 && major != kFormatMajor3 && major != kFormatMajor4)
+  if (major != 1 && major != kFormatMajor2 && major != kFormatMajor3 && major != kFormatMajor4 && major != kFormatMajor5)
     return fail(error, "unsupported format version");
-  version2_ = major == kFormatMajor2;
+  // Format 5.0 reads as 2.0 (GRPH required) with 4.0's payloads, plus the graph kind bytes.
+  version5_ = major == kFormatMajor5;
+  version2_ = major == kFormatMajor2 || version5_;
   version3_ = major == kFormatMajor3;
-  version4_ = major == kFormatMajor4;
+  version4_ = major == kFormatMajor4 || version5_;
   payload_version_ = version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
   if (file_size != size) return fail(error, "file size does not match the header");
   if (flags & ~1u) return fail(error, "unknown header flags");
@@ -1392,8 +1538,8 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
       r.u32();
       r.u32();
       b.vertex_count = r.u32();
-      r.u64();
-      r.u64();
+      b.position_hash = r.u64();
+      b.topology_hash = r.u64();
       for (int k = 0; k < 6; ++k) r.f32();
       if (r.bad) return fail(error, "'BASE' section is truncated");
       if (b.vertex_count > (1u << 26)) return fail(error, "base has too many vertices");
@@ -1416,7 +1562,17 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
       if (int64_t(b) <= prev_base || b >= bases_.size()) return fail(error, "'GRPH' section: base indices are not increasing and in range");
       prev_base = b;
       Graph& gr = graphs_[g];
-      if (const char* err = decodeGraph(r.p + r.pos, len, bases_[b].vertex_count, &gr.state, tables.data()))
+      const uint8_t* record = r.p + r.pos;
+      size_t record_size = len;
+      bool derived = false;
+      if (version5_) {  // a kind byte first
+        if (len == 0) return fail(error, "'GRPH' section: graph record has no kind byte");
+        if (record[0] > kGraphDerived) return fail(error, "'GRPH' section: unknown graph record kind");
+        derived = record[0] == kGraphDerived;
+        ++record;
+        --record_size;
+      }
+      if (const char* err = decodeGraph(record, record_size, bases_[b].vertex_count, &gr.state, tables.data(), derived))
         return fail(error, std::string("'GRPH' section: ") + err);
       r.pos += len;
       // Only the CSR arrays and the mirror map are needed from here on.
@@ -1424,7 +1580,7 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
       std::vector<uint32_t>().swap(gr.state.upper_next);
       std::vector<uint32_t>().swap(gr.state.upper_vertex);
       gr.view.vertex_count = bases_[b].vertex_count;
-      gr.view.first = gr.state.first.data();
+      gr.view.first = derived ? nullptr : gr.state.first.data();  // derived: setBaseMesh gives them
       gr.view.neighbours = gr.state.neighbours.data();
       gr.view.mirror = gr.state.mirror.data();
       base_graph_[b] = int32_t(g);
@@ -1487,6 +1643,7 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
             return fail(error, where + ": " + err);
           if (usesGraph(ph.predictor) && base_graph_[t.base] < 0)
             return fail(error, where + ": graph predictor on a base without a prediction graph");
+          c.uses_graph = usesGraph(ph.predictor);
           if (usesReferenceChannel(ph.predictor, ph.ref_distance)) {
             if (ph.ref_distance > channels_.size()) return fail(error, where + ": reference channel is missing");
             c.ref = int32_t(channels_.size() - ph.ref_distance);
@@ -1533,11 +1690,37 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   return true;
 }
 
+inline bool TargetFile::setBaseMesh(uint32_t base, const float* positions, uint32_t vertex_count,
+                                    const uint32_t* face_sizes, size_t face_count, const uint32_t* indices,
+                                    size_t index_count, std::string* error) {
+  if (base >= bases_.size()) return fail(error, "base " + std::to_string(base) + " is not in the file");
+  if (!needsBaseMesh(base)) return true;
+  const BaseInfo& b = bases_[base];
+  size_t expected = 0;
+  for (size_t f = 0; f < face_count; ++f) expected += face_sizes ? face_sizes[f] : 3;
+  if (vertex_count != b.vertex_count || expected != index_count ||
+      positionHash(positions, vertex_count) != b.position_hash ||
+      topologyHash(face_sizes, face_count, indices) != b.topology_hash)
+    return fail(error, "the mesh given for base " + std::to_string(base) +
+                           " is not the base the file was packed from (vertex count, position or topology hash differ)");
+  Graph& gr = graphs_[size_t(base_graph_[base])];
+  std::vector<uint32_t> first;
+  if (const char* err = buildNeighbours(positions, vertex_count, face_sizes, face_count, indices, index_count,
+                                        &first, &gr.state.neighbours))
+    return fail(error, err);
+  gr.state.first = std::move(first);
+  gr.view.first = gr.state.first.data();
+  gr.view.neighbours = gr.state.neighbours.data();
+  return true;
+}
+
 inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t* values,
                                          uint32_t* tables, uint32_t* slots,
                                          const uint32_t* ref_indices, const int32_t* ref_values) const {
   const ChannelInfo& ch = channels_[c];
   uint32_t vc = bases_[targets_[ch.target].base].vertex_count;
+  if (ch.uses_graph && needsBaseMesh(targets_[ch.target].base))
+    return "its base's prediction graph is derived from the base mesh's faces (format 5.0): give the mesh first (setBaseMesh)";
   if (version3_ && ch.storage == kSparseQuantized)
     return decodeBlockPayload(ch.payload, ch.payload_size, ch.components, ch.entries, vc, indices, values);
   if (!packed_ || version3_) {  // plain payloads (format 3.0 stores float channels plain)
