@@ -465,12 +465,63 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
 }
 }  // namespace
 
+namespace {
+// With prediction bases: the file as asked and, where the mirror maps take a noticeable share
+// of it (their records more than 1/32 of the file), the same without mirror maps (the
+// neighbour predictors still apply; those of the mirror and the twin do not): the smaller, the
+// first on a tie. Each base's graph is built once for both.
+Result<std::vector<uint8_t>> writeChoosingMirrors(const TargetSet& set, const WriteOptions& options) {
+  const size_t n = options.prediction_bases.size();
+  if (n == 0 || !options.packed || options.force_version2 || options.layout == PackedLayout::kBlock)
+    return writeTargetFileImpl(set, options, nullptr);
+  std::vector<PredictionGraph> built(n);
+  std::vector<const PredictionGraph*> with(n, nullptr);
+  for (size_t m = 0; m < n; ++m) {
+    if (m < options.prediction_graphs.size() && options.prediction_graphs[m]) {
+      with[m] = options.prediction_graphs[m];
+    } else if (options.prediction_bases[m]) {
+      MORPHPACK_ASSIGN_OR_RETURN(built[m], buildPredictionGraph(*options.prediction_bases[m]));
+      with[m] = &built[m];
+    }
+  }
+  WriteOptions a = options;
+  a.prediction_graphs = with;
+  MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> file_a, writeTargetFileImpl(set, a, nullptr));
+  uint64_t mirror_bytes = 0;
+  std::vector<PredictionGraph> plain(n);
+  std::vector<const PredictionGraph*> without(n, nullptr);
+  for (size_t m = 0; m < n; ++m) {
+    if (!with[m]) continue;
+    const PredictionGraph& g = *with[m];
+    if (std::any_of(g.mirror.begin(), g.mirror.end(), [](uint32_t x) { return x != kNoMirror; }))
+      mirror_bytes += encodePredictionGraph(g, true).size();
+    plain[m] = g;
+    plain[m].mirror.assign(g.vertex_count, kNoMirror);
+    without[m] = &plain[m];
+  }
+  if (mirror_bytes * 32 <= file_a.size()) return file_a;
+  WriteOptions b = options;
+  b.prediction_graphs = without;
+  b.encoded = nullptr;
+  WriteReport report_b;
+  b.report = options.report ? &report_b : nullptr;
+  MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> file_b, writeTargetFileImpl(set, b, nullptr));
+  if (file_b.size() >= file_a.size()) return file_a;
+  if (options.report) {
+    *options.report = report_b;
+    options.report->reason += "; without the mirror map (" + std::to_string(file_a.size()) + " bytes with it)";
+  }
+  return file_b;
+}
+}  // namespace
+
 Result<std::vector<uint8_t>> writeTargetFile(const TargetSet& set, const WriteOptions& options) {
-  return writeTargetFileImpl(set, options, nullptr);
+  return writeChoosingMirrors(set, options);
 }
 
 Result<std::vector<uint8_t>> writeTargetFile(TargetSet&& set, const WriteOptions& options) {
-  return writeTargetFileImpl(set, options, options.packed ? nullptr : &set);
+  if (options.packed) return writeChoosingMirrors(set, options);
+  return writeTargetFileImpl(set, options, &set);
 }
 
 Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInfo* info_out) {

@@ -3,7 +3,10 @@
 // docs/format-packed.md "Format 5.0: derived graphs").
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -256,4 +259,103 @@ TEST(DerivedGraph, ReadersRejectBadKindBytes) {
   std::string error;
   EXPECT_FALSE(tf.open(bad.data(), bad.size(), &error));
   EXPECT_EQ(error, "'GRPH' section: unknown graph record kind");
+}
+
+namespace {
+
+// A 24 x 24 grid over x, y in [-1, 1] (mirror-symmetric in x) whose vertices are numbered in a
+// shuffled order, so that its mirror map costs about as much as the vertices' count; and
+// smooth targets that are not symmetric, so that the mirror predicts nothing.
+void scrambledGrid(Mesh& mesh, TargetSet& set) {
+  const uint32_t side = 24, vc = side * side;
+  std::vector<uint32_t> id(vc);
+  for (uint32_t i = 0; i < vc; ++i) id[i] = i;
+  std::mt19937 rng(77);
+  std::shuffle(id.begin(), id.end(), rng);
+  mesh.positions.assign(size_t(vc) * 3, 0.0f);
+  for (uint32_t r = 0; r < side; ++r)
+    for (uint32_t c = 0; c < side; ++c) {
+      const uint32_t v = id[r * side + c];
+      mesh.positions[3 * v] = -1.0f + 2.0f * float(c) / float(side - 1);
+      mesh.positions[3 * v + 1] = -1.0f + 2.0f * float(r) / float(side - 1);
+    }
+  for (uint32_t r = 0; r + 1 < side; ++r)
+    for (uint32_t c = 0; c + 1 < side; ++c) {
+      mesh.face_sizes.push_back(4);
+      for (uint32_t k : {r * side + c, r * side + c + 1, (r + 1) * side + c + 1, (r + 1) * side + c})
+        mesh.face_indices.push_back(id[k]);
+    }
+  set.bases.push_back(fingerprintMesh(mesh));
+  for (int t = 0; t < 4; ++t) {
+    Target target;
+    target.name = "wave" + std::to_string(t);
+    Channel ch;
+    ch.storage = Storage::kSparseQuantized;
+    ch.components = 3;
+    ch.step = 0.001f;
+    ch.error_bound = 0.0005;
+    for (uint32_t v = 0; v < vc; ++v) {
+      ch.indices.push_back(v);
+      const float x = mesh.positions[3 * v], y = mesh.positions[3 * v + 1];
+      for (int k = 0; k < 3; ++k)
+        ch.quantized.push_back(int32_t(std::lround(400.0 * std::sin(1.3 * x + 0.7 * y * (k + 1) + t + 0.4 * x * y))));
+    }
+    target.channels.push_back(ch);
+    set.targets.push_back(target);
+  }
+}
+
+}  // namespace
+
+TEST(DerivedGraph, WriterDropsTheMirrorMapWhereItCostsMoreThanItSaves) {
+  Mesh mesh;
+  TargetSet set;
+  scrambledGrid(mesh, set);
+  ASSERT_TRUE(validateTargetSet(set).isOk()) << validateTargetSet(set).message();
+  Result<PredictionGraph> graph = buildPredictionGraph(mesh);
+  ASSERT_TRUE(graph.isOk());
+  const size_t mirrored = size_t(std::count_if(graph->mirror.begin(), graph->mirror.end(),
+                                               [](uint32_t m) { return m != kNoMirror; }));
+  EXPECT_EQ(mirrored, 576u);
+  for (bool derive : {false, true}) {
+    WriteOptions wo;
+    wo.packed = true;
+    wo.prediction_bases = {&mesh};
+    wo.derive_graphs = derive;
+    WriteReport report;
+    wo.report = &report;
+    Result<std::vector<uint8_t>> chosen = writeTargetFile(set, wo);
+    ASSERT_TRUE(chosen.isOk()) << chosen.status().message();
+    // The file with the mirror map, as the writer would give it without the choice: the graph
+    // passed in by the caller counts as built, and the choice is not made when forced.
+    wo.force_version2 = true;
+    wo.report = nullptr;
+    Result<std::vector<uint8_t>> with_mirror = writeTargetFile(set, wo);
+    ASSERT_TRUE(with_mirror.isOk());
+    EXPECT_LT(chosen->size(), with_mirror->size()) << "derive " << derive;
+    ReadOptions ro;
+    ro.base_meshes = {&mesh};
+    TargetFileInfo info;
+    Result<TargetSet> back = readTargetFile(chosen->data(), chosen->size(), &info, ro);
+    ASSERT_TRUE(back.isOk()) << back.status().message();
+    expectSameChannels(*back, set);
+    EXPECT_EQ(info.version_major, derive ? 5u : 2u);
+    ASSERT_EQ(info.sections[2].type, "GRPH");
+    const size_t rec = info.sections[2].offset + 12 + (derive ? 1 : 0);
+    Result<PredictionGraph> stored =
+        decodePredictionGraph({chosen->data() + rec, size_t(info.sections[2].size) - 12 - (derive ? 1 : 0)}, 576, derive);
+    ASSERT_TRUE(stored.isOk()) << stored.status().message();
+    EXPECT_TRUE(std::all_of(stored->mirror.begin(), stored->mirror.end(), [](uint32_t m) { return m == kNoMirror; }));
+    // "With it": the file the writer would have chosen with the mirror map, the graph file or,
+    // when that is not smaller, the one without graphs.
+    WriteOptions plain_options;
+    plain_options.packed = true;
+    Result<std::vector<uint8_t>> plain = writeTargetFile(set, plain_options);
+    ASSERT_TRUE(plain.isOk());
+    const size_t with_it = std::min(with_mirror->size(), plain->size());
+    const std::string tail = "; without the mirror map (" + std::to_string(with_it) + " bytes with it)";
+    ASSERT_GE(report.reason.size(), tail.size());
+    EXPECT_EQ(report.reason.substr(report.reason.size() - tail.size()), tail) << report.reason;
+    EXPECT_EQ(report.version_major, derive ? 5u : 2u);
+  }
 }
