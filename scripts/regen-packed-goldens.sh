@@ -1,7 +1,8 @@
 #!/bin/sh
 # Regenerates the packed golden files testdata/golden/face.*.v1.mtp (and the format 2.0
 # face.{diff,quantize}.v2.mtp, packed with --base testdata/face/base.obj, the format 3.0
-# face.quantize.v3.mtp, packed with --layout block, and the format 4.0 face.quantize.v4.mtp,
+# face.quantize.v3.mtp, packed with --layout block, the format 5.0 face.quantize.v5.mtp, packed
+# with --base testdata/face/base.obj --graph faces, and the format 4.0 face.quantize.v4.mtp,
 # packed from face.quantize.v1.mtf moved onto the parity lattice by scripts/make-parity-input.py)
 # from the plain goldens beside them (morph-pack of one file each) and prints their sizes. Review
 # `git diff --stat testdata/golden` before committing: a changed .mtp means the packed
@@ -43,3 +44,8 @@ python3 "$root/scripts/make-parity-input.py" face.quantize.v1.mtf -o "$tmp/face.
 "$bin/morph-pack" "$tmp/face.parity.mtf" -o face.quantize.v4.mtp
 printf '%-24s %7s -> %7s bytes (parity lattice)\n' face.quantize.v4.mtp "$(wc -c < "$tmp/face.parity.mtf" | tr -d ' ')" \
   "$(wc -c < face.quantize.v4.mtp | tr -d ' ')"
+# Format 5.0: the quantized rig with its prediction graph derived from the base mesh's faces
+# (morph-pack --graph faces; only the mirror map is stored; forced as for 2.0).
+"$bin/morph-pack" face.quantize.v1.mtf --base ../face/base.obj --graph faces --force-v2 -o face.quantize.v5.mtp
+printf '%-24s %7s -> %7s bytes (--base --graph faces)\n' face.quantize.v5.mtp "$(wc -c < face.quantize.v1.mtf | tr -d ' ')" \
+  "$(wc -c < face.quantize.v5.mtp | tr -d ' ')"

@@ -16,6 +16,8 @@ function(morphpack_fuzz_target name source)
   add_executable(${name} ${source})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE morphpack_formats)
+  # The base mesh of the format 5.0 seeds (targets.h, derivedGraphMesh).
+  target_compile_definitions(${name} PRIVATE MORPHPACK_TESTDATA="${PROJECT_SOURCE_DIR}/testdata")
   target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/fuzz)

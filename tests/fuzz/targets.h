@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "check.h"
+#include "morphpack/formats/file_io.h"
 #include "morphpack/formats/mesh_io.h"
 #include "morphpack/formats/obj.h"
 #include "morphpack/formats/target_file.h"
@@ -20,6 +21,37 @@
 namespace morphpack {
 namespace fuzzcheck {
 
+/// The base mesh of the format 5.0 seeds (testdata/face/base.obj, the golden
+/// face.quantize.v5.mtp), given to the readers for derived prediction graphs; null when the
+/// build names no testdata folder or the file cannot be read.
+inline const Mesh* derivedGraphMesh() {
+#ifdef MORPHPACK_TESTDATA
+  static const Mesh* const mesh = []() -> const Mesh* {
+    const std::string path = std::string(MORPHPACK_TESTDATA) + "/face/base.obj";
+    Result<std::vector<uint8_t>> bytes = readInput(path);
+    if (!bytes) return nullptr;
+    Result<Mesh> m = readMesh(path, *bytes);
+    return m ? new Mesh(std::move(m).value()) : nullptr;
+  }();
+  return mesh;
+#else
+  return nullptr;
+#endif
+}
+
+/// ReadOptions with derivedGraphMesh().
+inline ReadOptions fuzzReadOptions() {
+  ReadOptions ro;
+  if (const Mesh* m = derivedGraphMesh()) ro.base_meshes = {m};
+  return ro;
+}
+
+/// A derived graph whose base is not the mesh given is a clean usage error.
+inline bool isMissingBaseMesh(const Status& status) {
+  return status.code() == ErrorCode::kUsage &&
+         status.message().find("has a prediction graph derived from its mesh's faces (format 5.0)") != std::string::npos;
+}
+
 /// readTargetFile: a clean error, or a valid set that survives a write/read round trip in both
 /// layouts bit for bit. `fix_crc`: recompute sizes and checksums first (fixChecksums).
 inline void fuzzTargetFile(const uint8_t* data, size_t size, bool fix_crc) {
@@ -30,9 +62,9 @@ inline void fuzzTargetFile(const uint8_t* data, size_t size, bool fix_crc) {
     data = fixed.data();
   }
   TargetFileInfo info;
-  Result<TargetSet> set = readTargetFile(data, size, &info);
+  Result<TargetSet> set = readTargetFile(data, size, &info, fuzzReadOptions());
   if (!set) {
-    requireCleanError(set.status());
+    if (!isMissingBaseMesh(set.status())) requireCleanError(set.status());
     return;
   }
   if (Status s = validateTargetSet(*set); !s) fail("read set is invalid: " + s.message());
@@ -59,7 +91,7 @@ inline void fuzzRuntime(const uint8_t* data, size_t size, bool fix_crc) {
     fixChecksums(fixed);
     data = fixed.data();
   }
-  Result<TargetSet> lib = readTargetFile(data, size);
+  Result<TargetSet> lib = readTargetFile(data, size, nullptr, fuzzReadOptions());
   rt::TargetFile file;
   std::string error;
   if (!file.open(data, size, &error)) {
@@ -67,6 +99,14 @@ inline void fuzzRuntime(const uint8_t* data, size_t size, bool fix_crc) {
     if (lib) fail("the library reads the file but the runtime refuses it: " + error);
     return;
   }
+  // Derived graphs (format 5.0): the mesh the library was given, where it is the base.
+  if (const Mesh* m = derivedGraphMesh())
+    for (uint32_t b = 0; b < file.baseCount(); ++b)
+      if (file.needsBaseMesh(b) &&
+          !file.setBaseMesh(b, m->positions.data(), m->vertexCount(), m->face_sizes.data(), m->face_sizes.size(),
+                            m->face_indices.data(), m->face_indices.size(), &error) &&
+          error.empty())
+        fail("runtime setBaseMesh failed without a message");
   if (file.scratchBytes() > kMaxScratchBytes) {
     if (lib) fail("runtime wants " + std::to_string(file.scratchBytes()) + " bytes of scratch");
     return;

@@ -96,6 +96,9 @@ Files faceFiles() {
 TEST(DerivedGraph, SameChannelsAsTheStoredGraphWithOnlyTheMirrorMapInTheFile) {
   const Files f = faceFiles();
   EXPECT_EQ(f.stored, testdata("golden/face.quantize.v2.mtp"));
+  // The golden of format 5.0 (scripts/regen-packed-goldens.sh: morph-pack --base --graph faces
+  // --force-v2 of the quantized face).
+  EXPECT_EQ(f.derived, testdata("golden/face.quantize.v5.mtp"));
   EXPECT_EQ(majorOf(f.stored), 2u);
   EXPECT_EQ(majorOf(f.derived), 5u);
   ReadOptions ro;
