@@ -12,7 +12,16 @@ bool isGltfPath(const std::string& path) {
 }
 }  // namespace
 
-int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths,
+int readMeshFiles(const Tool& tool, const std::vector<std::string>& paths, std::vector<Mesh>& out) {
+  for (const std::string& path : paths) {
+    Result<Mesh> mesh = tool.readMeshFile(path, MeshReadOptions{});
+    if (!mesh) return tool.fail(path, mesh.status());
+    out.push_back(std::move(mesh).value());
+  }
+  return -1;
+}
+
+int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths, const std::vector<Mesh>& plain,
                    const std::vector<BaseFingerprint>& bases, std::vector<Mesh>& out) {
   auto matches = [&](const Mesh& m) {
     const BaseFingerprint fp = fingerprintMesh(m);
@@ -26,11 +35,11 @@ int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths,
       if (fingerprintMesh(b).sameGeometry(fp)) return true;
     return false;
   };
-  for (const std::string& path : paths) {
-    Result<Mesh> mesh = tool.readMeshFile(path, MeshReadOptions{});
-    if (!mesh) return tool.fail(path, mesh.status());
-    bool found = matches(*mesh);
-    if (found && !taken(*mesh)) out.push_back(std::move(mesh).value());
+  for (size_t i = 0; i < paths.size(); ++i) {
+    const std::string& path = paths[i];
+    const Mesh& mesh = plain[i];
+    bool found = matches(mesh);
+    if (found && !taken(mesh)) out.push_back(mesh);
     if (isGltfPath(path)) {
       for (const BaseFingerprint& b : bases) {
         MeshReadOptions o;
@@ -43,7 +52,7 @@ int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths,
       }
     }
     if (!found)
-      return tool.fail(path, invalidInput("base mesh (" + std::to_string(fingerprintMesh(*mesh).vertex_count) +
+      return tool.fail(path, invalidInput("base mesh (" + std::to_string(fingerprintMesh(mesh).vertex_count) +
                                           " vertices) matches no base of the targets (vertex count, "
                                           "position and topology hash)"));
   }

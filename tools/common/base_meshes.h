@@ -11,14 +11,20 @@
 
 namespace morphpack {
 
-/// Reads every mesh of `paths` (through Tool::readMeshFile, so --depfile records them) and
+/// Reads every mesh of `paths` as a plain read gives it (Tool::readMeshFile, default options),
+/// one each, in order, into `out`. Returns -1 on success, else the exit code after printing the
+/// error. (morph-pack and morph-quantize read their --base meshes first and hand them to
+/// Tool::addBaseMesh, for inputs whose prediction graphs are derived from those meshes.)
+int readMeshFiles(const Tool& tool, const std::vector<std::string>& paths, std::vector<Mesh>& out);
+
+/// Of the meshes of `paths`, `plain[i]` being the plain read of `paths[i]` (readMeshFiles),
 /// keeps those that match a base of `bases` (vertex count, position and topology hash), each
-/// geometry once, in `out`. A glTF/GLB file holds one base per primitive: besides the mesh a
+/// geometry once, copied into `out`. A glTF/GLB file holds one base per primitive: besides the mesh a
 /// plain read gives, every primitive named by a base of `bases` (its source mesh and primitive
-/// index) that matches that base is taken, so one path covers a multi-primitive file.
-/// Returns -1 on success, else the exit code after printing the error (an unreadable mesh, or
-/// a file that matches no base: kInvalidInput naming the file).
-int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths,
+/// index) that matches that base is taken (read through Tool::readMeshFile, so --depfile
+/// records them), so one path covers a multi-primitive file. Returns -1 on success, else the
+/// exit code after printing the error (a file that matches no base: kInvalidInput naming it).
+int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths, const std::vector<Mesh>& plain,
                    const std::vector<BaseFingerprint>& bases, std::vector<Mesh>& out);
 
 }  // namespace morphpack

@@ -106,7 +106,9 @@ int Tool::parse(int argc, char** argv) {
   return -1;
 }
 
-int Tool::fail(const std::string& path, const Status& status) const {
+int Tool::fail(const std::string& given_path, const Status& status) const {
+  const std::string path = failed_base_mesh_.empty() ? given_path : failed_base_mesh_;
+  failed_base_mesh_.clear();
   if (path.empty())
     std::fprintf(stderr, "%s: error: %s\n", name_.c_str(), status.message().c_str());
   else
@@ -128,9 +130,31 @@ void Tool::note(const std::string& message) const {
   if (verbose()) std::fprintf(stderr, "%s: %s\n", name_.c_str(), message.c_str());
 }
 
+void Tool::addBaseMeshOption() {
+  app_.add_option("--base-mesh", base_mesh_paths_,
+                  "Base mesh whose faces give the prediction graphs of a file packed with --graph "
+                  "faces; repeatable");
+}
+
+void Tool::addBaseMesh(const Mesh& mesh) { base_meshes_given_.push_back(&mesh); }
+
 Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* info) const {
+  if (!base_meshes_read_) {
+    base_meshes_read_ = true;
+    for (const std::string& p : base_mesh_paths_) {
+      Result<Mesh> mesh = readMeshFile(p, MeshReadOptions{});
+      if (!mesh) {
+        failed_base_mesh_ = p;
+        return mesh.status();
+      }
+      base_mesh_files_.push_back(std::move(mesh).value());
+    }
+  }
+  ReadOptions options;
+  options.base_meshes = base_meshes_given_;
+  for (const Mesh& m : base_mesh_files_) options.base_meshes.push_back(&m);
   MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, readFile(path));
-  return readTargetFile(bytes.data(), bytes.size(), info);
+  return readTargetFile(bytes.data(), bytes.size(), info, options);
 }
 
 Status Tool::writeTargets(const std::string& path, const TargetSet& set,

@@ -42,7 +42,21 @@ class Tool {
   /// Prints `<tool>: <message>` on stderr with --verbose.
   void note(const std::string& message) const;
 
-  /// Reads and validates a target file ("-" = stdin).
+  /// Adds the repeatable option --base-mesh FILE: base meshes for the prediction graphs that a
+  /// file packed with --graph faces (format 5.0) derives from its bases' faces. They are read
+  /// (readMeshFile, default options: for a glTF/GLB the primitive a plain read gives) on the
+  /// first readTargets, and every readTargets passes them to the reader.
+  void addBaseMeshOption();
+  /// Hands over a mesh the tool read for another purpose (morph-apply's base, morph-pack's
+  /// --base meshes): every later readTargets passes it to the reader as well. Only a pointer is
+  /// kept: the mesh must stay where it is, unchanged, while the tool reads target files.
+  void addBaseMesh(const Mesh& mesh);
+
+  /// Reads and validates a target file ("-" = stdin), giving the reader the --base-mesh meshes
+  /// and those handed over with addBaseMesh (ReadOptions::base_meshes; a file with a prediction
+  /// graph derived from a base that none of them matches fails with kUsage). The first call
+  /// reads the --base-mesh files; when one of them fails, the status is that mesh's and the
+  /// next fail() names the mesh file instead of the path it is given.
   Result<TargetSet> readTargets(const std::string& path, TargetFileInfo* info = nullptr) const;
   /// Writes a target file atomically ("-" = stdout, never to a terminal).
   Status writeTargets(const std::string& path, const TargetSet& set,
@@ -80,6 +94,11 @@ class Tool {
   std::string depfile_;
   std::string depfile_target_;
   mutable std::vector<std::string> inputs_;
+  std::vector<std::string> base_mesh_paths_;     // --base-mesh
+  mutable bool base_meshes_read_ = false;         // base_mesh_paths_ read into base_mesh_files_
+  mutable std::vector<Mesh> base_mesh_files_;     // the --base-mesh meshes
+  std::vector<const Mesh*> base_meshes_given_;    // addBaseMesh
+  mutable std::string failed_base_mesh_;          // the --base-mesh file the last failure is about
 };
 
 /// Formats a number as printf("%.9g") in the C locale (round-trips float32 exactly).

@@ -46,6 +46,7 @@ int main(int argc, char** argv) {
   app.add_option("--format", format, "Output format when -o has no extension (obj, ply, gltf, glb)")
       ->check(CLI::IsMember({"obj", "ply", "gltf", "glb"}));
   app.add_flag("--ply-binary", ply_binary, "Write binary little-endian PLY instead of ASCII");
+  tool.addBaseMeshOption();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
   BlendOptions options;
@@ -55,6 +56,7 @@ int main(int argc, char** argv) {
     return tool.usage("the output '" + out_path + "' is also an input");
   Result<Mesh> base = tool.readMeshFile(base_path, read_options);
   if (!base) return tool.fail(base_path, base.status());
+  tool.addBaseMesh(*base);  // it also gives the graphs of a file packed with --graph faces
   Result<TargetSet> set = tool.readTargets(file_path);
   if (!set) return tool.fail(file_path, set.status());
   Result<uint32_t> index = selectBase(*base, *set, base_index, "'" + file_path + "'");

@@ -89,6 +89,14 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"entropy", "block"}))
       ->capture_default_str();
 
+  std::string graph_mode = "stored";
+  app.add_option("--graph", graph_mode,
+                 "The base's prediction graph, as morph-pack --graph: 'stored' in the file, or "
+                 "'faces' (format 5.0: only its mirror map; readers derive the rest from the base "
+                 "mesh's faces: smaller, but reading the file needs the base mesh)")
+      ->check(CLI::IsMember({"stored", "faces"}))
+      ->capture_default_str();
+
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--threads", threads,
                  "Targets read, diffed, thresholded and quantized in parallel, and as many threads "
@@ -128,6 +136,12 @@ int main(int argc, char** argv) {
   // input brings its targets without a base mesh file: packed as morph-pack packs it then.
   // The block layout stores no graph (as morph-pack --layout block without --base).
   const bool graph = !plain && !block && !no_base_prediction && flags.inputs.size() >= 2;
+  if (graph_mode == "faces" && !graph) {
+    if (plain) return tool.usage("--graph is the prediction graph of a packed file: drop --plain");
+    if (block) return tool.usage("--layout block stores no prediction graph: drop --graph faces");
+    if (no_base_prediction) return tool.usage("--graph faces needs the base's prediction graph: drop --no-base-prediction");
+    return tool.usage("--graph faces needs a base mesh file (BASE TARGET...): a single glTF/GLB input brings none");
+  }
   // With --rounding rate and the graph, the rate choice aims at the graph's predictions, as
   // morph-quantize --rounding rate --base BASE does: a target aims at earlier targets and the
   // whole set is compared with the previous-entry aim, so the thresholded set is quantized
@@ -190,6 +204,7 @@ int main(int argc, char** argv) {
   if (graph) {
     wo.prediction_bases = {&base};
     wo.prediction_graphs = {&base_graph};
+    wo.derive_graphs = graph_mode == "faces";
   }
   EncodedChannels encoded;
   if (encoder) {  // (a single glTF/GLB input is encoded by the writer)

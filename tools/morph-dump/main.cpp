@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   bool values = false;
   tool.app().add_option("input", input, "Target file ('-' = stdin)")->required();
   tool.app().add_flag("--values", values, "Also print every stored entry");
+  tool.addBaseMeshOption();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
   TargetFileInfo info;

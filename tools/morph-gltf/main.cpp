@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_flag("--dense", dense, "Never use sparse accessors");
   app.add_flag("--no-quantize", no_quantize, "Always write float deltas (no KHR_mesh_quantization)");
+  tool.addBaseMeshOption();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
   std::string f = format.empty() ? pathExtension(out_path) : format;
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
     return tool.usage("the output '" + out_path + "' is also an input");
   Result<Mesh> base = tool.readMeshFile(base_path, read_options);
   if (!base) return tool.fail(base_path, base.status());
+  tool.addBaseMesh(*base);  // it also gives the graphs of a file packed with --graph faces
   Result<TargetSet> set = tool.readTargets(file_path);
   if (!set) return tool.fail(file_path, set.status());
   Result<uint32_t> index = selectBase(*base, *set, base_index, "'" + file_path + "'");

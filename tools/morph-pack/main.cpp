@@ -21,6 +21,14 @@ int main(int argc, char** argv) {
   app.add_option("--base", base_paths,
                  "Base mesh to predict from (repeatable, one per base; matched by fingerprint): "
                  "writes format 2.0 with its prediction graph when that is smaller than 1.0, else 1.0");
+  std::string graph = "stored";
+  app.add_option("--graph", graph,
+                 "With --base: 'stored' (the file holds each base's prediction graph) or 'faces' "
+                 "(format 5.0: it holds only the mirror map and readers derive the rest from the "
+                 "base mesh's faces: smaller, but reading the file needs the base mesh)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"stored", "faces"}));
+  tool.addBaseMeshOption();
   WriteOptions wo;
   wo.packed = true;
   app.add_flag("--force-v2", wo.force_version2,
@@ -38,11 +46,18 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   if (wo.force_version2 && base_paths.empty()) return tool.usage("--force-v2 needs --base MESH");
+  if (graph == "faces" && base_paths.empty())
+    return tool.usage("--graph faces needs --base MESH (the mesh whose faces give the graph)");
+  wo.derive_graphs = graph == "faces";
   if (layout == "block") {
     if (!base_paths.empty()) return tool.usage("--layout block stores no prediction graph: drop --base");
     wo.layout = PackedLayout::kBlock;
   }
 
+  // The --base meshes also give the graphs of inputs packed with --graph faces.
+  std::vector<Mesh> base_files;
+  if (int rc = readMeshFiles(tool, base_paths, base_files); rc >= 0) return rc;
+  for (const Mesh& m : base_files) tool.addBaseMesh(m);
   std::vector<TargetSet> sets;
   for (size_t i = 0; i < inputs.size(); ++i) {
     tool.progress("reading", i, inputs.size());
@@ -55,7 +70,7 @@ int main(int argc, char** argv) {
   if (!merged) return tool.fail(inputs.size() == 1 ? inputs[0] : "", merged.status());
   // Each --base file gives the meshes (for a glTF, the primitives) that match a base.
   std::vector<Mesh> bases;
-  if (int rc = readBaseMeshes(tool, base_paths, merged->bases, bases); rc >= 0) return rc;
+  if (int rc = readBaseMeshes(tool, base_paths, base_files, merged->bases, bases); rc >= 0) return rc;
   for (const Mesh& m : bases) wo.prediction_bases.push_back(&m);
   WriteReport report;
   wo.report = &report;

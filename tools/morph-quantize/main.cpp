@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
   app.add_option("--base", base_paths,
                  "Base mesh (repeatable, one per base; matched by fingerprint) whose prediction graph "
                  "the rate choice aims at, as morph-pack --base will predict from it (needs --rounding rate)");
+  tool.addBaseMeshOption();
   opt.threads = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--threads", opt.threads,
                  "Targets quantized in parallel (with --base: the aims of a channel and the deciding "
@@ -92,11 +93,15 @@ int main(int argc, char** argv) {
       return tool.usage(std::string(flag) + (v >= 0 ? " must be finite" : " must be >= 0") +
                         ", got " + formatFloat(v));
 
+  // The --base meshes also give the graphs of an input packed with --graph faces.
+  std::vector<Mesh> base_files;
+  if (int rc = readMeshFiles(tool, base_paths, base_files); rc >= 0) return rc;
+  for (const Mesh& m : base_files) tool.addBaseMesh(m);
   Result<TargetSet> in = tool.readTargets(input);
   if (!in) return tool.fail(input, in.status());
   // Each base takes the graph of the first --base mesh that matches it, as morph-pack does.
   std::vector<Mesh> meshes;
-  if (int rc = readBaseMeshes(tool, base_paths, in->bases, meshes); rc >= 0) return rc;
+  if (int rc = readBaseMeshes(tool, base_paths, base_files, in->bases, meshes); rc >= 0) return rc;
   std::vector<PredictionGraph> graphs;
   for (const Mesh& m : meshes) {
     Result<PredictionGraph> g = buildPredictionGraph(m);

@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "+x", "-x", "+y", "-y", "+z", "-z"}))->capture_default_str();
   RasterOptions ro;
   app.add_option("--heatmap-size", ro.size, "Pixels along the longer side of a picture (16..4096)")->capture_default_str();
+  tool.addBaseMeshOption();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
   auto positive = [&](const char* flag, double v) {
@@ -75,6 +76,13 @@ int main(int argc, char** argv) {
   if (app.count("--max-angle")) gate.max_angle = max_angle;
   if (app.count("--blend-max-error")) gate.blend_max_error = blend_max_error;
 
+  // The base mesh is read first: it also gives the graphs of files packed with --graph faces.
+  Result<Mesh> mesh = Status(ErrorCode::kInternal, "unused");
+  if (!base_path.empty()) {
+    mesh = tool.readMeshFile(base_path, MeshReadOptions{});
+    if (!mesh) return tool.fail(base_path, mesh.status());
+    tool.addBaseMesh(*mesh);
+  }
   TargetFileInfo info;
   Result<TargetSet> set = tool.readTargets(input, &info);
   if (!set) return tool.fail(input, set.status());
@@ -98,18 +106,13 @@ int main(int argc, char** argv) {
 
   TargetFileInfo ref_info;
   Result<TargetSet> ref = Status(ErrorCode::kInternal, "unused");
-  Result<Mesh> mesh = Status(ErrorCode::kInternal, "unused");
   if (!reference.empty()) {
     ref = tool.readTargets(reference, &ref_info);
     if (!ref) return tool.fail(reference, ref.status());
     view.reference_path = reference;
     view.reference_size = ref_info.file_size;
   }
-  if (!base_path.empty()) {
-    mesh = tool.readMeshFile(base_path, MeshReadOptions{});
-    if (!mesh) return tool.fail(base_path, mesh.status());
-    if (ref) eo.base_mesh = &*mesh;
-  }
+  if (mesh && ref) eo.base_mesh = &*mesh;
 
   SizeOptions so;
   if (ref) so.reference = &*ref;

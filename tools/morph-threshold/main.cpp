@@ -34,6 +34,7 @@ int main(int argc, char** argv) {
                  "value)")
       ->capture_default_str()
       ->check(CLI::Range(0u, 1024u));
+  tool.addBaseMeshOption();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   for (auto [flag, v] : {std::pair<const char*, double>{"--position", opt.position},
                          {"--normal", opt.normal}, {"--tangent", opt.tangent}, {"--other", opt.other}})

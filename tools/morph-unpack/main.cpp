@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   CLI::App& app = tool.app();
   app.add_option("input", input, "Packed target file ('-' = stdin)")->required();
   app.add_option("-o,--output", output, "Plain output file ('-' = stdout)")->required();
+  tool.addBaseMeshOption();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   Result<TargetSet> set = tool.readTargets(input);
   if (!set) return tool.fail(input, set.status());
