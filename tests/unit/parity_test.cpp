@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "../fuzz/check.h"
+#include "face_testdata.h"
 #include "morphpack/codec.h"
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/mesh_io.h"
@@ -24,18 +25,8 @@ using namespace morphpack;
 
 namespace {
 
-std::vector<uint8_t> testdata(const std::string& relative) {
-  Result<std::vector<uint8_t>> b = readInput(std::string(MORPHPACK_TESTDATA) + "/" + relative);
-  EXPECT_TRUE(b.isOk()) << relative << ": " << b.status().message();
-  return b.isOk() ? *b : std::vector<uint8_t>{};
-}
-
-Mesh faceMesh() {
-  const std::string path = std::string(MORPHPACK_TESTDATA) + "/face/base.obj";
-  Result<Mesh> m = readMesh(path, testdata("face/base.obj"));
-  EXPECT_TRUE(m.isOk()) << m.status().message();
-  return m.isOk() ? *m : Mesh{};
-}
+using testing_data::faceMesh;
+using testing_data::testdata;
 
 TargetSet readSet(const std::vector<uint8_t>& file, TargetFileInfo* info = nullptr) {
   Result<TargetSet> s = readTargetFile(file.data(), file.size(), info);
