@@ -13,7 +13,9 @@ BUILD/bench/rd_bench). For every float input of ../shared/corpus and every bound
     -> morph-quantize --max-error B --relative -> morph-pack --base -> morph-stats --reference --json
 
 (and the same with --rounding rate, which passes --base to morph-quantize too, so that the rate
-choice aims at the prediction graph),
+choice aims at the prediction graph; with --lattice auto as well; and that last one packed with
+morph-pack --graph faces, format 5.0, whose GRPH section holds only the mirror maps and whose
+readers derive the neighbours from the base mesh, when this morph-pack has --graph),
 
 and reports the packed position payload bytes with the measured max / RMS error, next to dense
 and sparse float32 (morph-stats' baselines), the same quantized integers through meshopt's vertex
@@ -30,6 +32,7 @@ import json
 import math
 import os
 import platform
+import re
 import struct
 import subprocess
 import sys
@@ -66,6 +69,7 @@ class Bench:
         self.have_peers = os.path.exists(self.gltfpack) and os.path.exists(self.transform)
         self.pack_base = None
         self.quantize_base = None
+        self.helps = {}
         self.notes = []
 
     def run(self, args, check=True):
@@ -78,6 +82,12 @@ class Bench:
 
     def json(self, args):
         return json.loads(self.run(args).stdout)
+
+    def has_flag(self, tool, flag):
+        """Whether `tool --help` lists `flag` (as a whole flag: --graph is not --graph-bits)."""
+        if tool not in self.helps:
+            self.helps[tool] = self.run([tool, "--help"]).stdout
+        return re.search(re.escape(flag) + r"(?![\w-])", self.helps[tool]) is not None
 
     # ---- inputs -----------------------------------------------------------------------------
     def reference(self, name, spec):
@@ -122,19 +132,42 @@ class Bench:
             self.pack_base = "--base" in self.run(["morph-pack", "--help"]).stdout
         return ["--base", mesh_path] if self.pack_base else []
 
-    def pack(self, q, packed, base):
-        """morph-pack; returns the bytes its prediction graph (GRPH sections) takes."""
-        self.run(["morph-pack", q, "-o", packed] + base)
+    def graph_args(self, base):
+        """morph-pack's --graph faces (format 5.0: decoders derive the graph's neighbours from
+        the base mesh's faces, the file stores the mirror maps only), or None when this
+        morph-pack has no --graph or there is no --base."""
+        return ["--graph", "faces"] if base and self.has_flag("morph-pack", "--graph") else None
+
+    def mesh_args(self, tool, base):
+        """What `tool` needs to read a 5.0 file with derived graphs: the base mesh(es) of
+        morph-pack's --base, as --base-mesh (morph-stats: else its --base)."""
+        if not base:
+            return []
+        mesh = list(base[1::2])
+        if self.has_flag(tool, "--base-mesh"):
+            return [a for m in mesh for a in ("--base-mesh", m)]
+        if tool == "morph-stats":
+            return ["--base", mesh[0]]
+        return []
+
+    def pack(self, q, packed, base, extra=()):
+        """morph-pack; returns the bytes its prediction graph (GRPH sections) takes. `extra`:
+        more morph-pack arguments (--graph faces; morph-dump then gets the base mesh too)."""
+        self.run(["morph-pack", q, "-o", packed] + base + list(extra))
         graph = 0
-        for line in self.run(["morph-dump", packed]).stdout.splitlines():
+        dump = ["morph-dump", packed] + (self.mesh_args("morph-dump", base) if extra else [])
+        for line in self.run(dump).stdout.splitlines():
             if line.startswith("section ") and "'GRPH'" in line:
                 graph += int(line.rsplit("size=", 1)[1].split()[0])
         return graph
 
-    def ours(self, d, ref, bound, rounding="nearest", base=(), lattice="cubic"):
+    def ours(self, d, ref, bound, rounding="nearest", base=(), lattice="cubic", derived=False):
         """bound: a fraction of the diagonal, or "E abs" for E model units. `base`: morph-pack's
         --base arguments; the bytes then include the prediction graph. `lattice`: morph-quantize's
-        --lattice (bcc: the integers of an entry share one parity, packed as format 4.0)."""
+        --lattice (bcc: the integers of an entry share one parity, packed as format 4.0).
+        `derived`: also pack the same integers with morph-pack --graph faces; row["derived"] is
+        that row (its bytes include its GRPH section, the mirror maps), or None when this
+        morph-pack has no --graph."""
         value = bound.split()[0]
         relative = [] if bound.endswith(" abs") else ["--relative"]
         tag = bound.replace(" ", "") + "-" + rounding + ("-v2" if base else "") + ("-" + lattice if lattice != "cubic" else "")
@@ -147,13 +180,24 @@ class Bench:
         aim = list(base) if rounding == "rate" and self.quantize_base else []
         extra = ["--lattice", lattice] if lattice != "cubic" else []
         self.run(["morph-quantize", ref, "--max-error", value, "--rounding", rounding] + relative + aim + extra + ["-o", q])
-        graph = self.pack(q, packed, list(base))
-        report = self.json(["morph-stats", packed, "--reference", ref, "--samples", "0", "--json"])
+        row = self.measure(q, packed, ref, list(base))
+        row["meshopt"] = self.json([self.rd, "meshopt", q])
+        row["derived"] = None
+        graph = self.graph_args(base) if derived else None
+        if graph:
+            row["derived"] = self.measure(q, packed[:-4] + "-faces.mtp", ref, list(base), graph)
+        return row
+
+    def measure(self, q, packed, ref, base, extra=()):
+        """Packs q and measures it against ref: the position totals, their bytes with the GRPH
+        section included (graph: its bytes) and the whole file's bytes (file)."""
+        graph = self.pack(q, packed, base, extra)
+        read = self.mesh_args("morph-stats", base) if extra else []
+        report = self.json(["morph-stats", packed, "--reference", ref, "--samples", "0", "--json"] + read)
         row = channel_totals(report, "position")
         row["bytes"] += graph
         row["graph"] = graph
         row["file"] = report["sizes"]["total"]
-        row["meshopt"] = self.json([self.rd, "meshopt", q])
         return row
 
     def normal_reference(self, d):
@@ -338,12 +382,13 @@ def main():
     started = time.time()
     lines = []
     header = ("| input | bound | ours B | ours max / RMS | ours, --rounding rate --base: B (max) "
-              "| ours, --rounding rate --base --lattice auto: B (max) | ours without --base: B (graph in ours B) "
+              "| ours, --rounding rate --base --lattice auto: B (max) "
+              "| the same, morph-pack --graph faces: B (max, graph) | ours without --base: B (graph in ours B) "
               "| dense f32 B | sparse f32 B | meshopt(q) B "
               "| gltfpack -cc, max ≥ ours: B (bits, max) | gltfpack -cc, max ≤ ours | glTF-Transform, max ≥ ours "
               "| glTF-Transform, max ≤ ours | peer≥ / ours | peer≤ / ours | peer≥ / our smallest | peer≤ / our smallest |")
     lines.append(header)
-    lines.append("|" + "---|" * 18)
+    lines.append("|" + "---|" * 19)
     normal_lines = [
         "| input | normal bound | ours B | ours max / RMS | ours max angle (°) | dense f32 B | sparse f32 B "
         "| gltfpack -cc, RMS ≥ ours: B (-vn bits, max, RMS) | gltfpack -cc, RMS ≤ ours | glTF-Transform, RMS ≥ ours "
@@ -360,15 +405,18 @@ def main():
             base = bench.base_args(mesh_path, bases)
             o = bench.ours(d, ref, bound, base=base)
             rate = bench.ours(d, ref, bound, "rate", base=base)
-            bcc = bench.ours(d, ref, bound, "rate", base=base, lattice="auto")
+            bcc = bench.ours(d, ref, bound, "rate", base=base, lattice="auto", derived=True)
+            faces = bcc["derived"]
             v1 = bench.ours(d, ref, bound) if base else o
             mo = min(o["meshopt"]["sparse"], o["meshopt"]["dense"])
             cells, ratios = compare(peers, o, args.no_peers)
-            # The smallest of our three configurations, compared at its own measured error.
-            smallest = min((o, rate, bcc), key=lambda r: r["bytes"])
+            # The smallest of our configurations (three, four with --graph faces), compared at
+            # its own measured error.
+            smallest = min([o, rate, bcc] + ([faces] if faces else []), key=lambda r: r["bytes"])
             _, best_ratios = compare(peers, smallest, args.no_peers)
-            lines.append("| %s | %s | %d | %.3g / %.3g | %d (%.3g) | %d (%.3g) | %s | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s | %s |" % (
+            lines.append("| %s | %s | %d | %.3g / %.3g | %d (%.3g) | %d (%.3g) | %s | %s | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s | %s |" % (
                 name, bound, o["bytes"], o["max"], o["rms"], rate["bytes"], rate["max"], bcc["bytes"], bcc["max"],
+                "%d (%.3g, graph %d)" % (faces["bytes"], faces["max"], faces["graph"]) if faces else "no --graph",
                 "%d (graph %d)" % (v1["bytes"], o["graph"]) if base else "same",
                 o["dense"], o["sparse"], mo,
                 cells[0], cells[1], cells[2], cells[3], ratios[0], ratios[1], best_ratios[0], best_ratios[1]))
