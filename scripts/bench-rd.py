@@ -138,24 +138,39 @@ class Bench:
         morph-pack has no --graph or there is no --base."""
         return ["--graph", "faces"] if base and self.has_flag("morph-pack", "--graph") else None
 
-    def mesh_args(self, tool, base):
-        """What `tool` needs to read a 5.0 file with derived graphs: the base mesh(es) of
-        morph-pack's --base, as --base-mesh (morph-stats: else its --base)."""
-        if not base:
+    def reader_meshes(self, d, ref, mesh_path, bases):
+        """The mesh files that give a reader of a 5.0 file with derived graphs every base: the
+        base mesh itself, or for a glTF with several bases one GLB per base written by
+        morph-gltf (a reader's --base-mesh takes one mesh of a glTF file, morph-pack's --base
+        every primitive)."""
+        if len(bases) <= 1 or not mesh_path.endswith((".gltf", ".glb")):
+            return [mesh_path]
+        files = []
+        for (index, mesh, prim, vertices) in bases:
+            glb = os.path.join(d, "base-%d.glb" % index)
+            self.run(["morph-gltf", mesh_path, ref, "--base", str(index), "-o", glb, "--quiet",
+                      "--mesh", str(mesh), "--primitive", str(prim)])
+            files.append(glb)
+        return files
+
+    def mesh_args(self, tool, meshes):
+        """What `tool` needs to read a 5.0 file with derived graphs: `meshes` as --base-mesh
+        (morph-stats without --base-mesh: its --base)."""
+        if not meshes:
             return []
-        mesh = list(base[1::2])
         if self.has_flag(tool, "--base-mesh"):
-            return [a for m in mesh for a in ("--base-mesh", m)]
+            return [a for m in meshes for a in ("--base-mesh", m)]
         if tool == "morph-stats":
-            return ["--base", mesh[0]]
+            return ["--base", meshes[0]]
         return []
 
-    def pack(self, q, packed, base, extra=()):
+    def pack(self, q, packed, base, extra=(), meshes=()):
         """morph-pack; returns the bytes its prediction graph (GRPH sections) takes. `extra`:
-        more morph-pack arguments (--graph faces; morph-dump then gets the base mesh too)."""
+        more morph-pack arguments (--graph faces); `meshes`: what morph-dump needs to read the
+        file (reader_meshes)."""
         self.run(["morph-pack", q, "-o", packed] + base + list(extra))
         graph = 0
-        dump = ["morph-dump", packed] + (self.mesh_args("morph-dump", base) if extra else [])
+        dump = ["morph-dump", packed] + self.mesh_args("morph-dump", list(meshes))
         for line in self.run(dump).stdout.splitlines():
             if line.startswith("section ") and "'GRPH'" in line:
                 graph += int(line.rsplit("size=", 1)[1].split()[0])
@@ -165,9 +180,9 @@ class Bench:
         """bound: a fraction of the diagonal, or "E abs" for E model units. `base`: morph-pack's
         --base arguments; the bytes then include the prediction graph. `lattice`: morph-quantize's
         --lattice (bcc: the integers of an entry share one parity, packed as format 4.0).
-        `derived`: also pack the same integers with morph-pack --graph faces; row["derived"] is
-        that row (its bytes include its GRPH section, the mirror maps), or None when this
-        morph-pack has no --graph."""
+        `derived`: the mesh files of reader_meshes, to also pack the same integers with morph-pack
+        --graph faces; row["derived"] is that row (its bytes include its GRPH section, the mirror
+        maps), or None when this morph-pack has no --graph."""
         value = bound.split()[0]
         relative = [] if bound.endswith(" abs") else ["--relative"]
         tag = bound.replace(" ", "") + "-" + rounding + ("-v2" if base else "") + ("-" + lattice if lattice != "cubic" else "")
@@ -185,14 +200,15 @@ class Bench:
         row["derived"] = None
         graph = self.graph_args(base) if derived else None
         if graph:
-            row["derived"] = self.measure(q, packed[:-4] + "-faces.mtp", ref, list(base), graph)
+            row["derived"] = self.measure(q, packed[:-4] + "-faces.mtp", ref, list(base), graph, derived)
         return row
 
-    def measure(self, q, packed, ref, base, extra=()):
+    def measure(self, q, packed, ref, base, extra=(), meshes=()):
         """Packs q and measures it against ref: the position totals, their bytes with the GRPH
-        section included (graph: its bytes) and the whole file's bytes (file)."""
-        graph = self.pack(q, packed, base, extra)
-        read = self.mesh_args("morph-stats", base) if extra else []
+        section included (graph: its bytes) and the whole file's bytes (file). `extra`, `meshes`:
+        as for pack."""
+        graph = self.pack(q, packed, base, extra, meshes)
+        read = self.mesh_args("morph-stats", list(meshes))
         report = self.json(["morph-stats", packed, "--reference", ref, "--samples", "0", "--json"] + read)
         row = channel_totals(report, "position")
         row["bytes"] += graph
@@ -401,11 +417,12 @@ def main():
         peers = cached_peers(args, os.path.join(d, "peers.json"),
                              lambda: bench.peer_configs(d, ref, mesh_path, bases))
         # ICT-FaceKit also at the issue's absolute goal bound, 1e-3 model units.
+        base = bench.base_args(mesh_path, bases)
+        meshes = bench.reader_meshes(d, ref, mesh_path, bases) if bench.graph_args(base) else None
         for bound in BOUNDS + (["1e-3 abs"] if spec == "ict" else []):
-            base = bench.base_args(mesh_path, bases)
             o = bench.ours(d, ref, bound, base=base)
             rate = bench.ours(d, ref, bound, "rate", base=base)
-            bcc = bench.ours(d, ref, bound, "rate", base=base, lattice="auto", derived=True)
+            bcc = bench.ours(d, ref, bound, "rate", base=base, lattice="auto", derived=meshes)
             faces = bcc["derived"]
             v1 = bench.ours(d, ref, bound) if base else o
             mo = min(o["meshopt"]["sparse"], o["meshopt"]["dense"])
