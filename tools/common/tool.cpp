@@ -3,9 +3,11 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <clocale>
 
 #include "morphpack/formats/file_io.h"
+#include "morphpack/runtime.h"
 
 #ifndef MORPHPACK_VERSION
 #define MORPHPACK_VERSION "0.0.0"
@@ -151,10 +153,36 @@ Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* inf
       base_mesh_files_.push_back(std::move(mesh).value());
     }
   }
+  MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, readFile(path));
+  // A glTF/GLB --base-mesh holds one base per primitive, and a plain read gives one: for each
+  // base of this file whose derived graph still needs its mesh, the primitive the base names
+  // (its mesh and primitive index), where it is that base.
+  rt::TargetFile file;
+  if (file.open(bytes.data(), bytes.size(), nullptr)) {
+    for (const std::string& p : base_mesh_paths_) {
+      const size_t dot = p.rfind('.');
+      std::string ext = dot == std::string::npos ? "" : p.substr(dot);
+      for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+      if (ext != ".gltf" && ext != ".glb") continue;
+      for (uint32_t b = 0; b < file.baseCount(); ++b) {
+        const rt::BaseInfo& base = file.base(b);
+        if (!file.needsBaseMesh(b) || !gltf_primitives_read_.insert({p, base.mesh_index, base.primitive_index}).second)
+          continue;
+        MeshReadOptions o;
+        o.mesh_index = int(base.mesh_index);
+        o.primitive_index = int(base.primitive_index);
+        Result<Mesh> mesh = readMeshFile(p, o);
+        if (!mesh) continue;  // not in this file: the reader names the base that lacks its mesh
+        const BaseFingerprint fp = fingerprintMesh(*mesh);
+        if (fp.vertex_count == base.vertex_count && fp.position_hash == base.position_hash &&
+            fp.topology_hash == base.topology_hash)
+          base_mesh_files_.push_back(std::move(mesh).value());
+      }
+    }
+  }
   ReadOptions options;
   options.base_meshes = base_meshes_given_;
   for (const Mesh& m : base_mesh_files_) options.base_meshes.push_back(&m);
-  MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, readFile(path));
   return readTargetFile(bytes.data(), bytes.size(), info, options);
 }
 

@@ -4,7 +4,9 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <set>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "morphpack/formats/mesh_io.h"
@@ -44,8 +46,10 @@ class Tool {
 
   /// Adds the repeatable option --base-mesh FILE: base meshes for the prediction graphs that a
   /// file packed with --graph faces (format 5.0) derives from its bases' faces. They are read
-  /// (readMeshFile, default options: for a glTF/GLB the primitive a plain read gives) on the
-  /// first readTargets, and every readTargets passes them to the reader.
+  /// (readMeshFile, default options) on the first readTargets, and every readTargets passes them
+  /// to the reader; a glTF/GLB also gives, for each base of the file being read whose derived
+  /// graph needs it, the primitive that base names (its mesh and primitive index), where that
+  /// primitive is the base.
   void addBaseMeshOption();
   /// Hands over a mesh the tool read for another purpose (morph-apply's base, morph-pack's
   /// --base meshes): every later readTargets passes it to the reader as well. Only a pointer is
@@ -97,6 +101,8 @@ class Tool {
   std::vector<std::string> base_mesh_paths_;     // --base-mesh
   mutable bool base_meshes_read_ = false;         // base_mesh_paths_ read into base_mesh_files_
   mutable std::vector<Mesh> base_mesh_files_;     // the --base-mesh meshes
+  // (path, mesh, primitive) of the glTF primitives readTargets has tried for derived graphs.
+  mutable std::set<std::tuple<std::string, uint32_t, uint32_t>> gltf_primitives_read_;
   std::vector<const Mesh*> base_meshes_given_;    // addBaseMesh
   mutable std::string failed_base_mesh_;          // the --base-mesh file the last failure is about
 };

@@ -1240,6 +1240,8 @@ inline uint32_t crc32(const uint8_t* data, size_t size, uint32_t crc = 0) {
 struct BaseInfo {
   std::string name;
   uint32_t vertex_count = 0;
+  uint32_t mesh_index = 0;      ///< source mesh and primitive (glTF), else 0
+  uint32_t primitive_index = 0;
   uint64_t position_hash = 0;  ///< the fingerprint of docs/format.md, BASE
   uint64_t topology_hash = 0;
 };
@@ -1535,8 +1537,8 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
     bases_.resize(n);
     for (BaseInfo& b : bases_) {
       r.str(b.name);
-      r.u32();
-      r.u32();
+      b.mesh_index = r.u32();
+      b.primitive_index = r.u32();
       b.vertex_count = r.u32();
       b.position_hash = r.u64();
       b.topology_hash = r.u64();
