@@ -157,13 +157,16 @@ Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* inf
   // A glTF/GLB --base-mesh holds one base per primitive, and a plain read gives one: for each
   // base of this file whose derived graph still needs its mesh, the primitive the base names
   // (its mesh and primitive index), where it is that base.
-  rt::TargetFile file;
-  if (file.open(bytes.data(), bytes.size(), nullptr)) {
-    for (const std::string& p : base_mesh_paths_) {
-      const size_t dot = p.rfind('.');
-      std::string ext = dot == std::string::npos ? "" : p.substr(dot);
-      for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-      if (ext != ".gltf" && ext != ".glb") continue;
+  std::vector<std::string> gltf_paths;
+  for (const std::string& p : base_mesh_paths_) {
+    const size_t dot = p.rfind('.');
+    std::string ext = dot == std::string::npos ? "" : p.substr(dot);
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (ext == ".gltf" || ext == ".glb") gltf_paths.push_back(p);
+  }
+  rt::TargetFile file;  // its BASE and GRPH say which bases need a mesh
+  if (!gltf_paths.empty() && file.open(bytes.data(), bytes.size(), nullptr)) {
+    for (const std::string& p : gltf_paths) {
       for (uint32_t b = 0; b < file.baseCount(); ++b) {
         const rt::BaseInfo& base = file.base(b);
         if (!file.needsBaseMesh(b) || !gltf_primitives_read_.insert({p, base.mesh_index, base.primitive_index}).second)
