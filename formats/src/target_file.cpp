@@ -42,6 +42,7 @@ const uint32_t kGrph = fourcc("GRPH");
 constexpr uint16_t kVersion2Major = 2;
 constexpr uint16_t kVersion4Major = kFormatVersion4Major;
 constexpr uint16_t kVersion5Major = rt::kFormatMajor5;
+constexpr uint16_t kVersion6Major = rt::kFormatMajor6;
 
 // ---- little-endian writer ----
 struct Writer {
@@ -307,29 +308,40 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   auto anyParity = [&] {
     return std::any_of(payloads.begin(), payloads.end(), [](const std::vector<uint8_t>& p) { return payloadUsesParity(p); });
   };
+  bool contexts = false;  // a payload uses the graph-context bit: format 6.0
   if (with_graph) {
     std::vector<const PredictionGraph*> by_base(set.bases.size(), nullptr);
-    grph.u32(uint32_t(graphs.size()));
-    for (size_t g = 0; g < graphs.size(); ++g) {
-      by_base[graph_bases[g]] = &graphs[g];
-      std::vector<uint8_t> record = encodePredictionGraph(graphs[g], derive);
-      grph.u32(graph_bases[g]);
-      grph.u32(uint32_t(record.size() + (derive ? 1 : 0)));
-      if (derive) grph.u8(rt::kGraphDerived);
-      grph.b.insert(grph.b.end(), record.begin(), record.end());
-    }
+    for (size_t g = 0; g < graphs.size(); ++g) by_base[graph_bases[g]] = &graphs[g];
     std::vector<uint64_t> without_graph;
     if (options.encoded) {
       MORPHPACK_RETURN_IF_ERROR(copyEncoded(set, *options.encoded, payloads, &without_graph));
     } else {
-      MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads, by_base, &without_graph));
+      MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads, by_base, &without_graph,
+                                                                options.graph_contexts));
+    }
+    contexts = std::any_of(payloads.begin(), payloads.end(),
+                           [](const std::vector<uint8_t>& p) { return payloadUsesGraphContexts(p); });
+    if (contexts && !options.graph_contexts)
+      return usageError("pack: the encoded payloads use graph contexts, the write options do not allow them");
+    // Formats 5.0 and 6.0: every graph record starts with its kind byte.
+    const bool kinds = derive || contexts;
+    grph.u32(uint32_t(graphs.size()));
+    for (size_t g = 0; g < graphs.size(); ++g) {
+      std::vector<uint8_t> record = encodePredictionGraph(graphs[g], derive);
+      grph.u32(graph_bases[g]);
+      grph.u32(uint32_t(record.size() + (kinds ? 1 : 0)));
+      if (kinds) grph.u8(derive ? rt::kGraphDerived : rt::kGraphStored);
+      grph.b.insert(grph.b.end(), record.begin(), record.end());
     }
     // The parity rule reads the channel's integers alone: the file without graphs uses the
     // parity bit exactly when this one does, so the choice is 4.0 with or without graphs then.
     parity = anyParity();
-    const std::string with_name = derive   ? "format 5.0 (derived prediction graph)"
+    const std::string with_name = contexts ? std::string("format 6.0 (graph contexts") +
+                                                 (derive ? ", derived prediction graph)" : ")")
+                                  : derive ? "format 5.0 (derived prediction graph)"
                                   : parity ? "format 4.0 with the prediction graph"
                                            : "format 2.0";
+    const uint16_t with_major = contexts ? kVersion6Major : derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
     // The 2.0 file costs the graph (section, table entry, alignment) and saves on the channels
     // that use a graph predictor, against the encoder's estimate of their best without one.
     uint64_t estimate = 0, v2_payloads = 0;
@@ -340,7 +352,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     const uint64_t v2_cost = v2_payloads + grph.b.size() + kSectionEntrySize + 8;
     if (options.force_version2) {
       if (options.report) {
-        options.report->version_major = derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
+        options.report->version_major = with_major;
         options.report->reason = with_name + ": forced (--force-v2)";
       }
     } else if (v2_cost + estimate / 16 >= estimate) {
@@ -351,7 +363,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       v1_options.report = nullptr;
       MORPHPACK_ASSIGN_OR_RETURN(v1_file, writeTargetFileImpl(set, v1_options, nullptr));
     } else if (options.report) {
-      options.report->version_major = derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
+      options.report->version_major = with_major;
       options.report->reason = with_name + ": the prediction graph (" + std::to_string(grph.b.size()) +
                                " bytes) saves an estimated " + std::to_string(estimate - v2_payloads) +
                                " bytes on the channels, more than 1/16 of the estimated " +
@@ -410,6 +422,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   out.b.reserve(file_size);
   out.b.insert(out.b.end(), kMagic, kMagic + 4);
   const uint16_t major = version3 ? kFormatVersion3Major
+                         : contexts ? kVersion6Major
                          : derive  ? kVersion5Major
                          : parity  ? kVersion4Major
                          : with_graph ? kVersion2Major
@@ -438,11 +451,17 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   if (!v1_file.empty()) {  // in doubt: the smaller file, the one without graphs on a tie
     const bool keep2 = out.b.size() < v1_file.size();
     if (options.report) {
-      options.report->version_major = keep2 && derive ? kVersion5Major
+      options.report->version_major = keep2 && contexts ? kVersion6Major
+                                      : keep2 && derive ? kVersion5Major
                                       : parity        ? kVersion4Major
                                       : keep2         ? kVersion2Major
                                                       : kFormatVersionMajor;
-      if (derive)
+      if (contexts)
+        options.report->reason = std::string(keep2 ? "format 6.0 (graph contexts)" : parity ? "format 4.0 without a prediction graph" : "format 1.0") +
+                                 ": the file with the " + (derive ? "derived " : "") + "graph (" + std::to_string(out.b.size()) + " bytes, graph included) is " +
+                                 (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
+                                 std::to_string(v1_file.size()) + " bytes)";
+      else if (derive)
         options.report->reason = std::string(keep2 ? "format 5.0 (derived prediction graph)" : parity ? "format 4.0 without a prediction graph" : "format 1.0") +
                                  ": the file with the derived graph (" + std::to_string(out.b.size()) + " bytes, mirror map included) is " +
                                  (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
@@ -546,11 +565,12 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   uint32_t reserved = h.u32();
   if (info.version_major != kFormatVersionMajor && info.version_major != kVersion2Major &&
       info.version_major != kFormatVersion3Major && info.version_major != kVersion4Major &&
-      info.version_major != kVersion5Major)
+      info.version_major != kVersion5Major && info.version_major != kVersion6Major)
     return unsupported("format version " + std::to_string(info.version_major) + "." +
                        std::to_string(info.version_minor) + " is not supported (this reader reads " +
                        std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0 and 5.0 files)");
-  const bool version5 = info.version_major == kVersion5Major;  // 4.0's payloads, GRPH with kind bytes
+  const bool version6 = info.version_major == kVersion6Major;  // 5.0 with the graph-context bit
+  const bool version5 = info.version_major == kVersion5Major || version6;  // 4.0's payloads, GRPH with kind bytes
   const bool version2 = info.version_major == kVersion2Major || version5;
   const bool version3 = info.version_major == kFormatVersion3Major;
   const bool version4 = info.version_major == kVersion4Major || version5;
@@ -603,7 +623,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   // GRPH: section 2 of every 2.0 file, and of the 4.0 files that have prediction graphs.
   const bool with_graph = version2 || (version4 && section_count >= 3 && types[2] == kGrph);
   const uint32_t first_chan = with_graph ? 3 : 2;
-  const std::string vname = version5 ? "5.0" : "2.0";
+  const std::string vname = version6 ? "6.0" : version5 ? "5.0" : "2.0";
   if (version2 && (section_count < 3 || types[2] != kGrph))
     return invalidInput("a format " + vname + " file must have section 2 'GRPH'");
   if (version2 && !info.packed()) return invalidInput("a format " + vname + " file must be packed");
@@ -758,7 +778,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   if (info.packed() && !version3)
     MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(
         set, payloads, entry_counts, graph_of,
-        version4 ? PackedVersion::k4 : version2 ? PackedVersion::k2 : PackedVersion::k1));
+        version6 ? PackedVersion::k6 : version4 ? PackedVersion::k4 : version2 ? PackedVersion::k2 : PackedVersion::k1));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
   if (info_out) *info_out = std::move(info);
   return set;

@@ -28,11 +28,14 @@ using rt::kValueClasses;
 
 static_assert(rt::kMaxValuesPerPackedByte == kMaxValuesPerPackedByte, "rule shared with the container");
 static_assert(uint8_t(PackedVersion::k1) == rt::kPayloadV1 && uint8_t(PackedVersion::k2) == rt::kPayloadV2 &&
-                  uint8_t(PackedVersion::k4) == rt::kPayloadV4,
+                  uint8_t(PackedVersion::k4) == rt::kPayloadV4 && uint8_t(PackedVersion::k6) == rt::kPayloadV6,
               "the same version numbers");
 
-// Context ids of the encoder: 0..2 gap contexts, 3 + k * 4 + class value contexts.
+// Context ids of the encoder: 0..2 gap contexts, 3 + k * 12 + class value contexts; with graph
+// contexts (format 6.0) 0..3 and 4 + k * 18 + class.
 constexpr uint32_t kValueContextBase = kGapContexts;
+using rt::kGraphGapContexts;
+using rt::kGraphValueClasses;
 
 struct BitWriter {
   std::vector<uint8_t> bytes;
@@ -74,6 +77,7 @@ struct Symbols {
   std::vector<uint8_t> tok;
   std::vector<uint32_t> extra;     // per symbol (0 bits for direct tokens)
   std::vector<uint8_t> nextra;
+  std::vector<uint8_t> entry_tokens;  // costing with graph contexts: each entry's tokens
   uint32_t hist[kMaxContexts][kTokenCount];
   uint64_t extra_bits = 0;
   void clear() {
@@ -96,6 +100,8 @@ struct PredictorChoice {
   const rt::GraphView* graph = nullptr;
   const int32_t* dense = nullptr;
   const int32_t* ref_dense = nullptr;
+  // Format 6.0: gap and value contexts from the graph neighbours (graph predictors only).
+  bool graph_contexts = false;
 };
 
 // The encoder's rule for the parity bit (format 4.0): a sparse-quantized channel of 2 or more
@@ -138,11 +144,38 @@ void tokenize(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& 
   int64_t ref_prev[4] = {0, 0, 0, 0};
   size_t rp = 0;
   const size_t rn = p.ref ? p.ref->indices.size() : 0;
+  // Graph contexts: each stored vertex's tokens + 1, as the decoder keeps them.
+  const bool gctx = p.graph_contexts;
+  std::vector<uint8_t> tokens;
+  if (gctx) tokens.assign(size_t(vc) * nc, 0);
+  auto storedNeighbours = [&](uint32_t v, uint32_t* sum) {
+    uint32_t st = 0;
+    for (uint32_t q = p.graph->first[v]; q < p.graph->first[v + 1]; ++q) {
+      const uint8_t* tk = &tokens[size_t(p.graph->neighbours[q]) * nc];
+      if (!tk[0]) continue;
+      ++st;
+      if (sum)
+        for (uint32_t k = 0; k < nc; ++k) sum[k] += tk[k] - 1u;
+    }
+    return st;
+  };
   for (size_t e = 0; e < n; ++e) {
     uint32_t index = dense ? uint32_t(e) : c.indices[e];
     if (!dense) {
       uint32_t gap = e == 0 ? index : index - c.indices[e - 1] - 1;
-      gap_prev = emit(rt::gapContext(gap_prev), gap);
+      uint32_t ctx = rt::gapContext(gap_prev);
+      if (gctx) {
+        const uint32_t u = e == 0 ? 0 : c.indices[e - 1] + 1;  // < vc: entry e exists
+        ctx = rt::graphGapContext(p.graph->first[u + 1] - p.graph->first[u], storedNeighbours(u, nullptr));
+      }
+      gap_prev = emit(ctx, gap);
+    }
+    uint32_t nstate = 0, tmean[4] = {0, 0, 0, 0};
+    if (gctx) {
+      uint32_t sum[4] = {0, 0, 0, 0};
+      const uint32_t st = storedNeighbours(index, sum);
+      nstate = rt::graphStoredState(p.graph->first[index + 1] - p.graph->first[index], st);
+      for (uint32_t k = 0; k < nc; ++k) tmean[k] = rt::neighbourTokenMean(sum[k], st);
     }
     const int32_t* rv = nullptr;
     uint32_t gp[4] = {0, 0, 0, 0};
@@ -184,9 +217,12 @@ void tokenize(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& 
         default: pred = gp[k]; break;
       }
       prev[k] = v;
-      uint32_t ctx = kValueContextBase + k * kValueClasses + rt::valueClass(tok_prev[k], left, dense ? 0 : gap_prev);
+      const uint32_t ctx =
+          gctx ? kGraphGapContexts + k * kGraphValueClasses + rt::graphValueClass(tok_prev[k], tmean[k], left, nstate)
+               : kValueContextBase + k * kValueClasses + rt::valueClass(tok_prev[k], left, dense ? 0 : gap_prev);
       // Parity: components 1.. code half their residual (the decoder knows the low bit).
       tok_prev[k] = emit(ctx, rt::zigzag(parity && k != 0 ? rt::halfResidual(v - pred) : v - pred));
+      if (gctx) tokens[size_t(index) * nc + k] = uint8_t(tok_prev[k] + 1);
       left = tok_prev[k];
     }
   }
@@ -331,7 +367,9 @@ void writeTable(BitWriter& w, const Table& t) {
     if (s != t.imax) putGamma(w, t.freq[s] + 1);
 }
 
-uint32_t contextCount(const Channel& c) { return kGapContexts + c.components * kValueClasses; }
+uint32_t contextCount(const Channel& c, bool graph_contexts) {
+  return graph_contexts ? kGraphGapContexts + c.components * kGraphValueClasses : kGapContexts + c.components * kValueClasses;
+}
 
 void putVarint(std::vector<uint8_t>& out, uint32_t v) {
   while (v >= 0x80) {
@@ -386,11 +424,12 @@ std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoi
   const bool dense = c.storage == Storage::kDenseFloat;
   const size_t n = c.entryCount(vc);
   std::vector<uint8_t> out;
-  out.push_back(uint8_t(p.predictor | (parityCoupled(c) ? rt::kParityBit : 0u)));
+  out.push_back(uint8_t(p.predictor | (parityCoupled(c) ? rt::kParityBit : 0u) |
+                        (p.graph_contexts ? rt::kGraphContextBit : 0u)));
   if (rt::hasRefDistance(p.predictor)) putVarint(out, p.ref_distance);
   if (rt::hasScales(p.predictor))
     for (uint32_t k = 0; k < c.components; ++k) putVarint(out, rt::zigzag(uint32_t(p.scale[k])));
-  appendStreams(s, dense ? kGapContexts : 0, contextCount(c), n == 0, out);
+  appendStreams(s, dense ? kGapContexts : 0, contextCount(c, p.graph_contexts), n == 0, out);
   // Pad so that entries * components <= 64 * bytes (readers bound allocations by it).
   size_t values = n * c.components;
   size_t min_size = (values + kMaxValuesPerPackedByte - 1) / kMaxValuesPerPackedByte;
@@ -469,6 +508,14 @@ struct ChannelFacts {
   std::vector<int64_t> nm;
   std::vector<uint8_t> mirror_lower;
   std::vector<int64_t> mirror_value, mirror_residual;
+  // Graph contexts (format 6.0), which depend on which vertices are stored, not on the
+  // predictor: per entry, the stored state of its lower neighbours and the entries they are
+  // (stored_first: n + 1 offsets into stored_entry); the gap contexts' table costs.
+  std::vector<uint8_t> stored_state;
+  std::vector<uint32_t> stored_first, stored_entry;
+  std::vector<int32_t> entry_of;  // vc: the entry of each vertex, -1 where none
+  double graph_gap_bits[rt::kGraphGapContexts] = {};
+  uint64_t graph_gap_extra_bits = 0;
 };
 
 void neighbourMeanOf(const rt::GraphView& g, const int32_t* dense, uint32_t nc, uint32_t i, int64_t* out) {
@@ -477,7 +524,8 @@ void neighbourMeanOf(const rt::GraphView& g, const int32_t* dense, uint32_t nc, 
 }
 
 // Fills `f` for channel `c` (vc vertices); with a graph `g`, `dense` holds the channel scattered.
-void gatherFacts(const Channel& c, uint32_t vc, const rt::GraphView* g, const int32_t* dense, ChannelFacts& f) {
+void gatherFacts(const Channel& c, uint32_t vc, const rt::GraphView* g, const int32_t* dense, bool graph_contexts,
+                 ChannelFacts& f) {
   const bool quantized = c.storage == Storage::kSparseQuantized;
   f.nc = c.components;
   f.n = c.entryCount(vc);
@@ -513,6 +561,40 @@ void gatherFacts(const Channel& c, uint32_t vc, const rt::GraphView* g, const in
     for (uint32_t x = 0; x < kGapContexts; ++x) f.gap_bits[x] = tableBits(hist[x]);
   }
   if (!g) return;
+  // Graph contexts: stored neighbours, their states, the gap tokens in their contexts.
+  if (graph_contexts) {
+  f.entry_of.assign(vc, -1);
+  for (size_t e = 0; e < f.n; ++e) f.entry_of[c.indices[e]] = int32_t(e);
+  f.stored_state.resize(f.n);
+  f.stored_first.resize(f.n + 1);
+  f.stored_entry.clear();
+  {
+    uint32_t hist[rt::kGraphGapContexts][kTokenCount] = {};
+    f.graph_gap_extra_bits = 0;
+    auto storedCount = [&](uint32_t v) {
+      uint32_t st = 0;
+      for (uint32_t q = g->first[v]; q < g->first[v + 1]; ++q) st += f.entry_of[g->neighbours[q]] >= 0;
+      return st;
+    };
+    for (size_t e = 0; e < f.n; ++e) {
+      const uint32_t i = c.indices[e];
+      const uint32_t gap = e == 0 ? i : i - c.indices[e - 1] - 1;
+      const uint32_t u = e == 0 ? 0 : c.indices[e - 1] + 1;
+      uint32_t nx;
+      const uint32_t t = tokenAndExtraBits(gap, &nx);
+      // Only the entries before e are stored when the decoder reads gap e: neighbours of u are < u <= i.
+      hist[rt::graphGapContext(g->first[u + 1] - g->first[u], storedCount(u))][t]++;
+      f.graph_gap_extra_bits += nx;
+      f.stored_first[e] = uint32_t(f.stored_entry.size());
+      for (uint32_t q = g->first[i]; q < g->first[i + 1]; ++q)
+        if (f.entry_of[g->neighbours[q]] >= 0) f.stored_entry.push_back(uint32_t(f.entry_of[g->neighbours[q]]));
+      f.stored_state[e] = uint8_t(rt::graphStoredState(g->first[i + 1] - g->first[i],
+                                                       uint32_t(f.stored_entry.size()) - f.stored_first[e]));
+    }
+    f.stored_first[f.n] = uint32_t(f.stored_entry.size());
+    for (uint32_t x = 0; x < rt::kGraphGapContexts; ++x) f.graph_gap_bits[x] = tableBits(hist[x]);
+  }
+  }
   f.nm.resize(nv);
   f.mirror_lower.assign(f.n, 0);
   f.mirror_value.assign(nv, 0);
@@ -546,7 +628,7 @@ struct CandidateTerms {
 // bits plus chooseTable(hist).bits of each context in context order (every candidate is costed
 // the same way, so the choice is deterministic), from the facts: `predict(e, pred)` gives the
 // predictions of entry e. kParity: components 1.. cost their halved residuals (f.parity).
-template <bool kParity, class Predict>
+template <bool kParity, bool kGraphCtx, class Predict>
 double tokenBits(const ChannelFacts& f, Symbols& s, Predict& predict) {
   std::memset(&s.hist[kValueContextBase][0], 0, sizeof(uint32_t) * kTokenCount * (kMaxContexts - kValueContextBase));
   // rt::valueClass(max(prev, left), 0, 0) of every token, looked up.
@@ -555,33 +637,55 @@ double tokenBits(const ChannelFacts& f, Symbols& s, Predict& predict) {
     for (uint32_t i = 0; i < kTokenCount; ++i) t[i] = uint8_t(rt::valueClass(i, 0, 0));
     return t;
   }();
-  uint64_t extra = f.gap_extra_bits;
+  uint64_t extra = kGraphCtx ? f.graph_gap_extra_bits : f.gap_extra_bits;
   uint32_t tok_prev[4] = {0, 0, 0, 0};
   const uint32_t nc = f.nc;
+  if (kGraphCtx) s.entry_tokens.resize(f.n * nc);
+  uint8_t* etok = s.entry_tokens.data();
   for (size_t e = 0; e < f.n; ++e) {
     uint32_t pred[4];
     predict(e, pred);
     const uint32_t gap = f.dense ? 0 : f.gap_set[e];
+    uint32_t tmean[4] = {0, 0, 0, 0};
+    if (kGraphCtx) {
+      uint32_t sum[4] = {0, 0, 0, 0};
+      const uint32_t b = f.stored_first[e], q1 = f.stored_first[e + 1];
+      for (uint32_t q = b; q < q1; ++q)
+        for (uint32_t k = 0; k < nc; ++k) sum[k] += etok[size_t(f.stored_entry[q]) * nc + k];
+      for (uint32_t k = 0; k < nc; ++k) tmean[k] = rt::neighbourTokenMean(sum[k], q1 - b);
+    }
     uint32_t left = 0;
     for (uint32_t k = 0; k < nc; ++k) {
       uint32_t nx;
       const uint32_t r = f.value[e * nc + k] - pred[k];
       const uint32_t t = tokenAndExtraBits(rt::zigzag(kParity && k != 0 ? rt::halfResidual(r) : r), &nx);
       extra += nx;
-      s.hist[kValueContextBase + k * kValueClasses + class_of[std::max(tok_prev[k], left)] + gap][t]++;
+      if (kGraphCtx) {
+        s.hist[kGraphGapContexts + k * kGraphValueClasses +
+               rt::graphValueClass(tok_prev[k], tmean[k], left, f.stored_state[e])][t]++;
+        etok[e * nc + k] = uint8_t(t);
+      } else {
+        s.hist[kValueContextBase + k * kValueClasses + class_of[std::max(tok_prev[k], left)] + gap][t]++;
+      }
       tok_prev[k] = t;
       left = t;
     }
   }
   double bits = double(extra);
+  if (kGraphCtx) {
+    for (uint32_t x = 0; x < kGraphGapContexts; ++x) bits += f.graph_gap_bits[x];
+    for (uint32_t x = kGraphGapContexts; x < kGraphGapContexts + nc * kGraphValueClasses; ++x) bits += tableBits(s.hist[x]);
+    return bits;
+  }
   if (!f.dense)
     for (uint32_t x = 0; x < kGapContexts; ++x) bits += f.gap_bits[x];
   for (uint32_t x = kGapContexts; x < kGapContexts + nc * kValueClasses; ++x) bits += tableBits(s.hist[x]);
   return bits;
 }
 template <class Predict>
-double candidateBits(const ChannelFacts& f, Symbols& s, Predict&& predict) {
-  return f.parity ? tokenBits<true>(f, s, predict) : tokenBits<false>(f, s, predict);
+double candidateBits(const ChannelFacts& f, Symbols& s, bool graph_contexts, Predict&& predict) {
+  if (graph_contexts) return f.parity ? tokenBits<true, true>(f, s, predict) : tokenBits<false, true>(f, s, predict);
+  return f.parity ? tokenBits<true, false>(f, s, predict) : tokenBits<false, false>(f, s, predict);
 }
 
 // The low 32 bits of round(scale * x / 4096) as the graph predictors compute them.
@@ -595,35 +699,35 @@ double predictorBits(const ChannelFacts& f, const PredictorChoice& p, const Cand
   const uint32_t* v = f.value.data();
   switch (p.predictor) {
     case rt::kPredictZero:
-      return candidateBits(f, s, [&](size_t, uint32_t* pred) {
+      return candidateBits(f, s, p.graph_contexts, [&](size_t, uint32_t* pred) {
         for (uint32_t k = 0; k < nc; ++k) pred[k] = f.base_pred;
       });
     case rt::kPredictPrevious:
-      return candidateBits(f, s, [&](size_t e, uint32_t* pred) {
+      return candidateBits(f, s, p.graph_contexts, [&](size_t e, uint32_t* pred) {
         for (uint32_t k = 0; k < nc; ++k) pred[k] = e ? v[(e - 1) * nc + k] : f.base_pred;
       });
     case rt::kPredictReference:
-      return candidateBits(f, s, [&](size_t e, uint32_t* pred) {
+      return candidateBits(f, s, p.graph_contexts, [&](size_t e, uint32_t* pred) {
         for (uint32_t k = 0; k < nc; ++k) pred[k] = uint32_t(rt::scaleValue(p.scale[k], terms.ref_values[e * nc + k]));
       });
     case rt::kPredictReferenceGradient:
-      return candidateBits(f, s, [&](size_t e, uint32_t* pred) {
+      return candidateBits(f, s, p.graph_contexts, [&](size_t e, uint32_t* pred) {
         for (uint32_t k = 0; k < nc; ++k) {
           const int64_t r = terms.ref_values[e * nc + k], r_prev = e ? terms.ref_values[(e - 1) * nc + k] : 0;
           pred[k] = (e ? v[(e - 1) * nc + k] : f.base_pred) + uint32_t(rt::scaleValue(p.scale[k], r - r_prev));
         }
       });
     case rt::kPredictNeighbours:
-      return candidateBits(f, s, [&](size_t e, uint32_t* pred) {
+      return candidateBits(f, s, p.graph_contexts, [&](size_t e, uint32_t* pred) {
         for (uint32_t k = 0; k < nc; ++k) pred[k] = uint32_t(f.nm[e * nc + k]);
       });
     case rt::kPredictMirror:
-      return candidateBits(f, s, [&](size_t e, uint32_t* pred) {
+      return candidateBits(f, s, p.graph_contexts, [&](size_t e, uint32_t* pred) {
         for (uint32_t k = 0; k < nc; ++k)
           pred[k] = f.mirror_lower[e] ? graphTerm(scale[k], f.mirror_value[e * nc + k]) : uint32_t(f.nm[e * nc + k]);
       });
     default:  // 5 and 7: the neighbour mean plus a scaled residual where it applies
-      return candidateBits(f, s, [&](size_t e, uint32_t* pred) {
+      return candidateBits(f, s, p.graph_contexts, [&](size_t e, uint32_t* pred) {
         for (uint32_t k = 0; k < nc; ++k)
           pred[k] = uint32_t(f.nm[e * nc + k]) +
                     (terms.residual_on[e] ? graphTerm(scale[k], terms.residual[e * nc + k]) : 0u);
@@ -823,7 +927,7 @@ Status graphViews(const TargetSet& set, const std::vector<const PredictionGraph*
 // the estimate of the best without one).
 std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, const std::vector<rt::GraphView>& views,
                                    const std::vector<EarlierChannel>& earlier, size_t k, EncodeScratch& w,
-                                   uint64_t* without_graph) {
+                                   bool graph_contexts, uint64_t* without_graph) {
   Symbols& s = w.s;
   const Channel& c = *earlier[k].channel;
   const uint32_t base = earlier[k].base;
@@ -833,11 +937,14 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
   if (graph) scatter(c, vc, w.dense);
   // Every candidate's cost is computed from the channel's facts (neighbour means, gap
   // tokens) gathered once here; only the chosen predictor's symbols are produced.
-  gatherFacts(c, vc, graph ? &views[base] : nullptr, w.dense.data(), w.facts);
+  gatherFacts(c, vc, graph ? &views[base] : nullptr, w.dense.data(), graph_contexts, w.facts);
   const ChannelFacts& f = w.facts;
   PredictorChoice best;
   double best_bits = 1e300, best_plain_bits = 1e300;
-  auto consider = [&](const PredictorChoice& p, const CandidateTerms& terms) {
+  auto consider = [&](const PredictorChoice& candidate, const CandidateTerms& terms) {
+    // Format 6.0: graph predictors read their contexts from the graph too.
+    PredictorChoice p = candidate;
+    p.graph_contexts = graph_contexts && rt::usesGraph(p.predictor);
     double bits = predictorBits(f, p, terms, s) +
                   (p.predictor >= rt::kPredictReference ? 8.0 * (2 + c.components * 2) : 0);
     if (!rt::usesGraph(p.predictor)) best_plain_bits = std::min(best_plain_bits, bits);
@@ -968,7 +1075,7 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
 Result<std::vector<uint8_t>> encodePackedChannelWith(const TargetSet& set,
                                                      const std::vector<const PredictionGraph*>& graphs,
                                                      size_t channel, uint32_t predictor, uint32_t ref_distance,
-                                                     const int32_t* scale) {
+                                                     const int32_t* scale, bool graph_contexts) {
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
   std::vector<rt::GraphView> views;
   MORPHPACK_RETURN_IF_ERROR(graphViews(set, graphs, views));
@@ -1009,13 +1116,15 @@ Result<std::vector<uint8_t>> encodePackedChannelWith(const TargetSet& set,
     scatter(c, vc, w.dense);
     p.graph = &views[base];
     p.dense = w.dense.data();
+    p.graph_contexts = graph_contexts;
   }
   return assemble(c, vc, p, w.s);
 }
 
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
                                                                const std::vector<const PredictionGraph*>& graphs,
-                                                               std::vector<uint64_t>* bytes_without_graph) {
+                                                               std::vector<uint64_t>* bytes_without_graph,
+                                                               bool graph_contexts) {
   if (threads > 1024)
     return usageError("pack: threads must be at most 1024, got " + std::to_string(threads));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
@@ -1026,7 +1135,7 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
     for (const Channel& c : t.channels) earlier.push_back({&c, t.base, &t.name});
   std::vector<uint64_t> without_graph(earlier.size(), 0);
   auto encodeOne = [&](size_t k, EncodeScratch& w) {
-    return encodeChannel(set.bases, views, earlier, k, w, &without_graph[k]);
+    return encodeChannel(set.bases, views, earlier, k, w, graph_contexts, &without_graph[k]);
   };
   std::vector<std::vector<uint8_t>> out(earlier.size());
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
@@ -1061,6 +1170,7 @@ struct PackedChannelEncoder::State {
   std::vector<rt::GraphView> views;
   Status graph_status;
   unsigned threads = 1;
+  bool graph_contexts = false;
   size_t targets = 0;
   // Every channel added, in file order, and its payload once encoded. Guarded by `mu`; each
   // channel is encoded outside the lock, with a scratch taken from `spare`.
@@ -1090,7 +1200,7 @@ struct PackedChannelEncoder::State {
         sc->local.insert(sc->local.end(), earlier.begin() + ptrdiff_t(sc->local.size()), earlier.begin() + ptrdiff_t(k + 1));
     }
     uint64_t without_graph = 0;
-    std::vector<uint8_t> payload = encodeChannel(bases, views, sc->local, k, sc->w, &without_graph);
+    std::vector<uint8_t> payload = encodeChannel(bases, views, sc->local, k, sc->w, graph_contexts, &without_graph);
     std::lock_guard<std::mutex> lock(mu);
     encoded.payloads[k] = std::move(payload);
     encoded.bytes_without_graph[k] = without_graph;
@@ -1101,9 +1211,11 @@ struct PackedChannelEncoder::State {
 };
 
 PackedChannelEncoder::PackedChannelEncoder(std::vector<BaseFingerprint> bases,
-                                           std::vector<const PredictionGraph*> graphs, unsigned threads)
+                                           std::vector<const PredictionGraph*> graphs, unsigned threads,
+                                           bool graph_contexts)
     : state_(std::make_unique<State>()) {
   State& st = *state_;
+  st.graph_contexts = graph_contexts;
   st.bases = std::move(bases);
   TargetSet shape;  // the bases alone, to check the graphs against
   shape.bases = st.bases;
@@ -1171,6 +1283,10 @@ bool payloadUsesParity(const std::vector<uint8_t>& payload) {
   return !payload.empty() && (payload[0] & rt::kParityBit) != 0;
 }
 
+bool payloadUsesGraphContexts(const std::vector<uint8_t>& payload) {
+  return !payload.empty() && (payload[0] & rt::kGraphContextBit) != 0;
+}
+
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts) {
   return decodePackedChannels(set, payloads, entry_counts, {}, PackedVersion::k1);
@@ -1189,7 +1305,7 @@ Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payload
     if (graphs[b]->vertex_count != set.bases[b].vertex_count)
       return internalError("prediction graph and base disagree on the vertex count");
     views[b] = viewOf(*graphs[b]);
-    dense_words = std::max(dense_words, size_t(graphs[b]->vertex_count) * 8);
+    dense_words = std::max(dense_words, size_t(graphs[b]->vertex_count) * rt::kGraphScratchWordsPerVertex);
   }
   std::vector<int32_t> dense_values(dense_words, 0);  // graph predictors: kept zero by rt::decodePayload
   std::vector<uint32_t> tables(rt::kTableScratchWords);

@@ -98,6 +98,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
 
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+  bool no_graph_contexts = false;
+  app.add_flag("--no-graph-contexts", no_graph_contexts,
+               "Code the channels that predict from the graph with the contexts of formats 2.0 to "
+               "5.0 instead of contexts from the graph neighbours (format 6.0): larger, but "
+               "readable by readers of those formats");
   app.add_option("--threads", threads,
                  "Targets read, diffed, thresholded and quantized in parallel, and as many threads "
                  "packing the channels of the targets already diffed (0 = all cores; output is the "
@@ -174,7 +179,7 @@ int main(int argc, char** argv) {
       }
       encoder = std::make_unique<PackedChannelEncoder>(
           s.bases, graph ? std::vector<const PredictionGraph*>{&base_graph} : std::vector<const PredictionGraph*>{},
-          threads);
+          threads, !no_graph_contexts);
       encoder_ready = encoder.get();
       return Status::ok();
     };
@@ -206,6 +211,7 @@ int main(int argc, char** argv) {
     wo.prediction_graphs = {&base_graph};
     wo.derive_graphs = graph_mode == "faces";
   }
+  wo.graph_contexts = !no_graph_contexts;
   EncodedChannels encoded;
   if (encoder) {  // (a single glTF/GLB input is encoded by the writer)
     Result<EncodedChannels> e = encoder->finish();

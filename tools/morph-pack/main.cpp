@@ -33,6 +33,11 @@ int main(int argc, char** argv) {
   wo.packed = true;
   app.add_flag("--force-v2", wo.force_version2,
                "With --base: write format 2.0 even when it is not smaller than format 1.0");
+  bool no_graph_contexts = false;
+  app.add_flag("--no-graph-contexts", no_graph_contexts,
+               "With --base: code the channels that predict from the graph with the contexts of "
+               "formats 2.0 to 5.0 instead of contexts from the graph neighbours (format 6.0): "
+               "larger, but readable by readers of those formats");
   std::string layout = "entropy";
   app.add_option("--layout", layout,
                  "Payload layout: 'entropy' (entropy-coded, format 1.0/2.0: smallest) or 'block' "
@@ -49,6 +54,7 @@ int main(int argc, char** argv) {
   if (graph == "faces" && base_paths.empty())
     return tool.usage("--graph faces needs --base MESH (the mesh whose faces give the graph)");
   wo.derive_graphs = graph == "faces";
+  wo.graph_contexts = !no_graph_contexts;
   if (layout == "block") {
     if (!base_paths.empty()) return tool.usage("--layout block stores no prediction graph: drop --base");
     wo.layout = PackedLayout::kBlock;

@@ -34,11 +34,14 @@ enum class PackedVersion : uint8_t {
   k1 = 1,  ///< format 1.x: predictors 0..3
   k2 = 2,  ///< format 2.0: predictors 0..7 (4..7 read the base's prediction graph)
   k4 = 4,  ///< format 4.0: as 2.0, plus the parity bit
+  k6 = 6,  ///< format 6.0: as 4.0, plus the graph-context bit
 };
 
 /// True when `payload` (one of encodePackedChannels' payloads) has the parity bit set: it can
 /// be stored only in a format 4.0 file.
 bool payloadUsesParity(const std::vector<uint8_t>& payload);
+/// True when `payload` has the graph-context bit set: it can be stored only in a format 6.0 file.
+bool payloadUsesGraphContexts(const std::vector<uint8_t>& payload);
 
 /// Encodes the deltas of every channel of `set`, in target order then channel order, into one
 /// payload per channel. Channels may be predicted from channels that come before them. A
@@ -57,19 +60,24 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
 /// no graph predictor, else an estimate (exact token costs, +3 header bytes) of the cheapest
 /// payload without one among those tried (with a graph the encoder tries fewer references, so
 /// the 1.0 encoder may do better).
+/// `graph_contexts`: payloads with a graph predictor take their gap and value contexts from the
+/// graph neighbours (format 6.0's mode bit 5, payloadUsesGraphContexts); the payloads must then
+/// be stored in a format 6.0 file when one uses them. False: the payloads of formats 2.0 to 5.0.
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
                                                                const std::vector<const PredictionGraph*>& graphs,
-                                                               std::vector<uint64_t>* bytes_without_graph = nullptr);
+                                                               std::vector<uint64_t>* bytes_without_graph = nullptr,
+                                                               bool graph_contexts = false);
 
 /// For tests of the decoders: the payload of channel `channel` (file order) of `set` under
 /// the given predictor (0..7), whatever the encoder would choose: `ref_distance` for the
 /// predictors that carry one, `scale` (C numbers, 1/4096, |scale| <= 65536) for those with
-/// scales; the parity bit as the encoder's rule sets it. `graphs` as for encodePackedChannels.
+/// scales; the parity bit as the encoder's rule sets it. `graphs` and `graph_contexts` (graph
+/// predictors only) as for encodePackedChannels.
 /// kUsage when the predictor does not fit the channel (storage, reference, graph).
 Result<std::vector<uint8_t>> encodePackedChannelWith(const TargetSet& set,
                                                      const std::vector<const PredictionGraph*>& graphs,
                                                      size_t channel, uint32_t predictor, uint32_t ref_distance,
-                                                     const int32_t* scale);
+                                                     const int32_t* scale, bool graph_contexts = false);
 
 /// The packed payloads of a target set, encoded before the set is written (WriteOptions::encoded).
 struct EncodedChannels {
@@ -90,8 +98,9 @@ class PackedChannelEncoder {
   /// `threads` (0 = one per hardware thread, at most 1024): 1 encodes each target in add(), on
   /// the calling thread; more leaves the channels to encodeWaiting() on the caller's threads
   /// and to finish(), which encodes those still waiting on that many threads.
+  /// `graph_contexts` as for encodePackedChannels.
   PackedChannelEncoder(std::vector<BaseFingerprint> bases, std::vector<const PredictionGraph*> graphs,
-                       unsigned threads);
+                       unsigned threads, bool graph_contexts = false);
   ~PackedChannelEncoder();
   PackedChannelEncoder(const PackedChannelEncoder&) = delete;
   PackedChannelEncoder& operator=(const PackedChannelEncoder&) = delete;
@@ -130,8 +139,8 @@ Result<PredictionGraph> decodePredictionGraph(ByteSpan record, uint32_t vertex_c
 /// count, in the same order as `payloads`. Fails with kInvalidInput on any inconsistency.
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts);
-/// The same for a file of payload rules `version` (PackedVersion::k2 and k4: predictors 4..7
-/// allowed; k4: also the parity bit) whose base b has the prediction graph `graphs[b]` (null or
+/// The same for a file of payload rules `version` (PackedVersion::k2, k4 and k6: predictors 4..7
+/// allowed; k4 and k6: also the parity bit; k6: also the graph-context bit) whose base b has the prediction graph `graphs[b]` (null or
 /// missing: none).
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts,

@@ -32,11 +32,14 @@ constexpr uint32_t kTokenCount = 72;                ///< token alphabet size
 constexpr uint32_t kDirectTokens = 16;              ///< tokens 0..15 are the value itself
 constexpr uint32_t kGapContexts = 3;                ///< contexts of the index-gap tokens
 constexpr uint32_t kValueClasses = 12;              ///< contexts per component of value tokens
-constexpr uint32_t kMaxContexts = kGapContexts + 4 * kValueClasses;
+constexpr uint32_t kGraphGapContexts = 4;           ///< gap contexts with graph contexts (format 6.0)
+constexpr uint32_t kGraphValueClasses = 18;         ///< value classes per component with graph contexts
+constexpr uint32_t kMaxContexts = kGraphGapContexts + 4 * kGraphValueClasses;
 constexpr uint32_t kScaleBits = 12;                 ///< reference scale: fixed point, 1/4096
 constexpr int32_t kMaxScale = 1 << 16;              ///< |reference scale| <= 16.0
 constexpr size_t kTableScratchWords = size_t(kMaxContexts) << kProbBits;
 constexpr size_t kMaxValuesPerPackedByte = 64;      ///< entries * components <= 64 * bytes
+constexpr size_t kGraphScratchWordsPerVertex = 9;   ///< decodePayload's dense_scratch: 2 x 4 words + 4 bytes
 
 /// Storage codes of the container (same numbers as morphpack::Storage).
 enum StorageCode : uint8_t { kDenseFloat = 0, kSparseFloat = 1, kSparseQuantized = 2 };
@@ -63,6 +66,7 @@ constexpr uint32_t kGraphContexts = 11;             ///< contexts of a graph rec
 constexpr uint32_t kFormatMajor2 = 2;               ///< container version using GRPH
 constexpr uint32_t kFormatMajor4 = 4;               ///< container version with the parity bit (GRPH optional)
 constexpr uint8_t kParityBit = 0x10;                ///< format 4.0 mode bit 4: parity-coupled components
+constexpr uint8_t kGraphContextBit = 0x20;          ///< format 6.0 mode bit 5: contexts from the graph neighbours
 
 /// Which payload rules apply: those of the file's major version (docs/format-packed.md,
 /// "Payload layout"). Not a bool, so that no caller passes a stale `version2` flag.
@@ -70,6 +74,7 @@ enum PayloadVersion : uint8_t {
   kPayloadV1 = 1,  ///< format 1.x: predictors 0..3
   kPayloadV2 = 2,  ///< format 2.0: predictors 0..7
   kPayloadV4 = 4,  ///< format 4.0: predictors 0..7 and the parity bit
+  kPayloadV6 = 6,  ///< format 6.0: as 4.0, plus the graph-context bit
 };
 constexpr size_t kMaxGraphItemsPerByte = 16;         ///< graph record: vertices + neighbours <= 16 * bytes
 
@@ -113,6 +118,25 @@ inline uint32_t valueClass(uint32_t prev, uint32_t left, uint32_t gap) {
   uint32_t a = m == 0 ? 0 : m <= 2 ? 1 : m <= 8 ? 2 : m <= 18 ? 3 : m <= 24 ? 4 : 5;
   return a * 2 + (gap != 0);
 }
+/// The level (0..5) of a value token, the measure of valueClass: 0 for token 0, then up to 2,
+/// 8, 18, 24 and above.
+inline uint32_t tokenLevel(uint32_t t) { return t == 0 ? 0 : t <= 2 ? 1 : t <= 8 ? 2 : t <= 18 ? 3 : t <= 24 ? 4 : 5; }
+/// Graph contexts (format 6.0, mode bit 5): the context of an index gap from the vertex u after
+/// the previous entry's (vertex 0 before the first entry): `n` lower-index neighbours of u, `s`
+/// of them stored in the channel; 0 when u >= V (n = 0).
+inline uint32_t graphGapContext(uint32_t n, uint32_t s) { return n == 0 ? 0 : s == 0 ? 1 : s < n ? 2 : 3; }
+/// Graph contexts: how many of a vertex's `n` lower-index neighbours are stored (`s`): none,
+/// fewer than half, at least half.
+inline uint32_t graphStoredState(uint32_t n, uint32_t s) { return s == 0 ? 0 : 2 * s < n ? 1 : 2; }
+/// Graph contexts: the class (0..17) of a value token of component k: the level of the largest
+/// of the previous entry's token of k (`prev`), the rounded mean of the stored neighbours'
+/// tokens of k (`mean`) and this entry's token of component k-1 (`left`, 0 for k = 0), times
+/// 3, plus the stored state.
+inline uint32_t graphValueClass(uint32_t prev, uint32_t mean, uint32_t left, uint32_t state) {
+  uint32_t m = prev > left ? prev : left;
+  m = m > mean ? m : mean;
+  return tokenLevel(m) * 3 + state;
+}
 inline uint32_t zigzag(uint32_t v) { return (v << 1) ^ (0u - (v >> 31)); }
 inline uint32_t unzigzag(uint32_t z) { return (z >> 1) ^ (0u - (z & 1)); }
 /// Parity-coupled components (format 4.0, mode bit 4), component k >= 1 of an entry whose
@@ -150,6 +174,11 @@ inline int64_t floorShift16(int64_t v) {
 /// The neighbour-mean weight of a vertex with n lower-index neighbours (1..16):
 /// floor((2^16 + floor(n / 2)) / n).
 inline int64_t neighbourWeight(uint32_t n) { return (int64_t(65536) + n / 2) / n; }
+/// Graph contexts (format 6.0): the rounded mean of `s` stored neighbours' tokens summing to
+/// `sum`, floor((sum * weight(s) + 2^15) / 2^16); 0 when s = 0.
+inline uint32_t neighbourTokenMean(uint32_t sum, uint32_t s) {
+  return s ? uint32_t((uint64_t(sum) * uint64_t(neighbourWeight(s)) + 32768) >> 16) : 0;
+}
 /// NM_k(i) for k < nc: floor((sum_j dense[j * nc + k] * weight(n) + 2^15) / 2^16) over the n
 /// lower-index neighbours j of i; 0 when n = 0. Exact integers.
 /// kC: the component count when known at compile time (0: `components`).
@@ -452,6 +481,7 @@ struct PayloadHeader {
   const uint8_t* raw = nullptr;
   size_t raw_size = 0;
   bool parity = false;        ///< format 4.0 mode bit 4: components 1..C-1 coupled to the parity of 0
+  bool graph_contexts = false;  ///< format 6.0 mode bit 5: gap and value contexts from the graph
 };
 
 /// Parses a payload's header and stream layout. Returns nullptr or an error message.
@@ -463,11 +493,16 @@ inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t 
   const uint8_t* end = data + size;
   if (p >= end) return "packed payload is empty";
   uint8_t mode = *p++;
-  const uint8_t reserved = version == kPayloadV4 ? 0xe0 : version == kPayloadV2 ? 0xf0 : 0xfc;
+  const uint8_t reserved = version == kPayloadV6   ? 0xc0
+                           : version == kPayloadV4 ? 0xe0
+                           : version == kPayloadV2 ? 0xf0
+                                                   : 0xfc;
   if (mode & reserved) return "packed payload header has reserved bits set";
   h->parity = (mode & kParityBit) != 0;
-  mode &= uint8_t(~kParityBit);
+  h->graph_contexts = (mode & kGraphContextBit) != 0;
+  mode &= uint8_t(~(kParityBit | kGraphContextBit));
   if (mode > kMaxPredictor) return "packed payload has an unknown predictor";
+  if (h->graph_contexts && !usesGraph(mode)) return "graph-context bit on a payload without a graph predictor";
   if (h->parity && storage != kSparseQuantized) return "parity bit on a float channel";
   if (h->parity && components < 2) return "parity bit on a channel of one component";
   h->predictor = mode;
@@ -516,13 +551,16 @@ inline uint32_t scaleValueLow(int64_t scale, int64_t v) {
 /// sparse or dense storage, with or without parity-coupled components (kParity: format 4.0's
 /// mode bit 4, a template parameter so that payloads without it decode by the same loop as
 /// before). Returns nullptr or an error message.
-template <uint32_t kP, uint32_t kC, bool kSparse, bool kParity = false>
+/// kGraphCtx (format 6.0's mode bit 5, graph predictors only): the gap and value contexts come
+/// from the graph neighbours; `tokens` (vertex_count * components bytes, zero) receives each
+/// decoded entry's value tokens + 1 at its vertex.
+template <uint32_t kP, uint32_t kC, bool kSparse, bool kParity = false, bool kGraphCtx = false>
 inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tables, const PayloadHeader& h,
                                  uint32_t components, bool quantized, uint32_t entries,
                                  uint32_t vertex_count, const uint32_t* ref_indices,
                                  const int32_t* ref_values, uint32_t ref_entries,
                                  uint32_t* indices, uint32_t* values, const GraphView* graph,
-                                 int32_t* dense, const int32_t* ref_dense) {
+                                 int32_t* dense, const int32_t* ref_dense, uint8_t* tokens = nullptr) {
   // Local copies: the output stores could otherwise alias the decoder state.
   SymbolReader sr = reader;
   const PayloadTables t = tables;
@@ -543,7 +581,19 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
     sr.refill();
     uint32_t gap_bit = 0;
     if (kSparse) {
-      const uint32_t g = sr.decode(safe, t.slots, t.context[gap_aux & 3]);
+      uint32_t gctx = gap_aux & 3;
+      if (kGraphCtx) {
+        // The vertex after the previous entry's: how many of its lower neighbours are stored.
+        const uint64_t u = e == 0 ? 0 : index + 1;
+        uint32_t n = 0, st = 0;
+        if (u < vertex_count) {
+          const uint32_t b = graph->first[u], q1 = graph->first[u + 1];
+          n = q1 - b;
+          for (uint32_t q = b; q < q1; ++q) st += tokens[size_t(graph->neighbours[q]) * nc] != 0;
+        }
+        gctx = graphGapContext(n, st);
+      }
+      const uint32_t g = sr.decode(safe, t.slots, t.context[gctx]);
       gap_aux = slotAux(g);
       gap_bit = gap_aux >> 2;
       index = (e == 0 ? 0 : index + 1) + sr.value(g);
@@ -564,9 +614,32 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
     uint32_t* out = values + size_t(e) * nc;
     uint32_t left = 0;
     uint32_t w0 = 0;  // kParity: the entry's component 0
+    // kGraphCtx: the stored state of the entry's lower neighbours and their token means.
+    uint32_t nstate = 0, tmean[4] = {0, 0, 0, 0};
+    if (kGraphCtx) {
+      const uint32_t b = graph->first[index], q1 = graph->first[index + 1];
+      uint32_t st = 0, sum[4] = {0, 0, 0, 0};
+      for (uint32_t q = b; q < q1; ++q) {
+        const uint8_t* tk = tokens + size_t(graph->neighbours[q]) * nc;
+        if (!tk[0]) continue;
+        ++st;
+        for (uint32_t k = 0; k < nc; ++k) sum[k] += tk[k] - 1u;
+      }
+      nstate = graphStoredState(q1 - b, st);
+      for (uint32_t k = 0; k < nc; ++k) tmean[k] = valueAux(neighbourTokenMean(sum[k], st));
+    }
     for (uint32_t k = 0; k < nc; ++k) {
-      const uint32_t cls = (aux_prev[k] > left ? aux_prev[k] : left) + gap_bit;
-      const uint32_t s = sr.decode(safe, t.slots, t.context[kGapContexts + k * kValueClasses + cls]);
+      uint32_t ctx;
+      if (kGraphCtx) {
+        // An aux is twice a token's level: the class is 3 * (the largest level) + state.
+        uint32_t m2 = aux_prev[k] > left ? aux_prev[k] : left;
+        m2 = m2 > tmean[k] ? m2 : tmean[k];
+        ctx = kGraphGapContexts + k * kGraphValueClasses + m2 / 2 * 3 + nstate;
+      } else {
+        ctx = kGapContexts + k * kValueClasses + (aux_prev[k] > left ? aux_prev[k] : left) + gap_bit;
+      }
+      const uint32_t s = sr.decode(safe, t.slots, t.context[ctx]);
+      if (kGraphCtx) tokens[size_t(index) * nc + k] = uint8_t((s & 0x7f) + 1);
       left = aux_prev[k] = slotAux(s);
       const uint32_t z = sr.value(s);
       uint32_t pred;
@@ -607,6 +680,22 @@ MORPHPACK_RT_NOINLINE inline const char* decodeParityEntries(
   return decodeEntries<kP, 0, true, true>(sr, t, h, components, true, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
 }
 
+/// decodeEntries with graph contexts (format 6.0's mode bit 5; graph predictors, sparse-quantized
+/// channels), with or without the parity bit.
+template <uint32_t kP>
+MORPHPACK_RT_NOINLINE inline const char* decodeGraphContextEntries(
+    SymbolReader& sr, const PayloadTables& t, const PayloadHeader& h, uint32_t components, uint32_t entries,
+    uint32_t vertex_count, uint32_t* indices, uint32_t* values, const GraphView* graph, int32_t* dense_values,
+    const int32_t* ref_dense, uint8_t* tokens, bool parity) {
+  if (components == 3 && parity)
+    return decodeEntries<kP, 3, true, true, true>(sr, t, h, 3, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, graph, dense_values, ref_dense, tokens);
+  if (components == 3)
+    return decodeEntries<kP, 3, true, false, true>(sr, t, h, 3, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, graph, dense_values, ref_dense, tokens);
+  if (parity)
+    return decodeEntries<kP, 0, true, true, true>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, graph, dense_values, ref_dense, tokens);
+  return decodeEntries<kP, 0, true, false, true>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, graph, dense_values, ref_dense, tokens);
+}
+
 template <uint32_t kP>
 inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, const PayloadHeader& h,
                                     uint32_t components, bool quantized, uint32_t entries,
@@ -614,7 +703,10 @@ inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, co
                                     const int32_t* ref_values, uint32_t ref_entries,
                                     uint32_t* indices, uint32_t* values, bool dense, bool parity,
                                     const GraphView* graph = nullptr, int32_t* dense_values = nullptr,
-                                    const int32_t* ref_dense = nullptr) {
+                                    const int32_t* ref_dense = nullptr, uint8_t* tokens = nullptr) {
+  if (kP >= kPredictNeighbours && h.graph_contexts)
+    return decodeGraphContextEntries<kP>(sr, t, h, components, entries, vertex_count, indices, values, graph,
+                                         dense_values, ref_dense, tokens, parity);
   if (parity)
     return decodeParityEntries<kP>(sr, t, h, components, entries, vertex_count, ref_indices, ref_values, ref_entries,
                                    indices, values, graph, dense_values, ref_dense);
@@ -632,9 +724,11 @@ inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, co
 /// Writes `entries` indices (sparse storages only; may be null for dense) and
 /// entries * components value words (int32 for quantized, float32 bit patterns otherwise).
 /// `tables` must hold kTableScratchWords words. `version`: the payload rules of the file's
-/// major version (readPayloadHeader). Formats 2.0 and 4.0: predictors 4..7 need
+/// major version (readPayloadHeader). Formats 2.0 and later: predictors 4..7 need
 /// `graph`, the prediction graph of the channel's base (vertex_count vertices), and `dense_scratch`,
-/// 2 * vertex_count * components int32 words that are all zero, and zero again on return.
+/// 2 * vertex_count * components int32 words followed by vertex_count * components bytes
+/// (graph contexts, format 6.0), all zero, and zero again on return (kGraphScratchWordsPerVertex
+/// words a vertex cover any component count).
 /// Returns nullptr or an error message.
 inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t storage,
                                  uint32_t components, uint32_t entries, uint32_t vertex_count,
@@ -663,15 +757,17 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
   br.init(h.raw, h.raw_size);
   uint16_t freq[kMaxContexts][kTokenCount];
   uint32_t nsym[kMaxContexts], pb[kMaxContexts];
-  const uint32_t first = dense ? kGapContexts : 0;  // contexts 0..2 are the gap contexts
-  const uint32_t count = kGapContexts + components * kValueClasses;
+  // Contexts 0..2 are the gap contexts (0..3 with graph contexts), the value contexts follow.
+  const uint32_t gaps = h.graph_contexts ? kGraphGapContexts : kGapContexts;
+  const uint32_t first = dense ? gaps : 0;
+  const uint32_t count = gaps + components * (h.graph_contexts ? kGraphValueClasses : kValueClasses);
   for (uint32_t c = first; c < count; ++c)
     if (const char* err = readFrequencies(br, freq[c], &nsym[c], &pb[c])) return err;
   detail::PayloadTables t;
   t.slots = tables;
   uint32_t offset = 0;
   for (uint32_t c = first; c < count; ++c) {
-    buildTable(freq[c], nsym[c], c < kGapContexts, tables + offset);
+    buildTable(freq[c], nsym[c], c < gaps, tables + offset);
     t.context[c] = offset | ((1u << pb[c]) - 1) << 16 | pb[c] << 26;
     offset += 1u << pb[c];
   }
@@ -688,6 +784,8 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
       // Graph predictors: the channel's decoded integers and the reference's, vertex-major.
       const size_t words = size_t(vertex_count) * components;
       int32_t* ref_dense = nullptr;
+      // Graph contexts: the tokens + 1 of each decoded vertex, after the two dense arrays.
+      uint8_t* tokens = h.graph_contexts ? reinterpret_cast<uint8_t*>(dense_scratch + 2 * words) : nullptr;
       if (h.ref_distance != 0) {
         ref_dense = dense_scratch + words;
         for (uint32_t r = 0; r < ref_entries; ++r)
@@ -695,19 +793,23 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
             ref_dense[size_t(ref_indices[r]) * components + k] = ref_values[size_t(r) * components + k];
       }
       if (h.predictor == kPredictNeighbours)
-        err = detail::decodeEntriesFor<kPredictNeighbours>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense);
+        err = detail::decodeEntriesFor<kPredictNeighbours>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense, tokens);
       else if (h.predictor == kPredictMirrorResidual)
-        err = detail::decodeEntriesFor<kPredictMirrorResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense);
+        err = detail::decodeEntriesFor<kPredictMirrorResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense, tokens);
       else if (h.predictor == kPredictNeighbourResidual)
-        err = detail::decodeEntriesFor<kPredictNeighbourResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense);
+        err = detail::decodeEntriesFor<kPredictNeighbourResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense, tokens);
       else
-        err = detail::decodeEntriesFor<kPredictMirror>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense);
+        err = detail::decodeEntriesFor<kPredictMirror>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense, tokens);
       // Leave the scratch zero.
       if (err) {
         std::memset(dense_scratch, 0, words * 4);
+        if (tokens) std::memset(tokens, 0, words);
       } else {
         for (uint32_t e = 0; e < entries; ++e)
           for (uint32_t k = 0; k < components; ++k) dense_scratch[size_t(indices[e]) * components + k] = 0;
+        if (tokens)
+          for (uint32_t e = 0; e < entries; ++e)
+            for (uint32_t k = 0; k < components; ++k) tokens[size_t(indices[e]) * components + k] = 0;
       }
       if (ref_dense)
         for (uint32_t r = 0; r < ref_entries; ++r)
@@ -872,6 +974,7 @@ inline const char* decodeGraph(const uint8_t* data, size_t size, uint32_t vertex
 constexpr uint8_t kGraphStored = 0;
 constexpr uint8_t kGraphDerived = 1;
 constexpr uint32_t kFormatMajor5 = 5;               ///< container version with derived graphs
+constexpr uint32_t kFormatMajor6 = 6;               ///< container version with graph contexts (5.0 + mode bit 5)
 
 /// FNV-1a 64 of the u32 `v` as 4 little-endian bytes, continuing `h`.
 inline uint64_t fnvU32(uint64_t h, uint32_t v) {
@@ -1348,7 +1451,7 @@ class TargetFile {
   bool packed() const { return packed_; }
   /// 1, 2 (format 2.0 holds prediction graphs), 3 (format 3.0: the block layout) or 4 (format
   /// 4.0: payloads may couple the parity of their components; prediction graphs optional).
-  uint32_t versionMajor() const { return version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
+  uint32_t versionMajor() const { return version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
   size_t baseCount() const { return bases_.size(); }
   const BaseInfo& base(size_t i) const { return bases_[i]; }
   size_t targetCount() const { return targets_.size(); }
@@ -1423,6 +1526,7 @@ class TargetFile {
   bool version3_ = false;  ///< block layout: quantized payloads are blocks, float ones plain
   bool version4_ = false;  ///< 2.0's payloads and the parity bit; GRPH optional
   bool version5_ = false;  ///< 4.0's payloads; GRPH required, records with a kind byte (derived graphs)
+  bool version6_ = false;  ///< as 5.0, payloads may have the graph-context bit
   PayloadVersion payload_version_ = kPayloadV1;
   std::vector<Graph> graphs_;
   std::vector<int32_t> base_graph_;  ///< per base: index into graphs_, or -1
@@ -1484,14 +1588,17 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   uint64_t file_size = h.u64();
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
-  if (major != 1 && major != kFormatMajor2 && major != kFormatMajor3 && major != kFormatMajor4 && major != kFormatMajor5)
+  if (major != 1 && major != kFormatMajor2 && major != kFormatMajor3 && major != kFormatMajor4 &&
+      major != kFormatMajor5 && major != kFormatMajor6)
     return fail(error, "unsupported format version");
-  // Format 5.0 reads as 2.0 (GRPH required) with 4.0's payloads, plus the graph kind bytes.
-  version5_ = major == kFormatMajor5;
+  // Format 5.0 reads as 2.0 (GRPH required) with 4.0's payloads, plus the graph kind bytes;
+  // 6.0 as 5.0 with the graph-context bit in its payloads.
+  version6_ = major == kFormatMajor6;
+  version5_ = major == kFormatMajor5 || version6_;
   version2_ = major == kFormatMajor2 || version5_;
   version3_ = major == kFormatMajor3;
   version4_ = major == kFormatMajor4 || version5_;
-  payload_version_ = version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
+  payload_version_ = version6_ ? kPayloadV6 : version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
   if (file_size != size) return fail(error, "file size does not match the header");
   if (flags & ~1u) return fail(error, "unknown header flags");
   if (reserved) return fail(error, "reserved header field is not zero");
@@ -1686,9 +1793,10 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   // tables | slots | indices (max entries) | values (4 * max entries) | channel flags
   scratch_words_ = kTableScratchWords + slot_count_ * slot_words_ + max_entries_ * 5 +
                    (channels_.size() + 3) / 4 + 2;
-  // Graph predictors: two dense vertex_count x 4 arrays, kept zero between decodes.
+  // Graph predictors: two dense vertex_count x 4 arrays and the graph contexts' tokens, kept
+  // zero between decodes.
   dense_offset_ = scratch_words_;
-  scratch_words_ += max_graph_vertices * 8;
+  scratch_words_ += max_graph_vertices * kGraphScratchWordsPerVertex;
   return true;
 }
 

@@ -63,6 +63,11 @@ struct WriteOptions {
   /// setBaseMesh). The choice between the file with graphs and the 1.0/4.0 file without is made
   /// as for stored graphs.
   bool derive_graphs = false;
+  /// With prediction bases: let the payloads that use a graph predictor take their contexts
+  /// from the graph neighbours too (format 6.0, docs/format-packed.md "Format 6.0: graph
+  /// contexts"); the file is 6.0 when one does. False: the files of formats 2.0 to 5.0, byte for
+  /// byte as before. WriteOptions::encoded must have been encoded with the same setting.
+  bool graph_contexts = true;
   /// With prediction bases: write 2.0 even when it is not smaller (test vectors of the format).
   bool force_version2 = false;
   /// packed: the payload layout. kBlock writes a format 3.0 file (no prediction graph: with
