@@ -568,7 +568,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
       info.version_major != kVersion5Major && info.version_major != kVersion6Major)
     return unsupported("format version " + std::to_string(info.version_major) + "." +
                        std::to_string(info.version_minor) + " is not supported (this reader reads " +
-                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0 and 5.0 files)");
+                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0, 5.0 and 6.0 files)");
   const bool version6 = info.version_major == kVersion6Major;  // 5.0 with the graph-context bit
   const bool version5 = info.version_major == kVersion5Major || version6;  // 4.0's payloads, GRPH with kind bytes
   const bool version2 = info.version_major == kVersion2Major || version5;

@@ -1058,6 +1058,21 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
       }
     }
   }
+  // Format 6.0: where the graph contexts do not pay for their larger set of tables (small
+  // channels), the chosen graph predictor keeps the version 1 contexts; a tie keeps them too.
+  if (best.graph_contexts) {
+    PredictorChoice alt = best;
+    alt.graph_contexts = false;
+    CandidateTerms terms;
+    if (best.predictor == rt::kPredictMirrorResidual && best.ref_distance == 0) {
+      terms.residual = f.mirror_residual.data();
+      terms.residual_on = f.mirror_lower.data();
+    } else if (best.predictor == rt::kPredictMirrorResidual || best.predictor == rt::kPredictNeighbourResidual) {
+      terms = residualTerms(*best.ref, best.predictor == rt::kPredictMirrorResidual);
+    }
+    const double bits = predictorBits(f, alt, terms, s) + 8.0 * (2 + c.components * 2);
+    if (bits <= best_bits) best = alt;
+  }
   // w.ref_dense holds the last reference tried; give the chosen one back.
   if (best.ref_dense) {
     scatter(*best.ref, vc, w.ref_dense);

@@ -490,7 +490,8 @@ void setMajor(std::vector<uint8_t>& b, uint16_t major) {
 
 TEST(CodecV2, GoldenFilesDecodeExactlyAndRepackByteForByte) {
   // testdata/golden/face.NAME.v2.mtp is morph-pack face.NAME.v1.mtf --base testdata/face/base.obj
-  // --force-v2; without --force-v2 the writer gives the 1.0 golden (the 2.0 file is larger).
+  // --force-v2 --no-graph-contexts; without --force-v2 the writer gives the 1.0 golden (the 2.0
+  // file is larger).
   const Mesh mesh = faceBase();
   for (const char* name : {"diff", "quantize"}) {
     std::string dir = std::string(MORPHPACK_TESTDATA) + "/golden/face." + name;
@@ -513,6 +514,7 @@ TEST(CodecV2, GoldenFilesDecodeExactlyAndRepackByteForByte) {
     wo.packed = true;
     wo.prediction_bases = {&mesh};
     wo.force_version2 = true;
+    wo.graph_contexts = false;
     for (unsigned threads : {1u, 2u, 3u}) {
       wo.threads = threads;
       auto repacked = writeTargetFile(*from_plain, wo);
@@ -552,20 +554,22 @@ TEST(CodecV2, VersionAndGraphSectionMustAgree) {
   ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
   EXPECT_EQ(r.status().message(), "a format 2.0 file must have section 2 'GRPH'");
-  // Version 6 is unsupported (3.0 is the block layout, tests/unit/block_layout_test.cpp; 4.0
-  // the parity bit, tests/unit/parity_test.cpp; 5.0 derived graphs, derived_graph_test.cpp,
-  // whose files need GRPH as 2.0 files do).
+  // Version 7 is unsupported (3.0 is the block layout, tests/unit/block_layout_test.cpp; 4.0
+  // the parity bit, tests/unit/parity_test.cpp; 5.0 derived graphs, derived_graph_test.cpp, and
+  // 6.0 graph contexts, graph_context_test.cpp, whose files need GRPH as 2.0 files do).
   v1 = slurp(g + "v1.mtp");
-  setMajor(v1, 5);
-  r = readTargetFile(v1.data(), v1.size());
-  ASSERT_FALSE(r.isOk());
-  EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
-  EXPECT_EQ(r.status().message(), "a format 5.0 file must have section 2 'GRPH'");
-  setMajor(v1, 6);
+  for (uint16_t major : {5, 6}) {
+    setMajor(v1, major);
+    r = readTargetFile(v1.data(), v1.size());
+    ASSERT_FALSE(r.isOk());
+    EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
+    EXPECT_EQ(r.status().message(), "a format " + std::to_string(major) + ".0 file must have section 2 'GRPH'");
+  }
+  setMajor(v1, 7);
   r = readTargetFile(v1.data(), v1.size());
   ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
-  EXPECT_EQ(r.status().message(), "format version 6.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0 and 5.0 files)");
+  EXPECT_EQ(r.status().message(), "format version 7.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0, 5.0 and 6.0 files)");
   // The runtime agrees.
   rt::TargetFile f;
   std::string error;
@@ -692,10 +696,12 @@ TEST(CodecV2, GraphPredictorsRoundTripExactly) {
   expectSameBits(s, *back);
   // smile_R predicts from its twin's mirror (predictor 5 with a reference), the symmetric jaw
   // from itself or its neighbours; the v1 file of the same set is larger.
+  // Format 6.0: the graph predictors' payloads take their contexts from the graph (mode bit 5).
   std::vector<uint8_t> modes = payloadModes(*bytes);
   ASSERT_EQ(modes.size(), 4u);
-  EXPECT_EQ(modes[1], rt::kPredictMirrorResidual);
-  EXPECT_GE(modes[2], rt::kPredictNeighbours);
+  EXPECT_EQ(modes[1], rt::kPredictMirrorResidual | rt::kGraphContextBit);
+  EXPECT_GE(modes[2] & 0x0f, rt::kPredictNeighbours);
+  EXPECT_EQ(modes[2] & rt::kGraphContextBit, rt::kGraphContextBit);
   auto v1 = writeTargetFile(s, WriteOptions{true});
   ASSERT_TRUE(v1.isOk());
   auto smoothBytes = [](const std::vector<uint8_t>& file) {  // payloads of the three smooth targets
@@ -760,14 +766,14 @@ TEST(CodecV2, NeighbourResidualPredictsFramesFromThePreviousFrame) {
   wo.report = &report;
   auto bytes = writeTargetFile(s, wo);
   ASSERT_TRUE(bytes.isOk()) << bytes.status().message();
-  EXPECT_EQ(report.version_major, 2u) << report.reason;
+  EXPECT_EQ(report.version_major, 6u) << report.reason;
   auto back = readTargetFile(bytes->data(), bytes->size());
   ASSERT_TRUE(back.isOk()) << back.status().message();
   expectSameBits(s, *back);
   std::vector<uint8_t> modes = payloadModes(*bytes);
   ASSERT_EQ(modes.size(), 6u);
   for (size_t f = 1; f < modes.size(); ++f)
-    EXPECT_EQ(modes[f], rt::kPredictNeighbourResidual) << "frame " << f + 1;
+    EXPECT_EQ(modes[f], rt::kPredictNeighbourResidual | rt::kGraphContextBit) << "frame " << f + 1;
   auto v1 = writeTargetFile(s, WriteOptions{true});
   ASSERT_TRUE(v1.isOk());
   EXPECT_LT(bytes->size(), v1->size());

@@ -68,6 +68,7 @@ Files faceFiles() {
   wo.packed = true;
   wo.prediction_bases = {&f.mesh};
   wo.force_version2 = true;
+  wo.graph_contexts = false;  // formats 2.0 and 5.0 (6.0: graph_context_test.cpp)
   Result<std::vector<uint8_t>> stored = writeTargetFile(f.set, wo);
   EXPECT_TRUE(stored.isOk());
   f.stored = *stored;
@@ -119,6 +120,7 @@ TEST(DerivedGraph, SameChannelsAsTheStoredGraphWithOnlyTheMirrorMapInTheFile) {
   wo.prediction_bases = {&f.mesh};
   wo.force_version2 = true;
   wo.derive_graphs = true;
+  wo.graph_contexts = false;
   Result<std::vector<uint8_t>> again = writeTargetFile(*read, wo);
   ASSERT_TRUE(again.isOk());
   EXPECT_EQ(*again, f.derived);
@@ -316,6 +318,7 @@ TEST(DerivedGraph, WriterDropsTheMirrorMapWhereItCostsMoreThanItSaves) {
     wo.packed = true;
     wo.prediction_bases = {&mesh};
     wo.derive_graphs = derive;
+    wo.graph_contexts = false;  // formats 2.0 and 5.0
     WriteReport report;
     wo.report = &report;
     Result<std::vector<uint8_t>> chosen = writeTargetFile(set, wo);

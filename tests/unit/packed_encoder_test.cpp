@@ -71,8 +71,8 @@ TargetSet rig(const Mesh& mesh, uint32_t seed) {
 }
 
 EncodedChannels encodeInTurn(const TargetSet& full, const std::vector<const PredictionGraph*>& graphs,
-                             unsigned threads) {
-  PackedChannelEncoder encoder(full.bases, graphs, threads);
+                             unsigned threads, bool graph_contexts = false) {
+  PackedChannelEncoder encoder(full.bases, graphs, threads, graph_contexts);
   TargetSet growing;  // targets arrive one by one, as in morph-build
   growing.targets.reserve(full.targets.size());
   // With threads, a helper encodes what is waiting while targets are added (morph-build's
@@ -103,18 +103,22 @@ TEST(PackedChannelEncoder, GivesThePayloadsOfEncodePackedChannels) {
   const TargetSet s = rig(mesh, 5);
   auto graph = buildPredictionGraph(mesh);
   ASSERT_TRUE(graph.isOk()) << graph.status().message();
-  for (bool with_graph : {false, true}) {
-    std::vector<const PredictionGraph*> graphs;
-    if (with_graph) graphs = {&*graph};
-    std::vector<uint64_t> without;
-    auto whole = encodePackedChannels(s, 2, graphs, &without);
-    ASSERT_TRUE(whole.isOk()) << whole.status().message();
-    for (unsigned threads : {1u, 2u, 3u}) {
-      EncodedChannels inTurn = encodeInTurn(s, graphs, threads);
-      EXPECT_EQ(inTurn.payloads, *whole) << "graph " << with_graph << " threads " << threads;
-      EXPECT_EQ(inTurn.bytes_without_graph, without) << "graph " << with_graph << " threads " << threads;
+  for (bool with_graph : {false, true})
+    for (bool contexts : {false, true}) {
+      std::vector<const PredictionGraph*> graphs;
+      if (with_graph) graphs = {&*graph};
+      std::vector<uint64_t> without;
+      auto whole = encodePackedChannels(s, 2, graphs, &without, contexts);
+      ASSERT_TRUE(whole.isOk()) << whole.status().message();
+      // Graph contexts only where a graph predictor is used.
+      EXPECT_EQ(std::any_of(whole->begin(), whole->end(), [](const std::vector<uint8_t>& p) { return payloadUsesGraphContexts(p); }),
+                with_graph && contexts);
+      for (unsigned threads : {1u, 2u, 3u}) {
+        EncodedChannels inTurn = encodeInTurn(s, graphs, threads, contexts);
+        EXPECT_EQ(inTurn.payloads, *whole) << "graph " << with_graph << " contexts " << contexts << " threads " << threads;
+        EXPECT_EQ(inTurn.bytes_without_graph, without) << "graph " << with_graph << " contexts " << contexts << " threads " << threads;
+      }
     }
-  }
 }
 
 TEST(PackedChannelEncoder, TheWriterGivenItsPayloadsWritesTheSameFile) {
@@ -122,20 +126,33 @@ TEST(PackedChannelEncoder, TheWriterGivenItsPayloadsWritesTheSameFile) {
   const TargetSet s = rig(mesh, 9);
   auto graph = buildPredictionGraph(mesh);
   ASSERT_TRUE(graph.isOk());
-  for (bool force : {false, true}) {
-    WriteOptions wo;
-    wo.packed = true;
-    wo.prediction_bases = {&mesh};
-    wo.force_version2 = force;
-    auto plain = writeTargetFile(s, wo);
-    ASSERT_TRUE(plain.isOk()) << plain.status().message();
-    EncodedChannels encoded = encodeInTurn(s, {&*graph}, 2);
-    wo.prediction_graphs = {&*graph};
-    wo.encoded = &encoded;
-    auto given = writeTargetFile(s, wo);
-    ASSERT_TRUE(given.isOk()) << given.status().message();
-    EXPECT_EQ(*given, *plain) << "force " << force;
-  }
+  for (bool force : {false, true})
+    for (bool contexts : {false, true}) {
+      WriteOptions wo;
+      wo.packed = true;
+      wo.prediction_bases = {&mesh};
+      wo.force_version2 = force;
+      wo.graph_contexts = contexts;
+      auto plain = writeTargetFile(s, wo);
+      ASSERT_TRUE(plain.isOk()) << plain.status().message();
+      EncodedChannels encoded = encodeInTurn(s, {&*graph}, 2, contexts);
+      wo.prediction_graphs = {&*graph};
+      wo.encoded = &encoded;
+      auto given = writeTargetFile(s, wo);
+      ASSERT_TRUE(given.isOk()) << given.status().message();
+      EXPECT_EQ(*given, *plain) << "force " << force << " contexts " << contexts;
+      if (force) {
+        EXPECT_EQ(given->at(4), contexts ? 6 : 2) << "the major version";
+      }
+      // Payloads with graph contexts need write options that allow them.
+      if (contexts) {
+        wo.graph_contexts = false;
+        auto refused = writeTargetFile(s, wo);
+        ASSERT_FALSE(refused.isOk());
+        EXPECT_EQ(refused.status().code(), ErrorCode::kUsage);
+        EXPECT_EQ(refused.status().message(), "pack: the encoded payloads use graph contexts, the write options do not allow them");
+      }
+    }
   // Format 1.0 payloads without prediction bases.
   auto v1 = writeTargetFile(s, WriteOptions{true});
   ASSERT_TRUE(v1.isOk());

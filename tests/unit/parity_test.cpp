@@ -324,10 +324,12 @@ TEST(Parity, FileVersionIs4ExactlyWhenAPayloadUsesTheBitAndGraphsAreOptional) {
   EXPECT_EQ(info.version_minor, 0u);
   for (const SectionInfo& sec : info.sections) EXPECT_NE(sec.type, "GRPH");
   // With the base: the graph does not pay on this small rig, so the writer gives the file
-  // without it (the golden) and says why; forced, 4.0 with the graph in section 2.
+  // without it (the golden) and says why; forced, 4.0 with the graph in section 2 (without
+  // graph contexts, which would make it 6.0).
   WriteOptions wo;
   wo.packed = true;
   wo.prediction_bases = {&mesh};
+  wo.graph_contexts = false;
   WriteReport report;
   wo.report = &report;
   Result<std::vector<uint8_t>> chosen = writeTargetFile(s, wo);

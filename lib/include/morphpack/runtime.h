@@ -1443,14 +1443,15 @@ struct SparseTargets {
 class TargetFile {
  public:
   /// Validates header, section table, checksums, BASE and TGTS (and the reference structure of
-  /// packed payloads); reads format 1.x, 2.0, 3.0 (block layout), 4.0 (parity-coupled payloads) and 5.0 (derived prediction graphs) and decodes the
-  /// prediction graphs (GRPH) of 2.0, 4.0 and 5.0 files (5.0: derived graphs wait for setBaseMesh) into
+  /// packed payloads); reads format 1.x, 2.0, 3.0 (block layout), 4.0 (parity-coupled payloads), 5.0 (derived prediction graphs) and 6.0 (graph contexts) and decodes the
+  /// prediction graphs (GRPH) of 2.0, 4.0, 5.0 and 6.0 files (5.0 and 6.0: derived graphs wait for setBaseMesh) into
   /// memory it owns. Payload contents are validated when they are decoded.
   bool open(const uint8_t* data, size_t size, std::string* error);
 
   bool packed() const { return packed_; }
-  /// 1, 2 (format 2.0 holds prediction graphs), 3 (format 3.0: the block layout) or 4 (format
-  /// 4.0: payloads may couple the parity of their components; prediction graphs optional).
+  /// 1, 2 (format 2.0 holds prediction graphs), 3 (format 3.0: the block layout), 4 (format
+  /// 4.0: payloads may couple the parity of their components; prediction graphs optional), 5
+  /// (derived prediction graphs) or 6 (payloads may take their contexts from the graph).
   uint32_t versionMajor() const { return version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
   size_t baseCount() const { return bases_.size(); }
   const BaseInfo& base(size_t i) const { return bases_[i]; }
