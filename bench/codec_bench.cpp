@@ -78,6 +78,11 @@ struct Corpus {
   std::vector<uint8_t> file4;
   rt::TargetFile packed4;
   std::vector<uint64_t> scratch4;
+  // Format 6.0: the cubic targets packed with the base's prediction graph and graph contexts
+  // (morph-pack --base, the default since 6.0; the 2.0 and 4.0 files are --no-graph-contexts).
+  std::vector<uint8_t> file6;
+  rt::TargetFile packed6;
+  std::vector<uint64_t> scratch6;
   // A variant of the block payloads, measured for docs/format-block.md: values only (no
   // residuals from the previous entry).
   std::vector<std::vector<uint8_t>> block_values_only;
@@ -148,11 +153,20 @@ std::string loadCorpus(const std::string& dir) {
   WriteOptions wo2;
   wo2.packed = true;
   wo2.prediction_bases = {&mesh};
+  wo2.graph_contexts = false;
   Result<std::vector<uint8_t>> file2 = writeTargetFile(c.q, wo2);
   if (!file2) return "pack (2.0): " + file2.status().message();
   c.file2 = std::move(*file2);
   if (!c.packed2.open(c.file2.data(), c.file2.size(), &error)) return "runtime (2.0): " + error;
   c.scratch2.resize((c.packed2.scratchBytes() + 7) / 8);
+  WriteOptions wo6 = wo2;
+  wo6.graph_contexts = true;
+  Result<std::vector<uint8_t>> file6 = writeTargetFile(c.q, wo6);
+  if (!file6) return "pack (6.0): " + file6.status().message();
+  c.file6 = std::move(*file6);
+  if (!c.packed6.open(c.file6.data(), c.file6.size(), &error)) return "runtime (6.0): " + error;
+  if (c.packed6.versionMajor() != 6) return "pack (6.0): graph contexts did not give a 6.0 file";
+  c.scratch6.resize((c.packed6.scratchBytes() + 7) / 8);
   WriteOptions wo3;
   wo3.packed = true;
   wo3.layout = PackedLayout::kBlock;
@@ -332,6 +346,16 @@ void printSizes() {
                 c.file4.size(), c.file2.size(), entries4, payloads4, payloads4 * 8.0 / double(entries4), parity,
                 c.packed4.channelCount());
   }
+  {
+    size_t payloads6 = 0, contexts = 0;
+    for (size_t i = 0; i < c.packed6.channelCount(); ++i) {
+      payloads6 += c.packed6.channel(i).payload_size;
+      contexts += (c.packed6.channel(i).payload[0] & rt::kGraphContextBit) != 0;
+    }
+    std::printf("format 6.0 (--base, graph contexts): file %zu bytes (2.0: %zu), payloads %zu, %zu of %zu payloads "
+                "with graph contexts\n",
+                c.file6.size(), c.file2.size(), payloads6, contexts, c.packed6.channelCount());
+  }
   std::printf("runtime: scratch %zu bytes; SparseTargets of all targets %zu bytes\n\n",
               c.packed.scratchBytes(), [&] {
                 rt::SparseTargets st;
@@ -362,11 +386,11 @@ void meshoptDecode(benchmark::State& state) {
 // The file of format kVersion (1, 2, 3 or 4) and its scratch.
 template <int kVersion>
 const rt::TargetFile& fileOf(Corpus& c) {
-  return kVersion == 4 ? c.packed4 : kVersion == 3 ? c.packed3 : kVersion == 2 ? c.packed2 : c.packed;
+  return kVersion == 6 ? c.packed6 : kVersion == 4 ? c.packed4 : kVersion == 3 ? c.packed3 : kVersion == 2 ? c.packed2 : c.packed;
 }
 template <int kVersion>
 std::vector<uint64_t>& scratchOf(Corpus& c) {
-  return kVersion == 4 ? c.scratch4 : kVersion == 3 ? c.scratch3 : kVersion == 2 ? c.scratch2 : c.scratch;
+  return kVersion == 6 ? c.scratch6 : kVersion == 4 ? c.scratch4 : kVersion == 3 ? c.scratch3 : kVersion == 2 ? c.scratch2 : c.scratch;
 }
 
 // Every target into indices + quantized integers (what meshopt decodes to), each once; from the
@@ -516,6 +540,8 @@ int main(int argc, char** argv) {
            {"rt_decodeChannel_each_v2", runtimeDecodeChannelV2},
            {"rt_accumulate_packed_v2", runtimeAccumulatePacked<2>},
            {"rt_decodeTargets_v4_parity", runtimeDecodeTargets<4>},
+           {"rt_decodeTargets_v6_contexts", runtimeDecodeTargets<6>},
+           {"rt_accumulate_packed_v6_contexts", runtimeAccumulatePacked<6>},
            {"rt_accumulate_packed_v4_parity", runtimeAccumulatePacked<4>},
            {"rt_decodeTargets_v3_block", runtimeDecodeTargets<3>},
            {"rt_accumulate_packed_v3_block", runtimeAccumulatePacked<3>},

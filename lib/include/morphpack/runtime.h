@@ -551,6 +551,24 @@ inline uint32_t scaleValueLow(int64_t scale, int64_t v) {
 /// sparse or dense storage, with or without parity-coupled components (kParity: format 4.0's
 /// mode bit 4, a template parameter so that payloads without it decode by the same loop as
 /// before). Returns nullptr or an error message.
+/// Graph contexts: how many of vertex v's lower-index neighbours are stored (`*stored`, from
+/// `tokens`, each vertex's tokens + 1 or 0) and the sums of their tokens per component (`sum`);
+/// returns the neighbour count.
+inline uint32_t neighbourTokens(const GraphView& g, const uint8_t* tokens, uint32_t nc, uint32_t v,
+                                uint32_t* stored, uint32_t* sum) {
+  const uint32_t b = g.first[v], q1 = g.first[v + 1];
+  uint32_t st = 0;
+  sum[0] = sum[1] = sum[2] = sum[3] = 0;
+  for (uint32_t q = b; q < q1; ++q) {
+    const uint8_t* tk = tokens + size_t(g.neighbours[q]) * nc;
+    if (!tk[0]) continue;
+    ++st;
+    for (uint32_t k = 0; k < nc; ++k) sum[k] += tk[k] - 1u;
+  }
+  *stored = st;
+  return q1 - b;
+}
+
 /// kGraphCtx (format 6.0's mode bit 5, graph predictors only): the gap and value contexts come
 /// from the graph neighbours; `tokens` (vertex_count * components bytes, zero) receives each
 /// decoded entry's value tokens + 1 at its vertex.
@@ -573,6 +591,8 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
   uint32_t gap_aux = 0;  // aux of the previous gap token
   uint32_t rp = 0;
   uint64_t index = 0;
+  // kGraphCtx: the stored lower neighbours of vertex nb_vertex, and their token sums.
+  uint32_t nb_vertex = 0xffffffffu, nb_stored = 0, nb_sum[4] = {0, 0, 0, 0};
   // Entries whose symbols surely have their renormalization bytes in the stream (two a symbol)
   // skip the end-of-stream checks.
   const size_t safe_bytes = 2 * size_t(nc + 1);
@@ -583,15 +603,18 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
     if (kSparse) {
       uint32_t gctx = gap_aux & 3;
       if (kGraphCtx) {
-        // The vertex after the previous entry's: how many of its lower neighbours are stored.
+        // The vertex after the previous entry's: how many of its lower neighbours are stored
+        // (and their token sums, which the values reuse when the gap is 0, the common case).
         const uint64_t u = e == 0 ? 0 : index + 1;
-        uint32_t n = 0, st = 0;
+        uint32_t n = 0;
         if (u < vertex_count) {
-          const uint32_t b = graph->first[u], q1 = graph->first[u + 1];
-          n = q1 - b;
-          for (uint32_t q = b; q < q1; ++q) st += tokens[size_t(graph->neighbours[q]) * nc] != 0;
+          n = neighbourTokens(*graph, tokens, nc, uint32_t(u), &nb_stored, nb_sum);
+          nb_vertex = uint32_t(u);
+        } else {
+          nb_stored = 0;
+          nb_vertex = 0xffffffffu;
         }
-        gctx = graphGapContext(n, st);
+        gctx = graphGapContext(n, nb_stored);
       }
       const uint32_t g = sr.decode(safe, t.slots, t.context[gctx]);
       gap_aux = slotAux(g);
@@ -617,16 +640,10 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
     // kGraphCtx: the stored state of the entry's lower neighbours and their token means.
     uint32_t nstate = 0, tmean[4] = {0, 0, 0, 0};
     if (kGraphCtx) {
-      const uint32_t b = graph->first[index], q1 = graph->first[index + 1];
-      uint32_t st = 0, sum[4] = {0, 0, 0, 0};
-      for (uint32_t q = b; q < q1; ++q) {
-        const uint8_t* tk = tokens + size_t(graph->neighbours[q]) * nc;
-        if (!tk[0]) continue;
-        ++st;
-        for (uint32_t k = 0; k < nc; ++k) sum[k] += tk[k] - 1u;
-      }
-      nstate = graphStoredState(q1 - b, st);
-      for (uint32_t k = 0; k < nc; ++k) tmean[k] = valueAux(neighbourTokenMean(sum[k], st));
+      uint32_t n = graph->first[index + 1] - graph->first[index];
+      if (index != nb_vertex) n = neighbourTokens(*graph, tokens, nc, uint32_t(index), &nb_stored, nb_sum);
+      nstate = graphStoredState(n, nb_stored);
+      for (uint32_t k = 0; k < nc; ++k) tmean[k] = valueAux(neighbourTokenMean(nb_sum[k], nb_stored));
     }
     for (uint32_t k = 0; k < nc; ++k) {
       uint32_t ctx;
