@@ -457,7 +457,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
                                       : keep2         ? kVersion2Major
                                                       : kFormatVersionMajor;
       if (contexts)
-        options.report->reason = std::string(keep2 ? "format 6.0 (graph contexts)" : parity ? "format 4.0 without a prediction graph" : "format 1.0") +
+        options.report->reason = std::string(keep2 ? (derive ? "format 6.0 (graph contexts, derived prediction graph)" : "format 6.0 (graph contexts)")
+                                                   : parity ? "format 4.0 without a prediction graph" : "format 1.0") +
                                  ": the file with the " + (derive ? "derived " : "") + "graph (" + std::to_string(out.b.size()) + " bytes, graph included) is " +
                                  (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
                                  std::to_string(v1_file.size()) + " bytes)";

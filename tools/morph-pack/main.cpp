@@ -32,7 +32,9 @@ int main(int argc, char** argv) {
   WriteOptions wo;
   wo.packed = true;
   app.add_flag("--force-v2", wo.force_version2,
-               "With --base: write format 2.0 even when it is not smaller than format 1.0");
+               "With --base: write the file with the prediction graph (format 2.0; 4.0, 5.0 or 6.0 "
+               "where the payloads or --graph need them) even when it is not smaller than the file "
+               "without (format 1.0)");
   bool no_graph_contexts = false;
   app.add_flag("--no-graph-contexts", no_graph_contexts,
                "With --base: code the channels that predict from the graph with the contexts of "
