@@ -20,7 +20,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> base_paths;
   app.add_option("--base", base_paths,
                  "Base mesh to predict from (repeatable, one per base; matched by fingerprint): "
-                 "writes format 2.0 with its prediction graph when that is smaller than 1.0, else 1.0");
+                 "writes format 2.0 with its prediction graph (6.0 where graph contexts pay) when that is "
+                 "smaller than 1.0, else 1.0");
   std::string graph = "stored";
   app.add_option("--graph", graph,
                  "With --base: 'stored' (the file holds each base's prediction graph) or 'faces' "
