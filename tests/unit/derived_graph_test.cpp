@@ -22,6 +22,7 @@ using namespace morphpack;
 
 namespace {
 
+using testing_data::expectSameChannels;
 using testing_data::faceMesh;
 using testing_data::testdata;
 
@@ -37,17 +38,6 @@ std::vector<std::vector<uint8_t>> sectionsOf(const std::vector<uint8_t>& file, c
   for (const SectionInfo& sec : info.sections)
     if (sec.type == type) out.emplace_back(file.begin() + long(sec.offset), file.begin() + long(sec.offset + sec.size));
   return out;
-}
-
-void expectSameChannels(const TargetSet& a, const TargetSet& b) {
-  ASSERT_EQ(a.targets.size(), b.targets.size());
-  for (size_t t = 0; t < a.targets.size(); ++t) {
-    ASSERT_EQ(a.targets[t].channels.size(), b.targets[t].channels.size());
-    for (size_t c = 0; c < a.targets[t].channels.size(); ++c) {
-      EXPECT_EQ(a.targets[t].channels[c].indices, b.targets[t].channels[c].indices) << t << "/" << c;
-      EXPECT_EQ(a.targets[t].channels[c].quantized, b.targets[t].channels[c].quantized) << t << "/" << c;
-    }
-  }
 }
 
 struct Files {

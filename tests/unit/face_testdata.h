@@ -9,6 +9,7 @@
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/mesh_io.h"
 #include "morphpack/mesh.h"
+#include "morphpack/target_set.h"
 
 namespace morphpack {
 namespace testing_data {
@@ -26,6 +27,19 @@ inline Mesh faceMesh() {
   Result<Mesh> m = readMesh(path, testdata("face/base.obj"));
   EXPECT_TRUE(m.isOk()) << m.status().message();
   return m.isOk() ? *m : Mesh{};
+}
+
+/// Expects `a` and `b` to hold the same targets with the same channels, index for index and
+/// integer for integer (the quantized channels of packed files).
+inline void expectSameChannels(const TargetSet& a, const TargetSet& b) {
+  ASSERT_EQ(a.targets.size(), b.targets.size());
+  for (size_t t = 0; t < a.targets.size(); ++t) {
+    ASSERT_EQ(a.targets[t].channels.size(), b.targets[t].channels.size());
+    for (size_t c = 0; c < a.targets[t].channels.size(); ++c) {
+      EXPECT_EQ(a.targets[t].channels[c].indices, b.targets[t].channels[c].indices) << t << "/" << c;
+      EXPECT_EQ(a.targets[t].channels[c].quantized, b.targets[t].channels[c].quantized) << t << "/" << c;
+    }
+  }
 }
 
 }  // namespace testing_data

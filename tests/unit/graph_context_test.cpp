@@ -18,6 +18,7 @@ using namespace morphpack;
 
 namespace {
 
+using testing_data::expectSameChannels;
 using testing_data::faceMesh;
 using testing_data::testdata;
 
@@ -27,17 +28,6 @@ TargetSet readSet(const std::vector<uint8_t>& file, TargetFileInfo* info = nullp
   Result<TargetSet> s = readTargetFile(file.data(), file.size(), info, ro);
   EXPECT_TRUE(s.isOk()) << s.status().message();
   return s.isOk() ? *s : TargetSet{};
-}
-
-void expectSameChannels(const TargetSet& a, const TargetSet& b) {
-  ASSERT_EQ(a.targets.size(), b.targets.size());
-  for (size_t t = 0; t < a.targets.size(); ++t) {
-    ASSERT_EQ(a.targets[t].channels.size(), b.targets[t].channels.size());
-    for (size_t c = 0; c < a.targets[t].channels.size(); ++c) {
-      EXPECT_EQ(a.targets[t].channels[c].indices, b.targets[t].channels[c].indices) << t << "/" << c;
-      EXPECT_EQ(a.targets[t].channels[c].quantized, b.targets[t].channels[c].quantized) << t << "/" << c;
-    }
-  }
 }
 
 // The mode byte of every channel payload, in file order.
