@@ -39,10 +39,12 @@ const uint32_t kBase = fourcc("BASE");
 const uint32_t kTgts = fourcc("TGTS");
 const uint32_t kChan = fourcc("CHAN");
 const uint32_t kGrph = fourcc("GRPH");
+const uint32_t kTabs = fourcc("TABS");
 constexpr uint16_t kVersion2Major = 2;
 constexpr uint16_t kVersion4Major = kFormatVersion4Major;
 constexpr uint16_t kVersion5Major = rt::kFormatMajor5;
 constexpr uint16_t kVersion6Major = rt::kFormatMajor6;
+constexpr uint16_t kVersion7Major = rt::kFormatMajor7;
 
 // ---- little-endian writer ----
 struct Writer {
@@ -281,9 +283,11 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   }
   sections.emplace_back(kBase, std::move(base.b));
 
+  // TGTS; each channel's payload section is patched in once the first one is known (format
+  // 7.0 puts TABS before the payloads).
   Writer tg;
+  std::vector<size_t> section_fields;
   tg.u32(uint32_t(set.targets.size()));
-  uint32_t section = with_graph ? 3 : 2;
   for (const Target& t : set.targets) {
     tg.str(t.name);
     tg.u32(t.base);
@@ -298,10 +302,19 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       tg.u32(uint32_t(c.entryCount(set.bases[t.base].vertex_count)));
       tg.f32(c.storage == Storage::kSparseQuantized ? c.step : 0.0f);
       tg.f64(c.error_bound);
-      tg.u32(section++);
+      section_fields.push_back(tg.b.size());
+      tg.u32(0);
     }
   }
+  auto targetsSection = [&](uint32_t section) {
+    for (size_t at : section_fields) {
+      for (int b = 0; b < 4; ++b) tg.b[at + size_t(b)] = uint8_t(section >> (8 * b));
+      ++section;
+    }
+    return std::move(tg.b);
+  };
   std::vector<std::vector<uint8_t>> payloads;
+  std::vector<uint8_t> tabs;  // format 7.0: the TABS section body
   Writer grph;
   std::vector<uint8_t> v1_file;  // the file without graphs, when the estimate leaves the choice in doubt
   bool parity = false;           // a payload uses the parity bit: format 4.0
@@ -309,22 +322,31 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     return std::any_of(payloads.begin(), payloads.end(), [](const std::vector<uint8_t>& p) { return payloadUsesParity(p); });
   };
   bool contexts = false;  // a payload uses the graph-context bit: format 6.0
+  bool shared = false;    // a payload uses the shared-table bit: format 7.0
   if (with_graph) {
     std::vector<const PredictionGraph*> by_base(set.bases.size(), nullptr);
     for (size_t g = 0; g < graphs.size(); ++g) by_base[graph_bases[g]] = &graphs[g];
     std::vector<uint64_t> without_graph;
     if (options.encoded) {
       MORPHPACK_RETURN_IF_ERROR(copyEncoded(set, *options.encoded, payloads, &without_graph));
+      tabs = options.encoded->shared_tables;
     } else {
       MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads, by_base, &without_graph,
-                                                                options.graph_contexts));
+                                                                options.graph_contexts,
+                                                                options.shared_tables ? &tabs : nullptr));
     }
     contexts = std::any_of(payloads.begin(), payloads.end(),
                            [](const std::vector<uint8_t>& p) { return payloadUsesGraphContexts(p); });
     if (contexts && !options.graph_contexts)
       return usageError("pack: the encoded payloads use graph contexts, the write options do not allow them");
-    // Formats 5.0 and 6.0: every graph record starts with its kind byte.
-    const bool kinds = derive || contexts;
+    shared = !tabs.empty();
+    if (shared && !options.shared_tables)
+      return usageError("pack: the encoded payloads use shared tables, the write options do not allow them");
+    if (std::any_of(payloads.begin(), payloads.end(),
+                    [](const std::vector<uint8_t>& p) { return payloadUsesSharedTables(p); }) != shared)
+      return internalError("pack: the payloads and the shared tables disagree");
+    // Formats 5.0 to 7.0: every graph record starts with its kind byte.
+    const bool kinds = derive || contexts || shared;
     grph.u32(uint32_t(graphs.size()));
     for (size_t g = 0; g < graphs.size(); ++g) {
       std::vector<uint8_t> record = encodePredictionGraph(graphs[g], derive);
@@ -336,12 +358,15 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     // The parity rule reads the channel's integers alone: the file without graphs uses the
     // parity bit exactly when this one does, so the choice is 4.0 with or without graphs then.
     parity = anyParity();
-    const std::string with_name = contexts ? std::string("format 6.0 (graph contexts") +
+    const std::string with_name = shared ? std::string("format 7.0 (shared tables") +
+                                               (contexts ? ", graph contexts" : "") +
+                                               (derive ? ", derived prediction graph)" : ")")
+                                  : contexts ? std::string("format 6.0 (graph contexts") +
                                                  (derive ? ", derived prediction graph)" : ")")
                                   : derive ? "format 5.0 (derived prediction graph)"
                                   : parity ? "format 4.0 with the prediction graph"
                                            : "format 2.0";
-    const uint16_t with_major = contexts ? kVersion6Major : derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
+    const uint16_t with_major = shared ? kVersion7Major : contexts ? kVersion6Major : derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
     // The 2.0 file costs the graph (section, table entry, alignment) and saves on the channels
     // that use a graph predictor, against the encoder's estimate of their best without one.
     uint64_t estimate = 0, v2_payloads = 0;
@@ -349,7 +374,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       estimate += without_graph[k];
       v2_payloads += payloads[k].size();
     }
-    const uint64_t v2_cost = v2_payloads + grph.b.size() + kSectionEntrySize + 8;
+    const uint64_t v2_cost = v2_payloads + grph.b.size() + kSectionEntrySize + 8 +
+                             (shared ? tabs.size() + kSectionEntrySize + 8 : 0);
     if (options.force_version2) {
       if (options.report) {
         options.report->version_major = with_major;
@@ -404,8 +430,9 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       }
   }
 
-  sections.emplace_back(kTgts, std::move(tg.b));
+  sections.emplace_back(kTgts, targetsSection(with_graph ? (shared ? 4 : 3) : 2));
   if (with_graph) sections.emplace_back(kGrph, std::move(grph.b));
+  if (shared) sections.emplace_back(kTabs, std::move(tabs));
   for (auto& p : payloads) sections.emplace_back(kChan, std::move(p));
 
   // Lay out: header, table, then payloads at 8-byte aligned offsets with zero padding.
@@ -422,6 +449,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   out.b.reserve(file_size);
   out.b.insert(out.b.end(), kMagic, kMagic + 4);
   const uint16_t major = version3 ? kFormatVersion3Major
+                         : shared   ? kVersion7Major
                          : contexts ? kVersion6Major
                          : derive  ? kVersion5Major
                          : parity  ? kVersion4Major
@@ -451,14 +479,20 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   if (!v1_file.empty()) {  // in doubt: the smaller file, the one without graphs on a tie
     const bool keep2 = out.b.size() < v1_file.size();
     if (options.report) {
-      options.report->version_major = keep2 && contexts ? kVersion6Major
+      options.report->version_major = keep2 && shared ? kVersion7Major
+                                      : keep2 && contexts ? kVersion6Major
                                       : keep2 && derive ? kVersion5Major
                                       : parity        ? kVersion4Major
                                       : keep2         ? kVersion2Major
                                                       : kFormatVersionMajor;
-      if (contexts)
-        options.report->reason = std::string(keep2 ? (derive ? "format 6.0 (graph contexts, derived prediction graph)" : "format 6.0 (graph contexts)")
-                                                   : parity ? "format 4.0 without a prediction graph" : "format 1.0") +
+      const std::string with_name = shared ? std::string("format 7.0 (shared tables") +
+                                                 (contexts ? ", graph contexts" : "") +
+                                                 (derive ? ", derived prediction graph)" : ")")
+                                    : derive ? "format 6.0 (graph contexts, derived prediction graph)"
+                                             : "format 6.0 (graph contexts)";
+      if (contexts || shared)
+        options.report->reason = (keep2 ? with_name
+                                        : std::string(parity ? "format 4.0 without a prediction graph" : "format 1.0")) +
                                  ": the file with the " + (derive ? "derived " : "") + "graph (" + std::to_string(out.b.size()) + " bytes, graph included) is " +
                                  (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
                                  std::to_string(v1_file.size()) + " bytes)";
@@ -566,11 +600,13 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   uint32_t reserved = h.u32();
   if (info.version_major != kFormatVersionMajor && info.version_major != kVersion2Major &&
       info.version_major != kFormatVersion3Major && info.version_major != kVersion4Major &&
-      info.version_major != kVersion5Major && info.version_major != kVersion6Major)
+      info.version_major != kVersion5Major && info.version_major != kVersion6Major &&
+      info.version_major != kVersion7Major)
     return unsupported("format version " + std::to_string(info.version_major) + "." +
                        std::to_string(info.version_minor) + " is not supported (this reader reads " +
-                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0, 5.0 and 6.0 files)");
-  const bool version6 = info.version_major == kVersion6Major;  // 5.0 with the graph-context bit
+                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0, 5.0, 6.0 and 7.0 files)");
+  const bool version7 = info.version_major == kVersion7Major;  // 6.0 with the TABS section and the shared-table bit
+  const bool version6 = info.version_major == kVersion6Major || version7;  // 5.0 with the graph-context bit
   const bool version5 = info.version_major == kVersion5Major || version6;  // 4.0's payloads, GRPH with kind bytes
   const bool version2 = info.version_major == kVersion2Major || version5;
   const bool version3 = info.version_major == kFormatVersion3Major;
@@ -623,10 +659,12 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
     return invalidInput("the first two sections must be 'BASE' and 'TGTS'");
   // GRPH: section 2 of every 2.0 file, and of the 4.0 files that have prediction graphs.
   const bool with_graph = version2 || (version4 && section_count >= 3 && types[2] == kGrph);
-  const uint32_t first_chan = with_graph ? 3 : 2;
-  const std::string vname = version6 ? "6.0" : version5 ? "5.0" : "2.0";
+  const uint32_t first_chan = with_graph ? (version7 ? 4 : 3) : 2;
+  const std::string vname = version7 ? "7.0" : version6 ? "6.0" : version5 ? "5.0" : "2.0";
   if (version2 && (section_count < 3 || types[2] != kGrph))
     return invalidInput("a format " + vname + " file must have section 2 'GRPH'");
+  if (version7 && (section_count < 4 || types[3] != kTabs))
+    return invalidInput("a format 7.0 file must have section 3 'TABS'");
   if (version2 && !info.packed()) return invalidInput("a format " + vname + " file must be packed");
   if (version3 && !info.packed()) return invalidInput("a format 3.0 file must be packed");
   if (version4 && !info.packed()) return invalidInput("a format 4.0 file must be packed");
@@ -779,7 +817,12 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   if (info.packed() && !version3)
     MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(
         set, payloads, entry_counts, graph_of,
-        version6 ? PackedVersion::k6 : version4 ? PackedVersion::k4 : version2 ? PackedVersion::k2 : PackedVersion::k1));
+        version7   ? PackedVersion::k7
+        : version6 ? PackedVersion::k6
+        : version4 ? PackedVersion::k4
+        : version2 ? PackedVersion::k2
+                   : PackedVersion::k1,
+        version7 ? spans[3] : ByteSpan{}));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
   if (info_out) *info_out = std::move(info);
   return set;

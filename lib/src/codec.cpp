@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -28,7 +29,8 @@ using rt::kValueClasses;
 
 static_assert(rt::kMaxValuesPerPackedByte == kMaxValuesPerPackedByte, "rule shared with the container");
 static_assert(uint8_t(PackedVersion::k1) == rt::kPayloadV1 && uint8_t(PackedVersion::k2) == rt::kPayloadV2 &&
-                  uint8_t(PackedVersion::k4) == rt::kPayloadV4 && uint8_t(PackedVersion::k6) == rt::kPayloadV6,
+                  uint8_t(PackedVersion::k4) == rt::kPayloadV4 && uint8_t(PackedVersion::k6) == rt::kPayloadV6 &&
+                  uint8_t(PackedVersion::k7) == rt::kPayloadV7,
               "the same version numbers");
 
 // Context ids of the encoder: 0..2 gap contexts, 3 + k * 12 + class value contexts; with graph
@@ -379,47 +381,94 @@ void putVarint(std::vector<uint8_t>& out, uint32_t v) {
   out.push_back(uint8_t(v));
 }
 
-// Appends rans_size, raw_size and the two streams of the symbols in `s` (tables of contexts
-// first_ctx..ctx_count-1); nothing but the two zero sizes when there are no symbols and `empty`.
-void appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count, bool empty, std::vector<uint8_t>& out) {
-  std::vector<uint8_t> rans;
-  BitWriter raw;
-  if (!empty) {
-    Table tables[kMaxContexts];
-    for (uint32_t x = first_ctx; x < ctx_count; ++x) {
-      tables[x] = chooseTable(s.hist[x]);
-      writeTable(raw, tables[x]);
-    }
-    for (size_t i = 0; i < s.tok.size(); ++i) raw.put(s.extra[i], s.nextra[i]);
-    raw.flush();
-    // rANS, two interleaved states, symbols encoded last to first.
-    uint32_t x[2] = {kRansLow, kRansLow};
-    std::vector<uint8_t> rev;
-    for (size_t i = s.tok.size(); i-- > 0;) {
-      const Table& t = tables[s.ctx[i]];
-      uint32_t sym = s.tok[i];
-      uint32_t f = t.nsym == 0 ? 1 : t.freq[sym];
-      uint32_t cum = t.nsym == 0 ? 0 : t.cum[sym];
-      uint32_t pb = t.nsym == 0 ? 0 : t.pb;
-      uint32_t& st = x[i & 1];
-      uint32_t x_max = ((kRansLow >> pb) << 8) * f;
-      while (st >= x_max) {
-        rev.push_back(uint8_t(st));
-        st >>= 8;
-      }
-      st = ((st / f) << pb) + (st % f) + cum;
-    }
-    for (int k = 0; k < 2; ++k)
-      for (int b = 0; b < 4; ++b) rans.push_back(uint8_t(x[k] >> (8 * b)));
-    rans.insert(rans.end(), rev.rbegin(), rev.rend());
+// Appends the two zero stream sizes of an empty payload.
+void appendEmptyStreams(std::vector<uint8_t>& out) {
+  putVarint(out, 0);
+  putVarint(out, 0);
+}
+
+// Appends rans_size, raw_size and the two streams: the raw stream starts with `raw` (the
+// tables, already written), then `extra_bits` bits of `extra` (the extra bits of the tokens,
+// packed as BitWriter packs them); the symbols (ctx, tok) are coded with `tables`.
+void appendCodedStreams(const uint8_t* ctx, const uint8_t* tok, size_t n, const Table* tables, BitWriter& raw,
+                        const uint8_t* extra, uint64_t extra_bits, std::vector<uint8_t>& out) {
+  for (uint64_t b = 0; b < extra_bits; b += 32) {
+    const uint32_t m = uint32_t(std::min<uint64_t>(32, extra_bits - b));
+    uint64_t v = 0;
+    const size_t first = size_t(b >> 3), last = size_t((b + m - 1) >> 3);
+    for (size_t i = first; i <= last; ++i) v |= uint64_t(extra[i]) << (8 * (i - first));
+    raw.put(uint32_t(v >> (b & 7)), m);
   }
+  raw.flush();
+  // rANS, two interleaved states, symbols encoded last to first.
+  std::vector<uint8_t> rans;
+  uint32_t x[2] = {kRansLow, kRansLow};
+  std::vector<uint8_t> rev;
+  for (size_t i = n; i-- > 0;) {
+    const Table& t = tables[ctx[i]];
+    uint32_t sym = tok[i];
+    uint32_t f = t.nsym == 0 ? 1 : t.freq[sym];
+    uint32_t cum = t.nsym == 0 ? 0 : t.cum[sym];
+    uint32_t pb = t.nsym == 0 ? 0 : t.pb;
+    uint32_t& st = x[i & 1];
+    uint32_t x_max = ((kRansLow >> pb) << 8) * f;
+    while (st >= x_max) {
+      rev.push_back(uint8_t(st));
+      st >>= 8;
+    }
+    st = ((st / f) << pb) + (st % f) + cum;
+  }
+  for (int k = 0; k < 2; ++k)
+    for (int b = 0; b < 4; ++b) rans.push_back(uint8_t(x[k] >> (8 * b)));
+  rans.insert(rans.end(), rev.rbegin(), rev.rend());
   putVarint(out, uint32_t(rans.size()));
   putVarint(out, uint32_t(raw.bytes.size()));
   out.insert(out.end(), rans.begin(), rans.end());
   out.insert(out.end(), raw.bytes.begin(), raw.bytes.end());
 }
 
-std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& s) {
+// The extra bits of `s`, packed.
+BitWriter extraBitsOf(const Symbols& s) {
+  BitWriter w;
+  for (size_t i = 0; i < s.tok.size(); ++i) w.put(s.extra[i], s.nextra[i]);
+  return w;
+}
+
+// Appends rans_size, raw_size and the two streams of the symbols in `s` (tables of contexts
+// first_ctx..ctx_count-1); nothing but the two zero sizes when there are no symbols and `empty`.
+void appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count, bool empty, std::vector<uint8_t>& out) {
+  if (empty) return appendEmptyStreams(out);
+  Table tables[kMaxContexts];
+  BitWriter raw;
+  for (uint32_t x = first_ctx; x < ctx_count; ++x) {
+    tables[x] = chooseTable(s.hist[x]);
+    writeTable(raw, tables[x]);
+  }
+  BitWriter extra = extraBitsOf(s);
+  const uint64_t extra_bits = uint64_t(extra.bytes.size()) * 8 + extra.count;
+  extra.flush();
+  appendCodedStreams(s.ctx.data(), s.tok.data(), s.tok.size(), tables, raw, extra.bytes.data(), extra_bits, out);
+}
+
+// Format 7.0: what the table-sharing pass needs of a channel's encoding.
+struct KeptSymbols {
+  std::vector<uint8_t> prefix;  // mode byte, reference distance and scales
+  std::vector<uint8_t> ctx, tok;
+  std::vector<uint8_t> extra;   // the extra bits, packed
+  uint64_t extra_bits = 0;
+  uint32_t first = 0, count = 0, components = 0;
+  bool graph_contexts = false;
+  bool empty = true;     // no streams
+  size_t min_size = 0;   // padding rule
+};
+
+// Pads `out` so that entries * components <= 64 * bytes (readers bound allocations by it).
+void padPayload(std::vector<uint8_t>& out, size_t min_size) {
+  if (out.size() < min_size) out.resize(min_size, 0);
+}
+
+std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& s,
+                              KeptSymbols* keep = nullptr) {
   tokenize(c, vc, p, s);
   const bool dense = c.storage == Storage::kDenseFloat;
   const size_t n = c.entryCount(vc);
@@ -429,12 +478,287 @@ std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoi
   if (rt::hasRefDistance(p.predictor)) putVarint(out, p.ref_distance);
   if (rt::hasScales(p.predictor))
     for (uint32_t k = 0; k < c.components; ++k) putVarint(out, rt::zigzag(uint32_t(p.scale[k])));
+  const size_t values = n * c.components;
+  const size_t min_size = (values + kMaxValuesPerPackedByte - 1) / kMaxValuesPerPackedByte;
+  if (keep) {
+    keep->prefix = out;
+    keep->first = dense ? kGapContexts : 0;
+    keep->count = contextCount(c, p.graph_contexts);
+    keep->components = c.components;
+    keep->graph_contexts = p.graph_contexts;
+    keep->empty = n == 0;
+    keep->min_size = min_size;
+    keep->ctx = s.ctx;
+    keep->tok = s.tok;
+    BitWriter extra = extraBitsOf(s);
+    keep->extra_bits = uint64_t(extra.bytes.size()) * 8 + extra.count;
+    extra.flush();
+    keep->extra = std::move(extra.bytes);
+  }
   appendStreams(s, dense ? kGapContexts : 0, contextCount(c, p.graph_contexts), n == 0, out);
-  // Pad so that entries * components <= 64 * bytes (readers bound allocations by it).
-  size_t values = n * c.components;
-  size_t min_size = (values + kMaxValuesPerPackedByte - 1) / kMaxValuesPerPackedByte;
-  if (out.size() < min_size) out.resize(min_size, 0);
+  padPayload(out, min_size);
   return out;
+}
+
+// Format 7.0: shared tables (docs/format-packed.md, "Format 7.0: shared tables").
+
+// The encoder's search: up to this many tables a context in a group, and rounds of it
+// (assignment of the payloads' contexts to tables, then the tables from the assignment).
+constexpr uint32_t kPoolSearchRounds = 8;
+
+// Bits of coding the symbols counted in `h` with `t`; 1e300 when `t` cannot code one of them.
+double codedBits(const uint32_t* h, const Table& t) {
+  static const double* const log2_of = log2Table();
+  if (t.nsym == 0) {
+    for (uint32_t s = 1; s < kTokenCount; ++s)
+      if (h[s]) return 1e300;
+    return 0;
+  }
+  double bits = 0;
+  for (uint32_t s = 0; s < kTokenCount; ++s) {
+    if (!h[s]) continue;
+    if (s >= t.nsym || t.freq[s] == 0) return 1e300;
+    bits += double(h[s]) * (double(t.pb) - log2_of[t.freq[s]]);
+  }
+  return bits;
+}
+
+// The bits writeTable writes for `t`.
+uint32_t writtenBits(const Table& t) {
+  if (t.nsym == 0) return 1;
+  uint32_t bits = 1 + 7 + 4 + 7;
+  for (uint32_t s = 0; s < t.nsym; ++s)
+    if (s != t.imax) bits += gammaBits(t.freq[s] + 1);
+  return bits;
+}
+
+// The per-context histograms of a kept channel (contexts 0..count-1).
+std::vector<uint32_t> histogramsOf(const KeptSymbols& k) {
+  std::vector<uint32_t> h(size_t(k.count) * kTokenCount, 0);
+  for (size_t i = 0; i < k.tok.size(); ++i) ++h[size_t(k.ctx[i]) * kTokenCount + k.tok[i]];
+  return h;
+}
+
+// The tables of one payload layout (graph contexts or not, component count) in TABS: for each
+// context, the tables a payload may take instead of its own.
+struct TableGroup {
+  bool graph = false;
+  uint32_t components = 0;
+  std::vector<std::vector<Table>> tables;  // per context
+};
+
+// The payload of `k` with the shared-table bit: at context x, choice[x] >= 0 takes that table
+// of the group's context (`group`), -1 its own table.
+std::vector<uint8_t> sharedPayload(const KeptSymbols& k, const std::vector<uint32_t>& hist, const TableGroup& group,
+                                   const std::vector<int32_t>& choice) {
+  std::vector<uint8_t> out = k.prefix;
+  out[0] |= rt::kSharedTableBit;
+  Table tables[kMaxContexts];
+  BitWriter raw;
+  for (uint32_t x = k.first; x < k.count; ++x) {
+    const uint32_t n = uint32_t(group.tables[x].size());
+    if (n > 0) {
+      raw.put(choice[x] >= 0, 1);
+      if (choice[x] >= 0) {
+        raw.put(uint32_t(choice[x]), rt::tableIndexBits(n));
+        tables[x] = group.tables[x][size_t(choice[x])];
+        continue;
+      }
+    }
+    tables[x] = chooseTable(&hist[size_t(x) * kTokenCount]);
+    writeTable(raw, tables[x]);
+  }
+  appendCodedStreams(k.ctx.data(), k.tok.data(), k.tok.size(), tables, raw, k.extra.data(), k.extra_bits, out);
+  padPayload(out, k.min_size);
+  return out;
+}
+
+// Chooses the shared tables of a file and rewrites the payloads that gain by them; gives the
+// body of the TABS section, or nothing (and leaves every payload as it was) when sharing does
+// not pay for the section. Deterministic: channels in file order, layouts in a fixed order.
+std::vector<uint8_t> shareTables(const std::vector<KeptSymbols>& kept, std::vector<std::vector<uint8_t>>& payloads) {
+  struct Member {
+    size_t k;
+    uint32_t first;
+    std::vector<uint32_t> hist;
+    std::vector<double> own;  // own table and data bits per context
+    double plain = 0;
+  };
+  std::vector<TableGroup> groups;
+  std::vector<int32_t> group_of(kept.size(), -1);
+  std::vector<std::vector<int32_t>> choice_of(kept.size());
+  std::vector<std::vector<uint32_t>> hist_of(kept.size());
+  for (int graph = 0; graph < 2; ++graph)
+    for (uint32_t comps = 1; comps <= 4; ++comps) {
+      const uint32_t count = graph ? kGraphGapContexts + comps * kGraphValueClasses : kGapContexts + comps * kValueClasses;
+      std::vector<Member> m;
+      for (size_t k = 0; k < kept.size(); ++k) {
+        const KeptSymbols& ks = kept[k];
+        if (ks.empty || ks.graph_contexts != bool(graph) || ks.components != comps) continue;
+        Member mb;
+        mb.k = k;
+        mb.first = ks.first;
+        mb.hist = histogramsOf(ks);
+        mb.own.assign(count, 0);
+        for (uint32_t x = ks.first; x < count; ++x) {
+          mb.own[x] = tableBits(&mb.hist[size_t(x) * kTokenCount]);
+          mb.plain += mb.own[x];
+        }
+        m.push_back(std::move(mb));
+      }
+      if (m.size() < 2) continue;
+      TableGroup group;
+      group.graph = graph;
+      group.components = comps;
+      std::vector<std::vector<int32_t>> choice(m.size(), std::vector<int32_t>(count, -1));
+      std::vector<uint8_t> active(m.size(), 1);  // the payloads that set the shared-table bit
+      for (uint32_t outer = 0; outer < 3; ++outer) {
+        group.tables.assign(count, {});
+        for (auto& c : choice) std::fill(c.begin(), c.end(), -1);
+        for (uint32_t x = 0; x < count; ++x) {
+          std::vector<size_t> users;  // active members that code context x
+          for (size_t i = 0; i < m.size(); ++i)
+            if (active[i] && x >= m[i].first) users.push_back(i);
+          if (users.size() < 2) continue;
+          // The users by the mean of their tokens at x, for the first split into tables.
+          std::vector<double> mean(m.size(), 0);
+          for (size_t i : users) {
+            const uint32_t* h = &m[i].hist[size_t(x) * kTokenCount];
+            double n = 0, sum = 0;
+            for (uint32_t t = 0; t < kTokenCount; ++t) { n += h[t]; sum += double(h[t]) * t; }
+            mean[i] = n > 0 ? sum / n : 0;
+          }
+          std::vector<size_t> order = users;
+          std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return mean[a] < mean[b]; });
+          double best_saved = 0;
+          std::vector<Table> best_tables;
+          std::vector<int32_t> best_assign;
+          const uint32_t max_tables = uint32_t(std::min<size_t>(rt::kMaxSharedTables, users.size() / 2));
+          for (uint32_t n = 1; n <= max_tables; ++n) {
+            std::vector<int32_t> assign(m.size(), -1);
+            for (size_t r = 0; r < order.size(); ++r) assign[order[r]] = int32_t(r * n / order.size());
+            std::vector<Table> tables(n);
+            double saved = 0;
+            for (uint32_t round = 0; round < kPoolSearchRounds; ++round) {
+              for (uint32_t j = 0; j < n; ++j) {
+                uint32_t sum[kTokenCount] = {};
+                for (size_t i : users)
+                  if (assign[i] == int32_t(j))
+                    for (uint32_t t = 0; t < kTokenCount; ++t) sum[t] += m[i].hist[size_t(x) * kTokenCount + t];
+                tables[j] = chooseTable(sum);
+              }
+              const double index_bits = rt::tableIndexBits(n);
+              bool changed = false;
+              saved = -double(users.size());  // a flag bit each
+              std::vector<uint8_t> taken(n, 0);
+              for (size_t i : users) {
+                const uint32_t* h = &m[i].hist[size_t(x) * kTokenCount];
+                int32_t best_j = -1;
+                double best_bits = m[i].own[x];
+                for (uint32_t j = 0; j < n; ++j) {
+                  const double bits = codedBits(h, tables[j]) + index_bits;
+                  if (bits < best_bits) { best_bits = bits; best_j = int32_t(j); }
+                }
+                if (best_j != assign[i]) changed = true;
+                assign[i] = best_j;
+                saved += m[i].own[x] - best_bits;
+                if (best_j >= 0) taken[size_t(best_j)] = 1;
+              }
+              for (uint32_t j = 0; j < n; ++j)
+                if (taken[j]) saved -= writtenBits(tables[j]);
+              if (!changed) break;
+            }
+            if (saved > best_saved) {
+              // Drop the tables no user takes (the index costs what the count needs).
+              std::vector<int32_t> renumber(n, -1);
+              std::vector<Table> kept_tables;
+              for (size_t i : users)
+                if (assign[i] >= 0 && renumber[size_t(assign[i])] < 0) renumber[size_t(assign[i])] = 0;
+              for (uint32_t j = 0; j < n; ++j)
+                if (renumber[j] >= 0) {
+                  renumber[j] = int32_t(kept_tables.size());
+                  kept_tables.push_back(tables[j]);
+                }
+              for (size_t i : users)
+                if (assign[i] >= 0) assign[i] = renumber[size_t(assign[i])];
+              best_saved = saved;
+              best_tables = std::move(kept_tables);
+              best_assign = assign;
+            }
+          }
+          if (best_tables.empty()) continue;
+          group.tables[x] = std::move(best_tables);
+          for (size_t i : users) choice[i][x] = best_assign[i];
+        }
+        // Each payload sets the bit only where its flags and indices pay.
+        bool changed = false;
+        for (size_t i = 0; i < m.size(); ++i) {
+          double with = 0;
+          for (uint32_t x = m[i].first; x < count; ++x) {
+            const uint32_t n = uint32_t(group.tables[x].size());
+            if (n == 0) { with += m[i].own[x]; continue; }
+            with += 1;
+            if (choice[i][x] >= 0 && active[i])
+              with += codedBits(&m[i].hist[size_t(x) * kTokenCount], group.tables[x][size_t(choice[i][x])]) +
+                      rt::tableIndexBits(n);
+            else
+              with += m[i].own[x];
+          }
+          const uint8_t a = active[i] && with < m[i].plain;
+          if (a != active[i]) changed = true;
+          active[i] = a;
+        }
+        if (!changed) break;
+      }
+      bool any = false;
+      for (size_t i = 0; i < m.size(); ++i) any = any || active[i];
+      if (!any) continue;
+      for (size_t i = 0; i < m.size(); ++i) {
+        if (!active[i]) continue;
+        group_of[m[i].k] = int32_t(groups.size());
+        choice_of[m[i].k] = std::move(choice[i]);
+        hist_of[m[i].k] = std::move(m[i].hist);
+      }
+      groups.push_back(std::move(group));
+    }
+  if (groups.empty()) return {};
+  // The payloads with the shared tables, where they are smaller.
+  std::vector<std::vector<uint8_t>> rewritten(kept.size());
+  int64_t saved = 0;
+  for (size_t k = 0; k < kept.size(); ++k) {
+    if (group_of[k] < 0) continue;
+    std::vector<uint8_t> p = sharedPayload(kept[k], hist_of[k], groups[size_t(group_of[k])], choice_of[k]);
+    if (p.size() < payloads[k].size()) {
+      saved += int64_t(payloads[k].size()) - int64_t(p.size());
+      rewritten[k] = std::move(p);
+    }
+  }
+  // TABS: u32 group count; per group u8 flags (bit 0: graph contexts), u8 components, u16
+  // zero, u32 byte count and, per context, 4 bits of table count and those tables.
+  std::vector<uint8_t> body;
+  auto u32 = [&body](uint32_t v) {
+    for (int b = 0; b < 4; ++b) body.push_back(uint8_t(v >> (8 * b)));
+  };
+  u32(uint32_t(groups.size()));
+  for (const TableGroup& g : groups) {
+    BitWriter w;
+    for (const std::vector<Table>& tables : g.tables) {
+      w.put(uint32_t(tables.size()), 4);
+      for (const Table& t : tables) writeTable(w, t);
+    }
+    w.flush();
+    body.push_back(g.graph ? 1 : 0);
+    body.push_back(uint8_t(g.components));
+    body.push_back(0);
+    body.push_back(0);
+    u32(uint32_t(w.bytes.size()));
+    body.insert(body.end(), w.bytes.begin(), w.bytes.end());
+  }
+  // The section costs its body, a section table entry and up to 7 bytes of alignment.
+  if (saved <= int64_t(body.size()) + 24 + 8) return {};
+  for (size_t k = 0; k < kept.size(); ++k)
+    if (!rewritten[k].empty()) payloads[k] = std::move(rewritten[k]);
+  return body;
 }
 
 }  // namespace
@@ -927,7 +1251,7 @@ Status graphViews(const TargetSet& set, const std::vector<const PredictionGraph*
 // the estimate of the best without one).
 std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, const std::vector<rt::GraphView>& views,
                                    const std::vector<EarlierChannel>& earlier, size_t k, EncodeScratch& w,
-                                   bool graph_contexts, uint64_t* without_graph) {
+                                   bool graph_contexts, uint64_t* without_graph, KeptSymbols* keep = nullptr) {
   Symbols& s = w.s;
   const Channel& c = *earlier[k].channel;
   const uint32_t base = earlier[k].base;
@@ -1078,7 +1402,7 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
     scatter(*best.ref, vc, w.ref_dense);
     best.ref_dense = w.ref_dense.data();
   }
-  std::vector<uint8_t> payload = assemble(c, vc, best, s);
+  std::vector<uint8_t> payload = assemble(c, vc, best, s, keep);
   // The payload itself, or the estimate of the best without the graph.
   *without_graph = rt::usesGraph(best.predictor) ? uint64_t(std::ceil(best_plain_bits / 8)) + 3
                                                  : uint64_t(payload.size());
@@ -1139,7 +1463,7 @@ Result<std::vector<uint8_t>> encodePackedChannelWith(const TargetSet& set,
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
                                                                const std::vector<const PredictionGraph*>& graphs,
                                                                std::vector<uint64_t>* bytes_without_graph,
-                                                               bool graph_contexts) {
+                                                               bool graph_contexts, std::vector<uint8_t>* shared_tables) {
   if (threads > 1024)
     return usageError("pack: threads must be at most 1024, got " + std::to_string(threads));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
@@ -1149,8 +1473,13 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
   for (const Target& t : set.targets)
     for (const Channel& c : t.channels) earlier.push_back({&c, t.base, &t.name});
   std::vector<uint64_t> without_graph(earlier.size(), 0);
+  std::vector<KeptSymbols> kept(shared_tables ? earlier.size() : 0);
   auto encodeOne = [&](size_t k, EncodeScratch& w) {
-    return encodeChannel(set.bases, views, earlier, k, w, graph_contexts, &without_graph[k]);
+    return encodeChannel(set.bases, views, earlier, k, w, graph_contexts, &without_graph[k],
+                         shared_tables ? &kept[k] : nullptr);
+  };
+  auto share = [&](std::vector<std::vector<uint8_t>>& payloads) {
+    if (shared_tables) *shared_tables = shareTables(kept, payloads);
   };
   std::vector<std::vector<uint8_t>> out(earlier.size());
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
@@ -1158,6 +1487,7 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
   if (workers <= 1) {
     EncodeScratch w;
     for (size_t k = 0; k < earlier.size(); ++k) out[k] = encodeOne(k, w);
+    share(out);
     if (bytes_without_graph) *bytes_without_graph = std::move(without_graph);
     return out;
   }
@@ -1170,6 +1500,7 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
   for (size_t w = 1; w < workers; ++w) pool.emplace_back(work);
   work();
   for (std::thread& th : pool) th.join();
+  share(out);
   if (bytes_without_graph) *bytes_without_graph = std::move(without_graph);
   return out;
 }
@@ -1186,6 +1517,8 @@ struct PackedChannelEncoder::State {
   Status graph_status;
   unsigned threads = 1;
   bool graph_contexts = false;
+  bool shared_tables = false;
+  std::deque<KeptSymbols> kept;  // shared_tables: per channel (a deque: stable while encoding)
   size_t targets = 0;
   // Every channel added, in file order, and its payload once encoded. Guarded by `mu`; each
   // channel is encoded outside the lock, with a scratch taken from `spare`.
@@ -1215,7 +1548,13 @@ struct PackedChannelEncoder::State {
         sc->local.insert(sc->local.end(), earlier.begin() + ptrdiff_t(sc->local.size()), earlier.begin() + ptrdiff_t(k + 1));
     }
     uint64_t without_graph = 0;
-    std::vector<uint8_t> payload = encodeChannel(bases, views, sc->local, k, sc->w, graph_contexts, &without_graph);
+    KeptSymbols* keep = nullptr;
+    if (shared_tables) {
+      std::lock_guard<std::mutex> lock(mu);
+      keep = &kept[k];
+    }
+    std::vector<uint8_t> payload =
+        encodeChannel(bases, views, sc->local, k, sc->w, graph_contexts, &without_graph, keep);
     std::lock_guard<std::mutex> lock(mu);
     encoded.payloads[k] = std::move(payload);
     encoded.bytes_without_graph[k] = without_graph;
@@ -1227,10 +1566,11 @@ struct PackedChannelEncoder::State {
 
 PackedChannelEncoder::PackedChannelEncoder(std::vector<BaseFingerprint> bases,
                                            std::vector<const PredictionGraph*> graphs, unsigned threads,
-                                           bool graph_contexts)
+                                           bool graph_contexts, bool shared_tables)
     : state_(std::make_unique<State>()) {
   State& st = *state_;
   st.graph_contexts = graph_contexts;
+  st.shared_tables = shared_tables;
   st.bases = std::move(bases);
   TargetSet shape;  // the bases alone, to check the graphs against
   shape.bases = st.bases;
@@ -1256,6 +1596,7 @@ Status PackedChannelEncoder::add(const Target& target) {
     for (const Channel& c : target.channels) st.earlier.push_back({&c, target.base, &target.name});
     st.encoded.payloads.resize(st.earlier.size());
     st.encoded.bytes_without_graph.resize(st.earlier.size());
+    if (st.shared_tables) st.kept.resize(st.earlier.size());
     ++st.targets;
   }
   if (st.threads == 1)  // one thread: encode right here
@@ -1291,6 +1632,11 @@ Result<EncodedChannels> PackedChannelEncoder::finish() {
   for (std::thread& t : pool) t.join();
   std::lock_guard<std::mutex> lock(st.mu);
   if (st.done != st.earlier.size()) return internalError("pack: the encoder did not encode every channel");
+  if (st.shared_tables) {
+    std::vector<KeptSymbols> kept(std::make_move_iterator(st.kept.begin()), std::make_move_iterator(st.kept.end()));
+    st.kept.clear();
+    st.encoded.shared_tables = shareTables(kept, st.encoded.payloads);
+  }
   return std::move(st.encoded);
 }
 
@@ -1302,6 +1648,10 @@ bool payloadUsesGraphContexts(const std::vector<uint8_t>& payload) {
   return !payload.empty() && (payload[0] & rt::kGraphContextBit) != 0;
 }
 
+bool payloadUsesSharedTables(const std::vector<uint8_t>& payload) {
+  return !payload.empty() && (payload[0] & rt::kSharedTableBit) != 0;
+}
+
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts) {
   return decodePackedChannels(set, payloads, entry_counts, {}, PackedVersion::k1);
@@ -1309,8 +1659,14 @@ Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payload
 
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts,
-                            const std::vector<const PredictionGraph*>& graphs, PackedVersion version) {
+                            const std::vector<const PredictionGraph*>& graphs, PackedVersion version,
+                            ByteSpan shared_tables) {
   const rt::PayloadVersion rules = rt::PayloadVersion(uint8_t(version));
+  // Format 7.0: the table sets of the TABS section (each at least 8 bytes of it).
+  std::vector<rt::TableGroup> table_groups;
+  if (shared_tables.data)
+    if (const char* err = rt::readTableGroups(shared_tables.data, shared_tables.size, table_groups))
+      return invalidInput(err);
   if (payloads.size() != entry_counts.size()) return internalError("payload and entry counts differ");
   if (graphs.size() > set.bases.size()) return internalError("more prediction graphs than bases");
   std::vector<rt::GraphView> views(set.bases.size());
@@ -1356,7 +1712,7 @@ Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payload
           ref ? ref->indices.data() : nullptr, ref ? ref->quantized.data() : nullptr,
           ref ? uint32_t(ref->indices.size()) : 0, dense ? nullptr : c.indices.data(), words.data(),
           tables.data(), views[t.base].first ? &views[t.base] : nullptr,
-          views[t.base].first ? dense_values.data() : nullptr, rules);
+          views[t.base].first ? dense_values.data() : nullptr, rules, table_groups.data(), table_groups.size());
       if (err) return invalidInput(where + err);
       if (c.storage == Storage::kSparseQuantized) {
         c.quantized.resize(words.size());

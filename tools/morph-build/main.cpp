@@ -103,6 +103,11 @@ int main(int argc, char** argv) {
                "Code the channels that predict from the graph with the contexts of formats 2.0 to "
                "5.0 instead of contexts from the graph neighbours (format 6.0): larger, but "
                "readable by readers of those formats");
+  bool no_shared_tables = false;
+  app.add_flag("--no-shared-tables", no_shared_tables,
+               "Give every channel its own frequency tables instead of letting channels take "
+               "tables shared by the whole file (format 7.0): larger, but readable by readers of "
+               "formats 2.0 to 6.0");
   app.add_option("--threads", threads,
                  "Targets read, diffed, thresholded and quantized in parallel, and as many threads "
                  "packing the channels of the targets already diffed (0 = all cores; output is the "
@@ -179,7 +184,7 @@ int main(int argc, char** argv) {
       }
       encoder = std::make_unique<PackedChannelEncoder>(
           s.bases, graph ? std::vector<const PredictionGraph*>{&base_graph} : std::vector<const PredictionGraph*>{},
-          threads, !no_graph_contexts);
+          threads, !no_graph_contexts, graph && !no_shared_tables);
       encoder_ready = encoder.get();
       return Status::ok();
     };
@@ -212,6 +217,7 @@ int main(int argc, char** argv) {
     wo.derive_graphs = graph_mode == "faces";
   }
   wo.graph_contexts = !no_graph_contexts;
+  wo.shared_tables = !no_shared_tables;
   EncodedChannels encoded;
   if (encoder) {  // (a single glTF/GLB input is encoded by the writer)
     Result<EncodedChannels> e = encoder->finish();

@@ -41,6 +41,11 @@ int main(int argc, char** argv) {
                "With --base: code the channels that predict from the graph with the contexts of "
                "formats 2.0 to 5.0 instead of contexts from the graph neighbours (format 6.0): "
                "larger, but readable by readers of those formats");
+  bool no_shared_tables = false;
+  app.add_flag("--no-shared-tables", no_shared_tables,
+               "With --base: give every channel its own frequency tables instead of letting "
+               "channels take tables shared by the whole file (format 7.0): larger, but readable "
+               "by readers of formats 2.0 to 6.0");
   std::string layout = "entropy";
   app.add_option("--layout", layout,
                  "Payload layout: 'entropy' (entropy-coded, format 1.0/2.0: smallest) or 'block' "
@@ -58,6 +63,7 @@ int main(int argc, char** argv) {
     return tool.usage("--graph faces needs --base MESH (the mesh whose faces give the graph)");
   wo.derive_graphs = graph == "faces";
   wo.graph_contexts = !no_graph_contexts;
+  wo.shared_tables = !no_shared_tables;
   if (layout == "block") {
     if (!base_paths.empty()) return tool.usage("--layout block stores no prediction graph: drop --base");
     wo.layout = PackedLayout::kBlock;

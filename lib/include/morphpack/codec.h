@@ -35,6 +35,7 @@ enum class PackedVersion : uint8_t {
   k2 = 2,  ///< format 2.0: predictors 0..7 (4..7 read the base's prediction graph)
   k4 = 4,  ///< format 4.0: as 2.0, plus the parity bit
   k6 = 6,  ///< format 6.0: as 4.0, plus the graph-context bit
+  k7 = 7,  ///< format 7.0: as 6.0, plus the shared-table bit (tables from the file's TABS section)
 };
 
 /// True when `payload` (one of encodePackedChannels' payloads) has the parity bit set: it can
@@ -42,6 +43,9 @@ enum class PackedVersion : uint8_t {
 bool payloadUsesParity(const std::vector<uint8_t>& payload);
 /// True when `payload` has the graph-context bit set: it can be stored only in a format 6.0 file.
 bool payloadUsesGraphContexts(const std::vector<uint8_t>& payload);
+/// True when `payload` has the shared-table bit set: it can be stored only in a format 7.0 file,
+/// with the TABS section its encoder gave.
+bool payloadUsesSharedTables(const std::vector<uint8_t>& payload);
 
 /// Encodes the deltas of every channel of `set`, in target order then channel order, into one
 /// payload per channel. Channels may be predicted from channels that come before them. A
@@ -63,10 +67,16 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
 /// `graph_contexts`: payloads with a graph predictor take their gap and value contexts from the
 /// graph neighbours (format 6.0's mode bit 5, payloadUsesGraphContexts); the payloads must then
 /// be stored in a format 6.0 file when one uses them. False: the payloads of formats 2.0 to 5.0.
+/// `shared_tables`, when not null: after every channel is encoded, the encoder chooses table
+/// sets for the whole file and lets the payloads that gain by them take their tables from a
+/// set (format 7.0's mode bit 6, payloadUsesSharedTables); `*shared_tables` receives the body
+/// of the TABS section, or nothing when no payload uses a set (the payloads are then those
+/// without it, byte for byte). Null: the payloads of formats 1.0 to 6.0.
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
                                                                const std::vector<const PredictionGraph*>& graphs,
                                                                std::vector<uint64_t>* bytes_without_graph = nullptr,
-                                                               bool graph_contexts = false);
+                                                               bool graph_contexts = false,
+                                                               std::vector<uint8_t>* shared_tables = nullptr);
 
 /// For tests of the decoders: the payload of channel `channel` (file order) of `set` under
 /// the given predictor (0..7), whatever the encoder would choose: `ref_distance` for the
@@ -83,6 +93,7 @@ Result<std::vector<uint8_t>> encodePackedChannelWith(const TargetSet& set,
 struct EncodedChannels {
   std::vector<std::vector<uint8_t>> payloads;  ///< one per channel, in target then channel order
   std::vector<uint64_t> bytes_without_graph;   ///< per channel, as encodePackedChannels gives it
+  std::vector<uint8_t> shared_tables;          ///< format 7.0: the TABS section body (empty: none)
 };
 
 /// encodePackedChannels one target at a time, so that a tool can encode each target's channels
@@ -98,9 +109,10 @@ class PackedChannelEncoder {
   /// `threads` (0 = one per hardware thread, at most 1024): 1 encodes each target in add(), on
   /// the calling thread; more leaves the channels to encodeWaiting() on the caller's threads
   /// and to finish(), which encodes those still waiting on that many threads.
-  /// `graph_contexts` as for encodePackedChannels.
+  /// `graph_contexts` as for encodePackedChannels. `shared_tables`: finish() chooses the file's
+  /// table sets as encodePackedChannels does with its `shared_tables` (EncodedChannels::shared_tables).
   PackedChannelEncoder(std::vector<BaseFingerprint> bases, std::vector<const PredictionGraph*> graphs,
-                       unsigned threads, bool graph_contexts = false);
+                       unsigned threads, bool graph_contexts = false, bool shared_tables = false);
   ~PackedChannelEncoder();
   PackedChannelEncoder(const PackedChannelEncoder&) = delete;
   PackedChannelEncoder& operator=(const PackedChannelEncoder&) = delete;
@@ -139,11 +151,13 @@ Result<PredictionGraph> decodePredictionGraph(ByteSpan record, uint32_t vertex_c
 /// count, in the same order as `payloads`. Fails with kInvalidInput on any inconsistency.
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts);
-/// The same for a file of payload rules `version` (PackedVersion::k2, k4 and k6: predictors 4..7
-/// allowed; k4 and k6: also the parity bit; k6: also the graph-context bit) whose base b has the prediction graph `graphs[b]` (null or
-/// missing: none).
+/// The same for a file of payload rules `version` (PackedVersion::k2 and later: predictors 4..7
+/// allowed; k4 and later: also the parity bit; k6 and k7: also the graph-context bit; k7: also
+/// the shared-table bit) whose base b has the prediction graph `graphs[b]` (null or missing:
+/// none). `shared_tables`: a format 7.0 file's TABS section body (kInvalidInput when malformed).
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts,
-                            const std::vector<const PredictionGraph*>& graphs, PackedVersion version);
+                            const std::vector<const PredictionGraph*>& graphs, PackedVersion version,
+                            ByteSpan shared_tables = {});
 
 }  // namespace morphpack

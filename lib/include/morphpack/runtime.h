@@ -67,6 +67,7 @@ constexpr uint32_t kFormatMajor2 = 2;               ///< container version using
 constexpr uint32_t kFormatMajor4 = 4;               ///< container version with the parity bit (GRPH optional)
 constexpr uint8_t kParityBit = 0x10;                ///< format 4.0 mode bit 4: parity-coupled components
 constexpr uint8_t kGraphContextBit = 0x20;          ///< format 6.0 mode bit 5: contexts from the graph neighbours
+constexpr uint8_t kSharedTableBit = 0x40;           ///< format 7.0 mode bit 6: tables from the file's TABS section
 
 /// Which payload rules apply: those of the file's major version (docs/format-packed.md,
 /// "Payload layout"). Not a bool, so that no caller passes a stale `version2` flag.
@@ -75,6 +76,7 @@ enum PayloadVersion : uint8_t {
   kPayloadV2 = 2,  ///< format 2.0: predictors 0..7
   kPayloadV4 = 4,  ///< format 4.0: predictors 0..7 and the parity bit
   kPayloadV6 = 6,  ///< format 6.0: as 4.0, plus the graph-context bit
+  kPayloadV7 = 7,  ///< format 7.0: as 6.0, plus the shared-table bit
 };
 constexpr size_t kMaxGraphItemsPerByte = 16;         ///< graph record: vertices + neighbours <= 16 * bytes
 
@@ -324,6 +326,84 @@ inline const char* readFrequencies(BitReader& br, uint16_t* freq, uint32_t* nsym
   return nullptr;
 }
 
+/// Format 7.0: one table set of the TABS section (docs/format-packed.md, "Format 7.0: shared
+/// tables"): a frequency table for every context of a payload layout, which payloads with the
+/// shared-table bit may take instead of their own.
+constexpr uint32_t kMaxSharedTables = 8;  ///< tables a context of a TABS group, at most
+constexpr uint32_t kMaxTableGroups = 8;   ///< groups of a TABS section: one per payload layout
+
+/// Bits of the index of one of `n` shared tables: 0 for one table, else ceil(log2 n).
+inline uint32_t tableIndexBits(uint32_t n) {
+  uint32_t b = 0;
+  while ((1u << b) < n) ++b;
+  return b;
+}
+
+/// Format 7.0: one group of the TABS section (docs/format-packed.md, "Format 7.0: shared
+/// tables"): for every context of one payload layout, the frequency tables that payloads of
+/// that layout with the shared-table bit may take instead of their own.
+struct TableGroup {
+  struct Frequencies {
+    uint32_t nsym = 0, pb = 0;
+    uint16_t freq[kTokenCount] = {};
+  };
+  bool graph_contexts = false;  ///< the layout of format 6.0's graph contexts (else version 1's)
+  uint32_t components = 0;      ///< 1..4
+  uint32_t count = 0;           ///< contexts: 3 + 12C, or 4 + 18C with graph contexts
+  uint8_t tables[kMaxContexts] = {};  ///< tables of each context (0..kMaxSharedTables)
+  uint32_t first[kMaxContexts] = {};  ///< index in `freqs` of each context's first table
+  std::vector<Frequencies> freqs;
+};
+
+/// Parses the body of a TABS section into `groups`. Returns nullptr or an error message.
+inline const char* readTableGroups(const uint8_t* data, size_t size, std::vector<TableGroup>& groups) {
+  const uint8_t* p = data;
+  const uint8_t* end = data + size;
+  auto u32 = [&p]() { uint32_t v = uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24; p += 4; return v; };
+  if (end - p < 4) return "'TABS' section is truncated";
+  const uint32_t n = u32();
+  if (n == 0 || n > kMaxTableGroups) return "'TABS' section: group count is not in 1..8";
+  groups.assign(n, TableGroup());
+  for (uint32_t i = 0; i < n; ++i) {
+    if (end - p < 8) return "'TABS' section is truncated";
+    TableGroup& g = groups[i];
+    const uint8_t flags = p[0], comps = p[1];
+    if (flags > 1) return "'TABS' section: a group has unknown flags";
+    if (comps < 1 || comps > 4) return "'TABS' section: a group's component count is not in 1..4";
+    if (p[2] || p[3]) return "'TABS' section: a group's reserved bytes are not zero";
+    p += 4;
+    const uint32_t len = u32();
+    if (len > uint64_t(end - p)) return "'TABS' section is truncated";
+    g.graph_contexts = flags == 1;
+    g.components = comps;
+    for (uint32_t j = 0; j < i; ++j)
+      if (groups[j].graph_contexts == g.graph_contexts && groups[j].components == g.components)
+        return "'TABS' section: two groups of one layout";
+    g.count = g.graph_contexts ? kGraphGapContexts + comps * kGraphValueClasses : kGapContexts + comps * kValueClasses;
+    BitReader br;
+    br.init(p, len);
+    for (uint32_t c = 0; c < g.count; ++c) {
+      const uint32_t t = br.read(4);
+      if (t > kMaxSharedTables) return "'TABS' section: a context has more than 8 tables";
+      if (uint64_t(br.bitsRead()) > uint64_t(len) * 8) return "'TABS' section: a group's bit stream is truncated";
+      g.tables[c] = uint8_t(t);
+      g.first[c] = uint32_t(g.freqs.size());
+      for (uint32_t k = 0; k < t; ++k) {
+        TableGroup::Frequencies f;
+        if (const char* err = readFrequencies(br, f.freq, &f.nsym, &f.pb)) return err;
+        if (uint64_t(br.bitsRead()) > uint64_t(len) * 8) return "'TABS' section: a group's bit stream is truncated";
+        g.freqs.push_back(f);
+      }
+    }
+    const uint64_t bits = br.bitsRead();
+    if ((bits + 7) / 8 != len || (bits & 7 && p[len - 1] >> (bits & 7)))
+      return "'TABS' section: a group's bit stream does not end with its last table";
+    p += len;
+  }
+  if (p != end) return "'TABS' section has trailing bytes";
+  return nullptr;
+}
+
 // Decoding tables. Each context has a table of 2^pb slots, one word a slot: the symbol (bits
 // 0-6), j = slot - c[symbol] (7-16), its frequency (17-27) and `aux` (28-31), what the next
 // context depends on. A context is one word too: the offset of its table in the scratch (bits
@@ -482,6 +562,7 @@ struct PayloadHeader {
   size_t raw_size = 0;
   bool parity = false;        ///< format 4.0 mode bit 4: components 1..C-1 coupled to the parity of 0
   bool graph_contexts = false;  ///< format 6.0 mode bit 5: gap and value contexts from the graph
+  bool shared_tables = false;   ///< format 7.0 mode bit 6: contexts may take the file's tables
 };
 
 /// Parses a payload's header and stream layout. Returns nullptr or an error message.
@@ -493,14 +574,16 @@ inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t 
   const uint8_t* end = data + size;
   if (p >= end) return "packed payload is empty";
   uint8_t mode = *p++;
-  const uint8_t reserved = version == kPayloadV6   ? 0xc0
+  const uint8_t reserved = version == kPayloadV7   ? 0x80
+                           : version == kPayloadV6 ? 0xc0
                            : version == kPayloadV4 ? 0xe0
                            : version == kPayloadV2 ? 0xf0
                                                    : 0xfc;
   if (mode & reserved) return "packed payload header has reserved bits set";
   h->parity = (mode & kParityBit) != 0;
   h->graph_contexts = (mode & kGraphContextBit) != 0;
-  mode &= uint8_t(~(kParityBit | kGraphContextBit));
+  h->shared_tables = (mode & kSharedTableBit) != 0;
+  mode &= uint8_t(~(kParityBit | kGraphContextBit | kSharedTableBit));
   if (mode > kMaxPredictor) return "packed payload has an unknown predictor";
   if (h->graph_contexts && !usesGraph(mode)) return "graph-context bit on a payload without a graph predictor";
   if (h->parity && storage != kSparseQuantized) return "parity bit on a float channel";
@@ -752,7 +835,8 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
                                  const uint32_t* ref_indices, const int32_t* ref_values,
                                  uint32_t ref_entries, uint32_t* indices, uint32_t* values,
                                  uint32_t* tables, const GraphView* graph = nullptr,
-                                 int32_t* dense_scratch = nullptr, PayloadVersion version = kPayloadV1) {
+                                 int32_t* dense_scratch = nullptr, PayloadVersion version = kPayloadV1,
+                                 const TableGroup* table_groups = nullptr, size_t table_group_count = 0) {
   if (storage > kSparseQuantized) return "unknown storage";
   if (components < 1 || components > 4) return "component count not in 1..4";
   if (entries > vertex_count) return "more entries than vertices";
@@ -778,8 +862,26 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
   const uint32_t gaps = h.graph_contexts ? kGraphGapContexts : kGapContexts;
   const uint32_t first = dense ? gaps : 0;
   const uint32_t count = gaps + components * (h.graph_contexts ? kGraphValueClasses : kValueClasses);
-  for (uint32_t c = first; c < count; ++c)
+  const TableGroup* shared = nullptr;
+  if (h.shared_tables) {
+    for (size_t g = 0; g < table_group_count && !shared; ++g)
+      if (table_groups[g].graph_contexts == h.graph_contexts && table_groups[g].components == components)
+        shared = &table_groups[g];
+    if (!shared) return "shared-table bit on a payload whose layout has no tables in the file";
+  }
+  for (uint32_t c = first; c < count; ++c) {
+    const uint32_t n = shared ? shared->tables[c] : 0;
+    if (n && br.read(1)) {  // format 7.0: this context takes one of the file's tables
+      const uint32_t j = br.read(tableIndexBits(n));
+      if (j >= n) return "packed payload names a shared table the file does not have";
+      const TableGroup::Frequencies& f = shared->freqs[shared->first[c] + j];
+      nsym[c] = f.nsym;
+      pb[c] = f.pb;
+      std::memcpy(freq[c], f.freq, sizeof(uint16_t) * f.nsym);
+      continue;
+    }
     if (const char* err = readFrequencies(br, freq[c], &nsym[c], &pb[c])) return err;
+  }
   detail::PayloadTables t;
   t.slots = tables;
   uint32_t offset = 0;
@@ -992,6 +1094,7 @@ constexpr uint8_t kGraphStored = 0;
 constexpr uint8_t kGraphDerived = 1;
 constexpr uint32_t kFormatMajor5 = 5;               ///< container version with derived graphs
 constexpr uint32_t kFormatMajor6 = 6;               ///< container version with graph contexts (5.0 + mode bit 5)
+constexpr uint32_t kFormatMajor7 = 7;               ///< container version with shared tables (6.0 + TABS + mode bit 6)
 
 /// FNV-1a 64 of the u32 `v` as 4 little-endian bytes, continuing `h`.
 inline uint64_t fnvU32(uint64_t h, uint32_t v) {
@@ -1469,7 +1572,7 @@ class TargetFile {
   /// 1, 2 (format 2.0 holds prediction graphs), 3 (format 3.0: the block layout), 4 (format
   /// 4.0: payloads may couple the parity of their components; prediction graphs optional), 5
   /// (derived prediction graphs) or 6 (payloads may take their contexts from the graph).
-  uint32_t versionMajor() const { return version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
+  uint32_t versionMajor() const { return version7_ ? 7 : version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
   size_t baseCount() const { return bases_.size(); }
   const BaseInfo& base(size_t i) const { return bases_[i]; }
   size_t targetCount() const { return targets_.size(); }
@@ -1545,6 +1648,8 @@ class TargetFile {
   bool version4_ = false;  ///< 2.0's payloads and the parity bit; GRPH optional
   bool version5_ = false;  ///< 4.0's payloads; GRPH required, records with a kind byte (derived graphs)
   bool version6_ = false;  ///< as 5.0, payloads may have the graph-context bit
+  bool version7_ = false;  ///< as 6.0, plus section 3 'TABS' and the shared-table bit
+  std::vector<TableGroup> table_groups_;  ///< format 7.0: the groups of TABS
   PayloadVersion payload_version_ = kPayloadV1;
   std::vector<Graph> graphs_;
   std::vector<int32_t> base_graph_;  ///< per base: index into graphs_, or -1
@@ -1594,6 +1699,7 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   bases_.clear();
   targets_.clear();
   channels_.clear();
+  table_groups_.clear();
   graphs_.clear();
   max_entries_ = 0;
   if (size < 32 || std::memcmp(data, "MRPH", 4) != 0) return fail(error, "not a morphpack target file");
@@ -1607,16 +1713,18 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
   if (major != 1 && major != kFormatMajor2 && major != kFormatMajor3 && major != kFormatMajor4 &&
-      major != kFormatMajor5 && major != kFormatMajor6)
+      major != kFormatMajor5 && major != kFormatMajor6 && major != kFormatMajor7)
     return fail(error, "unsupported format version");
   // Format 5.0 reads as 2.0 (GRPH required) with 4.0's payloads, plus the graph kind bytes;
-  // 6.0 as 5.0 with the graph-context bit in its payloads.
-  version6_ = major == kFormatMajor6;
+  // 6.0 as 5.0 with the graph-context bit in its payloads; 7.0 as 6.0 with section 3 'TABS'
+  // and the shared-table bit.
+  version7_ = major == kFormatMajor7;
+  version6_ = major == kFormatMajor6 || version7_;
   version5_ = major == kFormatMajor5 || version6_;
   version2_ = major == kFormatMajor2 || version5_;
   version3_ = major == kFormatMajor3;
   version4_ = major == kFormatMajor4 || version5_;
-  payload_version_ = version6_ ? kPayloadV6 : version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
+  payload_version_ = version7_ ? kPayloadV7 : version6_ ? kPayloadV6 : version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
   if (file_size != size) return fail(error, "file size does not match the header");
   if (flags & ~1u) return fail(error, "unknown header flags");
   if (reserved) return fail(error, "reserved header field is not zero");
@@ -1646,9 +1754,14 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   // Format 2.0: section 2 is 'GRPH' and the file is packed. Format 4.0: packed, and section 2
   // is 'GRPH' when the file has prediction graphs.
   const bool graph_section = version2_ || (version4_ && section_count >= 3 && sec[2].type == detail::fourcc("GRPH"));
-  const uint32_t first_chan = graph_section ? 3 : 2;
+  const uint32_t first_chan = graph_section ? (version7_ ? 4 : 3) : 2;
   if (version2_ && (section_count < 3 || sec[2].type != detail::fourcc("GRPH") || !packed_))
     return fail(error, "a format 2.0 file must be packed and have section 2 'GRPH'");
+  if (version7_) {
+    if (section_count < 4 || sec[3].type != detail::fourcc("TABS"))
+      return fail(error, "a format 7.0 file must have section 3 'TABS'");
+    if (const char* err = readTableGroups(sec[3].p, sec[3].n, table_groups_)) return fail(error, err);
+  }
   if (version3_ && !packed_) return fail(error, "a format 3.0 file must be packed");
   if (version4_ && !packed_) return fail(error, "a format 4.0 file must be packed");
   for (uint32_t i = first_chan; i < section_count; ++i) {
@@ -1874,7 +1987,8 @@ inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t
   const int32_t g = base_graph_[targets_[ch.target].base];
   return decodePayload(ch.payload, ch.payload_size, ch.storage, ch.components, ch.entries, vc, ri,
                        rv, rn, indices, values, tables, g >= 0 ? &graphs_[size_t(g)].view : nullptr,
-                       g >= 0 ? reinterpret_cast<int32_t*>(tables) + dense_offset_ : nullptr, payload_version_);
+                       g >= 0 ? reinterpret_cast<int32_t*>(tables) + dense_offset_ : nullptr, payload_version_,
+                       table_groups_.data(), table_groups_.size());
 }
 
 inline const char* TargetFile::decodeChain(uint32_t c, uint32_t* tables, uint32_t* slots) const {

@@ -68,6 +68,12 @@ struct WriteOptions {
   /// contexts"); the file is 6.0 when one does. False: the files of formats 2.0 to 5.0, byte for
   /// byte as before. WriteOptions::encoded must have been encoded with the same setting.
   bool graph_contexts = true;
+  /// With prediction bases: after encoding every channel, choose frequency-table sets for the
+  /// whole file and let the payloads that gain by them take their tables from a set (format
+  /// 7.0, docs/format-packed.md "Format 7.0: shared tables"); the file is 7.0 when one does.
+  /// False: the files of formats 2.0 to 6.0, byte for byte as before. WriteOptions::encoded
+  /// must have been encoded with the same setting.
+  bool shared_tables = true;
   /// With prediction bases: write 2.0 even when it is not smaller (test vectors of the format).
   bool force_version2 = false;
   /// packed: the payload layout. kBlock writes a format 3.0 file (no prediction graph: with
