@@ -3,8 +3,10 @@
 # face.{diff,quantize}.v2.mtp, packed with --base testdata/face/base.obj, the format 3.0
 # face.quantize.v3.mtp, packed with --layout block, the format 5.0 face.quantize.v5.mtp, packed
 # with --base testdata/face/base.obj --graph faces, the format 6.0 face.quantize.v6.mtp, packed
-# with --base testdata/face/base.obj (graph contexts; 2.0 and 5.0 are packed with
-# --no-graph-contexts), and the format 4.0 face.quantize.v4.mtp,
+# with --base testdata/face/base.obj --no-shared-tables (graph contexts; 2.0 and 5.0 are packed
+# with --no-graph-contexts --no-shared-tables), the format 7.0 face.{diff,quantize}.v7.mtp,
+# packed with --base testdata/face/base.obj (the default: shared tables), and the format 4.0
+# face.quantize.v4.mtp,
 # packed from face.quantize.v1.mtf moved onto the parity lattice by scripts/make-parity-input.py)
 # from the plain goldens beside them (morph-pack of one file each) and prints their sizes. Review
 # `git diff --stat testdata/golden` before committing: a changed .mtp means the packed
@@ -29,7 +31,7 @@ done
 # Format 2.0: the same rigs packed with the prediction graph of the base mesh (morph-pack --base;
 # --force-v2 because on rigs this small the 2.0 file is larger and --base alone writes 1.0).
 for name in diff quantize; do
-  "$bin/morph-pack" face.$name.v1.mtf --base ../face/base.obj --force-v2 --no-graph-contexts -o face.$name.v2.mtp
+  "$bin/morph-pack" face.$name.v1.mtf --base ../face/base.obj --force-v2 --no-graph-contexts --no-shared-tables -o face.$name.v2.mtp
   printf '%-24s %7s -> %7s bytes (--base)\n' face.$name.v2.mtp "$(wc -c < face.$name.v1.mtf | tr -d ' ')" \
     "$(wc -c < face.$name.v2.mtp | tr -d ' ')"
 done
@@ -48,11 +50,17 @@ printf '%-24s %7s -> %7s bytes (parity lattice)\n' face.quantize.v4.mtp "$(wc -c
   "$(wc -c < face.quantize.v4.mtp | tr -d ' ')"
 # Format 5.0: the quantized rig with its prediction graph derived from the base mesh's faces
 # (morph-pack --graph faces; only the mirror map is stored; forced as for 2.0).
-"$bin/morph-pack" face.quantize.v1.mtf --base ../face/base.obj --graph faces --force-v2 --no-graph-contexts -o face.quantize.v5.mtp
+"$bin/morph-pack" face.quantize.v1.mtf --base ../face/base.obj --graph faces --force-v2 --no-graph-contexts --no-shared-tables -o face.quantize.v5.mtp
 printf '%-24s %7s -> %7s bytes (--base --graph faces)\n' face.quantize.v5.mtp "$(wc -c < face.quantize.v1.mtf | tr -d ' ')" \
   "$(wc -c < face.quantize.v5.mtp | tr -d ' ')"
 # Format 6.0: the quantized rig with its stored prediction graph and graph contexts (the
-# default of morph-pack --base; forced as for 2.0).
-"$bin/morph-pack" face.quantize.v1.mtf --base ../face/base.obj --force-v2 -o face.quantize.v6.mtp
+# default of morph-pack --base but for the shared tables; forced as for 2.0).
+"$bin/morph-pack" face.quantize.v1.mtf --base ../face/base.obj --force-v2 --no-shared-tables -o face.quantize.v6.mtp
 printf '%-24s %7s -> %7s bytes (--base, graph contexts)\n' face.quantize.v6.mtp "$(wc -c < face.quantize.v1.mtf | tr -d ' ')" \
   "$(wc -c < face.quantize.v6.mtp | tr -d ' ')"
+# Format 7.0: the float rig as morph-pack --base writes it by default (its 9 channels share
+# frequency tables; not forced: the 7.0 file is smaller than 1.0). The quantized rig is too
+# small for shared tables to pay: --base writes 1.0 for it.
+"$bin/morph-pack" face.diff.v1.mtf --base ../face/base.obj -o face.diff.v7.mtp
+printf '%-24s %7s -> %7s bytes (--base, shared tables)\n' face.diff.v7.mtp "$(wc -c < face.diff.v1.mtf | tr -d ' ')" \
+  "$(wc -c < face.diff.v7.mtp | tr -d ' ')"

@@ -515,6 +515,7 @@ TEST(CodecV2, GoldenFilesDecodeExactlyAndRepackByteForByte) {
     wo.prediction_bases = {&mesh};
     wo.force_version2 = true;
     wo.graph_contexts = false;
+    wo.shared_tables = false;
     for (unsigned threads : {1u, 2u, 3u}) {
       wo.threads = threads;
       auto repacked = writeTargetFile(*from_plain, wo);
@@ -558,18 +559,18 @@ TEST(CodecV2, VersionAndGraphSectionMustAgree) {
   // the parity bit, tests/unit/parity_test.cpp; 5.0 derived graphs, derived_graph_test.cpp, and
   // 6.0 graph contexts, graph_context_test.cpp, whose files need GRPH as 2.0 files do).
   v1 = slurp(g + "v1.mtp");
-  for (uint16_t major : {5, 6}) {
+  for (uint16_t major : {5, 6, 7}) {
     setMajor(v1, major);
     r = readTargetFile(v1.data(), v1.size());
     ASSERT_FALSE(r.isOk());
     EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
     EXPECT_EQ(r.status().message(), "a format " + std::to_string(major) + ".0 file must have section 2 'GRPH'");
   }
-  setMajor(v1, 7);
+  setMajor(v1, 8);
   r = readTargetFile(v1.data(), v1.size());
   ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
-  EXPECT_EQ(r.status().message(), "format version 7.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0, 5.0 and 6.0 files)");
+  EXPECT_EQ(r.status().message(), "format version 8.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0, 5.0, 6.0 and 7.0 files)");
   // The runtime agrees.
   rt::TargetFile f;
   std::string error;
@@ -689,6 +690,7 @@ TEST(CodecV2, GraphPredictorsRoundTripExactly) {
   wo.packed = true;
   wo.prediction_bases = {&mesh};
   wo.force_version2 = true;  // the wild target makes the 2.0 file larger than 1.0
+  wo.shared_tables = false;  // the payloads as chosen (format 7.0's tables: shared_tables_test.cpp)
   auto bytes = writeTargetFile(s, wo);
   ASSERT_TRUE(bytes.isOk()) << bytes.status().message();
   auto back = readTargetFile(bytes->data(), bytes->size());
@@ -762,6 +764,7 @@ TEST(CodecV2, NeighbourResidualPredictsFramesFromThePreviousFrame) {
   WriteOptions wo;
   wo.packed = true;
   wo.prediction_bases = {&mesh};
+  wo.shared_tables = false;  // the payloads as chosen (format 7.0's tables: shared_tables_test.cpp)
   WriteReport report;
   wo.report = &report;
   auto bytes = writeTargetFile(s, wo);

@@ -59,6 +59,7 @@ Files faceFiles() {
   wo.prediction_bases = {&f.mesh};
   wo.force_version2 = true;
   wo.graph_contexts = false;  // formats 2.0 and 5.0 (6.0: graph_context_test.cpp)
+  wo.shared_tables = false;   // (7.0: shared_tables_test.cpp)
   Result<std::vector<uint8_t>> stored = writeTargetFile(f.set, wo);
   EXPECT_TRUE(stored.isOk());
   f.stored = *stored;
@@ -111,6 +112,7 @@ TEST(DerivedGraph, SameChannelsAsTheStoredGraphWithOnlyTheMirrorMapInTheFile) {
   wo.force_version2 = true;
   wo.derive_graphs = true;
   wo.graph_contexts = false;
+  wo.shared_tables = false;
   Result<std::vector<uint8_t>> again = writeTargetFile(*read, wo);
   ASSERT_TRUE(again.isOk());
   EXPECT_EQ(*again, f.derived);
@@ -309,6 +311,7 @@ TEST(DerivedGraph, WriterDropsTheMirrorMapWhereItCostsMoreThanItSaves) {
     wo.prediction_bases = {&mesh};
     wo.derive_graphs = derive;
     wo.graph_contexts = false;  // formats 2.0 and 5.0
+    wo.shared_tables = false;
     WriteReport report;
     wo.report = &report;
     Result<std::vector<uint8_t>> chosen = writeTargetFile(set, wo);

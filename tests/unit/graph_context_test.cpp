@@ -270,6 +270,7 @@ TEST(GraphContexts, WithoutThemTheWriterGivesTheFilesOfFormats2To5) {
   wo.prediction_bases = {&mesh};
   wo.force_version2 = true;
   wo.graph_contexts = false;
+  wo.shared_tables = false;
   auto v2 = writeTargetFile(set, wo);
   ASSERT_TRUE(v2.isOk());
   EXPECT_EQ(*v2, testdata("golden/face.quantize.v2.mtp"));

@@ -71,8 +71,8 @@ TargetSet rig(const Mesh& mesh, uint32_t seed) {
 }
 
 EncodedChannels encodeInTurn(const TargetSet& full, const std::vector<const PredictionGraph*>& graphs,
-                             unsigned threads, bool graph_contexts = false) {
-  PackedChannelEncoder encoder(full.bases, graphs, threads, graph_contexts);
+                             unsigned threads, bool graph_contexts = false, bool shared_tables = false) {
+  PackedChannelEncoder encoder(full.bases, graphs, threads, graph_contexts, shared_tables);
   TargetSet growing;  // targets arrive one by one, as in morph-build
   growing.targets.reserve(full.targets.size());
   // With threads, a helper encodes what is waiting while targets are added (morph-build's
@@ -127,32 +127,44 @@ TEST(PackedChannelEncoder, TheWriterGivenItsPayloadsWritesTheSameFile) {
   auto graph = buildPredictionGraph(mesh);
   ASSERT_TRUE(graph.isOk());
   for (bool force : {false, true})
-    for (bool contexts : {false, true}) {
-      WriteOptions wo;
-      wo.packed = true;
-      wo.prediction_bases = {&mesh};
-      wo.force_version2 = force;
-      wo.graph_contexts = contexts;
-      auto plain = writeTargetFile(s, wo);
-      ASSERT_TRUE(plain.isOk()) << plain.status().message();
-      EncodedChannels encoded = encodeInTurn(s, {&*graph}, 2, contexts);
-      wo.prediction_graphs = {&*graph};
-      wo.encoded = &encoded;
-      auto given = writeTargetFile(s, wo);
-      ASSERT_TRUE(given.isOk()) << given.status().message();
-      EXPECT_EQ(*given, *plain) << "force " << force << " contexts " << contexts;
-      if (force) {
-        EXPECT_EQ(given->at(4), contexts ? 6 : 2) << "the major version";
+    for (bool contexts : {false, true})
+      for (bool shared : {false, true}) {
+        WriteOptions wo;
+        wo.packed = true;
+        wo.prediction_bases = {&mesh};
+        wo.force_version2 = force;
+        wo.graph_contexts = contexts;
+        wo.shared_tables = shared;
+        auto plain = writeTargetFile(s, wo);
+        ASSERT_TRUE(plain.isOk()) << plain.status().message();
+        EncodedChannels encoded = encodeInTurn(s, {&*graph}, 2, contexts, shared);
+        wo.prediction_graphs = {&*graph};
+        wo.encoded = &encoded;
+        auto given = writeTargetFile(s, wo);
+        ASSERT_TRUE(given.isOk()) << given.status().message();
+        EXPECT_EQ(*given, *plain) << "force " << force << " contexts " << contexts << " shared " << shared;
+        EXPECT_EQ(encoded.shared_tables.empty(), !shared) << "the rig's 9 targets share tables";
+        if (force) {
+          EXPECT_EQ(given->at(4), shared ? 7 : contexts ? 6 : 2) << "the major version";
+        }
+        // Payloads with shared tables need write options that allow them.
+        if (shared) {
+          wo.shared_tables = false;
+          auto refused = writeTargetFile(s, wo);
+          ASSERT_FALSE(refused.isOk());
+          EXPECT_EQ(refused.status().code(), ErrorCode::kUsage);
+          EXPECT_EQ(refused.status().message(), "pack: the encoded payloads use shared tables, the write options do not allow them");
+          wo.shared_tables = true;
+        }
+        // Payloads with graph contexts need write options that allow them.
+        if (contexts) {
+          wo.graph_contexts = false;
+          auto refused = writeTargetFile(s, wo);
+          ASSERT_FALSE(refused.isOk());
+          EXPECT_EQ(refused.status().code(), ErrorCode::kUsage);
+          EXPECT_EQ(refused.status().message(), "pack: the encoded payloads use graph contexts, the write options do not allow them");
+        }
       }
-      // Payloads with graph contexts need write options that allow them.
-      if (contexts) {
-        wo.graph_contexts = false;
-        auto refused = writeTargetFile(s, wo);
-        ASSERT_FALSE(refused.isOk());
-        EXPECT_EQ(refused.status().code(), ErrorCode::kUsage);
-        EXPECT_EQ(refused.status().message(), "pack: the encoded payloads use graph contexts, the write options do not allow them");
-      }
-    }
   // Format 1.0 payloads without prediction bases.
   auto v1 = writeTargetFile(s, WriteOptions{true});
   ASSERT_TRUE(v1.isOk());

@@ -330,6 +330,7 @@ TEST(Parity, FileVersionIs4ExactlyWhenAPayloadUsesTheBitAndGraphsAreOptional) {
   wo.packed = true;
   wo.prediction_bases = {&mesh};
   wo.graph_contexts = false;
+  wo.shared_tables = false;
   WriteReport report;
   wo.report = &report;
   Result<std::vector<uint8_t>> chosen = writeTargetFile(s, wo);
