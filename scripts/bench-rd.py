@@ -165,14 +165,17 @@ class Bench:
         return []
 
     def pack(self, q, packed, base, extra=(), meshes=()):
-        """morph-pack; returns the bytes its prediction graph (GRPH sections) takes. `extra`:
+        """morph-pack; returns the bytes its prediction graph and shared tables (GRPH and TABS
+        sections) take. `extra`:
         more morph-pack arguments (--graph faces); `meshes`: what morph-dump needs to read the
         file (reader_meshes)."""
         self.run(["morph-pack", q, "-o", packed] + base + list(extra))
         graph = 0
         dump = ["morph-dump", packed] + self.mesh_args("morph-dump", list(meshes))
         for line in self.run(dump).stdout.splitlines():
-            if line.startswith("section ") and "'GRPH'" in line:
+            # The prediction graph, and the shared frequency tables of format 7.0 (TABS): both
+            # are needed to decode the targets.
+            if line.startswith("section ") and ("'GRPH'" in line or "'TABS'" in line):
                 graph += int(line.rsplit("size=", 1)[1].split()[0])
         return graph
 
