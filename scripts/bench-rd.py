@@ -237,8 +237,8 @@ class Bench:
         self.run(["morph-quantize", refn, "--max-error", "1e-4", "--relative", "--normal-max-error", bound, "-o", q])
         self.pack(q, packed, self.base_args(mesh_path, bases))
         # Angles need the base's normals; morph-stats takes one base mesh (the first primitive
-        # with targets), so multi-primitive inputs get no angle. (The graph is shared with the
-        # positions and not counted here.)
+        # with targets), so multi-primitive inputs get no angle. (The graph and the shared
+        # tables of format 7.0 serve the positions too and are not counted here.)
         base = ["--base", mesh_path] if len(bases) == 1 else []
         report = self.json(["morph-stats", packed, "--reference", refn, "--samples", "0", "--json"] + base)
         return channel_totals(report, "normal")
