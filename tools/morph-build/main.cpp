@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   bool no_base_prediction = false;
   app.add_flag("--no-base-prediction", no_base_prediction,
                "Pack without the base mesh's prediction graph: format 1.0, the bytes of morph-pack "
-               "without --base (default: format 2.0, the bytes of morph-pack --base BASE)");
+               "without --base (default: format 2.0 or later, the bytes of morph-pack --base BASE)");
 
   // morph-threshold's flags; its --relative is --threshold-relative here.
   ThresholdOptions topt;
@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
 
   std::string layout = "entropy";
   app.add_option("--layout", layout,
-                 "Payload layout, as morph-pack --layout: 'entropy' (format 2.0 with the base's "
+                 "Payload layout, as morph-pack --layout: 'entropy' (format 2.0 or later with the base's "
                  "prediction graph, or 1.0: smallest) or 'block' (format 3.0: fastest to decode, "
                  "no prediction graph)")
       ->check(CLI::IsMember({"entropy", "block"}))

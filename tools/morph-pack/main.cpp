@@ -20,7 +20,8 @@ int main(int argc, char** argv) {
   std::vector<std::string> base_paths;
   app.add_option("--base", base_paths,
                  "Base mesh to predict from (repeatable, one per base; matched by fingerprint): "
-                 "writes format 2.0 with its prediction graph (6.0 where graph contexts pay) when that is "
+                 "writes format 2.0 with its prediction graph (6.0 where graph contexts pay, 7.0 where shared "
+                 "tables do) when that is "
                  "smaller than 1.0, else 1.0");
   std::string graph = "stored";
   app.add_option("--graph", graph,
@@ -33,7 +34,7 @@ int main(int argc, char** argv) {
   WriteOptions wo;
   wo.packed = true;
   app.add_flag("--force-v2", wo.force_version2,
-               "With --base: write the file with the prediction graph (format 2.0; 4.0, 5.0 or 6.0 "
+               "With --base: write the file with the prediction graph (format 2.0; 4.0, 5.0, 6.0 or 7.0 "
                "where the payloads or --graph need them) even when it is not smaller than the file "
                "without (format 1.0)");
   bool no_graph_contexts = false;
