@@ -576,7 +576,8 @@ std::vector<uint8_t> sharedPayload(const KeptSymbols& k, const std::vector<uint3
 // Chooses the shared tables of a file and rewrites the payloads that gain by them; gives the
 // body of the TABS section, or nothing (and leaves every payload as it was) when sharing does
 // not pay for the section. Deterministic: channels in file order, layouts in a fixed order.
-std::vector<uint8_t> shareTables(const std::vector<KeptSymbols>& kept, std::vector<std::vector<uint8_t>>& payloads) {
+std::vector<uint8_t> shareTables(const std::vector<KeptSymbols>& kept, std::vector<std::vector<uint8_t>>& payloads,
+                                 unsigned threads) {
   struct Member {
     size_t k;
     uint32_t first;
@@ -584,6 +585,7 @@ std::vector<uint8_t> shareTables(const std::vector<KeptSymbols>& kept, std::vect
     std::vector<double> own;  // own table and data bits per context
     double plain = 0;
   };
+  static const double* const log2_of = log2Table();
   std::vector<TableGroup> groups;
   std::vector<int32_t> group_of(kept.size(), -1);
   std::vector<std::vector<int32_t>> choice_of(kept.size());
@@ -615,11 +617,12 @@ std::vector<uint8_t> shareTables(const std::vector<KeptSymbols>& kept, std::vect
       for (uint32_t outer = 0; outer < 3; ++outer) {
         group.tables.assign(count, {});
         for (auto& c : choice) std::fill(c.begin(), c.end(), -1);
-        for (uint32_t x = 0; x < count; ++x) {
+        // Each context on its own: the contexts are spread over the threads, the result is the same.
+        auto clusterContext = [&](uint32_t x) {
           std::vector<size_t> users;  // active members that code context x
           for (size_t i = 0; i < m.size(); ++i)
             if (active[i] && x >= m[i].first) users.push_back(i);
-          if (users.size() < 2) continue;
+          if (users.size() < 2) return;
           // The users by the mean of their tokens at x, for the first split into tables.
           std::vector<double> mean(m.size(), 0);
           for (size_t i : users) {
@@ -628,6 +631,11 @@ std::vector<uint8_t> shareTables(const std::vector<KeptSymbols>& kept, std::vect
             for (uint32_t t = 0; t < kTokenCount; ++t) { n += h[t]; sum += double(h[t]) * t; }
             mean[i] = n > 0 ? sum / n : 0;
           }
+          // The symbols each user codes at x.
+          std::vector<std::vector<uint8_t>> symbols(m.size());
+          for (size_t i : users)
+            for (uint32_t t = 0; t < kTokenCount; ++t)
+              if (m[i].hist[size_t(x) * kTokenCount + t]) symbols[i].push_back(uint8_t(t));
           std::vector<size_t> order = users;
           std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return mean[a] < mean[b]; });
           double best_saved = 0;
@@ -644,19 +652,31 @@ std::vector<uint8_t> shareTables(const std::vector<KeptSymbols>& kept, std::vect
                 uint32_t sum[kTokenCount] = {};
                 for (size_t i : users)
                   if (assign[i] == int32_t(j))
-                    for (uint32_t t = 0; t < kTokenCount; ++t) sum[t] += m[i].hist[size_t(x) * kTokenCount + t];
+                    for (uint8_t t : symbols[i]) sum[t] += m[i].hist[size_t(x) * kTokenCount + t];
                 tables[j] = chooseTable(sum);
               }
+              // -log2 of each table's probabilities (1e300 where a symbol cannot be coded).
+              std::vector<double> cost(size_t(n) * kTokenCount);
+              for (uint32_t j = 0; j < n; ++j)
+                for (uint32_t t = 0; t < kTokenCount; ++t) {
+                  const Table& tb = tables[j];
+                  cost[size_t(j) * kTokenCount + t] =
+                      tb.nsym == 0 ? (t == 0 ? 0.0 : 1e300)
+                      : t < tb.nsym && tb.freq[t] ? double(tb.pb) - log2_of[tb.freq[t]] : 1e300;
+                }
               const double index_bits = rt::tableIndexBits(n);
               bool changed = false;
               saved = -double(users.size());  // a flag bit each
               std::vector<uint8_t> taken(n, 0);
               for (size_t i : users) {
                 const uint32_t* h = &m[i].hist[size_t(x) * kTokenCount];
+                const std::vector<uint8_t>& used = symbols[i];
                 int32_t best_j = -1;
                 double best_bits = m[i].own[x];
                 for (uint32_t j = 0; j < n; ++j) {
-                  const double bits = codedBits(h, tables[j]) + index_bits;
+                  const double* c = &cost[size_t(j) * kTokenCount];
+                  double bits = index_bits;
+                  for (uint8_t t : used) bits += double(h[t]) * c[t];
                   if (bits < best_bits) { best_bits = bits; best_j = int32_t(j); }
                 }
                 if (best_j != assign[i]) changed = true;
@@ -686,10 +706,18 @@ std::vector<uint8_t> shareTables(const std::vector<KeptSymbols>& kept, std::vect
               best_assign = assign;
             }
           }
-          if (best_tables.empty()) continue;
+          if (best_tables.empty()) return;
           group.tables[x] = std::move(best_tables);
           for (size_t i : users) choice[i][x] = best_assign[i];
-        }
+        };
+        std::atomic<uint32_t> next{0};
+        auto work = [&] {
+          for (uint32_t x; (x = next.fetch_add(1)) < count;) clusterContext(x);
+        };
+        std::vector<std::thread> pool;
+        for (unsigned t = 1; t < std::min<unsigned>(threads, count); ++t) pool.emplace_back(work);
+        work();
+        for (std::thread& th : pool) th.join();
         // Each payload sets the bit only where its flags and indices pay.
         bool changed = false;
         for (size_t i = 0; i < m.size(); ++i) {
@@ -1478,11 +1506,11 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
     return encodeChannel(set.bases, views, earlier, k, w, graph_contexts, &without_graph[k],
                          shared_tables ? &kept[k] : nullptr);
   };
-  auto share = [&](std::vector<std::vector<uint8_t>>& payloads) {
-    if (shared_tables) *shared_tables = shareTables(kept, payloads);
-  };
   std::vector<std::vector<uint8_t>> out(earlier.size());
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  auto share = [&](std::vector<std::vector<uint8_t>>& payloads) {
+    if (shared_tables) *shared_tables = shareTables(kept, payloads, threads);
+  };
   const size_t workers = std::min<size_t>(threads, earlier.size());
   if (workers <= 1) {
     EncodeScratch w;
@@ -1635,7 +1663,7 @@ Result<EncodedChannels> PackedChannelEncoder::finish() {
   if (st.shared_tables) {
     std::vector<KeptSymbols> kept(std::make_move_iterator(st.kept.begin()), std::make_move_iterator(st.kept.end()));
     st.kept.clear();
-    st.encoded.shared_tables = shareTables(kept, st.encoded.payloads);
+    st.encoded.shared_tables = shareTables(kept, st.encoded.payloads, st.threads);
   }
   return std::move(st.encoded);
 }
