@@ -79,10 +79,15 @@ struct Corpus {
   rt::TargetFile packed4;
   std::vector<uint64_t> scratch4;
   // Format 6.0: the cubic targets packed with the base's prediction graph and graph contexts
-  // (morph-pack --base, the default since 6.0; the 2.0 and 4.0 files are --no-graph-contexts).
+  // (morph-pack --base --no-shared-tables; the 2.0 and 4.0 files are also --no-graph-contexts).
   std::vector<uint8_t> file6;
   rt::TargetFile packed6;
   std::vector<uint64_t> scratch6;
+  // Format 7.0: the same with frequency tables shared by the file (morph-pack --base, the
+  // default since 7.0).
+  std::vector<uint8_t> file7;
+  rt::TargetFile packed7;
+  std::vector<uint64_t> scratch7;
   // A variant of the block payloads, measured for docs/format-block.md: values only (no
   // residuals from the previous entry).
   std::vector<std::vector<uint8_t>> block_values_only;
@@ -154,10 +159,12 @@ std::string loadCorpus(const std::string& dir) {
   wo2.packed = true;
   wo2.prediction_bases = {&mesh};
   wo2.graph_contexts = false;
+  wo2.shared_tables = false;
   Result<std::vector<uint8_t>> file2 = writeTargetFile(c.q, wo2);
   if (!file2) return "pack (2.0): " + file2.status().message();
   c.file2 = std::move(*file2);
   if (!c.packed2.open(c.file2.data(), c.file2.size(), &error)) return "runtime (2.0): " + error;
+  if (c.packed2.versionMajor() != 2) return "pack (2.0): the prediction graph did not give a 2.0 file";
   c.scratch2.resize((c.packed2.scratchBytes() + 7) / 8);
   WriteOptions wo6 = wo2;
   wo6.graph_contexts = true;
@@ -167,6 +174,14 @@ std::string loadCorpus(const std::string& dir) {
   if (!c.packed6.open(c.file6.data(), c.file6.size(), &error)) return "runtime (6.0): " + error;
   if (c.packed6.versionMajor() != 6) return "pack (6.0): graph contexts did not give a 6.0 file";
   c.scratch6.resize((c.packed6.scratchBytes() + 7) / 8);
+  WriteOptions wo7 = wo6;
+  wo7.shared_tables = true;
+  Result<std::vector<uint8_t>> file7 = writeTargetFile(c.q, wo7);
+  if (!file7) return "pack (7.0): " + file7.status().message();
+  c.file7 = std::move(*file7);
+  if (!c.packed7.open(c.file7.data(), c.file7.size(), &error)) return "runtime (7.0): " + error;
+  if (c.packed7.versionMajor() != 7) return "pack (7.0): shared tables did not give a 7.0 file";
+  c.scratch7.resize((c.packed7.scratchBytes() + 7) / 8);
   WriteOptions wo3;
   wo3.packed = true;
   wo3.layout = PackedLayout::kBlock;
@@ -211,12 +226,18 @@ std::string loadCorpus(const std::string& dir) {
   for (size_t t = 0; t < c.weights.size(); ++t) c.weights[t] = 0.25f + float(t % 7) * 0.125f;
 
   // Every decoder must give the quantized values back.
-  rt::SparseTargets st, st2, st3, st4;
+  rt::SparseTargets st, st2, st3, st4, st6, st7;
   if (!c.packed.decodeTargets(0, rt::kPosition, &st, c.scratch.data(), c.scratch.size() * 8, &error))
     return "decodeTargets: " + error;
   if (!c.packed2.decodeTargets(0, rt::kPosition, &st2, c.scratch2.data(), c.scratch2.size() * 8, &error))
     return "decodeTargets (2.0): " + error;
   if (st2.indices != st.indices || st2.values != st.values) return "decodeTargets (2.0) differs from 1.0";
+  if (!c.packed6.decodeTargets(0, rt::kPosition, &st6, c.scratch6.data(), c.scratch6.size() * 8, &error))
+    return "decodeTargets (6.0): " + error;
+  if (st6.indices != st.indices || st6.values != st.values) return "decodeTargets (6.0) differs from 1.0";
+  if (!c.packed7.decodeTargets(0, rt::kPosition, &st7, c.scratch7.data(), c.scratch7.size() * 8, &error))
+    return "decodeTargets (7.0): " + error;
+  if (st7.indices != st.indices || st7.values != st.values) return "decodeTargets (7.0) differs from 1.0";
   if (!c.packed3.decodeTargets(0, rt::kPosition, &st3, c.scratch3.data(), c.scratch3.size() * 8, &error))
     return "decodeTargets (3.0): " + error;
   if (st3.indices != st.indices || st3.values != st.values) return "decodeTargets (3.0) differs from 1.0";
@@ -269,6 +290,53 @@ std::string loadCorpus(const std::string& dir) {
         return "meshopt: target " + std::to_string(i) + " differs";
   }
   return "";
+}
+
+// The slot-table entries decodeTargets fills for every context of every payload of `file`
+// (2^precision each; a context that takes a table of the file's TABS section, format 7.0,
+// builds it from that table), and how many contexts take a shared table.
+struct SlotCount {
+  uint64_t contexts = 0, shared = 0, slots = 0;
+};
+SlotCount countSlots(const std::vector<uint8_t>& bytes, const rt::TargetFile& file) {
+  SlotCount n;
+  std::vector<rt::TableGroup> groups;
+  TargetFileInfo info;
+  if (readTargetFile(bytes.data(), bytes.size(), &info))
+    for (const SectionInfo& s : info.sections)
+      if (s.type == "TABS" && rt::readTableGroups(bytes.data() + s.offset, s.size, groups)) return {};
+  const rt::PayloadVersion version = file.versionMajor() == 7 ? rt::kPayloadV7
+                                     : file.versionMajor() == 6 ? rt::kPayloadV6
+                                     : file.versionMajor() == 4 ? rt::kPayloadV4
+                                     : file.versionMajor() == 1 ? rt::kPayloadV1
+                                                                : rt::kPayloadV2;
+  for (size_t i = 0; i < file.channelCount(); ++i) {
+    const rt::ChannelInfo& ch = file.channel(i);
+    rt::PayloadHeader h;
+    if (ch.entries == 0 || rt::readPayloadHeader(ch.payload, ch.payload_size, ch.storage, ch.components, &h, version))
+      continue;
+    rt::BitReader br;
+    br.init(h.raw, h.raw_size);
+    const uint32_t gaps = h.graph_contexts ? rt::kGraphGapContexts : rt::kGapContexts;
+    const uint32_t count = gaps + ch.components * (h.graph_contexts ? rt::kGraphValueClasses : rt::kValueClasses);
+    const rt::TableGroup* shared = nullptr;
+    for (const rt::TableGroup& g : groups)
+      if (h.shared_tables && g.graph_contexts == h.graph_contexts && g.components == ch.components) shared = &g;
+    for (uint32_t x = ch.storage == rt::kDenseFloat ? gaps : 0; x < count; ++x) {
+      uint16_t freq[rt::kTokenCount];
+      uint32_t nsym = 0, pb = 0;
+      const uint32_t tables = shared ? shared->tables[x] : 0;
+      if (tables && br.read(1)) {
+        pb = shared->freqs[shared->first[x] + br.read(rt::tableIndexBits(tables))].pb;
+        ++n.shared;
+      } else if (rt::readFrequencies(br, freq, &nsym, &pb)) {
+        return {};
+      }
+      n.slots += 1u << pb;
+      ++n.contexts;
+    }
+  }
+  return n;
 }
 
 void printSizes() {
@@ -356,6 +424,25 @@ void printSizes() {
                 "with graph contexts\n",
                 c.file6.size(), c.file2.size(), payloads6, contexts, c.packed6.channelCount());
   }
+  {
+    size_t tables = 0, payloads7 = 0, shared = 0;
+    for (size_t i = 0; i < c.packed7.channelCount(); ++i) {
+      payloads7 += c.packed7.channel(i).payload_size;
+      shared += (c.packed7.channel(i).payload[0] & rt::kSharedTableBit) != 0;
+    }
+    TargetFileInfo info;
+    if (readTargetFile(c.file7.data(), c.file7.size(), &info))
+      for (const SectionInfo& s : info.sections)
+        if (s.type == "TABS") tables = s.size;
+    std::printf("format 7.0 (--base, shared tables): file %zu bytes (6.0: %zu), tables %zu, payloads %zu, %zu of %zu "
+                "payloads with shared tables\n",
+                c.file7.size(), c.file6.size(), tables, payloads7, shared, c.packed7.channelCount());
+    const SlotCount s6 = countSlots(c.file6, c.packed6), s7 = countSlots(c.file7, c.packed7);
+    std::printf("slot-table entries built by decodeTargets: 6.0 %llu (%llu contexts), 7.0 %llu (%llu contexts, %llu "
+                "of them from shared tables)\n",
+                (unsigned long long)s6.slots, (unsigned long long)s6.contexts, (unsigned long long)s7.slots,
+                (unsigned long long)s7.contexts, (unsigned long long)s7.shared);
+  }
   std::printf("runtime: scratch %zu bytes; SparseTargets of all targets %zu bytes\n\n",
               c.packed.scratchBytes(), [&] {
                 rt::SparseTargets st;
@@ -383,19 +470,20 @@ void meshoptDecode(benchmark::State& state) {
   }
 }
 
-// The file of format kVersion (1, 2, 3 or 4) and its scratch.
+// The file of format kVersion (1, 2, 3, 4, 6 or 7) and its scratch.
 template <int kVersion>
 const rt::TargetFile& fileOf(Corpus& c) {
-  return kVersion == 6 ? c.packed6 : kVersion == 4 ? c.packed4 : kVersion == 3 ? c.packed3 : kVersion == 2 ? c.packed2 : c.packed;
+  return kVersion == 7 ? c.packed7 : kVersion == 6 ? c.packed6 : kVersion == 4 ? c.packed4 : kVersion == 3 ? c.packed3 : kVersion == 2 ? c.packed2 : c.packed;
 }
 template <int kVersion>
 std::vector<uint64_t>& scratchOf(Corpus& c) {
-  return kVersion == 6 ? c.scratch6 : kVersion == 4 ? c.scratch4 : kVersion == 3 ? c.scratch3 : kVersion == 2 ? c.scratch2 : c.scratch;
+  return kVersion == 7 ? c.scratch7 : kVersion == 6 ? c.scratch6 : kVersion == 4 ? c.scratch4 : kVersion == 3 ? c.scratch3 : kVersion == 2 ? c.scratch2 : c.scratch;
 }
 
 // Every target into indices + quantized integers (what meshopt decodes to), each once; from the
-// 1.0 file, the 2.0 file with the graph predictors, the 3.0 file (block layout) or the 4.0
-// file (the parity lattice's integers, with the graph predictors and the parity bit).
+// 1.0 file, the 2.0 file with the graph predictors, the 3.0 file (block layout), the 4.0
+// file (the parity lattice's integers, with the graph predictors and the parity bit), the 6.0
+// file (graph contexts) or the 7.0 file (graph contexts and tables shared by the file).
 template <int kVersion>
 void runtimeDecodeTargets(benchmark::State& state) {
   Corpus& c = corpus;
@@ -541,6 +629,7 @@ int main(int argc, char** argv) {
            {"rt_accumulate_packed_v2", runtimeAccumulatePacked<2>},
            {"rt_decodeTargets_v4_parity", runtimeDecodeTargets<4>},
            {"rt_decodeTargets_v6_contexts", runtimeDecodeTargets<6>},
+           {"rt_decodeTargets_v7_shared", runtimeDecodeTargets<7>},
            {"rt_accumulate_packed_v6_contexts", runtimeAccumulatePacked<6>},
            {"rt_accumulate_packed_v4_parity", runtimeAccumulatePacked<4>},
            {"rt_decodeTargets_v3_block", runtimeDecodeTargets<3>},
