@@ -4,10 +4,9 @@
 # face.quantize.v3.mtp, packed with --layout block, the format 5.0 face.quantize.v5.mtp, packed
 # with --base testdata/face/base.obj --graph faces, the format 6.0 face.quantize.v6.mtp, packed
 # with --base testdata/face/base.obj --no-shared-tables (graph contexts; 2.0 and 5.0 are packed
-# with --no-graph-contexts --no-shared-tables), the format 7.0 face.{diff,quantize}.v7.mtp,
-# packed with --base testdata/face/base.obj (the default: shared tables), and the format 4.0
-# face.quantize.v4.mtp,
-# packed from face.quantize.v1.mtf moved onto the parity lattice by scripts/make-parity-input.py)
+# with --no-graph-contexts --no-shared-tables), the format 7.0 face.diff.v7.mtp, packed with
+# --base testdata/face/base.obj (the default: shared tables), and the format 4.0
+# face.quantize.v4.mtp, packed from face.quantize.v1.mtf moved onto the parity lattice by scripts/make-parity-input.py)
 # from the plain goldens beside them (morph-pack of one file each) and prints their sizes. Review
 # `git diff --stat testdata/golden` before committing: a changed .mtp means the packed
 # encoding the tools write has changed (tests/lit/morph-pack/golden.test and the unit test
@@ -58,7 +57,7 @@ printf '%-24s %7s -> %7s bytes (--base --graph faces)\n' face.quantize.v5.mtp "$
 "$bin/morph-pack" face.quantize.v1.mtf --base ../face/base.obj --force-v2 --no-shared-tables -o face.quantize.v6.mtp
 printf '%-24s %7s -> %7s bytes (--base, graph contexts)\n' face.quantize.v6.mtp "$(wc -c < face.quantize.v1.mtf | tr -d ' ')" \
   "$(wc -c < face.quantize.v6.mtp | tr -d ' ')"
-# Format 7.0: the float rig as morph-pack --base writes it by default (its 9 channels share
+# Format 7.0: the float rig as morph-pack --base writes it by default (its 6 channels share
 # frequency tables; not forced: the 7.0 file is smaller than 1.0). The quantized rig is too
 # small for shared tables to pay: --base writes 1.0 for it.
 "$bin/morph-pack" face.diff.v1.mtf --base ../face/base.obj -o face.diff.v7.mtp

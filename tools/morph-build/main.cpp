@@ -101,8 +101,8 @@ int main(int argc, char** argv) {
   bool no_graph_contexts = false;
   app.add_flag("--no-graph-contexts", no_graph_contexts,
                "Code the channels that predict from the graph with the contexts of formats 2.0 to "
-               "5.0 instead of contexts from the graph neighbours (format 6.0): larger, but "
-               "readable by readers of those formats");
+               "5.0 instead of contexts from the graph neighbours (format 6.0): larger; with "
+               "--no-shared-tables too, readable by readers of those formats");
   bool no_shared_tables = false;
   app.add_flag("--no-shared-tables", no_shared_tables,
                "Give every channel its own frequency tables instead of letting channels take "

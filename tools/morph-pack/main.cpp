@@ -41,7 +41,7 @@ int main(int argc, char** argv) {
   app.add_flag("--no-graph-contexts", no_graph_contexts,
                "With --base: code the channels that predict from the graph with the contexts of "
                "formats 2.0 to 5.0 instead of contexts from the graph neighbours (format 6.0): "
-               "larger, but readable by readers of those formats");
+               "larger; with --no-shared-tables too, readable by readers of those formats");
   bool no_shared_tables = false;
   app.add_flag("--no-shared-tables", no_shared_tables,
                "With --base: give every channel its own frequency tables instead of letting "
@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
                "by readers of formats 2.0 to 6.0");
   std::string layout = "entropy";
   app.add_option("--layout", layout,
-                 "Payload layout: 'entropy' (entropy-coded, format 1.0/2.0: smallest) or 'block' "
+                 "Payload layout: 'entropy' (entropy-coded, formats 1.0, 2.0 and 4.0 to 7.0: smallest) or 'block' "
                  "(format 3.0: bit-packed blocks, fastest to decode and blend)")
       ->capture_default_str()
       ->check(CLI::IsMember({"entropy", "block"}));
