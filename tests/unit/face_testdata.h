@@ -8,7 +8,9 @@
 
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/mesh_io.h"
+#include "morphpack/formats/target_file.h"
 #include "morphpack/mesh.h"
+#include "morphpack/runtime.h"
 #include "morphpack/target_set.h"
 
 namespace morphpack {
@@ -40,6 +42,41 @@ inline void expectSameChannels(const TargetSet& a, const TargetSet& b) {
       EXPECT_EQ(a.targets[t].channels[c].quantized, b.targets[t].channels[c].quantized) << t << "/" << c;
     }
   }
+}
+
+/// The target set of a target file's bytes (a test failure, and an empty set, when it does not
+/// read).
+inline TargetSet readSet(const std::vector<uint8_t>& file, TargetFileInfo* info = nullptr, const ReadOptions& ro = {}) {
+  Result<TargetSet> s = readTargetFile(file.data(), file.size(), info, ro);
+  EXPECT_TRUE(s.isOk()) << s.status().message();
+  return s.isOk() ? *s : TargetSet{};
+}
+
+/// Every channel of `file` as the runtime decodes it: indices and float deltas, in file order.
+struct Decoded {
+  std::vector<std::vector<uint32_t>> indices;
+  std::vector<std::vector<float>> deltas;
+};
+inline Decoded runtimeDecode(const std::vector<uint8_t>& file, const Mesh* mesh = nullptr) {
+  Decoded d;
+  rt::TargetFile f;
+  std::string err;
+  EXPECT_TRUE(f.open(file.data(), file.size(), &err)) << err;
+  if (mesh && f.needsBaseMesh(0)) {
+    EXPECT_TRUE(f.setBaseMesh(0, mesh->positions.data(), mesh->vertexCount(), mesh->face_sizes.data(),
+                              mesh->face_sizes.size(), mesh->face_indices.data(), mesh->face_indices.size(), &err))
+        << err;
+  }
+  std::vector<uint64_t> scratch((f.scratchBytes() + 7) / 8);
+  for (size_t c = 0; c < f.channelCount(); ++c) {
+    const rt::ChannelInfo& ci = f.channel(c);
+    std::vector<uint32_t> idx(ci.entries);
+    std::vector<float> v(size_t(ci.entries) * ci.components);
+    EXPECT_TRUE(f.decodeChannel(c, idx.data(), v.data(), scratch.data(), scratch.size() * 8, &err)) << c << ": " << err;
+    d.indices.push_back(idx);
+    d.deltas.push_back(v);
+  }
+  return d;
 }
 
 }  // namespace testing_data

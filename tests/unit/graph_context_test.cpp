@@ -18,17 +18,14 @@ using namespace morphpack;
 
 namespace {
 
+using testing_data::Decoded;
 using testing_data::expectSameChannels;
 using testing_data::faceMesh;
+using testing_data::readSet;
+using testing_data::runtimeDecode;
 using testing_data::testdata;
 
 uint16_t majorOf(const std::vector<uint8_t>& file) { return uint16_t(file[4] | file[5] << 8); }
-
-TargetSet readSet(const std::vector<uint8_t>& file, TargetFileInfo* info = nullptr, const ReadOptions& ro = {}) {
-  Result<TargetSet> s = readTargetFile(file.data(), file.size(), info, ro);
-  EXPECT_TRUE(s.isOk()) << s.status().message();
-  return s.isOk() ? *s : TargetSet{};
-}
 
 // The mode byte of every channel payload, in file order.
 std::vector<uint8_t> payloadModes(const std::vector<uint8_t>& file, const ReadOptions& ro = {}) {
@@ -38,33 +35,6 @@ std::vector<uint8_t> payloadModes(const std::vector<uint8_t>& file, const ReadOp
   for (const SectionInfo& s : info.sections)
     if (s.type == "CHAN") modes.push_back(file[s.offset]);
   return modes;
-}
-
-// Every channel of `file` as the runtime decodes it: indices and float deltas, in file order.
-struct Decoded {
-  std::vector<std::vector<uint32_t>> indices;
-  std::vector<std::vector<float>> deltas;
-};
-Decoded runtimeDecode(const std::vector<uint8_t>& file, const Mesh* mesh = nullptr) {
-  Decoded d;
-  rt::TargetFile f;
-  std::string err;
-  EXPECT_TRUE(f.open(file.data(), file.size(), &err)) << err;
-  if (mesh && f.needsBaseMesh(0)) {
-    EXPECT_TRUE(f.setBaseMesh(0, mesh->positions.data(), mesh->vertexCount(), mesh->face_sizes.data(),
-                              mesh->face_sizes.size(), mesh->face_indices.data(), mesh->face_indices.size(), &err))
-        << err;
-  }
-  std::vector<uint64_t> scratch((f.scratchBytes() + 7) / 8);
-  for (size_t c = 0; c < f.channelCount(); ++c) {
-    const rt::ChannelInfo& ci = f.channel(c);
-    std::vector<uint32_t> idx(ci.entries);
-    std::vector<float> v(size_t(ci.entries) * ci.components);
-    EXPECT_TRUE(f.decodeChannel(c, idx.data(), v.data(), scratch.data(), scratch.size() * 8, &err)) << c << ": " << err;
-    d.indices.push_back(idx);
-    d.deltas.push_back(v);
-  }
-  return d;
 }
 
 }  // namespace

@@ -26,13 +26,8 @@ using namespace morphpack;
 namespace {
 
 using testing_data::faceMesh;
+using testing_data::readSet;
 using testing_data::testdata;
-
-TargetSet readSet(const std::vector<uint8_t>& file, TargetFileInfo* info = nullptr) {
-  Result<TargetSet> s = readTargetFile(file.data(), file.size(), info);
-  EXPECT_TRUE(s.isOk()) << s.status().message();
-  return s.isOk() ? *s : TargetSet{};
-}
 
 // The mode byte of every CHAN payload, in file order.
 std::vector<uint8_t> modes(const std::vector<uint8_t>& file) {

@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
@@ -21,34 +20,18 @@ using namespace morphpack;
 
 namespace {
 
+using testing_data::Decoded;
 using testing_data::expectSameChannels;
 using testing_data::faceMesh;
+using testing_data::readSet;
+using testing_data::runtimeDecode;
 using testing_data::testdata;
 
-TargetSet readSet(const std::vector<uint8_t>& file, TargetFileInfo* info = nullptr) {
-  Result<TargetSet> s = readTargetFile(file.data(), file.size(), info);
-  EXPECT_TRUE(s.isOk()) << s.status().message();
-  return s.isOk() ? *s : TargetSet{};
-}
-
-// Every channel of `file` as the runtime decodes it: indices and value words, in file order.
-std::vector<std::vector<uint32_t>> runtimeDecode(const std::vector<uint8_t>& file) {
-  std::vector<std::vector<uint32_t>> out;
-  rt::TargetFile f;
-  std::string err;
-  EXPECT_TRUE(f.open(file.data(), file.size(), &err)) << err;
-  std::vector<uint64_t> scratch((f.scratchBytes() + 7) / 8);
-  for (size_t c = 0; c < f.channelCount(); ++c) {
-    const rt::ChannelInfo& ci = f.channel(c);
-    std::vector<uint32_t> idx(ci.entries);
-    std::vector<float> v(size_t(ci.entries) * ci.components);
-    EXPECT_TRUE(f.decodeChannel(c, idx.data(), v.data(), scratch.data(), scratch.size() * 8, &err)) << c << ": " << err;
-    std::vector<uint32_t> words(v.size());
-    if (!v.empty()) std::memcpy(words.data(), v.data(), v.size() * 4);
-    idx.insert(idx.end(), words.begin(), words.end());
-    out.push_back(idx);
-  }
-  return out;
+// The runtime decodes the same indices and deltas from both files.
+void expectSameDecoding(const std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
+  const Decoded da = runtimeDecode(a), db = runtimeDecode(b);
+  EXPECT_EQ(da.indices, db.indices);
+  EXPECT_EQ(da.deltas, db.deltas);
 }
 
 // The bytes of section `name` of `file`.
@@ -131,8 +114,7 @@ TEST(SharedTables, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   auto without = writeTargetFile(from_plain, wo);
   ASSERT_TRUE(without.isOk());
   EXPECT_EQ(*without, v1);
-  // The runtime decodes the same words from both files.
-  EXPECT_EQ(runtimeDecode(v7), runtimeDecode(v1));
+  expectSameDecoding(v7, v1);
   rt::TargetFile f;
   std::string err;
   ASSERT_TRUE(f.open(v7.data(), v7.size(), &err)) << err;
@@ -215,7 +197,7 @@ TEST(SharedTables, GraphContextChannelsShareTablesOfTheirOwnLayout) {
   ASSERT_TRUE(file6.isOk());
   EXPECT_EQ((*file6)[4], 6);
   EXPECT_LT(file->size(), file6->size());
-  EXPECT_EQ(runtimeDecode(*file), runtimeDecode(*file6));
+  expectSameDecoding(*file, *file6);
 }
 
 TEST(SharedTables, ReadersRejectTheBitBeforeFormat7AndFilesWithoutTheirSection) {
