@@ -450,12 +450,18 @@ void appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count, boo
   appendCodedStreams(s.ctx.data(), s.tok.data(), s.tok.size(), tables, raw, extra.bytes.data(), extra_bits, out);
 }
 
-// Format 7.0: what the table-sharing pass needs of a channel's encoding.
+// Format 7.0: what the table-sharing pass needs of a channel's encoding: its chosen predictor
+// (the channel and its reference stay where they are until the pass is done; the dense arrays
+// of the graph predictors are scattered again), from which the pass tokenizes the channel once
+// more, and the histograms of its symbols. Not the symbols themselves: on large rigs they would
+// take 2 bytes each until the end.
 struct KeptSymbols {
   std::vector<uint8_t> prefix;  // mode byte, reference distance and scales
-  std::vector<uint8_t> ctx, tok;
-  std::vector<uint8_t> extra;   // the extra bits, packed
-  uint64_t extra_bits = 0;
+  PredictorChoice choice;       // dense and ref_dense null
+  bool scatter_ref = false;     // the choice reads the reference's dense values
+  const Channel* channel = nullptr;
+  uint32_t vertex_count = 0;
+  std::vector<uint32_t> hist;   // (context << 8 | token, count) pairs of the symbols
   uint32_t first = 0, count = 0, components = 0;
   bool graph_contexts = false;
   bool empty = true;     // no streams
@@ -488,12 +494,19 @@ std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoi
     keep->graph_contexts = p.graph_contexts;
     keep->empty = n == 0;
     keep->min_size = min_size;
-    keep->ctx = s.ctx;
-    keep->tok = s.tok;
-    BitWriter extra = extraBitsOf(s);
-    keep->extra_bits = uint64_t(extra.bytes.size()) * 8 + extra.count;
-    extra.flush();
-    keep->extra = std::move(extra.bytes);
+    keep->choice = p;
+    keep->choice.dense = nullptr;
+    keep->choice.ref_dense = nullptr;
+    keep->scatter_ref = p.ref_dense != nullptr;
+    keep->channel = &c;
+    keep->vertex_count = vc;
+    keep->hist.clear();
+    for (uint32_t x = keep->first; x < keep->count; ++x)
+      for (uint32_t t = 0; t < kTokenCount; ++t)
+        if (s.hist[x][t]) {
+          keep->hist.push_back(x << 8 | t);
+          keep->hist.push_back(s.hist[x][t]);
+        }
   }
   appendStreams(s, dense ? kGapContexts : 0, contextCount(c, p.graph_contexts), n == 0, out);
   padPayload(out, min_size);
@@ -535,9 +548,17 @@ uint32_t writtenBits(const Table& t) {
 // The per-context histograms of a kept channel (contexts 0..count-1).
 std::vector<uint32_t> histogramsOf(const KeptSymbols& k) {
   std::vector<uint32_t> h(size_t(k.count) * kTokenCount, 0);
-  for (size_t i = 0; i < k.tok.size(); ++i) ++h[size_t(k.ctx[i]) * kTokenCount + k.tok[i]];
+  for (size_t i = 0; i + 1 < k.hist.size(); i += 2) h[size_t(k.hist[i] >> 8) * kTokenCount + (k.hist[i] & 0xff)] = k.hist[i + 1];
   return h;
 }
+
+void scatter(const Channel& c, uint32_t vc, std::vector<int32_t>& dense);
+
+// One thread's buffers for tokenizing channels again.
+struct RetokenScratch {
+  Symbols s;
+  std::vector<int32_t> dense, ref_dense;
+};
 
 // The tables of one payload layout (graph contexts or not, component count) in TABS: for each
 // context, the tables a payload may take instead of its own.
@@ -550,7 +571,19 @@ struct TableGroup {
 // The payload of `k` with the shared-table bit: at context x, choice[x] >= 0 takes that table
 // of the group's context (`group`), -1 its own table.
 std::vector<uint8_t> sharedPayload(const KeptSymbols& k, const std::vector<uint32_t>& hist, const TableGroup& group,
-                                   const std::vector<int32_t>& choice) {
+                                   const std::vector<int32_t>& choice, RetokenScratch& w) {
+  // The channel's symbols once more, as its encoder produced them.
+  PredictorChoice p = k.choice;
+  if (rt::usesGraph(p.predictor)) {
+    scatter(*k.channel, k.vertex_count, w.dense);
+    p.dense = w.dense.data();
+  }
+  if (k.scatter_ref) {
+    scatter(*p.ref, k.vertex_count, w.ref_dense);
+    p.ref_dense = w.ref_dense.data();
+  }
+  Symbols& s = w.s;
+  tokenize(*k.channel, k.vertex_count, p, s);
   std::vector<uint8_t> out = k.prefix;
   out[0] |= rt::kSharedTableBit;
   Table tables[kMaxContexts];
@@ -568,7 +601,10 @@ std::vector<uint8_t> sharedPayload(const KeptSymbols& k, const std::vector<uint3
     tables[x] = chooseTable(&hist[size_t(x) * kTokenCount]);
     writeTable(raw, tables[x]);
   }
-  appendCodedStreams(k.ctx.data(), k.tok.data(), k.tok.size(), tables, raw, k.extra.data(), k.extra_bits, out);
+  BitWriter extra = extraBitsOf(s);
+  const uint64_t extra_bits = uint64_t(extra.bytes.size()) * 8 + extra.count;
+  extra.flush();
+  appendCodedStreams(s.ctx.data(), s.tok.data(), s.tok.size(), tables, raw, extra.bytes.data(), extra_bits, out);
   padPayload(out, k.min_size);
   return out;
 }
@@ -752,15 +788,24 @@ std::vector<uint8_t> shareTables(const std::vector<KeptSymbols>& kept, std::vect
   if (groups.empty()) return {};
   // The payloads with the shared tables, where they are smaller.
   std::vector<std::vector<uint8_t>> rewritten(kept.size());
-  int64_t saved = 0;
-  for (size_t k = 0; k < kept.size(); ++k) {
-    if (group_of[k] < 0) continue;
-    std::vector<uint8_t> p = sharedPayload(kept[k], hist_of[k], groups[size_t(group_of[k])], choice_of[k]);
-    if (p.size() < payloads[k].size()) {
-      saved += int64_t(payloads[k].size()) - int64_t(p.size());
-      rewritten[k] = std::move(p);
-    }
+  {
+    std::atomic<size_t> next{0};
+    auto work = [&] {
+      RetokenScratch w;
+      for (size_t k; (k = next.fetch_add(1)) < kept.size();) {
+        if (group_of[k] < 0) continue;
+        std::vector<uint8_t> p = sharedPayload(kept[k], hist_of[k], groups[size_t(group_of[k])], choice_of[k], w);
+        if (p.size() < payloads[k].size()) rewritten[k] = std::move(p);
+      }
+    };
+    std::vector<std::thread> pool;
+    for (unsigned t = 1; t < std::min<size_t>(threads, kept.size()); ++t) pool.emplace_back(work);
+    work();
+    for (std::thread& th : pool) th.join();
   }
+  int64_t saved = 0;
+  for (size_t k = 0; k < kept.size(); ++k)
+    if (!rewritten[k].empty()) saved += int64_t(payloads[k].size()) - int64_t(rewritten[k].size());
   // TABS: u32 group count; per group u8 flags (bit 0: graph contexts), u8 components, u16
   // zero, u32 byte count and, per context, 4 bits of table count and those tables.
   std::vector<uint8_t> body;
