@@ -387,18 +387,14 @@ void appendEmptyStreams(std::vector<uint8_t>& out) {
   putVarint(out, 0);
 }
 
-// Appends rans_size, raw_size and the two streams: the raw stream starts with `raw` (the
-// tables, already written), then `extra_bits` bits of `extra` (the extra bits of the tokens,
-// packed as BitWriter packs them); the symbols (ctx, tok) are coded with `tables`.
-void appendCodedStreams(const uint8_t* ctx, const uint8_t* tok, size_t n, const Table* tables, BitWriter& raw,
-                        const uint8_t* extra, uint64_t extra_bits, std::vector<uint8_t>& out) {
-  for (uint64_t b = 0; b < extra_bits; b += 32) {
-    const uint32_t m = uint32_t(std::min<uint64_t>(32, extra_bits - b));
-    uint64_t v = 0;
-    const size_t first = size_t(b >> 3), last = size_t((b + m - 1) >> 3);
-    for (size_t i = first; i <= last; ++i) v |= uint64_t(extra[i]) << (8 * (i - first));
-    raw.put(uint32_t(v >> (b & 7)), m);
-  }
+// Appends rans_size, raw_size and the two streams of the symbols in `s`: the raw stream starts
+// with `raw` (the tables, already written), then the extra bits of the tokens; the tokens are
+// coded with `tables`.
+void appendCodedStreams(const Symbols& s, const Table* tables, BitWriter& raw, std::vector<uint8_t>& out) {
+  const uint8_t* ctx = s.ctx.data();
+  const uint8_t* tok = s.tok.data();
+  const size_t n = s.tok.size();
+  for (size_t i = 0; i < n; ++i) raw.put(s.extra[i], s.nextra[i]);
   raw.flush();
   // rANS, two interleaved states, symbols encoded last to first.
   std::vector<uint8_t> rans;
@@ -427,13 +423,6 @@ void appendCodedStreams(const uint8_t* ctx, const uint8_t* tok, size_t n, const 
   out.insert(out.end(), raw.bytes.begin(), raw.bytes.end());
 }
 
-// The extra bits of `s`, packed.
-BitWriter extraBitsOf(const Symbols& s) {
-  BitWriter w;
-  for (size_t i = 0; i < s.tok.size(); ++i) w.put(s.extra[i], s.nextra[i]);
-  return w;
-}
-
 // Appends rans_size, raw_size and the two streams of the symbols in `s` (tables of contexts
 // first_ctx..ctx_count-1); nothing but the two zero sizes when there are no symbols and `empty`.
 void appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count, bool empty, std::vector<uint8_t>& out) {
@@ -444,10 +433,7 @@ void appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count, boo
     tables[x] = chooseTable(s.hist[x]);
     writeTable(raw, tables[x]);
   }
-  BitWriter extra = extraBitsOf(s);
-  const uint64_t extra_bits = uint64_t(extra.bytes.size()) * 8 + extra.count;
-  extra.flush();
-  appendCodedStreams(s.ctx.data(), s.tok.data(), s.tok.size(), tables, raw, extra.bytes.data(), extra_bits, out);
+  appendCodedStreams(s, tables, raw, out);
 }
 
 // Format 7.0: what the table-sharing pass needs of a channel's encoding: its chosen predictor
@@ -455,7 +441,7 @@ void appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count, boo
 // of the graph predictors are scattered again), from which the pass tokenizes the channel once
 // more, and the histograms of its symbols. Not the symbols themselves: on large rigs they would
 // take 2 bytes each until the end.
-struct KeptSymbols {
+struct KeptChoice {
   std::vector<uint8_t> prefix;  // mode byte, reference distance and scales
   PredictorChoice choice;       // dense and ref_dense null
   bool scatter_ref = false;     // the choice reads the reference's dense values
@@ -474,7 +460,7 @@ void padPayload(std::vector<uint8_t>& out, size_t min_size) {
 }
 
 std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& s,
-                              KeptSymbols* keep = nullptr) {
+                              KeptChoice* keep = nullptr) {
   tokenize(c, vc, p, s);
   const bool dense = c.storage == Storage::kDenseFloat;
   const size_t n = c.entryCount(vc);
@@ -546,7 +532,7 @@ uint32_t writtenBits(const Table& t) {
 }
 
 // The per-context histograms of a kept channel (contexts 0..count-1).
-std::vector<uint32_t> histogramsOf(const KeptSymbols& k) {
+std::vector<uint32_t> histogramsOf(const KeptChoice& k) {
   std::vector<uint32_t> h(size_t(k.count) * kTokenCount, 0);
   for (size_t i = 0; i + 1 < k.hist.size(); i += 2) h[size_t(k.hist[i] >> 8) * kTokenCount + (k.hist[i] & 0xff)] = k.hist[i + 1];
   return h;
@@ -570,7 +556,7 @@ struct TableGroup {
 
 // The payload of `k` with the shared-table bit: at context x, choice[x] >= 0 takes that table
 // of the group's context (`group`), -1 its own table.
-std::vector<uint8_t> sharedPayload(const KeptSymbols& k, const std::vector<uint32_t>& hist, const TableGroup& group,
+std::vector<uint8_t> sharedPayload(const KeptChoice& k, const std::vector<uint32_t>& hist, const TableGroup& group,
                                    const std::vector<int32_t>& choice, RetokenScratch& w) {
   // The channel's symbols once more, as its encoder produced them.
   PredictorChoice p = k.choice;
@@ -601,10 +587,7 @@ std::vector<uint8_t> sharedPayload(const KeptSymbols& k, const std::vector<uint3
     tables[x] = chooseTable(&hist[size_t(x) * kTokenCount]);
     writeTable(raw, tables[x]);
   }
-  BitWriter extra = extraBitsOf(s);
-  const uint64_t extra_bits = uint64_t(extra.bytes.size()) * 8 + extra.count;
-  extra.flush();
-  appendCodedStreams(s.ctx.data(), s.tok.data(), s.tok.size(), tables, raw, extra.bytes.data(), extra_bits, out);
+  appendCodedStreams(s, tables, raw, out);
   padPayload(out, k.min_size);
   return out;
 }
@@ -612,7 +595,7 @@ std::vector<uint8_t> sharedPayload(const KeptSymbols& k, const std::vector<uint3
 // Chooses the shared tables of a file and rewrites the payloads that gain by them; gives the
 // body of the TABS section, or nothing (and leaves every payload as it was) when sharing does
 // not pay for the section. Deterministic: channels in file order, layouts in a fixed order.
-std::vector<uint8_t> shareTables(const std::vector<KeptSymbols>& kept, std::vector<std::vector<uint8_t>>& payloads,
+std::vector<uint8_t> shareTables(const std::vector<KeptChoice>& kept, std::vector<std::vector<uint8_t>>& payloads,
                                  unsigned threads) {
   struct Member {
     size_t k;
@@ -631,7 +614,7 @@ std::vector<uint8_t> shareTables(const std::vector<KeptSymbols>& kept, std::vect
       const uint32_t count = graph ? kGraphGapContexts + comps * kGraphValueClasses : kGapContexts + comps * kValueClasses;
       std::vector<Member> m;
       for (size_t k = 0; k < kept.size(); ++k) {
-        const KeptSymbols& ks = kept[k];
+        const KeptChoice& ks = kept[k];
         if (ks.empty || ks.graph_contexts != bool(graph) || ks.components != comps) continue;
         Member mb;
         mb.k = k;
@@ -1324,7 +1307,7 @@ Status graphViews(const TargetSet& set, const std::vector<const PredictionGraph*
 // the estimate of the best without one).
 std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, const std::vector<rt::GraphView>& views,
                                    const std::vector<EarlierChannel>& earlier, size_t k, EncodeScratch& w,
-                                   bool graph_contexts, uint64_t* without_graph, KeptSymbols* keep = nullptr) {
+                                   bool graph_contexts, uint64_t* without_graph, KeptChoice* keep = nullptr) {
   Symbols& s = w.s;
   const Channel& c = *earlier[k].channel;
   const uint32_t base = earlier[k].base;
@@ -1546,7 +1529,7 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
   for (const Target& t : set.targets)
     for (const Channel& c : t.channels) earlier.push_back({&c, t.base, &t.name});
   std::vector<uint64_t> without_graph(earlier.size(), 0);
-  std::vector<KeptSymbols> kept(shared_tables ? earlier.size() : 0);
+  std::vector<KeptChoice> kept(shared_tables ? earlier.size() : 0);
   auto encodeOne = [&](size_t k, EncodeScratch& w) {
     return encodeChannel(set.bases, views, earlier, k, w, graph_contexts, &without_graph[k],
                          shared_tables ? &kept[k] : nullptr);
@@ -1591,7 +1574,7 @@ struct PackedChannelEncoder::State {
   unsigned threads = 1;
   bool graph_contexts = false;
   bool shared_tables = false;
-  std::deque<KeptSymbols> kept;  // shared_tables: per channel (a deque: stable while encoding)
+  std::deque<KeptChoice> kept;  // shared_tables: per channel (a deque: stable while encoding)
   size_t targets = 0;
   // Every channel added, in file order, and its payload once encoded. Guarded by `mu`; each
   // channel is encoded outside the lock, with a scratch taken from `spare`.
@@ -1621,7 +1604,7 @@ struct PackedChannelEncoder::State {
         sc->local.insert(sc->local.end(), earlier.begin() + ptrdiff_t(sc->local.size()), earlier.begin() + ptrdiff_t(k + 1));
     }
     uint64_t without_graph = 0;
-    KeptSymbols* keep = nullptr;
+    KeptChoice* keep = nullptr;
     if (shared_tables) {
       std::lock_guard<std::mutex> lock(mu);
       keep = &kept[k];
@@ -1706,7 +1689,7 @@ Result<EncodedChannels> PackedChannelEncoder::finish() {
   std::lock_guard<std::mutex> lock(st.mu);
   if (st.done != st.earlier.size()) return internalError("pack: the encoder did not encode every channel");
   if (st.shared_tables) {
-    std::vector<KeptSymbols> kept(std::make_move_iterator(st.kept.begin()), std::make_move_iterator(st.kept.end()));
+    std::vector<KeptChoice> kept(std::make_move_iterator(st.kept.begin()), std::make_move_iterator(st.kept.end()));
     st.kept.clear();
     st.encoded.shared_tables = shareTables(kept, st.encoded.payloads, st.threads);
   }
