@@ -203,7 +203,15 @@ class Bench:
         row["derived"] = None
         graph = self.graph_args(base) if derived else None
         if graph:
-            row["derived"] = self.measure(q, packed[:-4] + "-faces.mtp", ref, list(base), graph, derived)
+            # The rate choice told how the graph will be stored (morph-quantize --graph faces,
+            # when it has the flag), so that its choice between the graph aim and the
+            # previous-entry aim counts the mirror maps only.
+            qf = q
+            if aim and self.has_flag("morph-quantize", "--graph"):
+                qf = q[:-4] + "-faces.mtf"
+                self.run(["morph-quantize", ref, "--max-error", value, "--rounding", rounding] + relative + aim +
+                         extra + graph + ["-o", qf])
+            row["derived"] = self.measure(qf, packed[:-4] + "-faces.mtp", ref, list(base), graph, derived)
         return row
 
     def measure(self, q, packed, ref, base, extra=(), meshes=()):
@@ -402,7 +410,7 @@ def main():
     lines = []
     header = ("| input | bound | ours B | ours max / RMS | ours, --rounding rate --base: B (max) "
               "| ours, --rounding rate --base --lattice auto: B (max) "
-              "| the same, morph-pack --graph faces: B (max, graph) | ours without --base: B (graph in ours B) "
+              "| the same with --graph faces: B (max, graph) | ours without --base: B (graph in ours B) "
               "| dense f32 B | sparse f32 B | meshopt(q) B "
               "| gltfpack -cc, max ≥ ours: B (bits, max) | gltfpack -cc, max ≤ ours | glTF-Transform, max ≥ ours "
               "| glTF-Transform, max ≤ ours | peer≥ / ours | peer≤ / ours | peer≥ / our smallest | peer≤ / our smallest |")

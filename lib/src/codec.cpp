@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "morphpack/runtime.h"
+#include "morphpack/scale_fit.h"
 #include "morphpack/twin.h"
 
 namespace morphpack {
@@ -1129,51 +1130,42 @@ void alignReference(const Channel& c, const Channel& ref, std::vector<int32_t>& 
   }
 }
 
-// The fixed-point (1/4096) least-squares scale of sums sxy, sxx, clamped to the format's range.
-int32_t fixedScale(double sxy, double sxx) {
-  double s = sxx > 0 ? sxy / sxx : 0;
-  double f = std::nearbyint(s * (1 << rt::kScaleBits));
-  return int32_t(std::max<double>(-rt::kMaxScale, std::min<double>(rt::kMaxScale, f)));
-}
-
-// Least-squares scale of the reference predictors 2 and 3, per component, from the aligned
-// reference values.
-void fitScales(const Channel& c, const int32_t* ref_values, uint32_t predictor, int32_t* scale) {
+// The scales of the reference predictors 2 and 3, per component, from the aligned reference
+// values (ScaleFit).
+void fitScales(const Channel& c, const int32_t* ref_values, uint32_t predictor, int32_t* scale, ScaleFit* fit) {
   const uint32_t nc = c.components;
-  double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
+  for (uint32_t k = 0; k < nc; ++k) fit[k].clear();
   double prev[4] = {0, 0, 0, 0}, rprev[4] = {0, 0, 0, 0};
   for (size_t e = 0; e < c.indices.size(); ++e) {
     for (uint32_t k = 0; k < nc; ++k) {
       double q = c.quantized[e * nc + k];
       double r = ref_values[e * nc + k];
-      double xv = predictor == rt::kPredictReference ? r : r - rprev[k];
-      double yv = predictor == rt::kPredictReference ? q : q - prev[k];
-      sxy[k] += xv * yv;
-      sxx[k] += xv * xv;
+      fit[k].add(predictor == rt::kPredictReference ? r : r - rprev[k],
+                 predictor == rt::kPredictReference ? q : q - prev[k]);
       prev[k] = q;
       rprev[k] = r;
     }
   }
-  for (uint32_t k = 0; k < nc; ++k) scale[k] = fixedScale(sxy[k], sxx[k]);
+  for (uint32_t k = 0; k < nc; ++k) scale[k] = fit[k].fixedScale();
 }
 
-// Least-squares scales of graph predictor 6 (the mirror's value) or, for 5 and 7, of the
-// residual in `terms` against the channel's neighbour-mean residual, per component.
-void fitGraphScales(const Channel& c, const ChannelFacts& f, const CandidateTerms& terms, PredictorChoice& p) {
+// The scales of graph predictor 6 (the mirror's value) or, for 5 and 7, of the residual in
+// `terms` against the channel's neighbour-mean residual, per component (ScaleFit: reweighted
+// towards the coder's cost; ICT-FaceKit 1e-3, -9.3 KB against least squares).
+void fitGraphScales(const Channel& c, const ChannelFacts& f, const CandidateTerms& terms, PredictorChoice& p,
+                    ScaleFit* fit) {
   const uint32_t nc = c.components;
-  double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
   const bool mirror = p.predictor == rt::kPredictMirror;
+  for (uint32_t k = 0; k < nc; ++k) fit[k].clear();
   for (size_t e = 0; e < c.indices.size(); ++e) {
     if (!(mirror ? f.mirror_lower[e] : terms.residual_on[e])) continue;
     for (uint32_t k = 0; k < nc; ++k) {
       const size_t j = e * nc + k;
-      double x = mirror ? double(f.mirror_value[j]) : double(terms.residual[j]);
-      double y = mirror ? double(c.quantized[j]) : double(c.quantized[j] - f.nm[j]);
-      sxy[k] += x * y;
-      sxx[k] += x * x;
+      fit[k].add(mirror ? double(f.mirror_value[j]) : double(terms.residual[j]),
+                 mirror ? double(c.quantized[j]) : double(c.quantized[j] - f.nm[j]));
     }
   }
-  for (uint32_t k = 0; k < nc; ++k) p.scale[k] = fixedScale(sxy[k], sxx[k]);
+  for (uint32_t k = 0; k < nc; ++k) p.scale[k] = fit[k].fixedScale();
 }
 
 // The neighbour-mean residual ref[v] - NM_ref(v) of `ref_dense` at each entry's vertex i
@@ -1281,6 +1273,7 @@ struct EncodeScratch {
   std::vector<int32_t> dense, ref_dense, ref_values;
   std::vector<int64_t> residual;
   std::vector<uint8_t> residual_on;
+  ScaleFit fit[4];
 };
 
 // Checks `graphs` against the bases of `set` and gives their views (empty where none).
@@ -1321,10 +1314,11 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
   const ChannelFacts& f = w.facts;
   PredictorChoice best;
   double best_bits = 1e300, best_plain_bits = 1e300;
+  bool contexts = graph_contexts;  // candidates costed with the graph contexts where they apply
   auto consider = [&](const PredictorChoice& candidate, const CandidateTerms& terms) {
     // Format 6.0: graph predictors read their contexts from the graph too.
     PredictorChoice p = candidate;
-    p.graph_contexts = graph_contexts && rt::usesGraph(p.predictor);
+    p.graph_contexts = contexts && rt::usesGraph(p.predictor);
     double bits = predictorBits(f, p, terms, s) +
                   (p.predictor >= rt::kPredictReference ? 8.0 * (2 + c.components * 2) : 0);
     if (!rt::usesGraph(p.predictor)) best_plain_bits = std::min(best_plain_bits, bits);
@@ -1343,101 +1337,104 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
     terms.residual_on = w.residual_on.data();
     return terms;
   };
-  PredictorChoice p;
-  p.predictor = rt::kPredictZero;
-  consider(p, {});
-  p.predictor = rt::kPredictPrevious;
-  consider(p, {});
-  if (sparse_quantized) {
-    // Reference candidates: the kReferenceWindow nearest eligible earlier channels, plus the
-    // left/right twin by name wherever it is. Bounding the candidates keeps packing linear
-    // in the number of targets (trying every earlier channel is quadratic).
-    std::vector<size_t> candidates;
-    const std::string twin = twinTargetName(*earlier[k].target_name);
-    for (size_t r = k; r-- > 0;) {
-      const Channel& rc = *earlier[r].channel;
-      if (earlier[r].base != base || rc.storage != Storage::kSparseQuantized ||
-          rc.components != c.components || rc.semantic != c.semantic || rc.set != c.set ||
-          rc.name != c.name || rc.indices.empty())
-        continue;
-      bool near = candidates.size() < kReferenceWindow;
-      if (near || (!twin.empty() && *earlier[r].target_name == twin)) candidates.push_back(r);
-      else if (twin.empty()) break;
-    }
-    std::sort(candidates.begin(), candidates.end());
-    for (size_t r : candidates) {
-      const Channel& rc = *earlier[r].channel;
-      // With a prediction graph the farther references stop paying (ICT-FaceKit: the same
-      // bytes with 2 as with 8, in 35% less time); the twin stays.
-      if (graph && k - r > kGraphReferenceWindow && *earlier[r].target_name != twin) continue;
-      alignReference(c, rc, w.ref_values);
-      CandidateTerms terms;
-      terms.ref_values = w.ref_values.data();
-      for (uint32_t pred : {uint32_t(rt::kPredictReference), uint32_t(rt::kPredictReferenceGradient)}) {
-        PredictorChoice q;
-        q.predictor = pred;
-        q.ref = &rc;
-        q.ref_distance = uint32_t(k - r);
-        fitScales(c, w.ref_values.data(), pred, q.scale);
-        consider(q, terms);
+  auto search = [&]() {
+    PredictorChoice p;
+    p.predictor = rt::kPredictZero;
+    consider(p, {});
+    p.predictor = rt::kPredictPrevious;
+    consider(p, {});
+    if (sparse_quantized) {
+      // Reference candidates: the kReferenceWindow nearest eligible earlier channels, plus the
+      // left/right twin by name wherever it is. Bounding the candidates keeps packing linear
+      // in the number of targets (trying every earlier channel is quadratic).
+      std::vector<size_t> candidates;
+      const std::string twin = twinTargetName(*earlier[k].target_name);
+      for (size_t r = k; r-- > 0;) {
+        const Channel& rc = *earlier[r].channel;
+        if (earlier[r].base != base || rc.storage != Storage::kSparseQuantized ||
+            rc.components != c.components || rc.semantic != c.semantic || rc.set != c.set ||
+            rc.name != c.name || rc.indices.empty())
+          continue;
+        bool near = candidates.size() < kReferenceWindow;
+        if (near || (!twin.empty() && *earlier[r].target_name == twin)) candidates.push_back(r);
+        else if (twin.empty()) break;
       }
-      if (graph) {
-        // Format 2.0: the neighbour mean plus the reference's neighbour-mean residual at
-        // the same vertex (frame-to-frame correlated targets: animation rigs).
-        const CandidateTerms rterms = residualTerms(rc, false);
-        PredictorChoice q;
-        q.predictor = rt::kPredictNeighbourResidual;
-        q.graph = &views[base];
-        q.dense = w.dense.data();
-        q.ref = &rc;
-        q.ref_dense = w.ref_dense.data();
-        q.ref_distance = uint32_t(k - r);
-        fitGraphScales(c, f, rterms, q);
-        consider(q, rterms);
-      }
-    }
-    // Format 2.0: the mesh-neighbour and mirror predictors.
-    if (graph) {
-      CandidateTerms self;  // predictor 5 from the channel's own mirror residual
-      self.residual = f.mirror_residual.data();
-      self.residual_on = f.mirror_lower.data();
-      PredictorChoice q;
-      q.graph = &views[base];
-      q.dense = w.dense.data();
-      q.predictor = rt::kPredictNeighbours;
-      consider(q, {});
-      q.predictor = rt::kPredictMirror;
-      fitGraphScales(c, f, {}, q);
-      consider(q, {});
-      q.predictor = rt::kPredictMirrorResidual;
-      fitGraphScales(c, f, self, q);
-      consider(q, self);
-      if (!twin.empty()) {
-        for (size_t r = k; r-- > 0;) {
-          const Channel& rc = *earlier[r].channel;
-          if (earlier[r].base != base || *earlier[r].target_name != twin ||
-              rc.storage != Storage::kSparseQuantized || rc.components != c.components ||
-              rc.semantic != c.semantic || rc.set != c.set || rc.name != c.name)
-            continue;
-          const CandidateTerms tterms = residualTerms(rc, true);
+      std::sort(candidates.begin(), candidates.end());
+      for (size_t r : candidates) {
+        const Channel& rc = *earlier[r].channel;
+        // With a prediction graph the farther references stop paying (ICT-FaceKit: the same
+        // bytes with 2 as with 8, in 35% less time); the twin stays.
+        if (graph && k - r > kGraphReferenceWindow && *earlier[r].target_name != twin) continue;
+        alignReference(c, rc, w.ref_values);
+        CandidateTerms terms;
+        terms.ref_values = w.ref_values.data();
+        for (uint32_t pred : {uint32_t(rt::kPredictReference), uint32_t(rt::kPredictReferenceGradient)}) {
+          PredictorChoice q;
+          q.predictor = pred;
+          q.ref = &rc;
+          q.ref_distance = uint32_t(k - r);
+          fitScales(c, w.ref_values.data(), pred, q.scale, w.fit);
+          consider(q, terms);
+        }
+        if (graph) {
+          // Format 2.0: the neighbour mean plus the reference's neighbour-mean residual at
+          // the same vertex (frame-to-frame correlated targets: animation rigs).
+          const CandidateTerms rterms = residualTerms(rc, false);
+          PredictorChoice q;
+          q.predictor = rt::kPredictNeighbourResidual;
+          q.graph = &views[base];
+          q.dense = w.dense.data();
           q.ref = &rc;
           q.ref_dense = w.ref_dense.data();
           q.ref_distance = uint32_t(k - r);
-          fitGraphScales(c, f, tterms, q);
-          consider(q, tterms);
-          // Least squares is not the cheapest: try the fitted scales shrunk and grown
-          // (ICT-FaceKit: 1.7 KB).
+          fitGraphScales(c, f, rterms, q, w.fit);
+          consider(q, rterms);
+          // The fitted scales shrunk: residuals of two targets correlate less than the fit says
+          // (ICT-FaceKit: 0.6 KB).
           const PredictorChoice fitted = q;
-          for (int fs : {2048, 3072, 3686, 4506}) {  // x 0.5, 0.75, 0.9, 1.1 (of 4096)
+          for (int fs : {2048, 3072}) {  // x 0.5, 0.75 (of 4096)
             for (uint32_t kk = 0; kk < c.components; ++kk)
               q.scale[kk] = int32_t((int64_t(fitted.scale[kk]) * fs + 2048) / 4096);
-            consider(q, tterms);
+            consider(q, rterms);
           }
-          break;
+        }
+      }
+      // Format 2.0: the mesh-neighbour and mirror predictors.
+      if (graph) {
+        CandidateTerms self;  // predictor 5 from the channel's own mirror residual
+        self.residual = f.mirror_residual.data();
+        self.residual_on = f.mirror_lower.data();
+        PredictorChoice q;
+        q.graph = &views[base];
+        q.dense = w.dense.data();
+        q.predictor = rt::kPredictNeighbours;
+        consider(q, {});
+        q.predictor = rt::kPredictMirror;
+        fitGraphScales(c, f, {}, q, w.fit);
+        consider(q, {});
+        q.predictor = rt::kPredictMirrorResidual;
+        fitGraphScales(c, f, self, q, w.fit);
+        consider(q, self);
+        if (!twin.empty()) {
+          for (size_t r = k; r-- > 0;) {
+            const Channel& rc = *earlier[r].channel;
+            if (earlier[r].base != base || *earlier[r].target_name != twin ||
+                rc.storage != Storage::kSparseQuantized || rc.components != c.components ||
+                rc.semantic != c.semantic || rc.set != c.set || rc.name != c.name)
+              continue;
+            const CandidateTerms tterms = residualTerms(rc, true);
+            q.ref = &rc;
+            q.ref_dense = w.ref_dense.data();
+            q.ref_distance = uint32_t(k - r);
+            fitGraphScales(c, f, tterms, q, w.fit);
+            consider(q, tterms);
+            break;
+          }
         }
       }
     }
-  }
+  };
+  search();
   // Format 6.0: where the graph contexts do not pay for their larger set of tables (small
   // channels), the chosen graph predictor keeps the version 1 contexts; a tie keeps them too.
   if (best.graph_contexts) {
@@ -1451,7 +1448,25 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
       terms = residualTerms(*best.ref, best.predictor == rt::kPredictMirrorResidual);
     }
     const double bits = predictorBits(f, alt, terms, s) + 8.0 * (2 + c.components * 2);
-    if (bits <= best_bits) best = alt;
+    if (bits <= best_bits) {
+      best = alt;
+      best_bits = bits;
+    }
+  }
+  // Where the graph contexts lost, the choice made with their costs need not be the best
+  // without them: the candidates are costed again with the version 1 contexts, and the cheaper
+  // choice kept (a tie keeps the second: what --no-graph-contexts writes).
+  if (graph_contexts && graph && !best.graph_contexts) {
+    const PredictorChoice first = best;
+    const double first_bits = best_bits;
+    best = PredictorChoice();
+    best_bits = 1e300;
+    contexts = false;
+    search();
+    if (first_bits < best_bits) {
+      best = first;
+      best_bits = first_bits;
+    }
   }
   // w.ref_dense holds the last reference tried; give the chosen one back.
   if (best.ref_dense) {

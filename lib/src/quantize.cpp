@@ -2,6 +2,7 @@
 
 #include "morphpack/codec.h"
 #include "morphpack/runtime.h"
+#include "morphpack/scale_fit.h"
 #include "morphpack/twin.h"
 
 #include <algorithm>
@@ -331,17 +332,10 @@ enum class Aim : uint8_t {
   kTwinVertex,      ///< predictor 7 on the twin T: NM(D, i) + S(T(i) - NM(T, i))
 };
 
-/// The fixed-point (1/4096) least-squares scale of y on x, clamped to the format's range.
-int64_t fixedScaleOf(double sxy, double sxx) {
-  if (!(sxx > 0)) return 0;
-  double s = std::nearbyint(4096.0 * sxy / sxx);
-  return int64_t(std::fmax(-65536.0, std::fmin(65536.0, s)));
-}
-
-/// The per-component scales of the mirror aims, fitted by least squares on the nearest
-/// integers `near` (dense, vertex-major) over the vertices whose mirror is lower.
+/// The per-component scales of the mirror aims, fitted (ScaleFit) on the nearest integers
+/// `near` (dense, vertex-major) over the vertices whose mirror is lower.
 void mirrorScales(const rt::GraphView& g, const std::vector<int32_t>& near, uint32_t k, Aim aim, int64_t* scale) {
-  double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
+  ScaleFit fit[4];
   int64_t nm_i[4], nm_m[4];
   for (uint32_t i = 0; i < g.vertex_count; ++i) {
     const uint32_t m = g.mirror[i];
@@ -356,11 +350,10 @@ void mirrorScales(const rt::GraphView& g, const std::vector<int32_t>& near, uint
         x -= double(nm_m[j]);
         y -= double(nm_i[j]);
       }
-      sxy[j] += x * y;
-      sxx[j] += x * x;
+      fit[j].add(x, y);
     }
   }
-  for (uint32_t j = 0; j < k; ++j) scale[j] = fixedScaleOf(sxy[j], sxx[j]);
+  for (uint32_t j = 0; j < k; ++j) scale[j] = fit[j].fixedScale();
 }
 
 /// The rate choice aimed at the prediction graph: as chooseEntries (entries no longer than the
@@ -433,21 +426,17 @@ std::vector<int64_t> twinTerms(const rt::GraphView& g, const std::vector<int32_t
   return out;
 }
 
-/// The scales of the twin aims: least squares of the nearest integers' neighbour-mean
-/// residual on the twin term.
+/// The scales of the twin aims: the nearest integers' neighbour-mean residual on the twin
+/// term, fitted with ScaleFit.
 void twinScales(const rt::GraphView& g, const std::vector<int32_t>& near, const std::vector<int64_t>& term,
                 uint32_t k, int64_t* scale) {
-  double sxy[4] = {0, 0, 0, 0}, sxx[4] = {0, 0, 0, 0};
+  ScaleFit fit[4];
   int64_t nm[4];
   for (uint32_t i = 0; i < g.vertex_count; ++i) {
     rt::neighbourMean(g, near.data(), k, i, nm);
-    for (uint32_t j = 0; j < k; ++j) {
-      double x = double(term[size_t(i) * k + j]), y = double(near[size_t(i) * k + j] - nm[j]);
-      sxy[j] += x * y;
-      sxx[j] += x * x;
-    }
+    for (uint32_t j = 0; j < k; ++j) fit[j].add(double(term[size_t(i) * k + j]), double(near[size_t(i) * k + j] - nm[j]));
   }
-  for (uint32_t j = 0; j < k; ++j) scale[j] = fixedScaleOf(sxy[j], sxx[j]);
+  for (uint32_t j = 0; j < k; ++j) scale[j] = fit[j].fixedScale();
 }
 
 /// The dense (vertex-major) integers of a sparse-quantized channel.
@@ -802,11 +791,12 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
   return out;
 }
 
-/// Bytes of the packed payloads of `set` (format 1.0 without graphs; with them the 2.0
-/// payloads plus the graph records of the bases that have one). With graphs, `without_graph`
+/// Bytes of the packed payloads of `set` (format 1.0 without graphs; with them the payloads of
+/// the format options.derived_graphs, graph_contexts and shared_tables give, plus the graph
+/// records of the bases that have one and the shared tables). With graphs, `without_graph`
 /// (when given) receives the encoder's estimate of the same payloads without graph predictors.
-Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const std::vector<const PredictionGraph*>& graphs,
-                             uint64_t* without_graph = nullptr) {
+Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const QuantizeOptions& options,
+                             const std::vector<const PredictionGraph*>& graphs, uint64_t* without_graph = nullptr) {
   uint64_t total = 0;
   std::vector<const PredictionGraph*> used(set.bases.size(), nullptr);
   for (size_t b = 0; b < used.size() && b < graphs.size(); ++b) used[b] = graphs[b];
@@ -814,12 +804,16 @@ Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const std::
   for (const PredictionGraph* g : used)
     if (g) {
       any = true;
-      total += encodePredictionGraph(*g).size();
+      total += encodePredictionGraph(*g, options.derived_graphs).size();
     }
   std::vector<uint64_t> estimate;
+  std::vector<uint8_t> tables;
   Result<std::vector<std::vector<uint8_t>>> payloads =
-      any ? encodePackedChannels(set, threads, used, &estimate) : encodePackedChannels(set, threads);
+      any ? encodePackedChannels(set, threads, used, &estimate, options.graph_contexts,
+                                 options.shared_tables ? &tables : nullptr)
+          : encodePackedChannels(set, threads);
   if (!payloads) return payloads.status();
+  total += tables.size();
   for (const std::vector<uint8_t>& p : *payloads) total += p.size();
   if (without_graph) {
     *without_graph = 0;
@@ -838,7 +832,7 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
   MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, quantizeSet(in, options));
   uint64_t estimate = 0;
-  MORPHPACK_ASSIGN_OR_RETURN(uint64_t aimed_bytes, packedBytes(aimed, threads, options.graphs, &estimate));
+  MORPHPACK_ASSIGN_OR_RETURN(uint64_t aimed_bytes, packedBytes(aimed, threads, options, options.graphs, &estimate));
   if (options.report) {
     options.report->graph_aimed_bytes = aimed_bytes;
     options.report->aimed_without_graph_bytes = estimate;
@@ -856,7 +850,7 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   QuantizeOptions plain = options;
   plain.graphs.clear();
   MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain));
-  MORPHPACK_ASSIGN_OR_RETURN(uint64_t previous_bytes, packedBytes(previous, threads, {}));
+  MORPHPACK_ASSIGN_OR_RETURN(uint64_t previous_bytes, packedBytes(previous, threads, options, {}));
   if (options.report) {
     options.report->graph_aimed = aimed_bytes <= previous_bytes;
     options.report->previous_bytes = previous_bytes;

@@ -59,8 +59,8 @@ TEST(GraphContexts, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   ASSERT_TRUE(unpacked.isOk());
   EXPECT_EQ(*unpacked, plain);
   expectSameChannels(set, readSet(v2));
-  // Only payloads with a graph predictor have the bit: here 2 of the 4 that predict from the
-  // graph (on the other two, small, the larger set of tables does not pay). The file is smaller.
+  // Only payloads with a graph predictor have the bit: here 3 of the 4 that predict from the
+  // graph (on the fourth, small, the larger set of tables does not pay). The file is smaller.
   const std::vector<uint8_t> modes = payloadModes(v6), modes2 = payloadModes(v2);
   ASSERT_EQ(modes.size(), modes2.size());
   size_t with_bit = 0, graph_predicted = 0;
@@ -72,7 +72,7 @@ TEST(GraphContexts, GoldenFileDecodesExactlyAndRepacksByteForByte) {
     graph_predicted += graph;
   }
   EXPECT_EQ(graph_predicted, 4u);
-  EXPECT_EQ(with_bit, 2u);
+  EXPECT_EQ(with_bit, 3u);
   EXPECT_LT(v6.size(), v2.size());
   // The writer gives the golden again, on any thread count.
   const TargetSet from_plain = readSet(plain);

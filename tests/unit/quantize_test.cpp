@@ -527,11 +527,14 @@ QuantizeOptions rateOptions(double e, const PredictionGraph* graph) {
   return o;
 }
 
-// Bytes of the packed payloads (with the graph predictors) plus the graph record.
-size_t packedBytes(const TargetSet& s, const PredictionGraph& g) {
-  auto payloads = encodePackedChannels(s, 1, {&g});
+// Bytes of the packed payloads (with the graph predictors, and as quantizeDeltas packs by
+// default with graph contexts and shared tables) plus the graph record (only the mirror map
+// when `derived`) and the shared tables.
+size_t packedBytes(const TargetSet& s, const PredictionGraph& g, bool derived = false) {
+  std::vector<uint8_t> tables;
+  auto payloads = encodePackedChannels(s, 1, {&g}, nullptr, true, &tables);
   EXPECT_TRUE(payloads.isOk()) << payloads.status().message();
-  size_t n = encodePredictionGraph(g).size();
+  size_t n = encodePredictionGraph(g, derived).size() + tables.size();
   for (const auto& p : *payloads) n += p.size();
   return n;
 }
@@ -574,6 +577,18 @@ TEST(QuantizeGraph, BoundHoldsAndPacksSmallerThanThePreviousEntryAim) {
     const size_t a = packedBytes(*aimed, *g), p = packedBytes(*previous, *g);
     EXPECT_EQ(report.graph_aimed_bytes, a);
     EXPECT_LT(double(a), 0.99 * double(p)) << "aimed " << a << " previous " << p;
+    // Told that the graph will be derived from the faces (morph-pack --graph faces), the
+    // comparison counts only the mirror map: the same integers here, and their bytes as packed
+    // that way.
+    QuantizeReport derived_report;
+    QuantizeOptions d = rateOptions(e, &*g);
+    d.derived_graphs = true;
+    d.report = &derived_report;
+    Result<TargetSet> derived = quantizeDeltas(in, d);
+    ASSERT_TRUE(derived.isOk()) << derived.status().message();
+    EXPECT_TRUE(derived_report.graph_aimed);
+    EXPECT_EQ(derived_report.graph_aimed_bytes, packedBytes(*derived, *g, true));
+    EXPECT_LT(derived_report.graph_aimed_bytes, report.graph_aimed_bytes);
   }
 }
 

@@ -202,6 +202,9 @@ int main(int argc, char** argv) {
     base_graph = std::move(*g);
     qopt.threads = threads;
     qopt.graphs = {&base_graph};
+    qopt.derived_graphs = graph_mode == "faces";
+    qopt.graph_contexts = !no_graph_contexts;
+    qopt.shared_tables = !no_shared_tables;
     Result<TargetSet> q = quantizeDeltas(set, qopt);
     if (!q) return tool.fail("", q.status());
     set = std::move(*q);

@@ -59,6 +59,18 @@ int main(int argc, char** argv) {
   app.add_option("--base", base_paths,
                  "Base mesh (repeatable, one per base; matched by fingerprint) whose prediction graph "
                  "the rate choice aims at, as morph-pack --base will predict from it (needs --rounding rate)");
+  std::string graph = "stored";
+  app.add_option("--graph", graph,
+                 "With --base: how morph-pack will store the prediction graph ('stored' or 'faces', "
+                 "as its --graph), so that the choice between aiming at the graph and at the previous "
+                 "entry counts the bytes the packed file will hold")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"stored", "faces"}));
+  bool no_graph_contexts = false, no_shared_tables = false;
+  app.add_flag("--no-graph-contexts", no_graph_contexts,
+               "With --base: morph-pack will be given --no-graph-contexts (the same choice)");
+  app.add_flag("--no-shared-tables", no_shared_tables,
+               "With --base: morph-pack will be given --no-shared-tables (the same choice)");
   tool.addBaseMeshOption();
   opt.threads = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--threads", opt.threads,
@@ -79,6 +91,12 @@ int main(int argc, char** argv) {
   if (by_error && !std::isfinite(opt.max_error))
     return tool.usage("--max-error must be finite, got " + formatFloat(opt.max_error));
   if (!base_paths.empty() && opt.rounding != Rounding::kRate) return tool.usage("--base needs --rounding rate");
+  for (const char* flag : {"--graph", "--no-graph-contexts", "--no-shared-tables"})
+    if (app.count(flag) && base_paths.empty())
+      return tool.usage(std::string(flag) + " describes how the graph of --base will be packed: give --base");
+  opt.derived_graphs = graph == "faces";
+  opt.graph_contexts = !no_graph_contexts;
+  opt.shared_tables = !no_shared_tables;
   if (opt.relative && !by_error) return tool.usage("--relative applies to --max-error only");
   if (opt.lattice != Lattice::kCubic && !by_error && !(opt.normal_max_error > 0) && !(opt.tangent_max_error > 0) &&
       !(opt.other_max_error > 0))
@@ -118,13 +136,13 @@ int main(int argc, char** argv) {
   if (!out) return tool.fail(input, out.status());
   const std::string aimed = std::to_string(report.graph_aimed_bytes), previous = std::to_string(report.previous_bytes);
   if (report.graph_aimed_bytes > 0 && report.previous_bytes == 0)
-    tool.note("aimed at the prediction graph: " + aimed + " packed bytes (format 2.0), at most 7/8 of the " +
+    tool.note("aimed at the prediction graph: " + aimed + " packed bytes (graph included), at most 7/8 of the " +
               std::to_string(report.aimed_without_graph_bytes) + " estimated for 1.0");
   else if (report.graph_aimed_bytes > 0)
-    tool.note(report.graph_aimed ? "aimed at the prediction graph: " + aimed + " packed bytes (format 2.0) against " +
+    tool.note(report.graph_aimed ? "aimed at the prediction graph: " + aimed + " packed bytes (graph included) against " +
                                        previous + " aimed at the previous entry (1.0)"
                                  : "aimed at the previous entry: " + previous + " packed bytes (format 1.0) against " +
-                                       aimed + " aimed at the prediction graph (2.0, graph included)");
+                                       aimed + " aimed at the prediction graph (graph included)");
   for (size_t ti = 0; ti < out->targets.size(); ++ti)
     for (size_t ci = 0; ci < out->targets[ti].channels.size(); ++ci) {
       const Channel& c = out->targets[ti].channels[ci];

@@ -71,6 +71,15 @@ struct QuantizeOptions {
   /// the rate choice aims each kept entry at a graph prediction instead of the previous stored
   /// entry (see quantizeDeltas). Not owned; must outlive the call.
   std::vector<const PredictionGraph*> graphs = {};
+  /// With graphs: how the packer will store them, so that quantizeDeltas' comparison of the
+  /// graph aim with the previous-entry aim counts the bytes the file will hold. true: derived
+  /// from the base mesh's faces, only the mirror maps stored (`morph-pack --graph faces`);
+  /// false: stored whole (`--graph stored`, the default).
+  bool derived_graphs = false;
+  /// With graphs: the packer's graph contexts (format 6.0; `morph-pack --no-graph-contexts`
+  /// clears it) and shared tables (format 7.0; `--no-shared-tables`), as that comparison packs.
+  bool graph_contexts = true;
+  bool shared_tables = true;
   QuantizeReport* report = nullptr;  ///< when set, quantizeDeltas fills it (not quantizeTarget)
 };
 
