@@ -212,6 +212,15 @@ Status copyEncoded(const TargetSet& set, const EncodedChannels& encoded, std::ve
   return Status::ok();
 }
 
+/// The name of the file with prediction graphs that the writer reports, by what it uses.
+std::string versionWithGraph(bool shared, bool contexts, bool derive, bool parity) {
+  const std::string derived = derive ? ", derived prediction graph)" : ")";
+  if (shared) return std::string("format 7.0 (shared tables") + (contexts ? ", graph contexts" : "") + derived;
+  if (contexts) return "format 6.0 (graph contexts" + derived;
+  if (derive) return "format 5.0 (derived prediction graph)";
+  return parity ? "format 4.0 with the prediction graph" : "format 2.0";
+}
+
 /// writeTargetFile; with `consume` (== &set), each channel's arrays are released once
 /// serialized, so the set and the file's bytes are never both held whole.
 Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const WriteOptions& options,
@@ -358,14 +367,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     // The parity rule reads the channel's integers alone: the file without graphs uses the
     // parity bit exactly when this one does, so the choice is 4.0 with or without graphs then.
     parity = anyParity();
-    const std::string with_name = shared ? std::string("format 7.0 (shared tables") +
-                                               (contexts ? ", graph contexts" : "") +
-                                               (derive ? ", derived prediction graph)" : ")")
-                                  : contexts ? std::string("format 6.0 (graph contexts") +
-                                                 (derive ? ", derived prediction graph)" : ")")
-                                  : derive ? "format 5.0 (derived prediction graph)"
-                                  : parity ? "format 4.0 with the prediction graph"
-                                           : "format 2.0";
+    const std::string with_name = versionWithGraph(shared, contexts, derive, parity);
     const uint16_t with_major = shared ? kVersion7Major : contexts ? kVersion6Major : derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
     // The 2.0 file costs the graph (section, table entry, alignment) and saves on the channels
     // that use a graph predictor, against the encoder's estimate of their best without one.
@@ -485,13 +487,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
                                       : parity        ? kVersion4Major
                                       : keep2         ? kVersion2Major
                                                       : kFormatVersionMajor;
-      const std::string with_name = shared ? std::string("format 7.0 (shared tables") +
-                                                 (contexts ? ", graph contexts" : "") +
-                                                 (derive ? ", derived prediction graph)" : ")")
-                                    : derive ? "format 6.0 (graph contexts, derived prediction graph)"
-                                             : "format 6.0 (graph contexts)";
       if (contexts || shared)
-        options.report->reason = (keep2 ? with_name
+        options.report->reason = (keep2 ? versionWithGraph(shared, contexts, derive, parity)
                                         : std::string(parity ? "format 4.0 without a prediction graph" : "format 1.0")) +
                                  ": the file with the " + (derive ? "derived " : "") + "graph (" + std::to_string(out.b.size()) + " bytes, graph included) is " +
                                  (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
@@ -737,7 +734,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
         if (!mesh)
           return usageError("base " + std::to_string(b) + " (" + quotedName(set.bases[b].name) + ", " +
                             std::to_string(set.bases[b].vertex_count) +
-                            " vertices) has a prediction graph derived from its mesh's faces (format 5.0): "
+                            " vertices) has a prediction graph derived from its mesh's faces (format 5.0 and later): "
                             "give that mesh (--base-mesh FILE)");
         MORPHPACK_RETURN_IF_ERROR(buildGraphNeighbours(*mesh, gr.value()));
       }

@@ -49,7 +49,7 @@ inline ReadOptions fuzzReadOptions() {
 /// A derived graph whose base is not the mesh given is a clean usage error.
 inline bool isMissingBaseMesh(const Status& status) {
   return status.code() == ErrorCode::kUsage &&
-         status.message().find("has a prediction graph derived from its mesh's faces (format 5.0)") != std::string::npos;
+         status.message().find("has a prediction graph derived from its mesh's faces (format 5.0 and later)") != std::string::npos;
 }
 
 /// readTargetFile: a clean error, or a valid set that survives a write/read round trip in both

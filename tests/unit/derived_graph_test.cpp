@@ -124,7 +124,7 @@ TEST(DerivedGraph, ReadingWithoutTheBaseMeshOrWithAnotherIsAUsageErrorNamingTheB
   ASSERT_FALSE(none.isOk());
   EXPECT_EQ(none.status().code(), ErrorCode::kUsage);
   EXPECT_EQ(none.status().message(),
-            "base 0 ('', 770 vertices) has a prediction graph derived from its mesh's faces (format 5.0): give that "
+            "base 0 ('', 770 vertices) has a prediction graph derived from its mesh's faces (format 5.0 and later): give that "
             "mesh (--base-mesh FILE)");
   Mesh moved = f.mesh;
   moved.positions[0] += 1.0f;
@@ -151,7 +151,7 @@ TEST(DerivedGraph, RuntimeNeedsTheBaseMeshChecksItAndThenDecodesAsTheStoredFile)
   std::vector<uint64_t> scratch((derived.scratchBytes() + 7) / 8);
   rt::SparseTargets a, b;
   EXPECT_FALSE(derived.decodeTargets(0, rt::kPosition, &b, scratch.data(), scratch.size() * 8, &error));
-  EXPECT_NE(error.find("derived from the base mesh's faces (format 5.0): give the mesh first (setBaseMesh)"),
+  EXPECT_NE(error.find("derived from the base mesh's faces (format 5.0 and later): give the mesh first (setBaseMesh)"),
             std::string::npos)
       << error;
   const Mesh& m = f.mesh;

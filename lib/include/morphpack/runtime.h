@@ -326,9 +326,6 @@ inline const char* readFrequencies(BitReader& br, uint16_t* freq, uint32_t* nsym
   return nullptr;
 }
 
-/// Format 7.0: one table set of the TABS section (docs/format-packed.md, "Format 7.0: shared
-/// tables"): a frequency table for every context of a payload layout, which payloads with the
-/// shared-table bit may take instead of their own.
 constexpr uint32_t kMaxSharedTables = 8;  ///< tables a context of a TABS group, at most
 constexpr uint32_t kMaxTableGroups = 8;   ///< groups of a TABS section: one per payload layout
 
@@ -1588,7 +1585,7 @@ class TargetFile {
         return int32_t(c);
     return -1;
   }
-  /// True when base `base` has a prediction graph derived from its mesh's faces (format 5.0)
+  /// True when base `base` has a prediction graph derived from its mesh's faces (format 5.0 and later)
   /// that setBaseMesh has not given yet: its channels that predict from the graph fail to decode.
   bool needsBaseMesh(uint32_t base) const {
     if (base >= base_graph_.size() || base_graph_[base] < 0) return false;
@@ -1961,7 +1958,7 @@ inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t
   const ChannelInfo& ch = channels_[c];
   uint32_t vc = bases_[targets_[ch.target].base].vertex_count;
   if (ch.uses_graph && needsBaseMesh(targets_[ch.target].base))
-    return "its base's prediction graph is derived from the base mesh's faces (format 5.0): give the mesh first (setBaseMesh)";
+    return "its base's prediction graph is derived from the base mesh's faces (format 5.0 and later): give the mesh first (setBaseMesh)";
   if (version3_ && ch.storage == kSparseQuantized)
     return decodeBlockPayload(ch.payload, ch.payload_size, ch.components, ch.entries, vc, indices, values);
   if (!packed_ || version3_) {  // plain payloads (format 3.0 stores float channels plain)
