@@ -33,7 +33,9 @@ int32_t ScaleFit::fixedScale() const {
       sxy += w * x_[i] * y_[i];
       sxx += w * x_[i] * x_[i];
     }
-    scale = toFixed(sxy, sxx);
+    const int32_t next = toFixed(sxy, sxx);
+    if (next == scale) break;  // a fixed point: every further round gives it again
+    scale = next;
   }
   return scale;
 }

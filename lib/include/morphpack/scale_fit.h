@@ -12,8 +12,9 @@ namespace morphpack {
 /// Least squares is pulled towards the few pairs with large residuals, while the coder pays
 /// about log2 of each residual. So the least-squares scale is refitted kRounds times, each pair
 /// weighted by 1 / ((3 + |r|) * max(|r|, 1/2)), r = y - a * x under the previous round's scale:
-/// iteratively reweighted least squares of that cost. Deterministic: the sums run in the order
-/// the pairs were added.
+/// iteratively reweighted least squares of that cost (stopping early where a round gives the
+/// scale it started from, which every further round would give again). Deterministic: the sums
+/// run in the order the pairs were added.
 class ScaleFit {
  public:
   static constexpr int kRounds = 8;
