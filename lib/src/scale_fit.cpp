@@ -24,10 +24,12 @@ int32_t ScaleFit::fixedScale() const {
     sxx += x_[i] * x_[i];
   }
   int32_t scale = toFixed(sxy, sxx);
+  // The reweighting rounds read every stride-th pair, at most kRoundPairs of them.
+  const size_t stride = x_.size() > kRoundPairs ? (x_.size() + kRoundPairs - 1) / kRoundPairs : 1;
   for (int round = 0; round < kRounds; ++round) {
     const double a = double(scale) / (1 << rt::kScaleBits);
     sxy = sxx = 0;
-    for (size_t i = 0; i < x_.size(); ++i) {
+    for (size_t i = 0; i < x_.size(); i += stride) {
       const double r = std::fabs(y_[i] - a * x_[i]);
       const double w = 1 / ((3 + r) * std::max(r, 0.5));
       sxy += w * x_[i] * y_[i];

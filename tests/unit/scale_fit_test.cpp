@@ -36,6 +36,23 @@ TEST(ScaleFit, FewLargeResidualsDoNotPullTheScale) {
   EXPECT_NEAR(double(s) / 4096, 2.0, 0.02) << "least squares " << least_squares;
 }
 
+TEST(ScaleFit, ManyPairsAreReweightedFromEveryNthPair) {
+  // 20,000 pairs (more than kRoundPairs) on y = -0.75x with small residuals, 1% of them far off:
+  // the rounds read every 5th pair and still find the bulk's scale.
+  ScaleFit f;
+  double sxy = 0, sxx = 0;
+  for (int i = 0; i < 20000; ++i) {
+    const double x = (i % 200) - 100;
+    const double y = (i % 100 == 7) ? 30 * x : -0.75 * x + ((i * 13) % 5 - 2) * 0.25;
+    f.add(x, y);
+    sxy += x * y;
+    sxx += x * x;
+  }
+  ASSERT_GT(20000u, ScaleFit::kRoundPairs);
+  EXPECT_GT(sxy / sxx, -0.5);  // least squares, pulled by the 1%
+  EXPECT_NEAR(double(f.fixedScale()) / 4096, -0.75, 0.01);
+}
+
 TEST(ScaleFit, ClampsToTheFormatsRangeAndGivesZeroWithoutSignal) {
   ScaleFit big;
   for (int i = 1; i <= 10; ++i) big.add(i, 100.0 * i);
