@@ -426,15 +426,21 @@ void appendCodedStreams(const Symbols& s, const Table* tables, BitWriter& raw, s
 
 // Appends rans_size, raw_size and the two streams of the symbols in `s` (tables of contexts
 // first_ctx..ctx_count-1); nothing but the two zero sizes when there are no symbols and `empty`.
-void appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count, bool empty, std::vector<uint8_t>& out) {
-  if (empty) return appendEmptyStreams(out);
+// Gives the bits of the tables written.
+uint64_t appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count, bool empty, std::vector<uint8_t>& out) {
+  if (empty) {
+    appendEmptyStreams(out);
+    return 0;
+  }
   Table tables[kMaxContexts];
   BitWriter raw;
   for (uint32_t x = first_ctx; x < ctx_count; ++x) {
     tables[x] = chooseTable(s.hist[x]);
     writeTable(raw, tables[x]);
   }
+  const uint64_t table_bits = uint64_t(raw.bytes.size()) * 8 + raw.count;
   appendCodedStreams(s, tables, raw, out);
+  return table_bits;
 }
 
 // Format 7.0: what the table-sharing pass needs of a channel's encoding: its chosen predictor
@@ -453,7 +459,12 @@ struct KeptChoice {
   bool graph_contexts = false;
   bool empty = true;     // no streams
   size_t min_size = 0;   // padding rule
+  // graph_contexts: how many more bits the same choice costs with the version 1 contexts
+  // (own tables, the encoder's estimate).
+  double flat_extra_bits = 0;
+  uint64_t table_bits = 0;  // of the payload's own tables
 };
+
 
 // Pads `out` so that entries * components <= 64 * bytes (readers bound allocations by it).
 void padPayload(std::vector<uint8_t>& out, size_t min_size) {
@@ -495,7 +506,8 @@ std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoi
           keep->hist.push_back(s.hist[x][t]);
         }
   }
-  appendStreams(s, dense ? kGapContexts : 0, contextCount(c, p.graph_contexts), n == 0, out);
+  const uint64_t table_bits = appendStreams(s, dense ? kGapContexts : 0, contextCount(c, p.graph_contexts), n == 0, out);
+  if (keep) keep->table_bits = table_bits;
   padPayload(out, min_size);
   return out;
 }
@@ -592,6 +604,10 @@ std::vector<uint8_t> sharedPayload(const KeptChoice& k, const std::vector<uint32
   padPayload(out, k.min_size);
   return out;
 }
+
+// What the TABS section costs beyond its body: a section table entry and up to 7 bytes of
+// alignment.
+constexpr int64_t kTabsSectionOverhead = 24 + 8;
 
 // Chooses the shared tables of a file and rewrites the payloads that gain by them; gives the
 // body of the TABS section, or nothing (and leaves every payload as it was) when sharing does
@@ -811,8 +827,7 @@ std::vector<uint8_t> shareTables(const std::vector<KeptChoice>& kept, std::vecto
     u32(uint32_t(w.bytes.size()));
     body.insert(body.end(), w.bytes.begin(), w.bytes.end());
   }
-  // The section costs its body, a section table entry and up to 7 bytes of alignment.
-  if (saved <= int64_t(body.size()) + 24 + 8) return {};
+  if (saved <= int64_t(body.size()) + kTabsSectionOverhead) return {};
   for (size_t k = 0; k < kept.size(); ++k)
     if (!rewritten[k].empty()) payloads[k] = std::move(rewritten[k]);
   return body;
@@ -1437,6 +1452,7 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
   search();
   // Format 6.0: where the graph contexts do not pay for their larger set of tables (small
   // channels), the chosen graph predictor keeps the version 1 contexts; a tie keeps them too.
+  double flat_extra_bits = 0;
   if (best.graph_contexts) {
     PredictorChoice alt = best;
     alt.graph_contexts = false;
@@ -1451,6 +1467,8 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
     if (bits <= best_bits) {
       best = alt;
       best_bits = bits;
+    } else {
+      flat_extra_bits = bits - best_bits;
     }
   }
   // Where the graph contexts lost, the choice made with their costs need not be the best
@@ -1474,6 +1492,7 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
     best.ref_dense = w.ref_dense.data();
   }
   std::vector<uint8_t> payload = assemble(c, vc, best, s, keep);
+  if (keep && best.graph_contexts) keep->flat_extra_bits = flat_extra_bits;
   // The payload itself, or the estimate of the best without the graph.
   *without_graph = rt::usesGraph(best.predictor) ? uint64_t(std::ceil(best_plain_bits / 8)) + 3
                                                  : uint64_t(payload.size());
@@ -1531,6 +1550,69 @@ Result<std::vector<uint8_t>> encodePackedChannelWith(const TargetSet& set,
   return assemble(c, vc, p, w.s);
 }
 
+namespace {
+
+// shareTables, choosing between two context layouts. Each payload chose the graph contexts
+// or version 1's for its own tables, but shared tables can reverse that: the version 1
+// contexts are fewer and alike across payloads (the quantized face rig of the goldens with
+// --graph faces: 1,549 bytes against 1,616). So the channels that took the graph contexts may
+// be encoded again as without them, the tables shared a second time, and the smaller result
+// kept (a tie keeps the first). That can only win where the second sharing saves more than
+// the first plus what the graph contexts save those channels (their own-table estimates), and
+// no sharing saves more than the payloads' own tables cost: where that sum reaches the tables'
+// bytes it is not tried (ICT-FaceKit: 14.3 KB + 9.5 KB against 19.0 KB of tables).
+std::vector<uint8_t> shareTablesChoosingContexts(const std::vector<BaseFingerprint>& bases,
+                                                 const std::vector<rt::GraphView>& views,
+                                                 const std::vector<EarlierChannel>& earlier,
+                                                 const std::vector<KeptChoice>& kept,
+                                                 std::vector<std::vector<uint8_t>>& payloads, unsigned threads) {
+  auto total = [](const std::vector<std::vector<uint8_t>>& p, const std::vector<uint8_t>& tabs) {
+    int64_t n = tabs.empty() ? 0 : int64_t(tabs.size()) + kTabsSectionOverhead;
+    for (const std::vector<uint8_t>& x : p) n += int64_t(x.size());
+    return n;
+  };
+  std::vector<std::vector<uint8_t>> shared = payloads;
+  std::vector<uint8_t> tabs = shareTables(kept, shared, threads);
+  double graph_saved = 0, table_bytes = 0;
+  std::vector<size_t> again;
+  for (size_t k = 0; k < kept.size(); ++k) {
+    table_bytes += double(kept[k].table_bits) / 8;
+    if (!kept[k].empty && kept[k].graph_contexts) {
+      again.push_back(k);
+      graph_saved += kept[k].flat_extra_bits / 8;
+    }
+  }
+  const int64_t shared_total = total(shared, tabs);
+  if (again.empty() || graph_saved + double(total(payloads, {}) - shared_total) >= table_bytes) {
+    payloads = std::move(shared);
+    return tabs;
+  }
+  std::vector<KeptChoice> flat = kept;
+  std::vector<std::vector<uint8_t>> alt = payloads;
+  {
+    std::atomic<size_t> next{0};
+    auto work = [&] {
+      EncodeScratch w;
+      uint64_t without_graph;  // the first encoding's estimate stands
+      for (size_t i; (i = next.fetch_add(1)) < again.size();)
+        alt[again[i]] = encodeChannel(bases, views, earlier, again[i], w, false, &without_graph, &flat[again[i]]);
+    };
+    std::vector<std::thread> pool;
+    for (unsigned t = 1; t < std::min<size_t>(threads, again.size()); ++t) pool.emplace_back(work);
+    work();
+    for (std::thread& th : pool) th.join();
+  }
+  std::vector<uint8_t> alt_tabs = shareTables(flat, alt, threads);
+  if (total(alt, alt_tabs) < shared_total) {
+    payloads = std::move(alt);
+    return alt_tabs;
+  }
+  payloads = std::move(shared);
+  return tabs;
+}
+
+}  // namespace
+
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
                                                                const std::vector<const PredictionGraph*>& graphs,
                                                                std::vector<uint64_t>* bytes_without_graph,
@@ -1552,7 +1634,7 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
   std::vector<std::vector<uint8_t>> out(earlier.size());
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   auto share = [&](std::vector<std::vector<uint8_t>>& payloads) {
-    if (shared_tables) *shared_tables = shareTables(kept, payloads, threads);
+    if (shared_tables) *shared_tables = shareTablesChoosingContexts(set.bases, views, earlier, kept, payloads, threads);
   };
   const size_t workers = std::min<size_t>(threads, earlier.size());
   if (workers <= 1) {
@@ -1706,7 +1788,8 @@ Result<EncodedChannels> PackedChannelEncoder::finish() {
   if (st.shared_tables) {
     std::vector<KeptChoice> kept(std::make_move_iterator(st.kept.begin()), std::make_move_iterator(st.kept.end()));
     st.kept.clear();
-    st.encoded.shared_tables = shareTables(kept, st.encoded.payloads, st.threads);
+    st.encoded.shared_tables =
+        shareTablesChoosingContexts(st.bases, st.views, st.earlier, kept, st.encoded.payloads, st.threads);
   }
   return std::move(st.encoded);
 }

@@ -41,8 +41,9 @@ std::vector<uint8_t> payloadModes(const std::vector<uint8_t>& file, const ReadOp
 
 TEST(GraphContexts, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   // testdata/golden/face.quantize.v6.mtp is morph-pack face.quantize.v1.mtf --base
-  // testdata/face/base.obj --force-v2 (scripts/regen-packed-goldens.sh); the 2.0 golden is the
-  // same with --no-graph-contexts.
+  // testdata/face/base.obj --force-v2 --no-shared-tables (scripts/regen-packed-goldens.sh); the
+  // 2.0 golden is the same with --no-graph-contexts. (With shared tables the version 1 contexts
+  // pay on this rig: shared_tables_test.cpp.)
   const Mesh mesh = faceMesh();
   const std::vector<uint8_t> v6 = testdata("golden/face.quantize.v6.mtp");
   const std::vector<uint8_t> v2 = testdata("golden/face.quantize.v2.mtp");
@@ -80,6 +81,7 @@ TEST(GraphContexts, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   wo.packed = true;
   wo.prediction_bases = {&mesh};
   wo.force_version2 = true;
+  wo.shared_tables = false;
   for (unsigned threads : {1u, 2u, 3u}) {
     wo.threads = threads;
     WriteReport report;
@@ -107,6 +109,7 @@ TEST(GraphContexts, DerivedGraphsTakeThemTooWithTheSamePayloadsAsTheStoredGraph)
   wo.packed = true;
   wo.prediction_bases = {&mesh};
   wo.force_version2 = true;
+  wo.shared_tables = false;
   wo.derive_graphs = true;
   WriteReport report;
   wo.report = &report;

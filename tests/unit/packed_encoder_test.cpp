@@ -156,8 +156,12 @@ TEST(PackedChannelEncoder, TheWriterGivenItsPayloadsWritesTheSameFile) {
           EXPECT_EQ(refused.status().message(), "pack: the encoded payloads use shared tables, the write options do not allow them");
           wo.shared_tables = true;
         }
-        // Payloads with graph contexts need write options that allow them.
-        if (contexts) {
+        // Payloads with graph contexts need write options that allow them. (With shared
+        // tables this rig's channels take the version 1 contexts.)
+        const bool any_contexts = std::any_of(encoded.payloads.begin(), encoded.payloads.end(),
+                                              [](const std::vector<uint8_t>& p) { return payloadUsesGraphContexts(p); });
+        EXPECT_EQ(any_contexts, contexts && !shared) << "force " << force << " shared " << shared;
+        if (any_contexts) {
           wo.graph_contexts = false;
           auto refused = writeTargetFile(s, wo);
           ASSERT_FALSE(refused.isOk());

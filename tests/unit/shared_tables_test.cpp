@@ -3,6 +3,7 @@
 // their contexts' tables from them (docs/format-packed.md "Format 7.0: shared tables").
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -47,6 +48,110 @@ std::vector<uint8_t> sectionBytes(const std::vector<uint8_t>& file, const std::s
 const char* parseGroups(const std::vector<uint8_t>& body) {
   std::vector<rt::TableGroup> groups;
   return rt::readTableGroups(body.data(), body.size(), groups);
+}
+
+// A rig of 24 quantized targets over the face base: smooth fields plus noise of up to 2 steps,
+// two thirds of the vertices in each.
+TargetSet faceRig(const Mesh& mesh) {
+  const uint32_t vc = mesh.vertexCount();
+  std::mt19937 rng(77);
+  TargetSet s;
+  s.bases.push_back(fingerprintMesh(mesh));
+  for (int t = 0; t < 24; ++t) {
+    Target tg;
+    tg.name = "shape" + std::to_string(t);
+    Channel c;
+    c.storage = Storage::kSparseQuantized;
+    c.step = 0.001f;
+    c.error_bound = 0.0005;
+    std::uniform_int_distribution<int> noise(-2, 2);
+    for (uint32_t i = 0; i < vc; ++i) {
+      if ((i * 7 + uint32_t(t)) % 3 == 0) continue;
+      c.indices.push_back(i);
+      for (int k = 0; k < 3; ++k)
+        c.quantized.push_back(int32_t(40 * std::sin(0.3 * mesh.positions[3 * i + k] * (t + 1))) + noise(rng));
+    }
+    tg.channels.push_back(c);
+    s.targets.push_back(tg);
+  }
+  return s;
+}
+
+// A grid of w x h quads with its vertices in a shuffled order: the previous entry says nothing
+// of a vertex's neighbours, the graph contexts do.
+Mesh shuffledGrid(uint32_t w, uint32_t h, uint32_t seed) {
+  std::vector<uint32_t> order(w * h);
+  for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::mt19937 rng(seed);
+  std::shuffle(order.begin(), order.end(), rng);
+  Mesh m;
+  m.positions.resize(size_t(w) * h * 3);
+  for (uint32_t y = 0; y < h; ++y)
+    for (uint32_t x = 0; x < w; ++x) {
+      const uint32_t v = order[y * w + x];
+      m.positions[3 * v] = float(x);
+      m.positions[3 * v + 1] = float(y);
+      m.positions[3 * v + 2] = 0;
+    }
+  for (uint32_t y = 0; y + 1 < h; ++y)
+    for (uint32_t x = 0; x + 1 < w; ++x) {
+      m.face_sizes.push_back(4);
+      for (uint32_t g : {y * w + x, y * w + x + 1, (y + 1) * w + x + 1, (y + 1) * w + x}) m.face_indices.push_back(order[g]);
+    }
+  return m;
+}
+
+// Over shuffledGrid(60, 60, 5): 8 targets that move a blob of vertices each (noise growing
+// with the move: the graph contexts pay), then 4 small targets of 40 scattered entries (too
+// small for any graph predictor).
+TargetSet blobRig(const Mesh& mesh) {
+  const uint32_t vc = mesh.vertexCount();
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  TargetSet s;
+  s.bases.push_back(fingerprintMesh(mesh));
+  auto quantized = [] {
+    Channel c;
+    c.storage = Storage::kSparseQuantized;
+    c.step = 0.001f;
+    c.error_bound = 0.0005;
+    return c;
+  };
+  for (int t = 0; t < 8; ++t) {
+    Target tg;
+    tg.name = "blob" + std::to_string(t);
+    Channel c = quantized();
+    const double cx = 10.0 + 5.0 * t, cy = 30.0;
+    for (uint32_t i = 0; i < vc; ++i) {
+      const double dx = mesh.positions[3 * i] - cx, dy = mesh.positions[3 * i + 1] - cy;
+      const double f = 300 * std::exp(-(dx * dx + dy * dy) / 200.0);
+      if (f < 1) continue;
+      c.indices.push_back(i);
+      for (int k = 0; k < 3; ++k) c.quantized.push_back(int32_t(std::lround(f * (1 + 0.3 * k) + 0.1 * f * u(rng))));
+    }
+    tg.channels.push_back(c);
+    s.targets.push_back(tg);
+  }
+  std::uniform_int_distribution<int> small(-3, 3);
+  for (int t = 0; t < 4; ++t) {
+    Target tg;
+    tg.name = "tick" + std::to_string(t);
+    Channel c = quantized();
+    for (uint32_t i = uint32_t(t); i < vc && c.indices.size() < 40; i += 89) {
+      c.indices.push_back(i);
+      for (int k = 0; k < 3; ++k) c.quantized.push_back(small(rng));
+    }
+    tg.channels.push_back(c);
+    s.targets.push_back(tg);
+  }
+  return s;
+}
+
+// The payload bytes plus the section body of an encoding with shared tables.
+size_t sharedBytes(const std::vector<std::vector<uint8_t>>& payloads, const std::vector<uint8_t>& tabs) {
+  size_t n = tabs.size();
+  for (const std::vector<uint8_t>& p : payloads) n += p.size();
+  return n;
 }
 
 }  // namespace
@@ -122,33 +227,13 @@ TEST(SharedTables, GoldenFileDecodesExactlyAndRepacksByteForByte) {
 }
 
 TEST(SharedTables, GraphContextChannelsShareTablesOfTheirOwnLayout) {
-  // A rig of 24 quantized targets over the face base: the channels with graph contexts share
-  // the tables of their layout's group, the others those of the version 1 layout, the same
-  // integers come back, and the payloads are smaller than each with its own tables.
-  const Mesh mesh = faceMesh();
+  // blobRig: the channels with graph contexts share the tables of their layout's group, the
+  // small ones those of the version 1 layout, the same integers come back, and the payloads
+  // are smaller than each with its own tables.
+  const Mesh mesh = shuffledGrid(60, 60, 5);
   Result<PredictionGraph> graph = buildPredictionGraph(mesh);
   ASSERT_TRUE(graph.isOk());
-  const uint32_t vc = mesh.vertexCount();
-  std::mt19937 rng(77);
-  TargetSet s;
-  s.bases.push_back(fingerprintMesh(mesh));
-  for (int t = 0; t < 24; ++t) {
-    Target tg;
-    tg.name = "shape" + std::to_string(t);
-    Channel c;
-    c.storage = Storage::kSparseQuantized;
-    c.step = 0.001f;
-    c.error_bound = 0.0005;
-    std::uniform_int_distribution<int> noise(-2, 2);
-    for (uint32_t i = 0; i < vc; ++i) {
-      if ((i * 7 + uint32_t(t)) % 3 == 0) continue;
-      c.indices.push_back(i);
-      for (int k = 0; k < 3; ++k)
-        c.quantized.push_back(int32_t(40 * std::sin(0.3 * mesh.positions[3 * i + k] * (t + 1))) + noise(rng));
-    }
-    tg.channels.push_back(c);
-    s.targets.push_back(tg);
-  }
+  const TargetSet s = blobRig(mesh);
   ASSERT_TRUE(validateTargetSet(s).isOk()) << validateTargetSet(s).message();
   const std::vector<const PredictionGraph*> graphs = {&*graph};
   std::vector<uint8_t> tabs;
@@ -168,8 +253,8 @@ TEST(SharedTables, GraphContextChannelsShareTablesOfTheirOwnLayout) {
     }
     EXPECT_FALSE(payloadUsesSharedTables((*own)[k]));
   }
-  EXPECT_EQ(with_bit, 24u);
-  EXPECT_GE(contexts, 5u);  // the others keep the version 1 contexts: a group of each layout
+  EXPECT_EQ(with_bit, 12u);
+  EXPECT_EQ(contexts, 8u);  // the ticks keep the version 1 contexts: a group of each layout
   EXPECT_LT(shared_bytes, own_bytes);
   std::vector<rt::TableGroup> groups;
   ASSERT_EQ(rt::readTableGroups(tabs.data(), tabs.size(), groups), nullptr);
@@ -196,6 +281,64 @@ TEST(SharedTables, GraphContextChannelsShareTablesOfTheirOwnLayout) {
   auto file6 = writeTargetFile(s, wo);
   ASSERT_TRUE(file6.isOk());
   EXPECT_EQ((*file6)[4], 6);
+  EXPECT_LT(file->size(), file6->size());
+  expectSameDecoding(*file, *file6);
+}
+
+TEST(SharedTables, VersionOneContextsReplaceGraphContextsWhereSharingSavesMore) {
+  // faceRig: with their own tables some channels take the graph contexts, but the version 1
+  // contexts share better (fewer, and alike across the payloads): with shared tables every
+  // payload ends in the version 1 layout, in one group.
+  const Mesh mesh = faceMesh();
+  Result<PredictionGraph> graph = buildPredictionGraph(mesh);
+  ASSERT_TRUE(graph.isOk());
+  const TargetSet s = faceRig(mesh);
+  ASSERT_TRUE(validateTargetSet(s).isOk()) << validateTargetSet(s).message();
+  const std::vector<const PredictionGraph*> graphs = {&*graph};
+  auto own = encodePackedChannels(s, 2, graphs, nullptr, true);
+  std::vector<uint8_t> tabs, flat_tabs;
+  auto shared = encodePackedChannels(s, 2, graphs, nullptr, true, &tabs);
+  auto flat = encodePackedChannels(s, 2, graphs, nullptr, false, &flat_tabs);
+  ASSERT_TRUE(own.isOk() && shared.isOk() && flat.isOk());
+  size_t own_contexts = 0, contexts = 0, with_bit = 0;
+  for (size_t k = 0; k < own->size(); ++k) {
+    own_contexts += payloadUsesGraphContexts((*own)[k]);
+    contexts += payloadUsesGraphContexts((*shared)[k]);
+    with_bit += payloadUsesSharedTables((*shared)[k]);
+  }
+  EXPECT_GE(own_contexts, 5u);
+  EXPECT_EQ(contexts, 0u);
+  EXPECT_EQ(with_bit, 24u);
+  std::vector<rt::TableGroup> groups;
+  ASSERT_EQ(rt::readTableGroups(tabs.data(), tabs.size(), groups), nullptr);
+  ASSERT_EQ(groups.size(), 1u);
+  EXPECT_FALSE(groups[0].graph_contexts);
+  // Those channels are encoded again as without graph contexts: the very payloads and tables
+  // of --no-graph-contexts (28,567 bytes; 28,852 with the graph contexts kept).
+  EXPECT_EQ(*shared, *flat);
+  EXPECT_EQ(tabs, flat_tabs);
+  EXPECT_LT(sharedBytes(*shared, tabs), sharedBytes(*own, {}));
+  // morph-build's encoder chooses the same, on any thread count.
+  for (unsigned threads : {1u, 2u}) {
+    PackedChannelEncoder encoder(s.bases, graphs, threads, true, true);
+    for (const Target& t : s.targets) ASSERT_TRUE(encoder.add(t).isOk());
+    auto encoded = encoder.finish();
+    ASSERT_TRUE(encoded.isOk()) << encoded.status().message();
+    EXPECT_EQ(encoded->payloads, *shared) << threads;
+    EXPECT_EQ(encoded->shared_tables, tabs) << threads;
+  }
+  // The file decodes to the same integers, by both readers, and is smaller than 6.0's.
+  WriteOptions wo;
+  wo.packed = true;
+  wo.prediction_bases = {&mesh};
+  wo.force_version2 = true;
+  auto file = writeTargetFile(s, wo);
+  ASSERT_TRUE(file.isOk()) << file.status().message();
+  EXPECT_EQ((*file)[4], 7);
+  expectSameChannels(s, readSet(*file));
+  wo.shared_tables = false;
+  auto file6 = writeTargetFile(s, wo);
+  ASSERT_TRUE(file6.isOk());
   EXPECT_LT(file->size(), file6->size());
   expectSameDecoding(*file, *file6);
 }
