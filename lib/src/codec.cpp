@@ -1166,7 +1166,7 @@ void fitScales(const Channel& c, const int32_t* ref_values, uint32_t predictor, 
 
 // The scales of graph predictor 6 (the mirror's value) or, for 5 and 7, of the residual in
 // `terms` against the channel's neighbour-mean residual, per component (ScaleFit: reweighted
-// towards the coder's cost; ICT-FaceKit 1e-3, -9.3 KB against least squares).
+// towards the coder's cost; ICT-FaceKit 1e-3, packed alone: -10.4 KB against least squares).
 void fitGraphScales(const Channel& c, const ChannelFacts& f, const CandidateTerms& terms, PredictorChoice& p,
                     ScaleFit* fit) {
   const uint32_t nc = c.components;

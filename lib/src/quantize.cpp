@@ -3,6 +3,7 @@
 #include "morphpack/codec.h"
 #include "morphpack/runtime.h"
 #include "morphpack/scale_fit.h"
+#include "morphpack/stats.h"
 #include "morphpack/twin.h"
 
 #include <algorithm>
@@ -792,19 +793,24 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
 }
 
 /// Bytes of the packed payloads of `set` (format 1.0 without graphs; with them the payloads of
-/// the format options.derived_graphs, graph_contexts and shared_tables give, plus the graph
-/// records of the bases that have one and the shared tables). With graphs, `without_graph`
-/// (when given) receives the encoder's estimate of the same payloads without graph predictors.
+/// the format options.derived_graphs, graph_contexts and shared_tables give, plus the GRPH
+/// section of the bases that have a graph and the TABS section, each with its section table
+/// entry and 8 bytes of alignment, as the writer's rule counts them). With graphs,
+/// `without_graph` (when given) receives the encoder's estimate of the same payloads without
+/// graph predictors.
 Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const QuantizeOptions& options,
                              const std::vector<const PredictionGraph*>& graphs, uint64_t* without_graph = nullptr) {
+  constexpr uint64_t kSectionCost = kTargetFileSectionEntryBytes + 8;
   uint64_t total = 0;
   std::vector<const PredictionGraph*> used(set.bases.size(), nullptr);
   for (size_t b = 0; b < used.size() && b < graphs.size(); ++b) used[b] = graphs[b];
   bool any = false;
+  size_t records = 0;
   for (const PredictionGraph* g : used)
     if (g) {
       any = true;
-      total += encodePredictionGraph(*g, options.derived_graphs).size();
+      ++records;
+      total += 8 + encodePredictionGraph(*g, options.derived_graphs).size();  // base, size, record
     }
   std::vector<uint64_t> estimate;
   std::vector<uint8_t> tables;
@@ -813,7 +819,14 @@ Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const Quant
                                  options.shared_tables ? &tables : nullptr)
           : encodePackedChannels(set, threads);
   if (!payloads) return payloads.status();
-  total += tables.size();
+  if (any) {
+    // The record count, and from format 5.0 a kind byte each record.
+    const bool kinds = options.derived_graphs || !tables.empty() ||
+                       std::any_of(payloads->begin(), payloads->end(),
+                                   [](const std::vector<uint8_t>& p) { return payloadUsesGraphContexts(p); });
+    total += 4 + (kinds ? records : 0) + kSectionCost;
+  }
+  if (!tables.empty()) total += tables.size() + kSectionCost;
   for (const std::vector<uint8_t>& p : *payloads) total += p.size();
   if (without_graph) {
     *without_graph = 0;

@@ -534,7 +534,13 @@ size_t packedBytes(const TargetSet& s, const PredictionGraph& g, bool derived = 
   std::vector<uint8_t> tables;
   auto payloads = encodePackedChannels(s, 1, {&g}, nullptr, true, &tables);
   EXPECT_TRUE(payloads.isOk()) << payloads.status().message();
-  size_t n = encodePredictionGraph(g, derived).size() + tables.size();
+  // GRPH: the record count, the base and size of the record, its kind byte (formats 5.0 to
+  // 7.0: derived, graph contexts or shared tables), the record; TABS; each section plus 24
+  // bytes of section table entry and 8 of alignment, as the writer counts them.
+  bool kinds = derived || !tables.empty();
+  for (const auto& p : *payloads) kinds = kinds || payloadUsesGraphContexts(p);
+  size_t n = 4 + 8 + (kinds ? 1 : 0) + encodePredictionGraph(g, derived).size() + 32;
+  if (!tables.empty()) n += tables.size() + 32;
   for (const auto& p : *payloads) n += p.size();
   return n;
 }

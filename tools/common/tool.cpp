@@ -139,6 +139,11 @@ void Tool::addBaseMeshOption() {
                   "faces; repeatable");
 }
 
+void Tool::addGraphOption(std::string* mode, const std::string& help) {
+  *mode = "stored";
+  app_.add_option("--graph", *mode, help)->capture_default_str()->check(CLI::IsMember({"stored", "faces"}));
+}
+
 void Tool::addBaseMesh(const Mesh& mesh) { base_meshes_given_.push_back(&mesh); }
 
 Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* info) const {

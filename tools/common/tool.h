@@ -51,6 +51,9 @@ class Tool {
   /// graph needs it, the primitive that base names (its mesh and primitive index), where that
   /// primitive is the base.
   void addBaseMeshOption();
+  /// Adds `--graph stored|faces` (default 'stored'), how a packed file holds each base's
+  /// prediction graph, into `*mode`; `help` says what it means to the tool.
+  void addGraphOption(std::string* mode, const std::string& help);
   /// Hands over a mesh the tool read for another purpose (morph-apply's base, morph-pack's
   /// --base meshes): every later readTargets passes it to the reader as well. Only a pointer is
   /// kept: the mesh must stay where it is, unchanged, while the tool reads target files.

@@ -89,13 +89,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"entropy", "block"}))
       ->capture_default_str();
 
-  std::string graph_mode = "stored";
-  app.add_option("--graph", graph_mode,
-                 "The base's prediction graph, as morph-pack --graph: 'stored' in the file, or "
-                 "'faces' (format 5.0: only its mirror map; readers derive the rest from the base "
-                 "mesh's faces: smaller, but reading the file needs the base mesh)")
-      ->check(CLI::IsMember({"stored", "faces"}))
-      ->capture_default_str();
+  std::string graph_mode;
+  tool.addGraphOption(&graph_mode,
+                      "The base's prediction graph, as morph-pack --graph: 'stored' in the file, or "
+                      "'faces' (format 5.0: only its mirror map; readers derive the rest from the base "
+                      "mesh's faces: smaller, but reading the file needs the base mesh)");
 
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
   bool no_graph_contexts = false;

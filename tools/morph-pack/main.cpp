@@ -23,13 +23,11 @@ int main(int argc, char** argv) {
                  "writes format 2.0 with its prediction graph (6.0 where graph contexts pay, 7.0 where shared "
                  "tables do) when that is "
                  "smaller than 1.0, else 1.0");
-  std::string graph = "stored";
-  app.add_option("--graph", graph,
-                 "With --base: 'stored' (the file holds each base's prediction graph) or 'faces' "
-                 "(format 5.0: it holds only the mirror map and readers derive the rest from the "
-                 "base mesh's faces: smaller, but reading the file needs the base mesh)")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"stored", "faces"}));
+  std::string graph;
+  tool.addGraphOption(&graph,
+                      "With --base: 'stored' (the file holds each base's prediction graph) or 'faces' "
+                      "(format 5.0: it holds only the mirror map and readers derive the rest from the "
+                      "base mesh's faces: smaller, but reading the file needs the base mesh)");
   tool.addBaseMeshOption();
   WriteOptions wo;
   wo.packed = true;

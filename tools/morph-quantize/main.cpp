@@ -59,13 +59,11 @@ int main(int argc, char** argv) {
   app.add_option("--base", base_paths,
                  "Base mesh (repeatable, one per base; matched by fingerprint) whose prediction graph "
                  "the rate choice aims at, as morph-pack --base will predict from it (needs --rounding rate)");
-  std::string graph = "stored";
-  app.add_option("--graph", graph,
-                 "With --base: how morph-pack will store the prediction graph ('stored' or 'faces', "
-                 "as its --graph), so that the choice between aiming at the graph and at the previous "
-                 "entry counts the bytes the packed file will hold")
-      ->capture_default_str()
-      ->check(CLI::IsMember({"stored", "faces"}));
+  std::string graph;
+  tool.addGraphOption(&graph,
+                      "With --base: how morph-pack will store the prediction graph ('stored' or 'faces', "
+                      "as its --graph), so that the choice between aiming at the graph and at the previous "
+                      "entry counts the bytes the packed file will hold");
   bool no_graph_contexts = false, no_shared_tables = false;
   app.add_flag("--no-graph-contexts", no_graph_contexts,
                "With --base: morph-pack will be given --no-graph-contexts (the same choice)");
