@@ -465,7 +465,6 @@ struct KeptChoice {
   uint64_t table_bits = 0;  // of the payload's own tables
 };
 
-
 // Pads `out` so that entries * components <= 64 * bytes (readers bound allocations by it).
 void padPayload(std::vector<uint8_t>& out, size_t min_size) {
   if (out.size() < min_size) out.resize(min_size, 0);
