@@ -836,19 +836,18 @@ Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const Quant
 }
 }  // namespace
 
-Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options) {
-  MORPHPACK_RETURN_IF_ERROR(checkQuantizeOptions(options));
-  bool graphs = false;
-  for (size_t b = 0; b < in.bases.size() && b < options.graphs.size(); ++b)
-    graphs = graphs || (options.graphs[b] && options.rounding == Rounding::kRate);
-  if (!graphs) return quantizeSet(in, options);
-  unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
+namespace {
+
+/// The graph rate choice with `options.lattice`: the graph-aimed set, or the previous-entry set
+/// where that packs smaller; `*bytes` receives the kept set's packed bytes (packedBytes).
+Result<TargetSet> chooseAim(const TargetSet& in, const QuantizeOptions& options, unsigned threads, uint64_t* bytes,
+                            QuantizeReport* report) {
   MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, quantizeSet(in, options));
   uint64_t estimate = 0;
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t aimed_bytes, packedBytes(aimed, threads, options, options.graphs, &estimate));
-  if (options.report) {
-    options.report->graph_aimed_bytes = aimed_bytes;
-    options.report->aimed_without_graph_bytes = estimate;
+  if (report) {
+    report->graph_aimed_bytes = aimed_bytes;
+    report->aimed_without_graph_bytes = estimate;
   }
   // Aiming at the graph commits to format 2.0: where the graph does not pay (coarse bounds,
   // small meshes) the previous-entry aim packed as format 1.0 is smaller. When the graph-aimed
@@ -856,19 +855,60 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   // 1.0 payloads, the graph pays by far more than the previous-entry aim can win back (2.7% on
   // ICT-FaceKit); otherwise the set is also quantized without the graphs, packed as 1.0, and
   // the smaller kept.
+  *bytes = aimed_bytes;
   if (aimed_bytes * 8 <= estimate * 7) {
-    if (options.report) options.report->graph_aimed = true;
+    if (report) report->graph_aimed = true;
     return aimed;
   }
   QuantizeOptions plain = options;
   plain.graphs.clear();
   MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain));
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t previous_bytes, packedBytes(previous, threads, options, {}));
-  if (options.report) {
-    options.report->graph_aimed = aimed_bytes <= previous_bytes;
-    options.report->previous_bytes = previous_bytes;
+  if (report) {
+    report->graph_aimed = aimed_bytes <= previous_bytes;
+    report->previous_bytes = previous_bytes;
   }
-  return aimed_bytes <= previous_bytes ? std::move(aimed) : std::move(previous);
+  if (aimed_bytes <= previous_bytes) return aimed;
+  *bytes = previous_bytes;
+  return previous;
+}
+
+}  // namespace
+
+Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options) {
+  MORPHPACK_RETURN_IF_ERROR(checkQuantizeOptions(options));
+  bool graphs = false;
+  for (size_t b = 0; b < in.bases.size() && b < options.graphs.size(); ++b)
+    graphs = graphs || (options.graphs[b] && options.rounding == Rounding::kRate);
+  if (!graphs) return quantizeSet(in, options);
+  unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
+  uint64_t bytes = 0;
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet chosen, chooseAim(in, options, threads, &bytes, options.report));
+  if (options.lattice != Lattice::kAuto) return chosen;
+  // Lattice::kAuto picks each channel's lattice by an order-0 estimate that does not see the
+  // packed coder's contexts; with the packed bytes at hand, the cubic lattice for the whole set
+  // is tried too and kept where it packs smaller (a tie keeps the per-channel choice).
+  QuantizeOptions cubic = options;
+  cubic.lattice = Lattice::kCubic;
+  QuantizeReport cubic_report;
+  uint64_t cubic_bytes = 0;
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet cubic_set, chooseAim(in, cubic, threads, &cubic_bytes, &cubic_report));
+  if (options.report) {
+    options.report->auto_bytes = bytes;
+    options.report->cubic_bytes = cubic_bytes;
+    options.report->cubic_kept = cubic_bytes < bytes;
+  }
+  if (cubic_bytes < bytes) {
+    if (options.report) {
+      const QuantizeReport lattice = *options.report;
+      *options.report = cubic_report;
+      options.report->auto_bytes = lattice.auto_bytes;
+      options.report->cubic_bytes = lattice.cubic_bytes;
+      options.report->cubic_kept = true;
+    }
+    return cubic_set;
+  }
+  return chosen;
 }
 
 }  // namespace morphpack

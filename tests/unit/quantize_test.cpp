@@ -610,6 +610,46 @@ int64_t neighbourMeanOf(const PredictionGraph& g, const std::vector<int32_t>& de
   return p >= 0 ? p / 65536 : -((-p + 65535) / 65536);
 }
 
+TEST(QuantizeGraph, AutoLatticeKeepsTheSmallerOfItsChoiceAndTheCubicSet) {
+  // With graphs, Lattice::kAuto also quantizes the whole set on the cubic lattice and keeps
+  // whichever packs smaller (a tie keeps the per-channel choice); the report gives both sizes,
+  // each what packing that set gives. On this rig the per-channel choice wins at every bound (at
+  // 1e-2 aimed at the previous entry); tests/lit/morph-quantize/lattice-corpus.test shows the
+  // cubic set kept (Flamingo).
+  const Mesh mesh = scrambledGrid(41, 41, 0);
+  auto g = buildPredictionGraph(mesh);
+  ASSERT_TRUE(g.isOk()) << g.status().message();
+  const TargetSet in = rig(mesh);
+  const uint32_t vc = mesh.vertexCount();
+  for (double e : {1e-2, 1e-3, 1e-4}) {
+    SCOPED_TRACE("e " + std::to_string(e));
+    QuantizeOptions o = rateOptions(e, &*g);
+    o.lattice = Lattice::kAuto;
+    QuantizeReport report;
+    o.report = &report;
+    Result<TargetSet> chosen = quantizeDeltas(in, o);
+    ASSERT_TRUE(chosen.isOk()) << chosen.status().message();
+    QuantizeOptions c = rateOptions(e, &*g);
+    QuantizeReport cubic_report;
+    c.report = &cubic_report;
+    Result<TargetSet> cubic = quantizeDeltas(in, c);
+    ASSERT_TRUE(cubic.isOk());
+    ASSERT_GT(report.auto_bytes, 0u);
+    EXPECT_EQ(report.cubic_bytes, cubic_report.graph_aimed ? cubic_report.graph_aimed_bytes : cubic_report.previous_bytes);
+    EXPECT_EQ(cubic_report.auto_bytes, 0u);  // not asked for
+    EXPECT_EQ(report.cubic_kept, report.cubic_bytes < report.auto_bytes);
+    if (report.graph_aimed) {
+      EXPECT_EQ(packedBytes(*chosen, *g), std::min(report.auto_bytes, report.cubic_bytes));
+    }
+    if (report.cubic_kept) {
+      for (size_t t = 0; t < in.targets.size(); ++t)
+        EXPECT_EQ(chosen->targets[t].channels[0].quantized, cubic->targets[t].channels[0].quantized) << t;
+    }
+    for (size_t t = 0; t < in.targets.size(); ++t)
+      EXPECT_LE(measuredError(in.targets[t].channels[0], chosen->targets[t].channels[0], vc), e) << in.targets[t].name;
+  }
+}
+
 TEST(QuantizeGraph, KeptEntriesTakeTheNeighbourMeanWhenItIsWithinTheBound) {
   // A target far from symmetric, first in the set and without a twin (so no earlier target to
   // aim at): its residuals against the mirror are large, so its aim is the neighbour mean of

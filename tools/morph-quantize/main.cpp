@@ -52,7 +52,8 @@ int main(int argc, char** argv) {
                  "Lattice of --max-error channels of 3 or more components: 'cubic' (each component "
                  "on its own), or 'bcc' (the integers of an entry share one parity: a finer step at "
                  "the same bound; packs as format 4.0), or 'auto' (per channel the one estimated "
-                 "smaller: bcc at fine bounds, cubic at coarse ones)")
+                 "smaller: bcc at fine bounds, cubic at coarse ones; with --base, the cubic "
+                 "lattice for every channel where that packs smaller)")
       ->check(CLI::IsMember({"cubic", "bcc", "auto"}))
       ->capture_default_str();
   std::vector<std::string> base_paths;
@@ -141,6 +142,13 @@ int main(int argc, char** argv) {
                                        previous + " aimed at the previous entry (1.0)"
                                  : "aimed at the previous entry: " + previous + " packed bytes (format 1.0) against " +
                                        aimed + " aimed at the prediction graph (graph included)");
+  if (report.auto_bytes > 0)
+    tool.note(report.cubic_kept ? "--lattice auto: the cubic lattice for every channel, " +
+                                      std::to_string(report.cubic_bytes) + " packed bytes against " +
+                                      std::to_string(report.auto_bytes) + " with each channel's lattice chosen"
+                                : "--lattice auto: each channel's lattice chosen, " + std::to_string(report.auto_bytes) +
+                                      " packed bytes against " + std::to_string(report.cubic_bytes) +
+                                      " with the cubic lattice for every channel");
   for (size_t ti = 0; ti < out->targets.size(); ++ti)
     for (size_t ci = 0; ci < out->targets[ti].channels.size(); ++ci) {
       const Channel& c = out->targets[ti].channels[ci];

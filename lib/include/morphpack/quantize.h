@@ -40,6 +40,12 @@ struct QuantizeReport {
   uint64_t aimed_without_graph_bytes = 0;  ///< the encoder's estimate of their 1.0 payloads
   uint64_t previous_bytes = 0;  ///< the previous-entry-aimed integers' 1.0 payloads; 0 when not
                                 ///< measured (graph_aimed_bytes <= 7/8 of the estimate above)
+  /// Lattice::kAuto with graphs: the packed bytes of the set with each channel's lattice chosen
+  /// (auto_bytes) and with the cubic lattice for the whole set (cubic_bytes); cubic_kept when
+  /// the second was smaller and kept (the fields above are then the cubic set's). 0 otherwise.
+  uint64_t auto_bytes = 0;
+  uint64_t cubic_bytes = 0;
+  bool cubic_kept = false;
 };
 
 /// What to quantize and how finely. Exactly one of `max_error`, `bits` and `step` drives positions.
