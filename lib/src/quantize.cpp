@@ -792,18 +792,16 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
   return out;
 }
 
-/// Bytes of the packed payloads of `set` (format 1.0 without graphs; with them the payloads of
-/// the format options.derived_graphs, graph_contexts and shared_tables give, plus the GRPH
-/// section of the bases that have a graph and the TABS section, each with its section table
-/// entry and 8 bytes of alignment, as the writer's rule counts them). With graphs,
-/// `without_graph` (when given) receives the encoder's estimate of the same payloads without
-/// graph predictors.
-Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const QuantizeOptions& options,
-                             const std::vector<const PredictionGraph*>& graphs, uint64_t* without_graph = nullptr) {
+/// Bytes of the packed payloads of `set` with `graphs` exactly (format 1.0 without graphs; with
+/// them the payloads of the format options.derived_graphs, graph_contexts and shared_tables
+/// give, plus the GRPH section of the bases that have a graph and the TABS section, each with
+/// its section table entry and 8 bytes of alignment, as the writer's rule counts them). With
+/// graphs, `without_graph` (when given) receives the encoder's estimate of the same payloads
+/// without graph predictors.
+Result<uint64_t> packedBytesWith(const TargetSet& set, unsigned threads, const QuantizeOptions& options,
+                                 const std::vector<const PredictionGraph*>& used, uint64_t* without_graph) {
   constexpr uint64_t kSectionCost = kTargetFileSectionEntryBytes + 8;
   uint64_t total = 0;
-  std::vector<const PredictionGraph*> used(set.bases.size(), nullptr);
-  for (size_t b = 0; b < used.size() && b < graphs.size(); ++b) used[b] = graphs[b];
   bool any = false;
   size_t records = 0;
   for (const PredictionGraph* g : used)
@@ -833,6 +831,34 @@ Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const Quant
     for (uint64_t e : estimate) *without_graph += e;
   }
   return total;
+}
+
+/// packedBytesWith, and where the writer would also try the graphs without their mirror maps
+/// (when the derived records, the mirror maps alone, take more than 1/32 of the bytes; here of
+/// these bytes, not of the whole file), the smaller of the two.
+Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const QuantizeOptions& options,
+                             const std::vector<const PredictionGraph*>& graphs, uint64_t* without_graph = nullptr) {
+  std::vector<const PredictionGraph*> used(set.bases.size(), nullptr);
+  for (size_t b = 0; b < used.size() && b < graphs.size(); ++b) used[b] = graphs[b];
+  MORPHPACK_ASSIGN_OR_RETURN(uint64_t with, packedBytesWith(set, threads, options, used, without_graph));
+  uint64_t mirror_bytes = 0;
+  std::vector<PredictionGraph> plain(used.size());
+  std::vector<const PredictionGraph*> without(used.size(), nullptr);
+  for (size_t b = 0; b < used.size(); ++b) {
+    if (!used[b]) continue;
+    const PredictionGraph& g = *used[b];
+    if (std::any_of(g.mirror.begin(), g.mirror.end(), [](uint32_t x) { return x != kNoMirror; }))
+      mirror_bytes += encodePredictionGraph(g, true).size();
+    plain[b] = g;
+    plain[b].mirror.assign(g.vertex_count, kNoMirror);
+    without[b] = &plain[b];
+  }
+  if (mirror_bytes * 32 <= with) return with;
+  uint64_t estimate = 0;
+  MORPHPACK_ASSIGN_OR_RETURN(uint64_t plain_bytes, packedBytesWith(set, threads, options, without, &estimate));
+  if (plain_bytes >= with) return with;
+  if (without_graph) *without_graph = estimate;
+  return plain_bytes;
 }
 }  // namespace
 

@@ -530,7 +530,7 @@ QuantizeOptions rateOptions(double e, const PredictionGraph* graph) {
 // Bytes of the packed payloads (with the graph predictors, and as quantizeDeltas packs by
 // default with graph contexts and shared tables) plus the graph record (only the mirror map
 // when `derived`) and the shared tables.
-size_t packedBytes(const TargetSet& s, const PredictionGraph& g, bool derived = false) {
+size_t packedBytesWith(const TargetSet& s, const PredictionGraph& g, bool derived) {
   std::vector<uint8_t> tables;
   auto payloads = encodePackedChannels(s, 1, {&g}, nullptr, true, &tables);
   EXPECT_TRUE(payloads.isOk()) << payloads.status().message();
@@ -543,6 +543,16 @@ size_t packedBytes(const TargetSet& s, const PredictionGraph& g, bool derived = 
   if (!tables.empty()) n += tables.size() + 32;
   for (const auto& p : *payloads) n += p.size();
   return n;
+}
+
+// packedBytesWith, and where the mirror map (its derived record) takes more than 1/32 of that,
+// the smaller of it and the same without the mirror map (the writer's rule).
+size_t packedBytes(const TargetSet& s, const PredictionGraph& g, bool derived = false) {
+  const size_t with = packedBytesWith(s, g, derived);
+  if (encodePredictionGraph(g, true).size() * 32 <= with) return with;
+  PredictionGraph plain = g;
+  plain.mirror.assign(g.vertex_count, kNoMirror);
+  return std::min(with, packedBytesWith(s, plain, derived));
 }
 
 TEST(QuantizeGraph, BoundHoldsAndPacksSmallerThanThePreviousEntryAim) {
