@@ -54,7 +54,7 @@ target_link_libraries(morphpack_formats PUBLIC morphpack PRIVATE TinyGLTF::TinyG
 
 # tools/: one thin executable per tool over the libraries.
 add_library(morphpack_tool STATIC tools/common/tool.cpp tools/common/diff_inputs.cpp
-  tools/common/base_meshes.cpp)
+  tools/common/base_meshes.cpp tools/common/quantize_notes.cpp)
 target_include_directories(morphpack_tool PUBLIC tools/common)
 target_link_libraries(morphpack_tool PUBLIC morphpack_formats CLI11::CLI11)
 target_compile_definitions(morphpack_tool PRIVATE MORPHPACK_VERSION="${PROJECT_VERSION}")

@@ -11,6 +11,7 @@
 #include "morphpack/prediction_graph.h"
 #include "morphpack/quantize.h"
 #include "morphpack/threshold.h"
+#include "quantize_notes.h"
 #include "tool.h"
 
 using namespace morphpack;
@@ -203,8 +204,11 @@ int main(int argc, char** argv) {
     qopt.derived_graphs = graph_mode == "faces";
     qopt.graph_contexts = !no_graph_contexts;
     qopt.shared_tables = !no_shared_tables;
+    QuantizeReport report;
+    qopt.report = &report;
     Result<TargetSet> q = quantizeDeltas(set, qopt);
     if (!q) return tool.fail("", q.status());
+    noteQuantizeChoice(tool, report);
     set = std::move(*q);
   }
 
