@@ -538,19 +538,9 @@ Result<std::vector<uint8_t>> writeChoosingMirrors(const TargetSet& set, const Wr
   WriteOptions a = options;
   a.prediction_graphs = with;
   MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> file_a, writeTargetFileImpl(set, a, nullptr));
-  uint64_t mirror_bytes = 0;
-  std::vector<PredictionGraph> plain(n);
-  std::vector<const PredictionGraph*> without(n, nullptr);
-  for (size_t m = 0; m < n; ++m) {
-    if (!with[m]) continue;
-    const PredictionGraph& g = *with[m];
-    if (std::any_of(g.mirror.begin(), g.mirror.end(), [](uint32_t x) { return x != kNoMirror; }))
-      mirror_bytes += encodePredictionGraph(g, true).size();
-    plain[m] = g;
-    plain[m].mirror.assign(g.vertex_count, kNoMirror);
-    without[m] = &plain[m];
-  }
-  if (mirror_bytes * 32 <= file_a.size()) return file_a;
+  std::vector<PredictionGraph> plain;
+  std::vector<const PredictionGraph*> without;
+  if (!mirrorMapsWorthTrying(withoutMirrorMaps(with, plain, without), file_a.size())) return file_a;
   WriteOptions b = options;
   b.prediction_graphs = without;
   b.encoded = nullptr;

@@ -1203,6 +1203,23 @@ void residualsOf(const Channel& c, const rt::GraphView& g, const int32_t* ref_de
 
 }  // namespace
 
+uint64_t withoutMirrorMaps(const std::vector<const PredictionGraph*>& graphs, std::vector<PredictionGraph>& plain,
+                           std::vector<const PredictionGraph*>& without) {
+  uint64_t mirror_bytes = 0;
+  plain.assign(graphs.size(), PredictionGraph());
+  without.assign(graphs.size(), nullptr);
+  for (size_t b = 0; b < graphs.size(); ++b) {
+    if (!graphs[b]) continue;
+    const PredictionGraph& g = *graphs[b];
+    if (std::any_of(g.mirror.begin(), g.mirror.end(), [](uint32_t x) { return x != kNoMirror; }))
+      mirror_bytes += encodePredictionGraph(g, true).size();
+    plain[b] = g;
+    plain[b].mirror.assign(g.vertex_count, kNoMirror);
+    without[b] = &plain[b];
+  }
+  return mirror_bytes;
+}
+
 std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& g, bool mirror_only) {
   Symbols s;
   s.clear();

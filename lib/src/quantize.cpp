@@ -841,19 +841,9 @@ Result<uint64_t> packedBytes(const TargetSet& set, unsigned threads, const Quant
   std::vector<const PredictionGraph*> used(set.bases.size(), nullptr);
   for (size_t b = 0; b < used.size() && b < graphs.size(); ++b) used[b] = graphs[b];
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t with, packedBytesWith(set, threads, options, used, without_graph));
-  uint64_t mirror_bytes = 0;
-  std::vector<PredictionGraph> plain(used.size());
-  std::vector<const PredictionGraph*> without(used.size(), nullptr);
-  for (size_t b = 0; b < used.size(); ++b) {
-    if (!used[b]) continue;
-    const PredictionGraph& g = *used[b];
-    if (std::any_of(g.mirror.begin(), g.mirror.end(), [](uint32_t x) { return x != kNoMirror; }))
-      mirror_bytes += encodePredictionGraph(g, true).size();
-    plain[b] = g;
-    plain[b].mirror.assign(g.vertex_count, kNoMirror);
-    without[b] = &plain[b];
-  }
-  if (mirror_bytes * 32 <= with) return with;
+  std::vector<PredictionGraph> plain;
+  std::vector<const PredictionGraph*> without;
+  if (!mirrorMapsWorthTrying(withoutMirrorMaps(used, plain, without), with)) return with;
   uint64_t estimate = 0;
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t plain_bytes, packedBytesWith(set, threads, options, without, &estimate));
   if (plain_bytes >= with) return with;

@@ -141,6 +141,16 @@ class PackedChannelEncoder {
 /// `mirror_only`: the record of a derived graph (format 5.0, after its kind byte): the mirror
 /// symbols alone, padded so that vertex_count <= 16 * size.
 std::vector<uint8_t> encodePredictionGraph(const PredictionGraph& graph, bool mirror_only = false);
+/// The graphs of `graphs` without their mirror maps, for packing a file without them: `plain`
+/// receives copies with no vertex mirrored and `without` points at them (null where `graphs`
+/// is). Returns the bytes the mirror maps take (the derived records, encodePredictionGraph(g,
+/// true), of the graphs with a mirrored vertex). The writer packs without them as well, and
+/// keeps the smaller file, where mirrorMapsWorthTrying; the rate choice of quantizeDeltas
+/// counts its candidates the same way.
+uint64_t withoutMirrorMaps(const std::vector<const PredictionGraph*>& graphs, std::vector<PredictionGraph>& plain,
+                           std::vector<const PredictionGraph*>& without);
+/// True where mirror maps of `mirror_bytes` take more than 1/32 of a packing of `bytes`.
+inline bool mirrorMapsWorthTrying(uint64_t mirror_bytes, uint64_t bytes) { return mirror_bytes * 32 > bytes; }
 /// Decodes a graph record of a base of `vertex_count` vertices; kInvalidInput when malformed.
 /// `mirror_only`: a derived graph's record; the result has the mirror map and no neighbours.
 Result<PredictionGraph> decodePredictionGraph(ByteSpan record, uint32_t vertex_count, bool mirror_only = false);
