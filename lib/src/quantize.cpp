@@ -566,10 +566,12 @@ double estimatedBits(const Channel& n, bool coupled, bool values) {
 }
 
 /// quantizeTarget with, for the graph rate choice, the already quantized left/right twin (or
-/// null) and nearest earlier targets of the same base to aim at.
+/// null) and nearest earlier targets of the same base to aim at. `coupled` (when given) counts
+/// the channels for which Lattice::kAuto kept the coupled lattice.
 Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerprint& base,
                                             const QuantizeOptions& options, const Target* twin,
-                                            const std::vector<const Target*>& earlier = {});
+                                            const std::vector<const Target*>& earlier = {},
+                                            std::atomic<size_t>* coupled = nullptr);
 
 /// The step for `bits`: the largest absolute component `m` maps to at most 2^(bits-1)-1.
 float stepForBits(const std::vector<float>& v, int bits) {
@@ -625,7 +627,8 @@ Result<Target> quantizeTarget(const Target& t, const BaseFingerprint& base,
 namespace {
 Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerprint& base,
                                             const QuantizeOptions& options, const Target* twin,
-                                            const std::vector<const Target*>& earlier) {
+                                            const std::vector<const Target*>& earlier,
+                                            std::atomic<size_t>* coupled_count) {
   const bool by_error = options.max_error > 0;
   Target nt;
   nt.name = t.name;
@@ -725,6 +728,7 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
       if (std::isfinite(err2b) && bitsb < bits) {
         n = std::move(nb);
         err2 = err2b;
+        if (coupled_count) ++*coupled_count;
       }
     }
     if (!std::isfinite(err2))
@@ -739,8 +743,9 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
 
 namespace {
 /// quantizeDeltas without the options check and without the final choice between the graph
-/// aims and the previous-entry aim.
-Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& options) {
+/// aims and the previous-entry aim. `coupled`: as for quantizeTargetWithReferences.
+Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& options,
+                              std::atomic<size_t>* coupled = nullptr) {
   for (const Target& t : in.targets)
     if (t.base >= in.bases.size())
       return internalError("quantize: target '" + t.name + "' names a missing base");
@@ -762,7 +767,7 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
         if (!twin && !twin_name.empty() && in.targets[r].name == twin_name) twin = &*results[r];
         if (earlier.size() < kEarlierReferences) earlier.push_back(&*results[r]);
       }
-      results[i] = quantizeTargetWithReferences(t, in.bases[t.base], options, twin, earlier);
+      results[i] = quantizeTargetWithReferences(t, in.bases[t.base], options, twin, earlier, coupled);
       // In set order, so the first error is the first target's, whatever its base.
       if (!results[i]) return results[i].status();
     }
@@ -772,7 +777,8 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
     std::atomic<size_t> next{0};
     auto work = [&]() {
       for (size_t i; (i = next.fetch_add(1)) < in.targets.size();)
-        results[i] = quantizeTargetWithReferences(in.targets[i], in.bases[in.targets[i].base], options, nullptr);
+        results[i] = quantizeTargetWithReferences(in.targets[i], in.bases[in.targets[i].base], options, nullptr, {},
+                                                  coupled);
     };
     unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
     size_t workers = std::min<size_t>(threads, in.targets.size());
@@ -856,9 +862,10 @@ namespace {
 
 /// The graph rate choice with `options.lattice`: the graph-aimed set, or the previous-entry set
 /// where that packs smaller; `*bytes` receives the kept set's packed bytes (packedBytes).
+/// `coupled`: as for quantizeTargetWithReferences, over every set quantized.
 Result<TargetSet> chooseAim(const TargetSet& in, const QuantizeOptions& options, unsigned threads, uint64_t* bytes,
-                            QuantizeReport* report) {
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, quantizeSet(in, options));
+                            QuantizeReport* report, std::atomic<size_t>* coupled = nullptr) {
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, quantizeSet(in, options, coupled));
   uint64_t estimate = 0;
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t aimed_bytes, packedBytes(aimed, threads, options, options.graphs, &estimate));
   if (report) {
@@ -878,7 +885,7 @@ Result<TargetSet> chooseAim(const TargetSet& in, const QuantizeOptions& options,
   }
   QuantizeOptions plain = options;
   plain.graphs.clear();
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain));
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain, coupled));
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t previous_bytes, packedBytes(previous, threads, options, {}));
   if (report) {
     report->graph_aimed = aimed_bytes <= previous_bytes;
@@ -899,11 +906,19 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   if (!graphs) return quantizeSet(in, options);
   unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
   uint64_t bytes = 0;
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet chosen, chooseAim(in, options, threads, &bytes, options.report));
+  std::atomic<size_t> coupled{0};
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet chosen, chooseAim(in, options, threads, &bytes, options.report, &coupled));
   if (options.lattice != Lattice::kAuto) return chosen;
   // Lattice::kAuto picks each channel's lattice by an order-0 estimate that does not see the
   // packed coder's contexts; with the packed bytes at hand, the cubic lattice for the whole set
-  // is tried too and kept where it packs smaller (a tie keeps the per-channel choice).
+  // is tried too and kept where it packs smaller (a tie keeps the per-channel choice). Where no
+  // channel of any set quantized above kept the coupled lattice, every channel there is exactly
+  // what the cubic lattice gives (each one's cubic candidate aims at the same earlier channels),
+  // so the cubic choice would repeat the same sets and bytes: it is skipped.
+  if (coupled.load() == 0) {
+    if (options.report) options.report->all_cubic = true;
+    return chosen;
+  }
   QuantizeOptions cubic = options;
   cubic.lattice = Lattice::kCubic;
   QuantizeReport cubic_report;

@@ -645,6 +645,8 @@ TEST(QuantizeGraph, AutoLatticeKeepsTheSmallerOfItsChoiceAndTheCubicSet) {
     Result<TargetSet> cubic = quantizeDeltas(in, c);
     ASSERT_TRUE(cubic.isOk());
     ASSERT_GT(report.auto_bytes, 0u);
+    EXPECT_FALSE(report.all_cubic);
+    EXPECT_FALSE(cubic_report.all_cubic);  // set by Lattice::kAuto only
     EXPECT_EQ(report.cubic_bytes, cubic_report.graph_aimed ? cubic_report.graph_aimed_bytes : cubic_report.previous_bytes);
     EXPECT_EQ(cubic_report.auto_bytes, 0u);  // not asked for
     EXPECT_EQ(report.cubic_kept, report.cubic_bytes < report.auto_bytes);

@@ -14,6 +14,8 @@ void noteQuantizeChoice(const Tool& tool, const QuantizeReport& report) {
                                        previous + " aimed at the previous entry (1.0)"
                                  : "aimed at the previous entry: " + previous + " packed bytes (format 1.0) against " +
                                        aimed + " aimed at the prediction graph (graph included)");
+  if (report.all_cubic)
+    tool.note("--lattice auto: every channel took the cubic lattice, so the set was not quantized again on it");
   if (report.auto_bytes > 0)
     tool.note(report.cubic_kept ? "--lattice auto: the cubic lattice for every channel, " +
                                       std::to_string(report.cubic_bytes) + " packed bytes against " +

@@ -46,6 +46,9 @@ struct QuantizeReport {
   uint64_t auto_bytes = 0;
   uint64_t cubic_bytes = 0;
   bool cubic_kept = false;
+  /// Lattice::kAuto with graphs: no channel kept the coupled lattice, so the set is the cubic
+  /// lattice's and the cubic choice above was not repeated (auto_bytes and cubic_bytes are 0).
+  bool all_cubic = false;
 };
 
 /// What to quantize and how finely. Exactly one of `max_error`, `bits` and `step` drives positions.
