@@ -1,5 +1,7 @@
 // kernels_bench: Google Benchmark timings of the per-target kernels on ICT-FaceKit-sized data:
-// OBJ parsing (bytes/s), diffMeshes, thresholdDeltas and quantizeDeltas.
+// OBJ parsing (bytes/s), diffMeshes, thresholdDeltas and quantizeDeltas; and
+// buildPredictionGraph on the ICT-FaceKit base and on a synthetic mesh with a cluster of nearly
+// coincident vertices (the second needs no corpus).
 //
 // Reads the unpacked ICT-FaceKit expressions from $MORPHPACK_ICT_DIR (default
 // /tmp/morphpack-bench/ict/FaceXModel, where scripts/bench-pipeline.py unpacks them); every
@@ -16,6 +18,7 @@
 #include "morphpack/diff.h"
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/obj.h"
+#include "morphpack/prediction_graph.h"
 #include "morphpack/quantize.h"
 #include "morphpack/threshold.h"
 
@@ -147,6 +150,58 @@ void BM_Quantize(benchmark::State& state) {
   state.counters["targets"] = static_cast<double>(thr->targets.size());
 }
 BENCHMARK(BM_Quantize)->Unit(benchmark::kMillisecond);
+
+void BM_PredictionGraph(benchmark::State& state) {
+  if (!ready(state)) return;
+  const Corpus& c = corpus();
+  for (auto _ : state) {
+    Result<PredictionGraph> g = buildPredictionGraph(c.base);
+    benchmark::DoNotOptimize(g);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * c.base.vertexCount());
+}
+BENCHMARK(BM_PredictionGraph)->Unit(benchmark::kMillisecond);
+
+// A mirror-symmetric strip of triangles (x -> -x) plus state.range(0) vertices scattered within
+// 1e-6 of a point of the mirror plane (unused vertices welded by a float transform, say): every
+// one of them is within the mirror tolerance of all the others.
+Mesh clusterMesh(uint32_t cluster) {
+  Mesh m;
+  uint32_t state = 12345;
+  auto next = [&state] {
+    state = state * 1664525u + 1013904223u;
+    return float(state >> 8) / float(1u << 24) - 0.5f;
+  };
+  for (int y = 0; y <= 100; ++y)
+    for (int x = -2; x <= 2; ++x) {
+      m.positions.push_back(float(x));
+      m.positions.push_back(float(y));
+      m.positions.push_back(0.0f);
+    }
+  for (uint32_t y = 0; y < 100; ++y)
+    for (uint32_t x = 0; x < 4; ++x) {
+      const uint32_t a = y * 5 + x;
+      for (uint32_t v : {a, a + 1, a + 5, a + 1, a + 6, a + 5}) m.face_indices.push_back(v);
+      m.face_sizes.push_back(3);
+      m.face_sizes.push_back(3);
+    }
+  for (uint32_t i = 0; i < cluster; ++i) {
+    m.positions.push_back(2e-6f * next());
+    m.positions.push_back(50.0f + 2e-6f * next());
+    m.positions.push_back(1.0f + 2e-6f * next());
+  }
+  return m;
+}
+
+void BM_PredictionGraphCluster(benchmark::State& state) {
+  const Mesh m = clusterMesh(uint32_t(state.range(0)));
+  for (auto _ : state) {
+    Result<PredictionGraph> g = buildPredictionGraph(m);
+    benchmark::DoNotOptimize(g);
+  }
+  state.SetItemsProcessed(static_cast<int64_t>(state.iterations()) * m.vertexCount());
+}
+BENCHMARK(BM_PredictionGraphCluster)->Arg(2000)->Arg(20000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

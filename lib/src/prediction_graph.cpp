@@ -14,11 +14,130 @@ namespace morphpack {
 
 namespace {
 
-// A uniform grid over the positions: vertices sorted by cell, a map from cell to its range.
+// Squared distance from q to vertex j, as every search below computes it.
+double distance2(const std::vector<float>& pos, uint32_t j, const double q[3]) {
+  double d = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double t = double(pos[3 * size_t(j) + a]) - q[a];
+    d += t * t;
+  }
+  return d;
+}
+
+// Takes vertex j at squared distance d when it beats (best, best_d): nearer, or as near with a
+// lower index. The result is the minimum of (distance, index), whatever the order of the calls.
+void consider(uint32_t j, double d, uint32_t& best, double& best_d) {
+  if (d < best_d || (d == best_d && (best == kNoMirror || j < best))) {
+    best = j;
+    best_d = d;
+  }
+}
+
+// A k-d tree over some vertices (the crowded cells of the grid below). Each split halves its
+// vertices (by the coordinate of the box's longest axis, ties by index), so the tree is
+// balanced whatever the positions, a cluster of nearly coincident vertices included.
+class KdTree {
+ public:
+  KdTree(const std::vector<float>& pos, std::vector<uint32_t> vertices) : order_(std::move(vertices)) {
+    if (!order_.empty()) build(pos);
+  }
+
+  // consider() for every vertex of the tree within sqrt(best_d) of q (ties included).
+  void search(const std::vector<float>& pos, const double q[3], uint32_t& best, double& best_d) const {
+    if (nodes_.empty()) return;
+    uint32_t stack[64];
+    uint32_t top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& n = nodes_[stack[--top]];
+      // Ties must be visited (a lower index may be there), so only a box strictly farther goes.
+      if (boxDistance(n, q) > best_d) continue;
+      if (n.left == 0) {
+        for (uint32_t k = n.begin; k < n.end; ++k) consider(order_[k], distance2(pos, order_[k], q), best, best_d);
+        continue;
+      }
+      // The nearer child last, so that it is visited first.
+      const bool left_first = boxDistance(nodes_[n.left], q) <= boxDistance(nodes_[n.left + 1], q);
+      stack[top++] = left_first ? n.left + 1 : n.left;
+      stack[top++] = left_first ? n.left : n.left + 1;
+    }
+  }
+
+ private:
+  struct Node {
+    float lo[3], hi[3];   // the box of its vertices' positions
+    uint32_t begin, end;  // its vertices in order_
+    uint32_t left = 0;    // its children left and left + 1; 0 for a leaf
+  };
+  static constexpr uint32_t kLeafSize = 8;
+
+  // A lower bound of the squared distance from q to any vertex of the node: each term is no
+  // larger than that of a vertex in the box, and rounding is monotonic, so the bound holds for
+  // the distances distance2() computes as well.
+  static double boxDistance(const Node& n, const double q[3]) {
+    double d = 0;
+    for (int a = 0; a < 3; ++a) {
+      double t = 0;
+      if (q[a] < double(n.lo[a])) t = double(n.lo[a]) - q[a];
+      else if (q[a] > double(n.hi[a])) t = q[a] - double(n.hi[a]);
+      d += t * t;
+    }
+    return d;
+  }
+
+  void build(const std::vector<float>& pos) {
+    // Breadth-first: each node's children are appended together. The depth is at most
+    // log2(2^32 / kLeafSize) + 1, so the search stack (one pending sibling a level) fits in 64.
+    nodes_.push_back(Node{});
+    std::vector<std::array<uint32_t, 3>> todo{{0, 0, uint32_t(order_.size())}};
+    for (size_t w = 0; w < todo.size(); ++w) {
+      const uint32_t id = todo[w][0], b = todo[w][1], e = todo[w][2];
+      Node n;
+      n.begin = b;
+      n.end = e;
+      for (int a = 0; a < 3; ++a) n.lo[a] = n.hi[a] = pos[3 * size_t(order_[b]) + a];
+      for (uint32_t k = b; k < e; ++k)
+        for (int a = 0; a < 3; ++a) {
+          const float v = pos[3 * size_t(order_[k]) + a];
+          n.lo[a] = std::min(n.lo[a], v);
+          n.hi[a] = std::max(n.hi[a], v);
+        }
+      if (e - b > kLeafSize) {
+        int axis = 0;
+        for (int a = 1; a < 3; ++a)
+          if (double(n.hi[a]) - n.lo[a] > double(n.hi[axis]) - n.lo[axis]) axis = a;
+        const uint32_t mid = b + (e - b) / 2;
+        std::nth_element(order_.begin() + b, order_.begin() + mid, order_.begin() + e, [&](uint32_t x, uint32_t y) {
+          const float px = pos[3 * size_t(x) + axis], py = pos[3 * size_t(y) + axis];
+          return px != py ? px < py : x < y;
+        });
+        n.left = uint32_t(nodes_.size());
+        nodes_.push_back(Node{});
+        nodes_.push_back(Node{});
+        todo.push_back({n.left, b, mid});
+        todo.push_back({n.left + 1, mid, e});
+      }
+      nodes_[id] = n;
+    }
+  }
+
+  std::vector<uint32_t> order_;
+  std::vector<Node> nodes_;
+};
+
+// A uniform grid over the positions: vertices sorted by cell, a map from cell to its range; a
+// cell of more than kCrowded vertices is searched through a k-d tree of its own instead.
 struct Grid {
+  static constexpr uint32_t kCrowded = 64;
+  static constexpr uint32_t kNoTree = 0xffffffffu;
+  struct Cell {
+    uint32_t begin, end;
+    uint32_t tree = kNoTree;
+  };
   double cell = 1;
   std::vector<uint32_t> order;
-  std::unordered_map<uint64_t, std::pair<uint32_t, uint32_t>> ranges;
+  std::unordered_map<uint64_t, Cell> cells;
+  std::vector<KdTree> trees;
 
   static uint64_t key(int64_t x, int64_t y, int64_t z) {
     return (uint64_t(x) & 0x1fffff) | (uint64_t(y) & 0x1fffff) << 21 | (uint64_t(z) & 0x1fffff) << 42;
@@ -29,7 +148,9 @@ struct Grid {
 // Of the vertices at one position (the same three float bit patterns), the grid holds only the
 // lowest index: the others are exactly as far from any point and lose the tie to it, so
 // nearest() gives the same answers, without scanning a cluster of coincident vertices (unused
-// vertices parked at the origin, a triangle soup) once per vertex: quadratic time otherwise.
+// vertices parked at the origin, a triangle soup) once per vertex. Nearly coincident vertices
+// (within a cell of each other, but not the same floats) fill one cell, which its k-d tree
+// searches in logarithmic time instead of scanning it once per query: quadratic time otherwise.
 Grid makeGrid(const std::vector<float>& pos, uint32_t vc, double cell) {
   Grid g;
   g.cell = cell;
@@ -60,7 +181,12 @@ Grid makeGrid(const std::vector<float>& pos, uint32_t vc, double cell) {
       g.order[e] = keyed[e].second;
       ++e;
     }
-    g.ranges[keyed[k].first] = {k, e};
+    Grid::Cell c{k, e};
+    if (e - k > Grid::kCrowded) {
+      c.tree = uint32_t(g.trees.size());
+      g.trees.emplace_back(pos, std::vector<uint32_t>(g.order.begin() + k, g.order.begin() + e));
+    }
+    g.cells[keyed[k].first] = c;
     k = e;
   }
   return g;
@@ -74,26 +200,18 @@ uint32_t nearest(const Grid& g, const std::vector<float>& pos, const double q[3]
     hi[a] = g.coord(q[a] + tol);
   }
   uint32_t best = kNoMirror;
-  double best_d = 0;
-  const double tol2 = tol * tol;
+  double best_d = tol * tol;  // a vertex farther than this never counts
   for (int64_t x = lo[0]; x <= hi[0]; ++x)
     for (int64_t y = lo[1]; y <= hi[1]; ++y)
       for (int64_t z = lo[2]; z <= hi[2]; ++z) {
-        auto it = g.ranges.find(Grid::key(x, y, z));
-        if (it == g.ranges.end()) continue;
-        for (uint32_t k = it->second.first; k < it->second.second; ++k) {
-          uint32_t j = g.order[k];
-          double d = 0;
-          for (int a = 0; a < 3; ++a) {
-            double t = double(pos[3 * j + a]) - q[a];
-            d += t * t;
-          }
-          if (d > tol2) continue;
-          if (best == kNoMirror || d < best_d || (d == best_d && j < best)) {
-            best = j;
-            best_d = d;
-          }
+        auto it = g.cells.find(Grid::key(x, y, z));
+        if (it == g.cells.end()) continue;
+        const Grid::Cell& c = it->second;
+        if (c.tree != Grid::kNoTree) {
+          g.trees[c.tree].search(pos, q, best, best_d);
+          continue;
         }
+        for (uint32_t k = c.begin; k < c.end; ++k) consider(g.order[k], distance2(pos, g.order[k], q), best, best_d);
       }
   return best;
 }
