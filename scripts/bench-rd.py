@@ -26,7 +26,13 @@ target bytes (the compressed bufferView bytes of the morph target accessors) and
 error after decoding with morphpack's glTF reader (rd_bench peer-error: vertices matched by
 position, since both peers reorder and gltfpack deduplicates) are measured, and the smallest
 configuration whose max error is no lower than ours is shown. facecap (already quantized) gets
-a lossless re-pack row instead. Prints one markdown table (and writes it to --markdown)."""
+a lossless re-pack row instead.
+
+A second table compares at the peers' own errors: for every peer configuration whose measured max
+error lies between ours at 1e-4 and 1.5 x ours at 1e-2 of the diagonal, our smallest
+configuration (--rounding rate --base --lattice auto, and --graph faces where it is smaller) is
+run with that error as its bound (--max-error E in model units) and its bytes set against the
+peer's. Prints both markdown tables (and writes them to --markdown)."""
 import argparse
 import json
 import math
@@ -416,6 +422,9 @@ def main():
               "| glTF-Transform, max ≤ ours | peer≥ / ours | peer≤ / ours | peer≥ / our smallest | peer≤ / our smallest |")
     lines.append(header)
     lines.append("|" + "---|" * 19)
+    matched_lines = [
+        "| input | peer | bits | peer B | peer max | ours at that max: B (max) | peer / ours |",
+        "|" + "---|" * 7]
     normal_lines = [
         "| input | normal bound | ours B | ours max / RMS | ours max angle (°) | dense f32 B | sparse f32 B "
         "| gltfpack -cc, RMS ≥ ours: B (-vn bits, max, RMS) | gltfpack -cc, RMS ≤ ours | glTF-Transform, RMS ≥ ours "
@@ -430,6 +439,7 @@ def main():
         # ICT-FaceKit also at the issue's absolute goal bound, 1e-3 model units.
         base = bench.base_args(mesh_path, bases)
         meshes = bench.reader_meshes(d, ref, mesh_path, bases) if bench.graph_args(base) else None
+        span = {}  # our measured max at 1e-4 and 1e-2 (the matched table's range)
         for bound in BOUNDS + (["1e-3 abs"] if spec == "ict" else []):
             o = bench.ours(d, ref, bound, base=base)
             rate = bench.ours(d, ref, bound, "rate", base=base)
@@ -441,6 +451,7 @@ def main():
             # The smallest of our configurations (three, four with --graph faces), compared at
             # its own measured error.
             smallest = min([o, rate, bcc] + ([faces] if faces else []), key=lambda r: r["bytes"])
+            span[bound] = smallest["max"]
             _, best_ratios = compare(peers, smallest, args.no_peers)
             lines.append("| %s | %s | %d | %.3g / %.3g | %d (%.3g) | %d (%.3g) | %s | %s | %d | %d | %d | %s | %s | %s | %s | %s | %s | %s | %s |" % (
                 name, bound, o["bytes"], o["max"], o["rms"], rate["bytes"], rate["max"], bcc["bytes"], bcc["max"],
@@ -449,6 +460,17 @@ def main():
                 o["dense"], o["sparse"], mo,
                 cells[0], cells[1], cells[2], cells[3], ratios[0], ratios[1], best_ratios[0], best_ratios[1]))
             print(lines[-1], flush=True)
+        for p in sorted(peers, key=lambda p: (p["peer"], p["bits"])):
+            if not (span.get("1e-4", 0) <= p["max"] <= 1.5 * span.get("1e-2", 0)) or p["max"] <= 0:
+                continue
+            # Our bound is the peer's measured max error, in model units; our measured max is
+            # then no higher than the peer's.
+            r = bench.ours(d, ref, "%.9g abs" % p["max"], "rate", base=base, lattice="auto", derived=meshes)
+            best = min([r] + ([r["derived"]] if r["derived"] else []), key=lambda x: x["bytes"])
+            matched_lines.append("| %s | %s | %d | %d | %.3g%s | %d (%.3g) | %.2f× |" % (
+                name, p["peer"], p["bits"], p["bytes"], p["max"], "*" if p["note"] else "", best["bytes"], best["max"],
+                p["bytes"] / best["bytes"] if best["bytes"] else float("nan")))
+            print(matched_lines[-1], flush=True)
         refn = bench.normal_reference(d) if spec != "ict" else None
         if refn:
             npeers = cached_peers(args, os.path.join(d, "peers-normal.json"),
@@ -464,6 +486,8 @@ def main():
                     o["dense"], o["sparse"],
                     cells[0], cells[1], cells[2], cells[3], ratios[0], ratios[1]))
                 print(normal_lines[-1], flush=True)
+    if len(matched_lines) > 2:
+        lines += [""] + matched_lines
     if len(normal_lines) > 2:
         lines += [""] + normal_lines
     if not only or "facecap" in only:
