@@ -566,12 +566,12 @@ double estimatedBits(const Channel& n, bool coupled, bool values) {
 }
 
 /// quantizeTarget with, for the graph rate choice, the already quantized left/right twin (or
-/// null) and nearest earlier targets of the same base to aim at. `coupled` (when given) counts
-/// the channels for which Lattice::kAuto kept the coupled lattice.
+/// null) and nearest earlier targets of the same base to aim at. `coupled_count` (when given)
+/// counts the channels for which Lattice::kAuto kept the coupled lattice.
 Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerprint& base,
                                             const QuantizeOptions& options, const Target* twin,
                                             const std::vector<const Target*>& earlier = {},
-                                            std::atomic<size_t>* coupled = nullptr);
+                                            std::atomic<size_t>* coupled_count = nullptr);
 
 /// The step for `bits`: the largest absolute component `m` maps to at most 2^(bits-1)-1.
 float stepForBits(const std::vector<float>& v, int bits) {
@@ -743,7 +743,7 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
 
 namespace {
 /// quantizeDeltas without the options check and without the final choice between the graph
-/// aims and the previous-entry aim. `coupled`: as for quantizeTargetWithReferences.
+/// aims and the previous-entry aim. `coupled`: quantizeTargetWithReferences' `coupled_count`.
 Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& options,
                               std::atomic<size_t>* coupled = nullptr) {
   for (const Target& t : in.targets)
@@ -862,7 +862,7 @@ namespace {
 
 /// The graph rate choice with `options.lattice`: the graph-aimed set, or the previous-entry set
 /// where that packs smaller; `*bytes` receives the kept set's packed bytes (packedBytes).
-/// `coupled`: as for quantizeTargetWithReferences, over every set quantized.
+/// `coupled`: quantizeTargetWithReferences' `coupled_count`, over every set quantized.
 Result<TargetSet> chooseAim(const TargetSet& in, const QuantizeOptions& options, unsigned threads, uint64_t* bytes,
                             QuantizeReport* report, std::atomic<size_t>* coupled = nullptr) {
   MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, quantizeSet(in, options, coupled));
