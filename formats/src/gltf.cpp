@@ -955,9 +955,9 @@ std::vector<std::string> targetNames(const Gltf& g, size_t m) {
 
 }  // namespace
 
-Result<Mesh> readGltfMesh(const std::string& path, const std::vector<uint8_t>& bytes,
-                          const MeshReadOptions& options) {
-  MORPHPACK_ASSIGN_OR_RETURN(Gltf g, loadGltf(path, bytes, options));
+namespace {
+// readGltfMesh's choice of a primitive of the loaded file, and its reading.
+Result<Mesh> readSelectedPrimitive(const Gltf& g, const MeshReadOptions& options) {
   const auto& meshes = g.model.meshes;
   MORPHPACK_RETURN_IF_ERROR(checkSelection(g.model, options));
   size_t m = 0, p = 0;
@@ -983,6 +983,32 @@ Result<Mesh> readGltfMesh(const std::string& path, const std::vector<uint8_t>& b
       }
   }
   return readPrimitive(g, m, p, true);
+}
+}  // namespace
+
+Result<Mesh> readGltfMesh(const std::string& path, const std::vector<uint8_t>& bytes,
+                          const MeshReadOptions& options) {
+  MORPHPACK_ASSIGN_OR_RETURN(Gltf g, loadGltf(path, bytes, options));
+  return readSelectedPrimitive(g, options);
+}
+
+std::vector<Result<Mesh>> readGltfMeshes(const std::string& path, const std::vector<uint8_t>& bytes,
+                                         const std::vector<std::pair<uint32_t, uint32_t>>& primitives,
+                                         const MeshReadOptions& options) {
+  std::vector<Result<Mesh>> out;
+  out.reserve(primitives.size());
+  Result<Gltf> g = loadGltf(path, bytes, options);
+  for (const auto& [mesh, primitive] : primitives) {
+    if (!g) {
+      out.push_back(g.status());
+      continue;
+    }
+    MeshReadOptions o = options;
+    o.mesh_index = int(std::min<uint32_t>(mesh, INT32_MAX));
+    o.primitive_index = int(std::min<uint32_t>(primitive, INT32_MAX));
+    out.push_back(readSelectedPrimitive(*g, o));
+  }
+  return out;
 }
 
 Result<TargetSet> readGltfTargets(const std::string& path, const std::vector<uint8_t>& bytes,

@@ -483,6 +483,47 @@ TEST(GltfMesh, OptionsSelectAndReportErrors) {
   EXPECT_EQ(readEmbeddedTargets("a.obj", {}).status().code(), ErrorCode::kUnsupported);
 }
 
+TEST(GltfMesh, ManyPrimitivesInOneParseAreEachWhatOneReadGives) {
+  // readGltfMeshes (the --base / --base-mesh reads of every base primitive of a file) parses the
+  // file once; each element is readGltfMesh's result for that mesh and primitive, errors included.
+  auto bytes = readInput(kData + "/multi.glb");
+  ASSERT_TRUE(bytes.isOk());
+  const std::vector<std::pair<uint32_t, uint32_t>> which = {{1, 0}, {0, 0}, {7, 0}, {0, 9}, {1, 0}};
+  std::vector<Result<Mesh>> many = readGltfMeshes("multi.glb", *bytes, which);
+  ASSERT_EQ(many.size(), which.size());
+  size_t ok = 0;
+  for (size_t i = 0; i < which.size(); ++i) {
+    SCOPED_TRACE(i);
+    MeshReadOptions o;
+    o.mesh_index = int(which[i].first);
+    o.primitive_index = int(which[i].second);
+    Result<Mesh> one = readGltfMesh("multi.glb", *bytes, o);
+    ASSERT_EQ(many[i].isOk(), one.isOk());
+    if (!one.isOk()) {
+      EXPECT_EQ(many[i].status().code(), one.status().code());
+      EXPECT_EQ(many[i].status().message(), one.status().message());
+      continue;
+    }
+    ++ok;
+    EXPECT_EQ(many[i]->positions, one->positions);
+    EXPECT_EQ(many[i]->face_sizes, one->face_sizes);
+    EXPECT_EQ(many[i]->face_indices, one->face_indices);
+    EXPECT_EQ(many[i]->attributes.size(), one->attributes.size());
+  }
+  EXPECT_EQ(ok, 3u);
+  EXPECT_EQ(many[2].status().message(), "mesh index 7 out of range (the file has 2 meshes)");
+  EXPECT_NE(many[0]->vertexCount(), many[1]->vertexCount());  // two different primitives
+  // A file that does not parse: every element carries that error.
+  auto bad = readInput(kData + "/bad-json.gltf");
+  ASSERT_TRUE(bad.isOk());
+  std::vector<Result<Mesh>> none = readGltfMeshes(kData + "/bad-json.gltf", *bad, {{0, 0}, {1, 0}});
+  Result<Mesh> one = readGltfMesh(kData + "/bad-json.gltf", *bad);
+  ASSERT_FALSE(one.isOk());
+  ASSERT_EQ(none.size(), 2u);
+  for (const Result<Mesh>& r : none) EXPECT_EQ(r.status().message(), one.status().message());
+  EXPECT_TRUE(readGltfMeshes("multi.glb", *bytes, {}).empty());
+}
+
 // ---- channel selection, files read, KHR_draco_mesh_compression --------------------------------
 
 TEST(GltfTargets, ChannelListKeepsOnlyTheListedChannels) {

@@ -40,13 +40,13 @@ int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths, cons
     const Mesh& mesh = plain[i];
     bool found = matches(mesh);
     if (found && !taken(mesh)) out.push_back(mesh);
-    if (isGltfPath(path)) {
-      for (const BaseFingerprint& b : bases) {
-        MeshReadOptions o;
-        o.mesh_index = int(b.mesh_index);
-        o.primitive_index = int(b.primitive_index);
-        Result<Mesh> primitive = tool.readMeshFile(path, o);
-        if (!primitive || !fingerprintMesh(*primitive).sameGeometry(b)) continue;  // another file's
+    if (isGltfPath(path) && !bases.empty()) {
+      std::vector<std::pair<uint32_t, uint32_t>> primitives;
+      for (const BaseFingerprint& b : bases) primitives.push_back({b.mesh_index, b.primitive_index});
+      std::vector<Result<Mesh>> read = tool.readGltfPrimitives(path, primitives);
+      for (size_t k = 0; k < bases.size(); ++k) {
+        Result<Mesh>& primitive = read[k];
+        if (!primitive || !fingerprintMesh(*primitive).sameGeometry(bases[k])) continue;  // another file's
         found = true;
         if (!taken(*primitive)) out.push_back(std::move(primitive).value());
       }

@@ -7,6 +7,7 @@
 #include <clocale>
 
 #include "morphpack/formats/file_io.h"
+#include "morphpack/formats/gltf.h"
 #include "morphpack/runtime.h"
 
 #ifndef MORPHPACK_VERSION
@@ -172,14 +173,20 @@ Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* inf
   rt::TargetFile file;  // its BASE and GRPH say which bases need a mesh
   if (!gltf_paths.empty() && file.open(bytes.data(), bytes.size(), nullptr)) {
     for (const std::string& p : gltf_paths) {
+      std::vector<uint32_t> wanted;  // the bases whose primitive this file is read for
+      std::vector<std::pair<uint32_t, uint32_t>> primitives;
       for (uint32_t b = 0; b < file.baseCount(); ++b) {
         const rt::BaseInfo& base = file.base(b);
         if (!file.needsBaseMesh(b) || !gltf_primitives_read_.insert({p, base.mesh_index, base.primitive_index}).second)
           continue;
-        MeshReadOptions o;
-        o.mesh_index = int(base.mesh_index);
-        o.primitive_index = int(base.primitive_index);
-        Result<Mesh> mesh = readMeshFile(p, o);
+        wanted.push_back(b);
+        primitives.push_back({base.mesh_index, base.primitive_index});
+      }
+      if (primitives.empty()) continue;
+      std::vector<Result<Mesh>> meshes = readGltfPrimitives(p, primitives);
+      for (size_t k = 0; k < wanted.size(); ++k) {
+        const rt::BaseInfo& base = file.base(wanted[k]);
+        Result<Mesh>& mesh = meshes[k];
         if (!mesh) continue;  // not in this file: the reader names the base that lacks its mesh
         const BaseFingerprint fp = fingerprintMesh(*mesh);
         if (fp.vertex_count == base.vertex_count && fp.position_hash == base.position_hash &&
@@ -220,6 +227,20 @@ Result<Mesh> Tool::readMeshFile(const std::string& path, MeshReadOptions options
   for (const std::string& f : files) recordInput(f);
   for (const std::string& w : warnings) warn("'" + path + "': " + w);
   return mesh;
+}
+
+std::vector<Result<Mesh>> Tool::readGltfPrimitives(const std::string& path,
+                                                   const std::vector<std::pair<uint32_t, uint32_t>>& primitives) const {
+  Result<std::vector<uint8_t>> bytes = readFile(path);
+  if (!bytes) return std::vector<Result<Mesh>>(primitives.size(), Result<Mesh>(bytes.status()));
+  std::vector<std::string> warnings, files;
+  MeshReadOptions options;
+  options.warnings = &warnings;
+  options.files_read = &files;
+  std::vector<Result<Mesh>> meshes = readGltfMeshes(path, *bytes, primitives, options);
+  for (const std::string& f : files) recordInput(f);
+  for (const std::string& w : warnings) warn("'" + path + "': " + w);
+  return meshes;
 }
 
 void Tool::recordInput(const std::string& path) const {

@@ -7,6 +7,7 @@
 #include <set>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "morphpack/formats/mesh_io.h"
@@ -79,6 +80,11 @@ class Tool {
   /// file its reader opens (a .gltf's buffers) for --depfile and warns about what the reader
   /// reports. `options.warnings` and `options.files_read` are this function's own.
   Result<Mesh> readMeshFile(const std::string& path, MeshReadOptions options) const;
+  /// readMeshFile of a glTF/GLB file for each (mesh index, primitive index) of `primitives`,
+  /// reading and parsing the file once (readGltfMeshes): element i is primitives[i]'s mesh or
+  /// why it could not be read.
+  std::vector<Result<Mesh>> readGltfPrimitives(const std::string& path,
+                                               const std::vector<std::pair<uint32_t, uint32_t>>& primitives) const;
   /// Records `path` for --depfile as readFile does, for inputs read elsewhere (e.g. by worker
   /// threads with readInput). Not thread-safe: call it from the main thread.
   void recordInput(const std::string& path) const;

@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "morphpack/formats/mesh_io.h"
@@ -33,6 +34,14 @@ namespace morphpack {
 /// GLB is recognised by its magic, whatever the extension.
 Result<Mesh> readGltfMesh(const std::string& path, const std::vector<uint8_t>& bytes,
                           const MeshReadOptions& options = {});
+
+/// readGltfMesh for each (mesh index, primitive index) of `primitives`, in order, parsing the
+/// file once: element i is what readGltfMesh gives with options.mesh_index and
+/// options.primitive_index set to primitives[i] (every element the same error when the file
+/// itself cannot be read). A glTF file holds one base per primitive; this reads many of them.
+std::vector<Result<Mesh>> readGltfMeshes(const std::string& path, const std::vector<uint8_t>& bytes,
+                                         const std::vector<std::pair<uint32_t, uint32_t>>& primitives,
+                                         const MeshReadOptions& options = {});
 
 /// Extracts every morph target of every mesh primitive that has `targets` (or only those
 /// MeshReadOptions::mesh_index / primitive_index select): one base per primitive, named
