@@ -136,10 +136,11 @@ double coveringRadius(uint32_t k, bool coupled) {
 /// (2 * bound / sqrt(k) on the cubic lattice) always works in exact arithmetic; s0 is shrunk a little when float32 reconstruction rounding
 /// pushes an entry over. The measured error is not monotonic in the step, so a bisection
 /// between s0 and 2 * bound (the largest step that can work for a non-zero entry) then
-/// looks for a larger step that is still measured within the bound. Every step returned has
-/// been measured.
+/// looks for a larger step that is still measured within the bound (not with
+/// StepRule::kGuaranteed, which returns s0). Every step returned has been measured.
 Result<float> stepForBound(const std::vector<float>& v, uint32_t k, double bound,
-                           bool skip_droppable, bool coupled, const std::string& where) {
+                           bool skip_droppable, bool coupled, const std::string& where, StepRule rule,
+                           float* guaranteed = nullptr) {
   const double hi_limit = 2.0 * bound;
   double s = bound / coveringRadius(k, coupled);
   float good = 0;
@@ -152,6 +153,8 @@ Result<float> stepForBound(const std::vector<float>& v, uint32_t k, double bound
   if (good == 0)
     return invalidInput("quantize: " + where + " cannot be held within max error " + text(bound) +
                         " (deltas too large for float32 steps and the integer range)");
+  if (guaranteed) *guaranteed = good;
+  if (rule == StepRule::kGuaranteed) return good;
   double lo = good, hi = hi_limit;
   for (int i = 0; i < 10 && hi > lo * (1 + 1e-4); ++i) {
     double mid = 0.5 * (lo + hi);
@@ -565,13 +568,19 @@ double estimatedBits(const Channel& n, bool coupled, bool values) {
   return gaps.bits() + (values ? residuals.bits() : 0.0);
 }
 
+/// What the channels quantized so far chose, over every set a quantizeDeltas call quantizes.
+struct QuantizeCounts {
+  std::atomic<size_t> coupled{0};       ///< channels for which Lattice::kAuto kept the coupled lattice
+  std::atomic<size_t> larger_steps{0};  ///< step searches that found more than the guaranteed step
+};
+
 /// quantizeTarget with, for the graph rate choice, the already quantized left/right twin (or
-/// null) and nearest earlier targets of the same base to aim at. `coupled_count` (when given)
-/// counts the channels for which Lattice::kAuto kept the coupled lattice.
+/// null) and nearest earlier targets of the same base to aim at. `counts` (when given) counts
+/// what the channels chose.
 Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerprint& base,
                                             const QuantizeOptions& options, const Target* twin,
                                             const std::vector<const Target*>& earlier = {},
-                                            std::atomic<size_t>* coupled_count = nullptr);
+                                            QuantizeCounts* counts = nullptr);
 
 /// The step for `bits`: the largest absolute component `m` maps to at most 2^(bits-1)-1.
 float stepForBits(const std::vector<float>& v, int bits) {
@@ -628,7 +637,7 @@ namespace {
 Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerprint& base,
                                             const QuantizeOptions& options, const Target* twin,
                                             const std::vector<const Target*>& earlier,
-                                            std::atomic<size_t>* coupled_count) {
+                                            QuantizeCounts* counts) {
   const bool by_error = options.max_error > 0;
   Target nt;
   nt.name = t.name;
@@ -667,7 +676,10 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
       rate = options.rounding == Rounding::kRate;
       coupled = options.lattice == Lattice::kBcc && c.components >= 3;
       auto_lattice = options.lattice == Lattice::kAuto && c.components >= 3;
-      MORPHPACK_ASSIGN_OR_RETURN(step, stepForBound(v, c.components, bound, rate, coupled, where));
+      float step0 = 0;
+      MORPHPACK_ASSIGN_OR_RETURN(step,
+                                 stepForBound(v, c.components, bound, rate, coupled, where, options.step_rule, &step0));
+      if (counts && step0 != step) ++counts->larger_steps;
     }
     // The channel quantized on one lattice, its squared error and its estimated coded bits.
     auto quantizeOn = [&](bool coupled, float step, Channel& n, double& err2, double& bits) {
@@ -721,14 +733,17 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
     quantizeOn(coupled, step, n, err2, bits);
     if (auto_lattice && std::isfinite(err2)) {
       // Lattice::kAuto: the coupled lattice too, kept when its estimate is smaller.
-      MORPHPACK_ASSIGN_OR_RETURN(float coupled_step, stepForBound(v, c.components, bound, rate, true, where));
+      float coupled_step0 = 0;
+      MORPHPACK_ASSIGN_OR_RETURN(
+          float coupled_step, stepForBound(v, c.components, bound, rate, true, where, options.step_rule, &coupled_step0));
+      if (counts && coupled_step0 != coupled_step) ++counts->larger_steps;
       Channel nb;
       double err2b = 0, bitsb = 0;
       quantizeOn(true, coupled_step, nb, err2b, bitsb);
       if (std::isfinite(err2b) && bitsb < bits) {
         n = std::move(nb);
         err2 = err2b;
-        if (coupled_count) ++*coupled_count;
+        if (counts) ++counts->coupled;
       }
     }
     if (!std::isfinite(err2))
@@ -743,9 +758,9 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
 
 namespace {
 /// quantizeDeltas without the options check and without the final choice between the graph
-/// aims and the previous-entry aim. `coupled`: quantizeTargetWithReferences' `coupled_count`.
+/// aims and the previous-entry aim. `counts`: quantizeTargetWithReferences'.
 Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& options,
-                              std::atomic<size_t>* coupled = nullptr) {
+                              QuantizeCounts* counts = nullptr) {
   for (const Target& t : in.targets)
     if (t.base >= in.bases.size())
       return internalError("quantize: target '" + t.name + "' names a missing base");
@@ -767,7 +782,7 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
         if (!twin && !twin_name.empty() && in.targets[r].name == twin_name) twin = &*results[r];
         if (earlier.size() < kEarlierReferences) earlier.push_back(&*results[r]);
       }
-      results[i] = quantizeTargetWithReferences(t, in.bases[t.base], options, twin, earlier, coupled);
+      results[i] = quantizeTargetWithReferences(t, in.bases[t.base], options, twin, earlier, counts);
       // In set order, so the first error is the first target's, whatever its base.
       if (!results[i]) return results[i].status();
     }
@@ -778,7 +793,7 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
     auto work = [&]() {
       for (size_t i; (i = next.fetch_add(1)) < in.targets.size();)
         results[i] = quantizeTargetWithReferences(in.targets[i], in.bases[in.targets[i].base], options, nullptr, {},
-                                                  coupled);
+                                                  counts);
     };
     unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
     size_t workers = std::min<size_t>(threads, in.targets.size());
@@ -862,10 +877,10 @@ namespace {
 
 /// The graph rate choice with `options.lattice`: the graph-aimed set, or the previous-entry set
 /// where that packs smaller; `*bytes` receives the kept set's packed bytes (packedBytes).
-/// `coupled`: quantizeTargetWithReferences' `coupled_count`, over every set quantized.
+/// `counts`: quantizeTargetWithReferences', over every set quantized.
 Result<TargetSet> chooseAim(const TargetSet& in, const QuantizeOptions& options, unsigned threads, uint64_t* bytes,
-                            QuantizeReport* report, std::atomic<size_t>* coupled = nullptr) {
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, quantizeSet(in, options, coupled));
+                            QuantizeReport* report, QuantizeCounts* counts = nullptr) {
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, quantizeSet(in, options, counts));
   uint64_t estimate = 0;
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t aimed_bytes, packedBytes(aimed, threads, options, options.graphs, &estimate));
   if (report) {
@@ -885,7 +900,7 @@ Result<TargetSet> chooseAim(const TargetSet& in, const QuantizeOptions& options,
   }
   QuantizeOptions plain = options;
   plain.graphs.clear();
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain, coupled));
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain, counts));
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t previous_bytes, packedBytes(previous, threads, options, {}));
   if (report) {
     report->graph_aimed = aimed_bytes <= previous_bytes;
@@ -894,6 +909,48 @@ Result<TargetSet> chooseAim(const TargetSet& in, const QuantizeOptions& options,
   if (aimed_bytes <= previous_bytes) return aimed;
   *bytes = previous_bytes;
   return previous;
+}
+
+/// The graph rate choice (chooseAim) with Lattice::kAuto's set-wide cubic alternative; `*bytes`
+/// receives the kept set's packed bytes and `*kept` the lattice option that gives it again.
+Result<TargetSet> chooseLattice(const TargetSet& in, const QuantizeOptions& options, unsigned threads,
+                                uint64_t* bytes, Lattice* kept, QuantizeCounts* counts) {
+  *kept = options.lattice;
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet chosen, chooseAim(in, options, threads, bytes, options.report, counts));
+  if (options.lattice != Lattice::kAuto) return chosen;
+  // Lattice::kAuto picks each channel's lattice by an order-0 estimate that does not see the
+  // packed coder's contexts; with the packed bytes at hand, the cubic lattice for the whole set
+  // is tried too and kept where it packs smaller (a tie keeps the per-channel choice). Where no
+  // channel of any set quantized above kept the coupled lattice, every channel there is exactly
+  // what the cubic lattice gives (each one's cubic candidate aims at the same earlier channels),
+  // so the cubic choice would repeat the same sets and bytes: it is skipped.
+  if (counts->coupled.load() == 0) {
+    if (options.report) options.report->all_cubic = true;
+    return chosen;
+  }
+  QuantizeOptions cubic = options;
+  cubic.lattice = Lattice::kCubic;
+  QuantizeReport cubic_report;
+  uint64_t cubic_bytes = 0;
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet cubic_set, chooseAim(in, cubic, threads, &cubic_bytes, &cubic_report, counts));
+  if (options.report) {
+    options.report->auto_bytes = *bytes;
+    options.report->cubic_bytes = cubic_bytes;
+    options.report->cubic_kept = cubic_bytes < *bytes;
+  }
+  if (cubic_bytes < *bytes) {
+    if (options.report) {
+      const QuantizeReport lattice = *options.report;
+      *options.report = cubic_report;
+      options.report->auto_bytes = lattice.auto_bytes;
+      options.report->cubic_bytes = lattice.cubic_bytes;
+      options.report->cubic_kept = true;
+    }
+    *bytes = cubic_bytes;
+    *kept = Lattice::kCubic;
+    return cubic_set;
+  }
+  return chosen;
 }
 
 }  // namespace
@@ -905,41 +962,44 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
     graphs = graphs || (options.graphs[b] && options.rounding == Rounding::kRate);
   if (!graphs) return quantizeSet(in, options);
   unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
+  QuantizeOptions first = options;
+  if (options.step_rule == StepRule::kAuto) first.step_rule = StepRule::kLargest;
   uint64_t bytes = 0;
-  std::atomic<size_t> coupled{0};
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet chosen, chooseAim(in, options, threads, &bytes, options.report, &coupled));
-  if (options.lattice != Lattice::kAuto) return chosen;
-  // Lattice::kAuto picks each channel's lattice by an order-0 estimate that does not see the
-  // packed coder's contexts; with the packed bytes at hand, the cubic lattice for the whole set
-  // is tried too and kept where it packs smaller (a tie keeps the per-channel choice). Where no
-  // channel of any set quantized above kept the coupled lattice, every channel there is exactly
-  // what the cubic lattice gives (each one's cubic candidate aims at the same earlier channels),
-  // so the cubic choice would repeat the same sets and bytes: it is skipped.
-  if (coupled.load() == 0) {
-    if (options.report) options.report->all_cubic = true;
+  Lattice kept = options.lattice;
+  QuantizeCounts counts;
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet chosen, chooseLattice(in, first, threads, &bytes, &kept, &counts));
+  if (options.step_rule != StepRule::kAuto) return chosen;
+  // StepRule::kAuto: the guaranteed steps too, on the lattice choice kept, where some channel's
+  // search found a larger step (otherwise the set would be the same). A larger step is not
+  // always cheaper under the rate choice: it leaves fewer lattice points within the bound of
+  // each entry, and where the steps differ from channel to channel the aims at other targets'
+  // integers go through scales (ICT-FaceKit at 1e-3: 283,857 bytes at the guaranteed steps
+  // against 289,313 at the largest; Flamingo the other way).
+  if (counts.larger_steps.load() == 0) {
+    if (options.report) options.report->same_steps = true;
     return chosen;
   }
-  QuantizeOptions cubic = options;
-  cubic.lattice = Lattice::kCubic;
-  QuantizeReport cubic_report;
-  uint64_t cubic_bytes = 0;
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet cubic_set, chooseAim(in, cubic, threads, &cubic_bytes, &cubic_report));
+  QuantizeOptions guaranteed = first;
+  guaranteed.step_rule = StepRule::kGuaranteed;
+  guaranteed.lattice = kept;
+  QuantizeReport guaranteed_report;
+  guaranteed.report = &guaranteed_report;
+  uint64_t guaranteed_bytes = 0;
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet second, chooseAim(in, guaranteed, threads, &guaranteed_bytes, &guaranteed_report));
   if (options.report) {
-    options.report->auto_bytes = bytes;
-    options.report->cubic_bytes = cubic_bytes;
-    options.report->cubic_kept = cubic_bytes < bytes;
+    options.report->largest_bytes = bytes;
+    options.report->guaranteed_bytes = guaranteed_bytes;
   }
-  if (cubic_bytes < bytes) {
-    if (options.report) {
-      const QuantizeReport lattice = *options.report;
-      *options.report = cubic_report;
-      options.report->auto_bytes = lattice.auto_bytes;
-      options.report->cubic_bytes = lattice.cubic_bytes;
-      options.report->cubic_kept = true;
-    }
-    return cubic_set;
+  if (guaranteed_bytes >= bytes) return chosen;
+  if (options.report) {
+    QuantizeReport& r = *options.report;
+    r.graph_aimed = guaranteed_report.graph_aimed;
+    r.graph_aimed_bytes = guaranteed_report.graph_aimed_bytes;
+    r.aimed_without_graph_bytes = guaranteed_report.aimed_without_graph_bytes;
+    r.previous_bytes = guaranteed_report.previous_bytes;
+    r.guaranteed_kept = true;
   }
-  return chosen;
+  return second;
 }
 
 }  // namespace morphpack

@@ -662,6 +662,83 @@ TEST(QuantizeGraph, AutoLatticeKeepsTheSmallerOfItsChoiceAndTheCubicSet) {
   }
 }
 
+TEST(QuantizeGraph, AutoStepRuleKeepsTheSmallerOfTheLargestAndTheGuaranteedSteps) {
+  // With graphs, StepRule::kAuto quantizes the set at each channel's largest step and at the
+  // guaranteed steps, and keeps whichever packs smaller (a tie keeps the largest); the report
+  // gives both sizes, each what packing that set gives. The guaranteed set has one step for
+  // every channel of the bound: 2E/sqrt(3) (as float32, shrunk only if float32 needs it).
+  // tests/lit/morph-pack/ict-graph-faces.test shows the guaranteed steps kept (ICT-FaceKit).
+  const Mesh mesh = scrambledGrid(41, 41, 0);
+  auto g = buildPredictionGraph(mesh);
+  ASSERT_TRUE(g.isOk()) << g.status().message();
+  // The rig, then frames of one wave: targets that each predict well from the one before.
+  TargetSet in = rig(mesh);
+  for (int f = 0; f < 6; ++f)
+    in.targets.push_back(fieldTarget("wave" + std::to_string(f), mesh, [f](float x, float y, float* d) {
+      bump(x, y, 0, 20, 30, d);
+      const float a = std::cos(0.5f * float(f)) + 0.1f * std::sin(0.31f * x);
+      for (int k = 0; k < 3; ++k) d[k] *= a;
+    }));
+  const uint32_t vc = mesh.vertexCount();
+  int kept_guaranteed = 0, kept_largest = 0;
+  for (double e : {3e-2, 1e-2, 1e-3, 1e-4}) {
+    SCOPED_TRACE("e " + std::to_string(e));
+    auto quantizeWith = [&](StepRule rule, QuantizeReport* report) {
+      QuantizeOptions o = rateOptions(e, &*g);
+      o.step_rule = rule;
+      o.report = report;
+      Result<TargetSet> out = quantizeDeltas(in, o);
+      EXPECT_TRUE(out.isOk()) << out.status().message();
+      return out.isOk() ? std::move(out).value() : TargetSet();
+    };
+    QuantizeReport report, largest_report, guaranteed_report;
+    const TargetSet chosen = quantizeWith(StepRule::kAuto, &report);
+    const TargetSet largest = quantizeWith(StepRule::kLargest, &largest_report);
+    const TargetSet guaranteed = quantizeWith(StepRule::kGuaranteed, &guaranteed_report);
+    ASSERT_EQ(chosen.targets.size(), in.targets.size());
+    ASSERT_EQ(largest.targets.size(), in.targets.size());
+    ASSERT_EQ(guaranteed.targets.size(), in.targets.size());
+    auto keptBytes = [](const QuantizeReport& r) { return r.graph_aimed ? r.graph_aimed_bytes : r.previous_bytes; };
+    ASSERT_FALSE(report.same_steps);
+    EXPECT_EQ(report.largest_bytes, keptBytes(largest_report));
+    EXPECT_EQ(report.guaranteed_bytes, keptBytes(guaranteed_report));
+    EXPECT_EQ(largest_report.largest_bytes, 0u);  // not asked for
+    EXPECT_EQ(guaranteed_report.guaranteed_bytes, 0u);
+    EXPECT_EQ(report.guaranteed_kept, report.guaranteed_bytes < report.largest_bytes);
+    EXPECT_EQ(keptBytes(report), std::min(report.largest_bytes, report.guaranteed_bytes));
+    const TargetSet& expected = report.guaranteed_kept ? guaranteed : largest;
+    (report.guaranteed_kept ? kept_guaranteed : kept_largest)++;
+    const float step0 = float(2 * e / std::sqrt(3.0));
+    for (size_t t = 0; t < in.targets.size(); ++t) {
+      const Channel& c = chosen.targets[t].channels[0];
+      EXPECT_EQ(c.quantized, expected.targets[t].channels[0].quantized) << t;
+      EXPECT_EQ(c.step, expected.targets[t].channels[0].step) << t;
+      EXPECT_LE(measuredError(in.targets[t].channels[0], c, vc), e) << in.targets[t].name;
+      const Channel& gc = guaranteed.targets[t].channels[0];
+      EXPECT_LE(gc.step, step0) << t;
+      EXPECT_GE(gc.step, step0 * 0.999f) << t;
+      EXPECT_EQ(gc.step, guaranteed.targets[0].channels[0].step) << t;
+      EXPECT_GE(largest.targets[t].channels[0].step, gc.step) << t;
+      EXPECT_LE(measuredError(in.targets[t].channels[0], gc, vc), e) << in.targets[t].name;
+    }
+  }
+  // On this rig each rule wins somewhere (the guaranteed steps at 3e-2 to 1e-3, by 6 to 22
+  // bytes of about 8.7 to 20.6 KB), so both branches of the choice are checked.
+  EXPECT_GT(kept_largest, 0);
+  EXPECT_GT(kept_guaranteed, 0);
+  // Where no step was searched (an exact step), the second set would be the first: not made.
+  QuantizeOptions o = rateOptions(0, &*g);
+  o.max_error = 0;
+  o.step = 1e-3;
+  QuantizeReport report;
+  o.report = &report;
+  Result<TargetSet> exact = quantizeDeltas(in, o);
+  ASSERT_TRUE(exact.isOk()) << exact.status().message();
+  EXPECT_TRUE(report.same_steps);
+  EXPECT_EQ(report.largest_bytes, 0u);
+  EXPECT_EQ(report.guaranteed_bytes, 0u);
+}
+
 TEST(QuantizeGraph, KeptEntriesTakeTheNeighbourMeanWhenItIsWithinTheBound) {
   // A target far from symmetric, first in the set and without a twin (so no earlier target to
   // aim at): its residuals against the mirror are large, so its aim is the neighbour mean of

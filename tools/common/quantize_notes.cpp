@@ -4,6 +4,21 @@
 
 namespace morphpack {
 
+void addStepRuleOption(CLI::App& app, std::string* rule) {
+  *rule = "auto";
+  app.add_option("--step-rule", *rule,
+                 "Step of --max-error channels: 'largest' (per channel the largest step a search "
+                 "finds within the bound), 'guaranteed' (the step that bounds every entry's rounding, "
+                 "the same for every channel of a bound and lattice), or 'auto' (with --base and "
+                 "--rounding rate: both, the set that packs smaller kept; otherwise 'largest')")
+      ->check(CLI::IsMember({"auto", "largest", "guaranteed"}))
+      ->capture_default_str();
+}
+
+StepRule stepRuleNamed(const std::string& rule) {
+  return rule == "largest" ? StepRule::kLargest : rule == "guaranteed" ? StepRule::kGuaranteed : StepRule::kAuto;
+}
+
 void noteQuantizeChoice(const Tool& tool, const QuantizeReport& report) {
   const std::string aimed = std::to_string(report.graph_aimed_bytes), previous = std::to_string(report.previous_bytes);
   if (report.graph_aimed_bytes > 0 && report.previous_bytes == 0)
@@ -23,6 +38,16 @@ void noteQuantizeChoice(const Tool& tool, const QuantizeReport& report) {
                                 : "--lattice auto: each channel's lattice chosen, " + std::to_string(report.auto_bytes) +
                                       " packed bytes against " + std::to_string(report.cubic_bytes) +
                                       " with the cubic lattice for every channel");
+  if (report.same_steps)
+    tool.note("--step-rule auto: no channel's step search went beyond the guaranteed step, so the set was not "
+              "quantized again at the guaranteed steps");
+  if (report.largest_bytes > 0)
+    tool.note(report.guaranteed_kept ? "--step-rule auto: the guaranteed step for every channel, " +
+                                           std::to_string(report.guaranteed_bytes) + " packed bytes against " +
+                                           std::to_string(report.largest_bytes) + " at each channel's largest step"
+                                     : "--step-rule auto: each channel's largest step, " +
+                                           std::to_string(report.largest_bytes) + " packed bytes against " +
+                                           std::to_string(report.guaranteed_bytes) + " at the guaranteed steps");
 }
 
 }  // namespace morphpack

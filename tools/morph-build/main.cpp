@@ -81,6 +81,8 @@ int main(int argc, char** argv) {
                  "'auto' (see morph-quantize; bcc channels pack as format 4.0)")
       ->check(CLI::IsMember({"cubic", "bcc", "auto"}))
       ->capture_default_str();
+  std::string step_rule;
+  addStepRuleOption(app, &step_rule);
 
   std::string layout = "entropy";
   app.add_option("--layout", layout,
@@ -124,9 +126,10 @@ int main(int argc, char** argv) {
     threshold = threshold || app.count(f) > 0;
   qopt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;
   qopt.lattice = lattice == "bcc" ? Lattice::kBcc : lattice == "auto" ? Lattice::kAuto : Lattice::kCubic;
+  qopt.step_rule = stepRuleNamed(step_rule);
   const bool quantize = app.count("--max-error") + app.count("--bits") + app.count("--step") > 0;
   for (const char* f : {"--relative", "--normal-max-error", "--normal-step", "--tangent-max-error",
-                        "--other-max-error", "--rounding", "--lattice"})
+                        "--other-max-error", "--rounding", "--lattice", "--step-rule"})
     if (!quantize && app.count(f))
       return tool.usage(std::string(f) + " needs --max-error E, --bits N or --step S");
   // A zero --max-error or --step would read as "not given" to the library: say what is wrong.
@@ -136,6 +139,9 @@ int main(int argc, char** argv) {
       !(qopt.tangent_max_error > 0) && !(qopt.other_max_error > 0))
     return tool.usage("--lattice " + lattice +
                       " applies to --max-error bounds only (--bits and --step use the cubic lattice)");
+  if (app.count("--step-rule") && !app.count("--max-error") && !(qopt.normal_max_error > 0) &&
+      !(qopt.tangent_max_error > 0) && !(qopt.other_max_error > 0))
+    return tool.usage("--step-rule applies to --max-error bounds only (--bits and --step give the step)");
   if (quantize)
     if (Status s = checkQuantizeOptions(qopt); !s) return tool.fail("", s);
   const bool block = layout == "block";

@@ -57,6 +57,8 @@ int main(int argc, char** argv) {
                  "lattice for every channel where that packs smaller)")
       ->check(CLI::IsMember({"cubic", "bcc", "auto"}))
       ->capture_default_str();
+  std::string step_rule;
+  addStepRuleOption(app, &step_rule);
   std::vector<std::string> base_paths;
   app.add_option("--base", base_paths,
                  "Base mesh (repeatable, one per base; matched by fingerprint) whose prediction graph "
@@ -81,6 +83,7 @@ int main(int argc, char** argv) {
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   opt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;
   opt.lattice = lattice == "bcc" ? Lattice::kBcc : lattice == "auto" ? Lattice::kAuto : Lattice::kCubic;
+  opt.step_rule = stepRuleNamed(step_rule);
   bool by_error = app.count("--max-error") > 0;
   bool by_step = app.count("--step") > 0;
   if (!by_error && !by_step && !app.count("--bits")) return tool.usage("give --max-error E, --bits N or --step S");
@@ -102,6 +105,9 @@ int main(int argc, char** argv) {
       !(opt.other_max_error > 0))
     return tool.usage("--lattice " + lattice +
                       " applies to --max-error bounds only (--bits and --step use the cubic lattice)");
+  if (app.count("--step-rule") && !by_error && !(opt.normal_max_error > 0) && !(opt.tangent_max_error > 0) &&
+      !(opt.other_max_error > 0))
+    return tool.usage("--step-rule applies to --max-error bounds only (--bits and --step give the step)");
   if (!by_error && !by_step && (opt.bits < 2 || opt.bits > 24))
     return tool.usage("--bits must be in 2..24, got " + std::to_string(opt.bits));
   for (auto [flag, v] : {std::pair<const char*, double>{"--normal-max-error", opt.normal_max_error},

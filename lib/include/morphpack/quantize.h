@@ -33,6 +33,19 @@ enum class Lattice : uint8_t {
            ///< and high rates, the cubic one at coarse bounds where most residuals are 0
 };
 
+/// How `max_error` picks each bounded channel's step.
+enum class StepRule : uint8_t {
+  kLargest,     ///< per channel, the largest step a short search finds still measured within the
+                ///< bound for every entry (at least the guaranteed one below)
+  kGuaranteed,  ///< the step that bounds every entry's rounding error: E / covering radius of the
+                ///< lattice (2E/sqrt(3) on the cubic lattice of 3 components, 2E/sqrt(5) on the
+                ///< bcc one), shrunk only where float32 reconstruction would exceed E. Every
+                ///< channel of one bound and lattice then has the same step, which the rate
+                ///< choice's aims at other targets' integers profit from
+  kAuto,        ///< with graphs (Rounding::kRate): the set quantized both ways, the one that packs
+                ///< smaller kept (a tie keeps kLargest); without graphs, kLargest
+};
+
 /// What quantizeDeltas did with QuantizeOptions::graphs (filled only when a graph was used).
 struct QuantizeReport {
   bool graph_aimed = false;                ///< the graph-aimed integers were kept
@@ -49,6 +62,15 @@ struct QuantizeReport {
   /// Lattice::kAuto with graphs: no channel kept the coupled lattice, so the set is the cubic
   /// lattice's and the cubic choice above was not repeated (auto_bytes and cubic_bytes are 0).
   bool all_cubic = false;
+  /// StepRule::kAuto with graphs: the packed bytes of the set kept above, at each channel's
+  /// largest step (largest_bytes), and of the set at the guaranteed steps (guaranteed_bytes,
+  /// on the lattice choice kept above); guaranteed_kept when the second was smaller and kept
+  /// (the aim fields above are then its). 0 when every channel's largest step was the
+  /// guaranteed one, so that the second set would be the first (same_steps).
+  uint64_t largest_bytes = 0;
+  uint64_t guaranteed_bytes = 0;
+  bool guaranteed_kept = false;
+  bool same_steps = false;
 };
 
 /// What to quantize and how finely. Exactly one of `max_error`, `bits` and `step` drives positions.
@@ -73,6 +95,7 @@ struct QuantizeOptions {
   Rounding rounding = Rounding::kNearest;  ///< how bounded channels choose their integers;
                                            ///< `bits` always rounds to nearest
   Lattice lattice = Lattice::kCubic;       ///< the lattice of bounded channels of >= 3 components
+  StepRule step_rule = StepRule::kAuto;    ///< how bounded channels choose their step
   /// With Rounding::kRate only: per base of the set (indexed like TargetSet::bases, i.e. by
   /// Target::base; a missing or null entry means none), the prediction graph that packed
   /// encoding 2.0 will predict that base's channels from (buildPredictionGraph of the base
@@ -95,9 +118,12 @@ struct QuantizeOptions {
 /// Quantizes the selected channels to sparse-quantized storage with one step per channel of
 /// each target (dequantized as float(q) * step in float32).
 /// With `max_error` the step starts at 2 * E / sqrt(components), which bounds the rounding
-/// error of every entry, and a short bisection up to 2 * E looks for a larger step that is
+/// error of every entry (the guaranteed step of StepRule::kGuaranteed), and with
+/// StepRule::kLargest a short bisection up to 2 * E looks for a larger step that is
 /// still *measured* within E for every entry (about 12 passes over the entries; with
-/// Rounding::kRate entries no longer than E are not measured, they are dropped). Then, with
+/// Rounding::kRate entries no longer than E are not measured, they are dropped); StepRule::kAuto
+/// with graphs quantizes the set with both and keeps the one whose packed bytes are smaller
+/// (after the choices of aim and lattice below, on the lattice choice kept). Then, with
 /// kRate, each entry longer than E takes the lattice point within E (each component the nearest
 /// integer to delta/step or one next to it, the error measured in float32) that is closest to
 /// the previous stored entry in estimated coded bits. With a graph in `graphs` for the target's
