@@ -172,7 +172,17 @@ Result<float> stepForBound(const std::vector<float>& v, uint32_t k, double bound
 
 /// Estimated bits of a residual r (a smooth stand-in for the packed token cost: 0 for r = 0,
 /// growing with log2 |r|).
-double residualCost(int64_t r) { return std::log2(1.0 + 2.0 * static_cast<double>(r < 0 ? -r : r)); }
+double residualCost(int64_t r) {
+  const int64_t a = r < 0 ? -r : r;
+  // The costs of the small residuals, looked up (the same values: the rate choice costs each
+  // entry's candidates with it, and std::log2 took a sixth of its time).
+  static const std::vector<double> small = [] {
+    std::vector<double> t(4096);
+    for (size_t i = 0; i < t.size(); ++i) t[i] = std::log2(1.0 + 2.0 * static_cast<double>(i));
+    return t;
+  }();
+  return a < int64_t(small.size()) ? small[size_t(a)] : std::log2(1.0 + 2.0 * static_cast<double>(a));
+}
 
 /// Bits of a residual under the packed token code, as an order-0 estimate: per component a
 /// histogram of the 72 tokens of zigzag(r) and the extra bits.
@@ -238,9 +248,9 @@ bool chooseEntry(const float* x, uint32_t k, float step, double inv, double limi
   int32_t nearest[4];
   double nearest_err2;
   if (!nearestPoint(x, k, step, inv, coupled, nearest, &nearest_err2)) return false;
-  // Per component: up to three candidate integers and their squared errors.
+  // Per component: up to three candidate integers, their squared errors and their costs.
   int32_t cand[4][3];
-  double cerr[4][3];
+  double cerr[4][3], ccost[4][3];
   uint32_t count[4];
   for (uint32_t j = 0; j < k; ++j) {
     double xs = static_cast<double>(x[j]) * inv;
@@ -252,6 +262,14 @@ bool chooseEntry(const float* x, uint32_t k, float step, double inv, double limi
       if (d * d > limit2 && q != nearest[j]) continue;
       cand[j][count[j]] = q;
       cerr[j][count[j]] = d * d;
+      const int64_t r = codedResidual(int64_t(q) - pred[j], j, coupled);
+      if (token_bits) {
+        uint32_t extra = 0;
+        const uint32_t t = TokenCost::tokenOf(r, &extra);
+        ccost[j][count[j]] = token_bits[size_t(j) * 72 + t] + extra;
+      } else {
+        ccost[j][count[j]] = residualCost(r);
+      }
       ++count[j];
     }
   }
@@ -267,14 +285,7 @@ bool chooseEntry(const float* x, uint32_t k, float step, double inv, double limi
       all_nearest = all_nearest && q == nearest[j];
       one_parity = one_parity && ((q ^ cand[0][pick[0]]) & 1) == 0;
       err2 += cerr[j][pick[j]];
-      const int64_t r = codedResidual(int64_t(q) - pred[j], j, coupled);
-      if (token_bits) {
-        uint32_t extra = 0;
-        uint32_t t = TokenCost::tokenOf(r, &extra);
-        cost += token_bits[size_t(j) * 72 + t] + extra;
-      } else {
-        cost += residualCost(r);
-      }
+      cost += ccost[j][pick[j]];
     }
     if ((one_parity || !coupled) && (err2 <= drop2 || all_nearest) &&
         (cost < best_cost || (cost == best_cost && err2 < best_err2))) {
