@@ -220,12 +220,9 @@ Result<std::vector<uint8_t>> Tool::readFile(const std::string& path) const {
 
 Result<Mesh> Tool::readMeshFile(const std::string& path, MeshReadOptions options) const {
   MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, readFile(path));
-  std::vector<std::string> warnings, files;
-  options.warnings = &warnings;
-  options.files_read = &files;
-  Result<Mesh> mesh = readMesh(path, bytes, {}, options);
-  for (const std::string& f : files) recordInput(f);
-  for (const std::string& w : warnings) warn("'" + path + "': " + w);
+  ReaderReport report;
+  Result<Mesh> mesh = readMesh(path, bytes, {}, report.into(options));
+  reportReader(path, report);
   return mesh;
 }
 
@@ -233,14 +230,15 @@ std::vector<Result<Mesh>> Tool::readGltfPrimitives(const std::string& path,
                                                    const std::vector<std::pair<uint32_t, uint32_t>>& primitives) const {
   Result<std::vector<uint8_t>> bytes = readFile(path);
   if (!bytes) return std::vector<Result<Mesh>>(primitives.size(), Result<Mesh>(bytes.status()));
-  std::vector<std::string> warnings, files;
-  MeshReadOptions options;
-  options.warnings = &warnings;
-  options.files_read = &files;
-  std::vector<Result<Mesh>> meshes = readGltfMeshes(path, *bytes, primitives, options);
-  for (const std::string& f : files) recordInput(f);
-  for (const std::string& w : warnings) warn("'" + path + "': " + w);
+  ReaderReport report;
+  std::vector<Result<Mesh>> meshes = readGltfMeshes(path, *bytes, primitives, report.into({}));
+  reportReader(path, report);
   return meshes;
+}
+
+void Tool::reportReader(const std::string& path, const ReaderReport& report) const {
+  for (const std::string& f : report.files) recordInput(f);
+  for (const std::string& w : report.warnings) warn("'" + path + "': " + w);
 }
 
 void Tool::recordInput(const std::string& path) const {

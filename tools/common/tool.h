@@ -99,6 +99,18 @@ class Tool {
   void progress(const char* what, size_t done, size_t total) const;
 
  private:
+  /// A mesh reader's options, whose warnings and extra files the reader reports into.
+  struct ReaderReport {
+    std::vector<std::string> warnings, files;
+    MeshReadOptions into(MeshReadOptions options) {
+      options.warnings = &warnings;
+      options.files_read = &files;
+      return options;
+    }
+  };
+  /// Records the files of `report` for --depfile and warns what it holds, about `path`.
+  void reportReader(const std::string& path, const ReaderReport& report) const;
+
   std::string name_;
   CLI::App app_;
   bool quiet_ = false;
