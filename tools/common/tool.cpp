@@ -6,6 +6,7 @@
 #include <cctype>
 #include <clocale>
 
+#include "morphpack/blend.h"
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/gltf.h"
 #include "morphpack/runtime.h"
@@ -146,6 +147,37 @@ void Tool::addGraphOption(std::string* mode, const std::string& help) {
 }
 
 void Tool::addBaseMesh(const Mesh& mesh) { base_meshes_given_.push_back(&mesh); }
+
+void Tool::addBaseInputOptions(MeshReadOptions* options, int64_t* base_index) {
+  app_.add_flag("--allow-external", options->allow_external, "glTF base: allow buffers outside the file's own folder");
+  app_.add_option("--mesh", options->mesh_index, "glTF base: the mesh to read (-1 = the first with targets, else 0)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 1 << 30));
+  app_.add_option("--primitive", options->primitive_index,
+                  "glTF base: the primitive of that mesh (-1 = the first with targets, else 0)")
+      ->capture_default_str()
+      ->check(CLI::Range(-1, 1 << 30));
+  app_.add_option("--base", *base_index, "Base index in the target file (default: the base the mesh matches)")
+      ->check(CLI::NonNegativeNumber);
+}
+
+int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions& options,
+                             const std::string& targets_path, int64_t base_index, const std::string& out_path,
+                             BaseAndTargets* out) {
+  if (sameFile(out_path, base_path) || sameFile(out_path, targets_path))
+    return usage("the output '" + out_path + "' is also an input");
+  Result<Mesh> mesh = readMeshFile(base_path, options);
+  if (!mesh) return fail(base_path, mesh.status());
+  out->mesh = std::move(*mesh);
+  addBaseMesh(out->mesh);
+  Result<TargetSet> set = readTargets(targets_path);
+  if (!set) return fail(targets_path, set.status());
+  out->set = std::move(*set);
+  Result<uint32_t> base = selectBase(out->mesh, out->set, base_index, "'" + targets_path + "'");
+  if (!base) return fail(base_path, base.status());
+  out->base = *base;
+  return -1;
+}
 
 Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* info) const {
   if (!base_meshes_read_) {

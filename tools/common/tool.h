@@ -52,6 +52,24 @@ class Tool {
   /// graph needs it, the primitive that base names (its mesh and primitive index), where that
   /// primitive is the base.
   void addBaseMeshOption();
+  /// Adds the options of a tool that reads a base mesh and a target file of it (morph-apply,
+  /// morph-gltf): --allow-external, --mesh and --primitive into `*options` (a glTF base), and
+  /// --base, the base of the target file, into `*base_index` (-1: the one the mesh matches).
+  void addBaseInputOptions(MeshReadOptions* options, int64_t* base_index);
+  /// A base mesh and the targets that apply to it (readBaseAndTargets).
+  struct BaseAndTargets {
+    Mesh mesh;
+    TargetSet set;
+    uint32_t base = 0;  ///< the base of `set` that `mesh` is (selectBase)
+  };
+  /// Refuses `out_path` when it is one of the inputs, reads the base mesh `base_path` and hands
+  /// it over with addBaseMesh (it also gives the graphs of a file packed with --graph faces),
+  /// reads the targets `targets_path` and selects the base of the set that the mesh is
+  /// (selectBase with `base_index`). `*out` must stay where it is while the tool reads target
+  /// files. Returns -1 to go on, or the exit code to return.
+  int readBaseAndTargets(const std::string& base_path, const MeshReadOptions& options,
+                         const std::string& targets_path, int64_t base_index, const std::string& out_path,
+                         BaseAndTargets* out);
   /// Adds `--graph stored|faces` (default 'stored'), how a packed file holds each base's
   /// prediction graph, into `*mode`; `help` says what it means to the tool.
   void addGraphOption(std::string* mode, const std::string& help);

@@ -33,16 +33,7 @@ int main(int argc, char** argv) {
   app.add_option("--mode", mode, "additive, average (weights sum to 1) or convex (in [0,1], sum <= 1)")
       ->check(CLI::IsMember({"additive", "average", "convex"}))
       ->capture_default_str();
-  app.add_flag("--allow-external", read_options.allow_external, "glTF base: allow buffers outside the file's own folder");
-  app.add_option("--mesh", read_options.mesh_index, "glTF base: the mesh to read (-1 = the first with targets, else 0)")
-      ->capture_default_str()
-      ->check(CLI::Range(-1, 1 << 30));
-  app.add_option("--primitive", read_options.primitive_index,
-                 "glTF base: the primitive of that mesh (-1 = the first with targets, else 0)")
-      ->capture_default_str()
-      ->check(CLI::Range(-1, 1 << 30));
-  app.add_option("--base", base_index, "Base index in the target file (default: the base the mesh matches)")
-      ->check(CLI::NonNegativeNumber);
+  tool.addBaseInputOptions(&read_options, &base_index);
   app.add_option("--format", format, "Output format when -o has no extension (obj, ply, gltf, glb)")
       ->check(CLI::IsMember({"obj", "ply", "gltf", "glb"}));
   app.add_flag("--ply-binary", ply_binary, "Write binary little-endian PLY instead of ASCII");
@@ -52,20 +43,14 @@ int main(int argc, char** argv) {
   BlendOptions options;
   options.mode = mode == "average" ? BlendMode::kAverage : mode == "convex" ? BlendMode::kConvex : BlendMode::kAdditive;
 
-  if (sameFile(out_path, base_path) || sameFile(out_path, file_path))
-    return tool.usage("the output '" + out_path + "' is also an input");
-  Result<Mesh> base = tool.readMeshFile(base_path, read_options);
-  if (!base) return tool.fail(base_path, base.status());
-  tool.addBaseMesh(*base);  // it also gives the graphs of a file packed with --graph faces
-  Result<TargetSet> set = tool.readTargets(file_path);
-  if (!set) return tool.fail(file_path, set.status());
-  Result<uint32_t> index = selectBase(*base, *set, base_index, "'" + file_path + "'");
-  if (!index) return tool.fail(base_path, index.status());
+  Tool::BaseAndTargets in;
+  if (int rc = tool.readBaseAndTargets(base_path, read_options, file_path, base_index, out_path, &in); rc >= 0)
+    return rc;
 
   Weights weights;
   if (*all_opt)
-    for (const Target& t : set->targets)
-      if (t.base == *index) weights.emplace_back(t.name, static_cast<float>(all));
+    for (const Target& t : in.set.targets)
+      if (t.base == in.base) weights.emplace_back(t.name, static_cast<float>(all));
   if (!weights_file.empty()) {
     Result<std::vector<uint8_t>> bytes = tool.readFile(weights_file);
     if (!bytes) return tool.fail(weights_file, bytes.status());
@@ -85,7 +70,7 @@ int main(int argc, char** argv) {
     setWeight(weights, name, w);
   }
 
-  Result<BlendResult> blended = blendTargets(*base, *set, *index, weights, options);
+  Result<BlendResult> blended = blendTargets(in.mesh, in.set, in.base, weights, options);
   if (!blended) return tool.fail("", blended.status());
   auto count = [](uint32_t n, const char* what) { return std::to_string(n) + " " + what + (n == 1 ? "" : "s"); };
   if (blended->zero_normals)

@@ -1,7 +1,6 @@
 // morph-gltf: export a base mesh and its targets as a standard glTF 2.0 asset with morph targets.
 #include <string>
 
-#include "morphpack/blend.h"
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/mesh_io.h"
 #include "morphpack/formats/mesh_write.h"
@@ -21,16 +20,7 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", out_path, "Output asset: .glb (binary) or .gltf (JSON, embedded buffer)")->required();
   app.add_option("--format", format, "Output format when -o has no .glb/.gltf extension")
       ->check(CLI::IsMember({"gltf", "glb"}));
-  app.add_flag("--allow-external", read_options.allow_external, "glTF base: allow buffers outside the file's own folder");
-  app.add_option("--mesh", read_options.mesh_index, "glTF base: the mesh to read (-1 = the first with targets, else 0)")
-      ->capture_default_str()
-      ->check(CLI::Range(-1, 1 << 30));
-  app.add_option("--primitive", read_options.primitive_index,
-                 "glTF base: the primitive of that mesh (-1 = the first with targets, else 0)")
-      ->capture_default_str()
-      ->check(CLI::Range(-1, 1 << 30));
-  app.add_option("--base", base_index, "Base index in the target file (default: the base the mesh matches)")
-      ->check(CLI::NonNegativeNumber);
+  tool.addBaseInputOptions(&read_options, &base_index);
   app.add_flag("--dense", dense, "Never use sparse accessors");
   app.add_flag("--no-quantize", no_quantize, "Always write float deltas (no KHR_mesh_quantization)");
   tool.addBaseMeshOption();
@@ -43,18 +33,12 @@ int main(int argc, char** argv) {
   options.sparse = !dense;
   options.quantize = !no_quantize;
 
-  if (sameFile(out_path, base_path) || sameFile(out_path, file_path))
-    return tool.usage("the output '" + out_path + "' is also an input");
-  Result<Mesh> base = tool.readMeshFile(base_path, read_options);
-  if (!base) return tool.fail(base_path, base.status());
-  tool.addBaseMesh(*base);  // it also gives the graphs of a file packed with --graph faces
-  Result<TargetSet> set = tool.readTargets(file_path);
-  if (!set) return tool.fail(file_path, set.status());
-  Result<uint32_t> index = selectBase(*base, *set, base_index, "'" + file_path + "'");
-  if (!index) return tool.fail(base_path, index.status());
+  Tool::BaseAndTargets in;
+  if (int rc = tool.readBaseAndTargets(base_path, read_options, file_path, base_index, out_path, &in); rc >= 0)
+    return rc;
 
   GltfExportReport report;
-  Result<MeshWriteResult> written = writeGltfWithTargets(*base, *set, *index, f == "glb", options, &report);
+  Result<MeshWriteResult> written = writeGltfWithTargets(in.mesh, in.set, in.base, f == "glb", options, &report);
   if (!written) return tool.fail(out_path, written.status());
   for (const std::string& d : written->dropped)
     tool.warn("'" + out_path + "': " + d + " not written (glTF cannot hold it here)");
