@@ -22,6 +22,8 @@ done
 
 face=testdata/face
 golden=testdata/golden
+tmp_flag=$(mktemp)
+trap 'rm -f "$tmp_flag"' EXIT
 cd "$root"
 mkdir -p "$golden"
 
@@ -31,6 +33,12 @@ mkdir -p "$golden"
 "$bin/morph-threshold" $golden/face.diff.v1.mtf --position 1e-4 -o $golden/face.threshold.v1.mtf
 "$bin/morph-quantize" $golden/face.threshold.v1.mtf --max-error 1e-3 -o $golden/face.quantize.v1.mtf
 "$bin/morph-quantize" $golden/face.diff.v1.mtf --bits 12 -o $golden/face.bits12.v1.mtf
+# The flag's 8 frames (testdata/flag), quantized within 1e-3 cm: the plain source of the format
+# 8.0 golden (scripts/regen-packed-goldens.sh).
+flag=testdata/flag
+"$bin/morph-diff" $flag/base.obj $flag/frame_1.obj $flag/frame_2.obj $flag/frame_3.obj $flag/frame_4.obj \
+  $flag/frame_5.obj $flag/frame_6.obj $flag/frame_7.obj $flag/frame_8.obj -o "$tmp_flag"
+"$bin/morph-quantize" "$tmp_flag" --max-error 1e-3 -o $golden/flag.quantize.v1.mtf
 
 printf '%-24s %-38s %7s %12s %12s\n' file options bytes max-error rms-error
 row() {
@@ -51,6 +59,8 @@ row face.diff.v1.mtf "morph-diff (6 targets)"
 row face.threshold.v1.mtf "diff | threshold --position 1e-4"
 row face.quantize.v1.mtf "... | quantize --max-error 1e-3"
 row face.bits12.v1.mtf "diff | quantize --bits 12"
+printf '%-24s %-38s %7s\n' flag.quantize.v1.mtf "flag: diff | quantize --max-error 1e-3" \
+  "$(wc -c < $golden/flag.quantize.v1.mtf | tr -d ' ')"
 
 if git -C "$root" rev-parse --git-dir >/dev/null 2>&1; then
   git -C "$root" status --short -- $golden

@@ -6,7 +6,8 @@
 # with --base testdata/face/base.obj --no-shared-tables (graph contexts; 2.0 and 5.0 are packed
 # with --no-graph-contexts --no-shared-tables), the format 7.0 face.diff.v7.mtp, packed with
 # --base testdata/face/base.obj (the default: shared tables), and the format 4.0
-# face.quantize.v4.mtp, packed from face.quantize.v1.mtf moved onto the parity lattice by scripts/make-parity-input.py)
+# face.quantize.v4.mtp, packed from face.quantize.v1.mtf moved onto the parity lattice by scripts/make-parity-input.py,
+# and the format 8.0 flag.quantize.v8.mtp, packed with --base testdata/flag/base.obj)
 # from the plain goldens beside them (morph-pack of one file each) and prints their sizes. Review
 # `git diff --stat testdata/golden` before committing: a changed .mtp means the packed
 # encoding the tools write has changed (tests/lit/morph-pack/golden.test and the unit test
@@ -63,3 +64,8 @@ printf '%-24s %7s -> %7s bytes (--base, graph contexts)\n' face.quantize.v6.mtp 
 "$bin/morph-pack" face.diff.v1.mtf --base ../face/base.obj -o face.diff.v7.mtp
 printf '%-24s %7s -> %7s bytes (--base, shared tables)\n' face.diff.v7.mtp "$(wc -c < face.diff.v1.mtf | tr -d ' ')" \
   "$(wc -c < face.diff.v7.mtp | tr -d ' ')"
+# Format 8.0: the flag's frames as morph-pack --base writes them by default (each frame predicts
+# from the two before it; not forced).
+"$bin/morph-pack" flag.quantize.v1.mtf --base ../flag/base.obj -o flag.quantize.v8.mtp
+printf '%-24s %7s -> %7s bytes (--base, two references)\n' flag.quantize.v8.mtp "$(wc -c < flag.quantize.v1.mtf | tr -d ' ')" \
+  "$(wc -c < flag.quantize.v8.mtp | tr -d ' ')"

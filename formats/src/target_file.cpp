@@ -45,6 +45,7 @@ constexpr uint16_t kVersion4Major = kFormatVersion4Major;
 constexpr uint16_t kVersion5Major = rt::kFormatMajor5;
 constexpr uint16_t kVersion6Major = rt::kFormatMajor6;
 constexpr uint16_t kVersion7Major = rt::kFormatMajor7;
+constexpr uint16_t kVersion8Major = rt::kFormatMajor8;
 
 // ---- little-endian writer ----
 struct Writer {
@@ -213,8 +214,11 @@ Status copyEncoded(const TargetSet& set, const EncodedChannels& encoded, std::ve
 }
 
 /// The name of the file with prediction graphs that the writer reports, by what it uses.
-std::string versionWithGraph(bool shared, bool contexts, bool derive, bool parity) {
+std::string versionWithGraph(bool two, bool shared, bool contexts, bool derive, bool parity) {
   const std::string derived = derive ? ", derived prediction graph)" : ")";
+  if (two)
+    return std::string("format 8.0 (two-reference predictor") + (shared ? ", shared tables" : "") +
+           (contexts ? ", graph contexts" : "") + derived;
   if (shared) return std::string("format 7.0 (shared tables") + (contexts ? ", graph contexts" : "") + derived;
   if (contexts) return "format 6.0 (graph contexts" + derived;
   if (derive) return "format 5.0 (derived prediction graph)";
@@ -332,6 +336,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   };
   bool contexts = false;  // a payload uses the graph-context bit: format 6.0
   bool shared = false;    // a payload uses the shared-table bit: format 7.0
+  bool two = false;       // a payload uses predictor 8: format 8.0
   if (with_graph) {
     std::vector<const PredictionGraph*> by_base(set.bases.size(), nullptr);
     for (size_t g = 0; g < graphs.size(); ++g) by_base[graph_bases[g]] = &graphs[g];
@@ -342,20 +347,27 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     } else {
       MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads, by_base, &without_graph,
                                                                 options.graph_contexts,
-                                                                options.shared_tables ? &tabs : nullptr));
+                                                                options.shared_tables ? &tabs : nullptr,
+                                                                options.two_references));
     }
     contexts = std::any_of(payloads.begin(), payloads.end(),
                            [](const std::vector<uint8_t>& p) { return payloadUsesGraphContexts(p); });
     if (contexts && !options.graph_contexts)
       return usageError("pack: the encoded payloads use graph contexts, the write options do not allow them");
+    if (std::any_of(payloads.begin(), payloads.end(),
+                    [](const std::vector<uint8_t>& p) { return payloadUsesTwoReferences(p); }) &&
+        !options.two_references)
+      return usageError("pack: the encoded payloads use two references, the write options do not allow them");
     shared = !tabs.empty();
     if (shared && !options.shared_tables)
       return usageError("pack: the encoded payloads use shared tables, the write options do not allow them");
     if (std::any_of(payloads.begin(), payloads.end(),
                     [](const std::vector<uint8_t>& p) { return payloadUsesSharedTables(p); }) != shared)
       return internalError("pack: the payloads and the shared tables disagree");
-    // Formats 5.0 to 7.0: every graph record starts with its kind byte.
-    const bool kinds = derive || contexts || shared;
+    two = std::any_of(payloads.begin(), payloads.end(),
+                      [](const std::vector<uint8_t>& p) { return payloadUsesTwoReferences(p); });
+    // Formats 5.0 to 8.0: every graph record starts with its kind byte.
+    const bool kinds = derive || contexts || shared || two;
     grph.u32(uint32_t(graphs.size()));
     for (size_t g = 0; g < graphs.size(); ++g) {
       std::vector<uint8_t> record = encodePredictionGraph(graphs[g], derive);
@@ -367,8 +379,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     // The parity rule reads the channel's integers alone: the file without graphs uses the
     // parity bit exactly when this one does, so the choice is 4.0 with or without graphs then.
     parity = anyParity();
-    const std::string with_name = versionWithGraph(shared, contexts, derive, parity);
-    const uint16_t with_major = shared ? kVersion7Major : contexts ? kVersion6Major : derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
+    const std::string with_name = versionWithGraph(two, shared, contexts, derive, parity);
+    const uint16_t with_major = two ? kVersion8Major : shared ? kVersion7Major : contexts ? kVersion6Major : derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
     // The 2.0 file costs the graph (section, table entry, alignment) and saves on the channels
     // that use a graph predictor, against the encoder's estimate of their best without one.
     uint64_t estimate = 0, v2_payloads = 0;
@@ -451,6 +463,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   out.b.reserve(file_size);
   out.b.insert(out.b.end(), kMagic, kMagic + 4);
   const uint16_t major = version3 ? kFormatVersion3Major
+                         : two      ? kVersion8Major
                          : shared   ? kVersion7Major
                          : contexts ? kVersion6Major
                          : derive  ? kVersion5Major
@@ -481,14 +494,15 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   if (!v1_file.empty()) {  // in doubt: the smaller file, the one without graphs on a tie
     const bool keep2 = out.b.size() < v1_file.size();
     if (options.report) {
-      options.report->version_major = keep2 && shared ? kVersion7Major
+      options.report->version_major = keep2 && two ? kVersion8Major
+                                      : keep2 && shared ? kVersion7Major
                                       : keep2 && contexts ? kVersion6Major
                                       : keep2 && derive ? kVersion5Major
                                       : parity        ? kVersion4Major
                                       : keep2         ? kVersion2Major
                                                       : kFormatVersionMajor;
-      if (contexts || shared)
-        options.report->reason = (keep2 ? versionWithGraph(shared, contexts, derive, parity)
+      if (contexts || shared || two)
+        options.report->reason = (keep2 ? versionWithGraph(two, shared, contexts, derive, parity)
                                         : std::string(parity ? "format 4.0 without a prediction graph" : "format 1.0")) +
                                  ": the file with the " + (derive ? "derived " : "") + "graph (" + std::to_string(out.b.size()) + " bytes, graph included) is " +
                                  (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
@@ -588,11 +602,12 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   if (info.version_major != kFormatVersionMajor && info.version_major != kVersion2Major &&
       info.version_major != kFormatVersion3Major && info.version_major != kVersion4Major &&
       info.version_major != kVersion5Major && info.version_major != kVersion6Major &&
-      info.version_major != kVersion7Major)
+      info.version_major != kVersion7Major && info.version_major != kVersion8Major)
     return unsupported("format version " + std::to_string(info.version_major) + "." +
                        std::to_string(info.version_minor) + " is not supported (this reader reads " +
-                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0, 5.0, 6.0 and 7.0 files)");
-  const bool version7 = info.version_major == kVersion7Major;  // 6.0 with the TABS section and the shared-table bit
+                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0 and 8.0 files)");
+  const bool version8 = info.version_major == kVersion8Major;  // 7.0 with TABS optional and predictor 8
+  const bool version7 = info.version_major == kVersion7Major || version8;  // 6.0 with the TABS section and the shared-table bit
   const bool version6 = info.version_major == kVersion6Major || version7;  // 5.0 with the graph-context bit
   const bool version5 = info.version_major == kVersion5Major || version6;  // 4.0's payloads, GRPH with kind bytes
   const bool version2 = info.version_major == kVersion2Major || version5;
@@ -646,11 +661,13 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
     return invalidInput("the first two sections must be 'BASE' and 'TGTS'");
   // GRPH: section 2 of every 2.0 file, and of the 4.0 files that have prediction graphs.
   const bool with_graph = version2 || (version4 && section_count >= 3 && types[2] == kGrph);
-  const uint32_t first_chan = with_graph ? (version7 ? 4 : 3) : 2;
-  const std::string vname = version7 ? "7.0" : version6 ? "6.0" : version5 ? "5.0" : "2.0";
+  // TABS: section 3 of every 7.0 file, and of the 8.0 files that have shared tables.
+  const bool tabs = version7 && (!version8 || (section_count >= 4 && types[3] == kTabs));
+  const uint32_t first_chan = with_graph ? (tabs ? 4 : 3) : 2;
+  const std::string vname = version8 ? "8.0" : version7 ? "7.0" : version6 ? "6.0" : version5 ? "5.0" : "2.0";
   if (version2 && (section_count < 3 || types[2] != kGrph))
     return invalidInput("a format " + vname + " file must have section 2 'GRPH'");
-  if (version7 && (section_count < 4 || types[3] != kTabs))
+  if (tabs && (section_count < 4 || types[3] != kTabs))
     return invalidInput("a format 7.0 file must have section 3 'TABS'");
   if (version2 && !info.packed()) return invalidInput("a format " + vname + " file must be packed");
   if (version3 && !info.packed()) return invalidInput("a format 3.0 file must be packed");
@@ -804,12 +821,13 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   if (info.packed() && !version3)
     MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(
         set, payloads, entry_counts, graph_of,
-        version7   ? PackedVersion::k7
+        version8   ? PackedVersion::k8
+        : version7 ? PackedVersion::k7
         : version6 ? PackedVersion::k6
         : version4 ? PackedVersion::k4
         : version2 ? PackedVersion::k2
                    : PackedVersion::k1,
-        version7 ? spans[3] : ByteSpan{}));
+        tabs ? spans[3] : ByteSpan{}));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
   if (info_out) *info_out = std::move(info);
   return set;

@@ -31,7 +31,7 @@ using rt::kValueClasses;
 static_assert(rt::kMaxValuesPerPackedByte == kMaxValuesPerPackedByte, "rule shared with the container");
 static_assert(uint8_t(PackedVersion::k1) == rt::kPayloadV1 && uint8_t(PackedVersion::k2) == rt::kPayloadV2 &&
                   uint8_t(PackedVersion::k4) == rt::kPayloadV4 && uint8_t(PackedVersion::k6) == rt::kPayloadV6 &&
-                  uint8_t(PackedVersion::k7) == rt::kPayloadV7,
+                  uint8_t(PackedVersion::k7) == rt::kPayloadV7 && uint8_t(PackedVersion::k8) == rt::kPayloadV8,
               "the same version numbers");
 
 // Context ids of the encoder: 0..2 gap contexts, 3 + k * 12 + class value contexts; with graph
@@ -105,6 +105,11 @@ struct PredictorChoice {
   const int32_t* ref_dense = nullptr;
   // Format 6.0: gap and value contexts from the graph neighbours (graph predictors only).
   bool graph_contexts = false;
+  // Format 8.0, predictor 8: the second reference, its distance, scales and dense values.
+  const Channel* ref2 = nullptr;
+  uint32_t ref_distance2 = 0;
+  int32_t scale2[4] = {0, 0, 0, 0};
+  const int32_t* ref2_dense = nullptr;
 };
 
 // The encoder's rule for the parity bit (format 4.0): a sparse-quantized channel of 2 or more
@@ -190,6 +195,11 @@ void tokenize(const Channel& c, uint32_t vc, const PredictorChoice& p, Symbols& 
         rt::predictFromGraph<rt::kPredictMirrorResidual>(*p.graph, p.dense, p.ref_dense, nc, index, scale, gp);
       else if (p.predictor == rt::kPredictNeighbourResidual)
         rt::predictFromGraph<rt::kPredictNeighbourResidual>(*p.graph, p.dense, p.ref_dense, nc, index, scale, gp);
+      else if (p.predictor == rt::kPredictTwoResiduals) {
+        const int64_t scale2[4] = {p.scale2[0], p.scale2[1], p.scale2[2], p.scale2[3]};
+        rt::predictFromGraph<rt::kPredictTwoResiduals>(*p.graph, p.dense, p.ref_dense, nc, index, scale, gp,
+                                                       p.ref2_dense, scale2);
+      }
       else
         rt::predictFromGraph<rt::kPredictMirror>(*p.graph, p.dense, p.ref_dense, nc, index, scale, gp);
     } else if (p.ref) {
@@ -481,6 +491,10 @@ std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoi
   if (rt::hasRefDistance(p.predictor)) putVarint(out, p.ref_distance);
   if (rt::hasScales(p.predictor))
     for (uint32_t k = 0; k < c.components; ++k) putVarint(out, rt::zigzag(uint32_t(p.scale[k])));
+  if (rt::hasSecondReference(p.predictor)) {
+    putVarint(out, p.ref_distance2);
+    for (uint32_t k = 0; k < c.components; ++k) putVarint(out, rt::zigzag(uint32_t(p.scale2[k])));
+  }
   const size_t values = n * c.components;
   const size_t min_size = (values + kMaxValuesPerPackedByte - 1) / kMaxValuesPerPackedByte;
   if (keep) {
@@ -494,6 +508,7 @@ std::vector<uint8_t> assemble(const Channel& c, uint32_t vc, const PredictorChoi
     keep->choice = p;
     keep->choice.dense = nullptr;
     keep->choice.ref_dense = nullptr;
+    keep->choice.ref2_dense = nullptr;
     keep->scatter_ref = p.ref_dense != nullptr;
     keep->channel = &c;
     keep->vertex_count = vc;
@@ -555,7 +570,7 @@ void scatter(const Channel& c, uint32_t vc, std::vector<int32_t>& dense);
 // One thread's buffers for tokenizing channels again.
 struct RetokenScratch {
   Symbols s;
-  std::vector<int32_t> dense, ref_dense;
+  std::vector<int32_t> dense, ref_dense, ref2_dense;
 };
 
 // The tables of one payload layout (graph contexts or not, component count) in TABS: for each
@@ -579,6 +594,10 @@ std::vector<uint8_t> sharedPayload(const KeptChoice& k, const std::vector<uint32
   if (k.scatter_ref) {
     scatter(*p.ref, k.vertex_count, w.ref_dense);
     p.ref_dense = w.ref_dense.data();
+  }
+  if (p.ref2) {
+    scatter(*p.ref2, k.vertex_count, w.ref2_dense);
+    p.ref2_dense = w.ref2_dense.data();
   }
   Symbols& s = w.s;
   tokenize(*k.channel, k.vertex_count, p, s);
@@ -840,6 +859,8 @@ namespace {
 // a prediction graph for the channel's base).
 constexpr size_t kReferenceWindow = 8;
 constexpr size_t kGraphReferenceWindow = 2;
+// Predictor 8 (format 8.0) tries every pair of this many nearest references.
+constexpr size_t kTwoReferenceWindow = 3;
 
 }  // namespace
 
@@ -1017,6 +1038,7 @@ struct CandidateTerms {
   const int32_t* ref_values = nullptr;
   const int64_t* residual = nullptr;
   const uint8_t* residual_on = nullptr;
+  const int64_t* residual2 = nullptr;  // predictor 8: the second reference's residual at each entry's vertex
 };
 
 // The estimated payload bits of the tokens tokenize(c, vc, p, s) would give: their extra
@@ -1121,6 +1143,14 @@ double predictorBits(const ChannelFacts& f, const PredictorChoice& p, const Cand
         for (uint32_t k = 0; k < nc; ++k)
           pred[k] = f.mirror_lower[e] ? graphTerm(scale[k], f.mirror_value[e * nc + k]) : uint32_t(f.nm[e * nc + k]);
       });
+    case rt::kPredictTwoResiduals: {
+      const int64_t scale2[4] = {p.scale2[0], p.scale2[1], p.scale2[2], p.scale2[3]};
+      return candidateBits(f, s, p.graph_contexts, [&](size_t e, uint32_t* pred) {
+        for (uint32_t k = 0; k < nc; ++k)
+          pred[k] = uint32_t(f.nm[e * nc + k]) + graphTerm(scale[k], terms.residual[e * nc + k]) +
+                    graphTerm(scale2[k], terms.residual2[e * nc + k]);
+      });
+    }
     default:  // 5 and 7: the neighbour mean plus a scaled residual where it applies
       return candidateBits(f, s, p.graph_contexts, [&](size_t e, uint32_t* pred) {
         for (uint32_t k = 0; k < nc; ++k)
@@ -1301,10 +1331,13 @@ struct EarlierChannel {
 struct EncodeScratch {
   Symbols s;
   ChannelFacts facts;
-  std::vector<int32_t> dense, ref_dense, ref_values;
-  std::vector<int64_t> residual;
+  std::vector<int32_t> dense, ref_dense, ref2_dense, ref_values;
+  std::vector<int64_t> residual, residual2;
   std::vector<uint8_t> residual_on;
   ScaleFit fit[4];
+  // Predictor 8: the neighbour-mean residuals of the nearest references, and the fits.
+  std::vector<int64_t> near_residual[kTwoReferenceWindow];
+  TwoScaleFit two_fit[4];
 };
 
 // Checks `graphs` against the bases of `set` and gives their views (empty where none).
@@ -1331,7 +1364,8 @@ Status graphViews(const TargetSet& set, const std::vector<const PredictionGraph*
 // the estimate of the best without one).
 std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, const std::vector<rt::GraphView>& views,
                                    const std::vector<EarlierChannel>& earlier, size_t k, EncodeScratch& w,
-                                   bool graph_contexts, uint64_t* without_graph, KeptChoice* keep = nullptr) {
+                                   bool graph_contexts, uint64_t* without_graph, KeptChoice* keep = nullptr,
+                                   bool two_references = false) {
   Symbols& s = w.s;
   const Channel& c = *earlier[k].channel;
   const uint32_t base = earlier[k].base;
@@ -1351,7 +1385,8 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
     PredictorChoice p = candidate;
     p.graph_contexts = contexts && rt::usesGraph(p.predictor);
     double bits = predictorBits(f, p, terms, s) +
-                  (p.predictor >= rt::kPredictReference ? 8.0 * (2 + c.components * 2) : 0);
+                  (p.predictor >= rt::kPredictReference ? 8.0 * (2 + c.components * 2) : 0) +
+                  (rt::hasSecondReference(p.predictor) ? 8.0 * (1 + c.components * 2) : 0);
     if (!rt::usesGraph(p.predictor)) best_plain_bits = std::min(best_plain_bits, bits);
     if (bits < best_bits) {
       best_bits = bits;
@@ -1430,6 +1465,46 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
           }
         }
       }
+      // Format 8.0: the neighbour mean plus the residuals of two references at the same vertex
+      // (a periodic motion has x(t) = a x(t-1) + b x(t-2)), every pair of the nearest ones.
+      if (graph && two_references) {
+        std::vector<size_t> near;  // nearest first
+        for (size_t i = candidates.size(); i-- > 0 && near.size() < kTwoReferenceWindow;) near.push_back(candidates[i]);
+        if (near.size() >= 2) {
+          for (size_t a = 0; a < near.size(); ++a) {
+            scatter(*earlier[near[a]].channel, vc, w.ref2_dense);
+            residualsOf(c, views[base], w.ref2_dense.data(), false, w.near_residual[a], w.residual_on);
+          }
+          const uint32_t nc = c.components;
+          for (size_t a = 0; a < near.size(); ++a)
+            for (size_t b = a + 1; b < near.size(); ++b) {
+              PredictorChoice q;
+              q.predictor = rt::kPredictTwoResiduals;
+              q.graph = &views[base];
+              q.dense = w.dense.data();
+              q.ref = earlier[near[a]].channel;
+              q.ref_distance = uint32_t(k - near[a]);
+              q.ref_dense = w.ref_dense.data();  // scattered again once chosen
+              q.ref2 = earlier[near[b]].channel;
+              q.ref_distance2 = uint32_t(k - near[b]);
+              q.ref2_dense = w.ref2_dense.data();
+              const int64_t* ra = w.near_residual[a].data();
+              const int64_t* rb = w.near_residual[b].data();
+              for (uint32_t kk = 0; kk < nc; ++kk) w.two_fit[kk].clear();
+              for (size_t e = 0; e < c.indices.size(); ++e)
+                for (uint32_t kk = 0; kk < nc; ++kk) {
+                  const size_t j = e * nc + kk;
+                  w.two_fit[kk].add(double(ra[j]), double(rb[j]), double(c.quantized[j] - f.nm[j]));
+                }
+              for (uint32_t kk = 0; kk < nc; ++kk) w.two_fit[kk].fixedScales(&q.scale[kk], &q.scale2[kk]);
+              CandidateTerms terms;
+              terms.residual = ra;
+              terms.residual_on = w.residual_on.data();
+              terms.residual2 = rb;
+              consider(q, terms);
+            }
+        }
+      }
       // Format 2.0: the mesh-neighbour and mirror predictors.
       if (graph) {
         CandidateTerms self;  // predictor 5 from the channel's own mirror residual
@@ -1478,6 +1553,11 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
       terms.residual_on = f.mirror_lower.data();
     } else if (best.predictor == rt::kPredictMirrorResidual || best.predictor == rt::kPredictNeighbourResidual) {
       terms = residualTerms(*best.ref, best.predictor == rt::kPredictMirrorResidual);
+    } else if (best.predictor == rt::kPredictTwoResiduals) {
+      scatter(*best.ref2, vc, w.ref2_dense);
+      residualsOf(c, views[base], w.ref2_dense.data(), false, w.residual2, w.residual_on);
+      terms = residualTerms(*best.ref, false);
+      terms.residual2 = w.residual2.data();
     }
     const double bits = predictorBits(f, alt, terms, s) + 8.0 * (2 + c.components * 2);
     if (bits <= best_bits) {
@@ -1506,6 +1586,10 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
   if (best.ref_dense) {
     scatter(*best.ref, vc, w.ref_dense);
     best.ref_dense = w.ref_dense.data();
+  }
+  if (best.ref2_dense) {
+    scatter(*best.ref2, vc, w.ref2_dense);
+    best.ref2_dense = w.ref2_dense.data();
   }
   std::vector<uint8_t> payload = assemble(c, vc, best, s, keep);
   if (keep && best.graph_contexts) keep->flat_extra_bits = flat_extra_bits;
@@ -1568,6 +1652,13 @@ Result<std::vector<uint8_t>> encodePackedChannelWith(const TargetSet& set,
 
 namespace {
 
+// The payloads' sizes, with the TABS section `tabs` (if any) and its overhead.
+int64_t totalBytes(const std::vector<std::vector<uint8_t>>& payloads, const std::vector<uint8_t>& tabs) {
+  int64_t n = tabs.empty() ? 0 : int64_t(tabs.size()) + kTabsSectionOverhead;
+  for (const std::vector<uint8_t>& x : payloads) n += int64_t(x.size());
+  return n;
+}
+
 // shareTables, choosing between two context layouts. Each payload chose the graph contexts
 // or version 1's for its own tables, but shared tables can reverse that: the version 1
 // contexts are fewer and alike across payloads (the quantized face rig of the goldens with
@@ -1581,12 +1672,8 @@ std::vector<uint8_t> shareTablesChoosingContexts(const std::vector<BaseFingerpri
                                                  const std::vector<rt::GraphView>& views,
                                                  const std::vector<EarlierChannel>& earlier,
                                                  const std::vector<KeptChoice>& kept,
-                                                 std::vector<std::vector<uint8_t>>& payloads, unsigned threads) {
-  auto total = [](const std::vector<std::vector<uint8_t>>& p, const std::vector<uint8_t>& tabs) {
-    int64_t n = tabs.empty() ? 0 : int64_t(tabs.size()) + kTabsSectionOverhead;
-    for (const std::vector<uint8_t>& x : p) n += int64_t(x.size());
-    return n;
-  };
+                                                 std::vector<std::vector<uint8_t>>& payloads, unsigned threads,
+                                                 bool two_references) {
   std::vector<std::vector<uint8_t>> shared = payloads;
   std::vector<uint8_t> tabs = shareTables(kept, shared, threads);
   double graph_saved = 0, table_bytes = 0;
@@ -1598,8 +1685,8 @@ std::vector<uint8_t> shareTablesChoosingContexts(const std::vector<BaseFingerpri
       graph_saved += kept[k].flat_extra_bits / 8;
     }
   }
-  const int64_t shared_total = total(shared, tabs);
-  if (again.empty() || graph_saved + double(total(payloads, {}) - shared_total) >= table_bytes) {
+  const int64_t shared_total = totalBytes(shared, tabs);
+  if (again.empty() || graph_saved + double(totalBytes(payloads, {}) - shared_total) >= table_bytes) {
     payloads = std::move(shared);
     return tabs;
   }
@@ -1611,7 +1698,8 @@ std::vector<uint8_t> shareTablesChoosingContexts(const std::vector<BaseFingerpri
       EncodeScratch w;
       uint64_t without_graph;  // the first encoding's estimate stands
       for (size_t i; (i = next.fetch_add(1)) < again.size();)
-        alt[again[i]] = encodeChannel(bases, views, earlier, again[i], w, false, &without_graph, &flat[again[i]]);
+        alt[again[i]] =
+            encodeChannel(bases, views, earlier, again[i], w, false, &without_graph, &flat[again[i]], two_references);
     };
     std::vector<std::thread> pool;
     for (unsigned t = 1; t < std::min<size_t>(threads, again.size()); ++t) pool.emplace_back(work);
@@ -1619,11 +1707,57 @@ std::vector<uint8_t> shareTablesChoosingContexts(const std::vector<BaseFingerpri
     for (std::thread& th : pool) th.join();
   }
   std::vector<uint8_t> alt_tabs = shareTables(flat, alt, threads);
-  if (total(alt, alt_tabs) < shared_total) {
+  if (totalBytes(alt, alt_tabs) < shared_total) {
     payloads = std::move(alt);
     return alt_tabs;
   }
   payloads = std::move(shared);
+  return tabs;
+}
+
+// Format 8.0: the encoder costs predictor 8 with each channel's own tables, and its residuals
+// may share tables less well than those of predictor 7 (Flamingo at 1e-2 of the diagonal: 11
+// bytes more). So where some channels took it, those channels are encoded again without it (the
+// tables shared again when `share`), and the payloads with predictor 8 are kept only where they
+// are smaller by at least 1/kTwoReferenceGain of the whole: a new major version, which older
+// readers refuse, is not worth a few bytes (ICT-FaceKit, the default file: 19 bytes of 338,210).
+// Gives the TABS body of the kept payloads (empty without `share`). `kept` as
+// shareTablesChoosingContexts reads it (empty without `share`).
+constexpr int64_t kTwoReferenceGain = 64;
+std::vector<uint8_t> finishPayloads(const std::vector<BaseFingerprint>& bases, const std::vector<rt::GraphView>& views,
+                                    const std::vector<EarlierChannel>& earlier, const std::vector<KeptChoice>& kept,
+                                    std::vector<std::vector<uint8_t>>& payloads, unsigned threads, bool graph_contexts,
+                                    bool share, bool two_references) {
+  std::vector<size_t> again;
+  for (size_t k = 0; k < payloads.size(); ++k)
+    if (payloadUsesTwoReferences(payloads[k])) again.push_back(k);
+  std::vector<std::vector<uint8_t>> alt;
+  if (!again.empty()) alt = payloads;
+  std::vector<uint8_t> tabs;
+  if (share) tabs = shareTablesChoosingContexts(bases, views, earlier, kept, payloads, threads, two_references);
+  if (again.empty()) return tabs;
+  std::vector<KeptChoice> flat = kept;
+  {
+    std::atomic<size_t> next{0};
+    auto work = [&] {
+      EncodeScratch w;
+      uint64_t without_graph;  // the first encoding's estimate stands
+      for (size_t i; (i = next.fetch_add(1)) < again.size();)
+        alt[again[i]] = encodeChannel(bases, views, earlier, again[i], w, graph_contexts, &without_graph,
+                                      share ? &flat[again[i]] : nullptr, false);
+    };
+    std::vector<std::thread> pool;
+    for (unsigned t = 1; t < std::min<size_t>(threads, again.size()); ++t) pool.emplace_back(work);
+    work();
+    for (std::thread& th : pool) th.join();
+  }
+  std::vector<uint8_t> alt_tabs;
+  if (share) alt_tabs = shareTablesChoosingContexts(bases, views, earlier, flat, alt, threads, false);
+  const int64_t without = totalBytes(alt, alt_tabs);
+  if (totalBytes(payloads, tabs) + without / kTwoReferenceGain > without) {
+    payloads = std::move(alt);
+    return alt_tabs;
+  }
   return tabs;
 }
 
@@ -1632,7 +1766,8 @@ std::vector<uint8_t> shareTablesChoosingContexts(const std::vector<BaseFingerpri
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
                                                                const std::vector<const PredictionGraph*>& graphs,
                                                                std::vector<uint64_t>* bytes_without_graph,
-                                                               bool graph_contexts, std::vector<uint8_t>* shared_tables) {
+                                                               bool graph_contexts, std::vector<uint8_t>* shared_tables,
+                                                               bool two_references) {
   if (threads > 1024)
     return usageError("pack: threads must be at most 1024, got " + std::to_string(threads));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
@@ -1645,12 +1780,14 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
   std::vector<KeptChoice> kept(shared_tables ? earlier.size() : 0);
   auto encodeOne = [&](size_t k, EncodeScratch& w) {
     return encodeChannel(set.bases, views, earlier, k, w, graph_contexts, &without_graph[k],
-                         shared_tables ? &kept[k] : nullptr);
+                         shared_tables ? &kept[k] : nullptr, two_references);
   };
   std::vector<std::vector<uint8_t>> out(earlier.size());
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   auto share = [&](std::vector<std::vector<uint8_t>>& payloads) {
-    if (shared_tables) *shared_tables = shareTablesChoosingContexts(set.bases, views, earlier, kept, payloads, threads);
+    std::vector<uint8_t> tabs = finishPayloads(set.bases, views, earlier, kept, payloads, threads, graph_contexts,
+                                               shared_tables != nullptr, two_references);
+    if (shared_tables) *shared_tables = std::move(tabs);
   };
   const size_t workers = std::min<size_t>(threads, earlier.size());
   if (workers <= 1) {
@@ -1687,6 +1824,7 @@ struct PackedChannelEncoder::State {
   unsigned threads = 1;
   bool graph_contexts = false;
   bool shared_tables = false;
+  bool two_references = false;
   std::deque<KeptChoice> kept;  // shared_tables: per channel (a deque: stable while encoding)
   size_t targets = 0;
   // Every channel added, in file order, and its payload once encoded. Guarded by `mu`; each
@@ -1723,7 +1861,7 @@ struct PackedChannelEncoder::State {
       keep = &kept[k];
     }
     std::vector<uint8_t> payload =
-        encodeChannel(bases, views, sc->local, k, sc->w, graph_contexts, &without_graph, keep);
+        encodeChannel(bases, views, sc->local, k, sc->w, graph_contexts, &without_graph, keep, two_references);
     std::lock_guard<std::mutex> lock(mu);
     encoded.payloads[k] = std::move(payload);
     encoded.bytes_without_graph[k] = without_graph;
@@ -1735,10 +1873,11 @@ struct PackedChannelEncoder::State {
 
 PackedChannelEncoder::PackedChannelEncoder(std::vector<BaseFingerprint> bases,
                                            std::vector<const PredictionGraph*> graphs, unsigned threads,
-                                           bool graph_contexts, bool shared_tables)
+                                           bool graph_contexts, bool shared_tables, bool two_references)
     : state_(std::make_unique<State>()) {
   State& st = *state_;
   st.graph_contexts = graph_contexts;
+  st.two_references = two_references;
   st.shared_tables = shared_tables;
   st.bases = std::move(bases);
   TargetSet shape;  // the bases alone, to check the graphs against
@@ -1801,12 +1940,10 @@ Result<EncodedChannels> PackedChannelEncoder::finish() {
   for (std::thread& t : pool) t.join();
   std::lock_guard<std::mutex> lock(st.mu);
   if (st.done != st.earlier.size()) return internalError("pack: the encoder did not encode every channel");
-  if (st.shared_tables) {
-    std::vector<KeptChoice> kept(std::make_move_iterator(st.kept.begin()), std::make_move_iterator(st.kept.end()));
-    st.kept.clear();
-    st.encoded.shared_tables =
-        shareTablesChoosingContexts(st.bases, st.views, st.earlier, kept, st.encoded.payloads, st.threads);
-  }
+  std::vector<KeptChoice> kept(std::make_move_iterator(st.kept.begin()), std::make_move_iterator(st.kept.end()));
+  st.kept.clear();
+  st.encoded.shared_tables = finishPayloads(st.bases, st.views, st.earlier, kept, st.encoded.payloads, st.threads,
+                                            st.graph_contexts, st.shared_tables, st.two_references);
   return std::move(st.encoded);
 }
 
@@ -1820,6 +1957,11 @@ bool payloadUsesGraphContexts(const std::vector<uint8_t>& payload) {
 
 bool payloadUsesSharedTables(const std::vector<uint8_t>& payload) {
   return !payload.empty() && (payload[0] & rt::kSharedTableBit) != 0;
+}
+
+bool payloadUsesTwoReferences(const std::vector<uint8_t>& payload) {
+  return !payload.empty() &&
+         (payload[0] & ~(rt::kParityBit | rt::kGraphContextBit | rt::kSharedTableBit)) == rt::kPredictTwoResiduals;
 }
 
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
@@ -1866,15 +2008,22 @@ Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payload
       rt::PayloadHeader h;
       if (const char* err = rt::readPayloadHeader(s.data, s.size, uint8_t(c.storage), c.components, &h, rules))
         return invalidInput(where + err);
-      const Channel* ref = nullptr;
-      if (rt::usesReferenceChannel(h.predictor, h.ref_distance)) {
-        if (h.ref_distance > decoded.size()) return invalidInput(where + "reference channel is missing");
-        size_t r = decoded.size() - h.ref_distance;
-        ref = decoded[r];
-        if (ref->storage != Storage::kSparseQuantized || ref->components != c.components ||
+      // A reference (`what`: "reference" or "second reference") `distance` channels back.
+      auto reference = [&](uint32_t distance, const char* what, const Channel** ref) -> Status {
+        if (distance > decoded.size()) return invalidInput(where + what + " channel is missing");
+        const size_t r = decoded.size() - distance;
+        *ref = decoded[r];
+        if ((*ref)->storage != Storage::kSparseQuantized || (*ref)->components != c.components ||
             decoded_base[r] != t.base)
-          return invalidInput(where + "reference channel is not a quantized channel of the same shape and base");
-      }
+          return invalidInput(where + what + " channel is not a quantized channel of the same shape and base");
+        return Status::ok();
+      };
+      const Channel* ref = nullptr;
+      const Channel* ref2 = nullptr;
+      if (rt::usesReferenceChannel(h.predictor, h.ref_distance))
+        MORPHPACK_RETURN_IF_ERROR(reference(h.ref_distance, "reference", &ref));
+      if (rt::hasSecondReference(h.predictor))
+        MORPHPACK_RETURN_IF_ERROR(reference(h.ref_distance2, "second reference", &ref2));
       if (!dense) c.indices.resize(n);
       words.resize(size_t(n) * c.components);
       const char* err = rt::decodePayload(
@@ -1882,7 +2031,9 @@ Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payload
           ref ? ref->indices.data() : nullptr, ref ? ref->quantized.data() : nullptr,
           ref ? uint32_t(ref->indices.size()) : 0, dense ? nullptr : c.indices.data(), words.data(),
           tables.data(), views[t.base].first ? &views[t.base] : nullptr,
-          views[t.base].first ? dense_values.data() : nullptr, rules, table_groups.data(), table_groups.size());
+          views[t.base].first ? dense_values.data() : nullptr, rules, table_groups.data(), table_groups.size(),
+          ref2 ? ref2->indices.data() : nullptr, ref2 ? ref2->quantized.data() : nullptr,
+          ref2 ? uint32_t(ref2->indices.size()) : 0);
       if (err) return invalidInput(where + err);
       if (c.storage == Storage::kSparseQuantized) {
         c.quantized.resize(words.size());

@@ -846,14 +846,15 @@ Result<uint64_t> packedBytesWith(const TargetSet& set, unsigned threads, const Q
   std::vector<uint8_t> tables;
   Result<std::vector<std::vector<uint8_t>>> payloads =
       any ? encodePackedChannels(set, threads, used, &estimate, options.graph_contexts,
-                                 options.shared_tables ? &tables : nullptr)
+                                 options.shared_tables ? &tables : nullptr, options.two_references)
           : encodePackedChannels(set, threads);
   if (!payloads) return payloads.status();
   if (any) {
     // The record count, and from format 5.0 a kind byte each record.
     const bool kinds = options.derived_graphs || !tables.empty() ||
-                       std::any_of(payloads->begin(), payloads->end(),
-                                   [](const std::vector<uint8_t>& p) { return payloadUsesGraphContexts(p); });
+                       std::any_of(payloads->begin(), payloads->end(), [](const std::vector<uint8_t>& p) {
+                         return payloadUsesGraphContexts(p) || payloadUsesTwoReferences(p);
+                       });
     total += 4 + (kinds ? records : 0) + kSectionCost;
   }
   if (!tables.empty()) total += tables.size() + kSectionCost;

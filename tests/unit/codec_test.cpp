@@ -559,18 +559,18 @@ TEST(CodecV2, VersionAndGraphSectionMustAgree) {
   // the parity bit, tests/unit/parity_test.cpp; 5.0 derived graphs, derived_graph_test.cpp, and
   // 6.0 graph contexts, graph_context_test.cpp, whose files need GRPH as 2.0 files do).
   v1 = slurp(g + "v1.mtp");
-  for (uint16_t major : {5, 6, 7}) {
+  for (uint16_t major : {5, 6, 7, 8}) {
     setMajor(v1, major);
     r = readTargetFile(v1.data(), v1.size());
     ASSERT_FALSE(r.isOk());
     EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
     EXPECT_EQ(r.status().message(), "a format " + std::to_string(major) + ".0 file must have section 2 'GRPH'");
   }
-  setMajor(v1, 8);
+  setMajor(v1, 9);
   r = readTargetFile(v1.data(), v1.size());
   ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
-  EXPECT_EQ(r.status().message(), "format version 8.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0, 5.0, 6.0 and 7.0 files)");
+  EXPECT_EQ(r.status().message(), "format version 9.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0 and 8.0 files)");
   // The runtime agrees.
   rt::TargetFile f;
   std::string error;

@@ -312,6 +312,7 @@ TEST(DerivedGraph, WriterDropsTheMirrorMapWhereItCostsMoreThanItSaves) {
     wo.derive_graphs = derive;
     wo.graph_contexts = false;  // formats 2.0 and 5.0
     wo.shared_tables = false;
+    wo.two_references = false;
     WriteReport report;
     wo.report = &report;
     Result<std::vector<uint8_t>> chosen = writeTargetFile(set, wo);

@@ -528,17 +528,17 @@ QuantizeOptions rateOptions(double e, const PredictionGraph* graph) {
 }
 
 // Bytes of the packed payloads (with the graph predictors, and as quantizeDeltas packs by
-// default with graph contexts and shared tables) plus the graph record (only the mirror map
+// default with graph contexts, shared tables and two references) plus the graph record (only the mirror map
 // when `derived`) and the shared tables.
 size_t packedBytesWith(const TargetSet& s, const PredictionGraph& g, bool derived) {
   std::vector<uint8_t> tables;
-  auto payloads = encodePackedChannels(s, 1, {&g}, nullptr, true, &tables);
+  auto payloads = encodePackedChannels(s, 1, {&g}, nullptr, true, &tables, true);
   EXPECT_TRUE(payloads.isOk()) << payloads.status().message();
   // GRPH: the record count, the base and size of the record, its kind byte (formats 5.0 to
-  // 7.0: derived, graph contexts or shared tables), the record; TABS; each section plus 24
-  // bytes of section table entry and 8 of alignment, as the writer counts them.
+  // 8.0: derived, graph contexts, shared tables or two references), the record; TABS; each
+  // section plus 24 bytes of section table entry and 8 of alignment, as the writer counts them.
   bool kinds = derived || !tables.empty();
-  for (const auto& p : *payloads) kinds = kinds || payloadUsesGraphContexts(p);
+  for (const auto& p : *payloads) kinds = kinds || payloadUsesGraphContexts(p) || payloadUsesTwoReferences(p);
   size_t n = 4 + 8 + (kinds ? 1 : 0) + encodePredictionGraph(g, derived).size() + 32;
   if (!tables.empty()) n += tables.size() + 32;
   for (const auto& p : *payloads) n += p.size();

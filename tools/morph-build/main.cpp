@@ -109,6 +109,11 @@ int main(int argc, char** argv) {
                "Give every channel its own frequency tables instead of letting channels take "
                "tables shared by the whole file (format 7.0): larger, but readable by readers of "
                "formats 2.0 to 6.0");
+  bool no_two_references = false;
+  app.add_flag("--no-two-references", no_two_references,
+               "Never let a channel predict from two earlier targets (predictor 8, format 8.0, used "
+               "where it saves at least 1/64 of the payloads): larger where it would be used, but "
+               "readable by readers of formats 2.0 to 7.0");
   app.add_option("--threads", threads,
                  "Targets read, diffed, thresholded and quantized in parallel, and as many threads "
                  "packing the channels of the targets already diffed (0 = all cores; output is the "
@@ -189,7 +194,7 @@ int main(int argc, char** argv) {
       }
       encoder = std::make_unique<PackedChannelEncoder>(
           s.bases, graph ? std::vector<const PredictionGraph*>{&base_graph} : std::vector<const PredictionGraph*>{},
-          threads, !no_graph_contexts, graph && !no_shared_tables);
+          threads, !no_graph_contexts, graph && !no_shared_tables, graph && !no_two_references);
       encoder_ready = encoder.get();
       return Status::ok();
     };
@@ -210,6 +215,7 @@ int main(int argc, char** argv) {
     qopt.derived_graphs = graph_mode == "faces";
     qopt.graph_contexts = !no_graph_contexts;
     qopt.shared_tables = !no_shared_tables;
+    qopt.two_references = !no_two_references;
     QuantizeReport report;
     qopt.report = &report;
     Result<TargetSet> q = quantizeDeltas(set, qopt);
@@ -229,6 +235,7 @@ int main(int argc, char** argv) {
   }
   wo.graph_contexts = !no_graph_contexts;
   wo.shared_tables = !no_shared_tables;
+  wo.two_references = !no_two_references;
   EncodedChannels encoded;
   if (encoder) {  // (a single glTF/GLB input is encoded by the writer)
     Result<EncodedChannels> e = encoder->finish();

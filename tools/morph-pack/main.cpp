@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   app.add_option("--base", base_paths,
                  "Base mesh to predict from (repeatable, one per base; matched by fingerprint): "
                  "writes format 2.0 with its prediction graph (6.0 where graph contexts pay, 7.0 where shared "
-                 "tables do) when that is "
+                 "tables do, 8.0 where two references do) when that is "
                  "smaller than 1.0, else 1.0");
   std::string graph;
   tool.addGraphOption(&graph,
@@ -32,7 +32,7 @@ int main(int argc, char** argv) {
   WriteOptions wo;
   wo.packed = true;
   app.add_flag("--force-v2", wo.force_version2,
-               "With --base: write the file with the prediction graph (format 2.0; 4.0, 5.0, 6.0 or 7.0 "
+               "With --base: write the file with the prediction graph (format 2.0; 4.0, 5.0, 6.0, 7.0 or 8.0 "
                "where the payloads or --graph need them) even when it is not smaller than the file "
                "without (format 1.0)");
   bool no_graph_contexts = false;
@@ -45,9 +45,14 @@ int main(int argc, char** argv) {
                "With --base: give every channel its own frequency tables instead of letting "
                "channels take tables shared by the whole file (format 7.0): larger, but readable "
                "by readers of formats 2.0 to 6.0");
+  bool no_two_references = false;
+  app.add_flag("--no-two-references", no_two_references,
+               "With --base: never let a channel predict from two earlier targets (predictor 8, "
+               "format 8.0, used where it saves at least 1/64 of the payloads): larger where it "
+               "would be used, but readable by readers of formats 2.0 to 7.0");
   std::string layout = "entropy";
   app.add_option("--layout", layout,
-                 "Payload layout: 'entropy' (entropy-coded, formats 1.0, 2.0 and 4.0 to 7.0: smallest) or 'block' "
+                 "Payload layout: 'entropy' (entropy-coded, formats 1.0, 2.0 and 4.0 to 8.0: smallest) or 'block' "
                  "(format 3.0: bit-packed blocks, fastest to decode and blend)")
       ->capture_default_str()
       ->check(CLI::IsMember({"entropy", "block"}));
@@ -63,6 +68,7 @@ int main(int argc, char** argv) {
   wo.derive_graphs = graph == "faces";
   wo.graph_contexts = !no_graph_contexts;
   wo.shared_tables = !no_shared_tables;
+  wo.two_references = !no_two_references;
   if (layout == "block") {
     if (!base_paths.empty()) return tool.usage("--layout block stores no prediction graph: drop --base");
     wo.layout = PackedLayout::kBlock;

@@ -36,6 +36,7 @@ enum class PackedVersion : uint8_t {
   k4 = 4,  ///< format 4.0: as 2.0, plus the parity bit
   k6 = 6,  ///< format 6.0: as 4.0, plus the graph-context bit
   k7 = 7,  ///< format 7.0: as 6.0, plus the shared-table bit (tables from the file's TABS section)
+  k8 = 8,  ///< format 8.0: as 7.0, plus predictor 8 (two references)
 };
 
 /// True when `payload` (one of encodePackedChannels' payloads) has the parity bit set: it can
@@ -43,6 +44,8 @@ enum class PackedVersion : uint8_t {
 bool payloadUsesParity(const std::vector<uint8_t>& payload);
 /// True when `payload` has the graph-context bit set: it can be stored only in a format 6.0 file.
 bool payloadUsesGraphContexts(const std::vector<uint8_t>& payload);
+/// True when `payload` uses predictor 8 (two references): it can be stored only in a format 8.0 file.
+bool payloadUsesTwoReferences(const std::vector<uint8_t>& payload);
 /// True when `payload` has the shared-table bit set: it can be stored only in a format 7.0 file,
 /// with the TABS section its encoder gave.
 bool payloadUsesSharedTables(const std::vector<uint8_t>& payload);
@@ -72,11 +75,16 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
 /// set (format 7.0's mode bit 6, payloadUsesSharedTables); `*shared_tables` receives the body
 /// of the TABS section, or nothing when no payload uses a set (the payloads are then those
 /// without it, byte for byte). Null: the payloads of formats 1.0 to 6.0.
+/// `two_references`: channels with a graph may also predict from two earlier channels
+/// (predictor 8, payloadUsesTwoReferences; the payloads must then be stored in a format 8.0
+/// file), where the payloads that use it are smaller by at least 1/64 of all the payloads (and
+/// shared tables) without it. False: the payloads of formats 1.0 to 7.0.
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
                                                                const std::vector<const PredictionGraph*>& graphs,
                                                                std::vector<uint64_t>* bytes_without_graph = nullptr,
                                                                bool graph_contexts = false,
-                                                               std::vector<uint8_t>* shared_tables = nullptr);
+                                                               std::vector<uint8_t>* shared_tables = nullptr,
+                                                               bool two_references = false);
 
 /// For tests of the decoders: the payload of channel `channel` (file order) of `set` under
 /// the given predictor (0..7), whatever the encoder would choose: `ref_distance` for the
@@ -111,8 +119,10 @@ class PackedChannelEncoder {
   /// and to finish(), which encodes those still waiting on that many threads.
   /// `graph_contexts` as for encodePackedChannels. `shared_tables`: finish() chooses the file's
   /// table sets as encodePackedChannels does with its `shared_tables` (EncodedChannels::shared_tables).
+  /// `two_references` as for encodePackedChannels.
   PackedChannelEncoder(std::vector<BaseFingerprint> bases, std::vector<const PredictionGraph*> graphs,
-                       unsigned threads, bool graph_contexts = false, bool shared_tables = false);
+                       unsigned threads, bool graph_contexts = false, bool shared_tables = false,
+                       bool two_references = false);
   ~PackedChannelEncoder();
   PackedChannelEncoder(const PackedChannelEncoder&) = delete;
   PackedChannelEncoder& operator=(const PackedChannelEncoder&) = delete;

@@ -109,9 +109,11 @@ struct QuantizeOptions {
   /// false: stored whole (`--graph stored`, the default).
   bool derived_graphs = false;
   /// With graphs: the packer's graph contexts (format 6.0; `morph-pack --no-graph-contexts`
-  /// clears it) and shared tables (format 7.0; `--no-shared-tables`), as that comparison packs.
+  /// clears it), shared tables (format 7.0; `--no-shared-tables`) and two references (format
+  /// 8.0; `--no-two-references`), as that comparison packs.
   bool graph_contexts = true;
   bool shared_tables = true;
+  bool two_references = true;
   QuantizeReport* report = nullptr;  ///< when set, quantizeDeltas fills it (not quantizeTarget)
 };
 

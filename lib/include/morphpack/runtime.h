@@ -39,7 +39,7 @@ constexpr uint32_t kScaleBits = 12;                 ///< reference scale: fixed 
 constexpr int32_t kMaxScale = 1 << 16;              ///< |reference scale| <= 16.0
 constexpr size_t kTableScratchWords = size_t(kMaxContexts) << kProbBits;
 constexpr size_t kMaxValuesPerPackedByte = 64;      ///< entries * components <= 64 * bytes
-constexpr size_t kGraphScratchWordsPerVertex = 9;   ///< decodePayload's dense_scratch: 2 x 4 words + 4 bytes
+constexpr size_t kGraphScratchWordsPerVertex = 13;  ///< decodePayload's dense_scratch: 3 x 4 words + 4 bytes
 
 /// Storage codes of the container (same numbers as morphpack::Storage).
 enum StorageCode : uint8_t { kDenseFloat = 0, kSparseFloat = 1, kSparseQuantized = 2 };
@@ -58,8 +58,11 @@ enum Predictor : uint8_t {
   kPredictMirrorResidual = 5,     ///< value - (mean + scale * (R(m) - mean of R at m)), R = reference or self
   kPredictMirror = 6,             ///< value - scale * own value at m (where m < vertex), else as 4
   kPredictNeighbourResidual = 7,  ///< value - (mean + scale * (R(vertex) - mean of R at vertex)), R = reference
+  // Format 8.0 only:
+  kPredictTwoResiduals = 8,       ///< as 7, plus scale2 * (Q(vertex) - mean of Q at vertex), Q = second reference
 };
-constexpr uint32_t kMaxPredictor = kPredictNeighbourResidual;
+constexpr uint32_t kMaxPredictor = kPredictNeighbourResidual;  ///< the largest predictor before format 8.0
+constexpr uint32_t kMaxPredictor8 = kPredictTwoResiduals;      ///< the largest predictor of format 8.0
 constexpr uint32_t kMaxGraphNeighbours = 16;        ///< lower-index neighbours per vertex
 constexpr uint32_t kNoMirror = 0xffffffffu;         ///< mirror entry of a vertex without mirror
 constexpr uint32_t kGraphContexts = 11;             ///< contexts of a graph record
@@ -77,26 +80,31 @@ enum PayloadVersion : uint8_t {
   kPayloadV4 = 4,  ///< format 4.0: predictors 0..7 and the parity bit
   kPayloadV6 = 6,  ///< format 6.0: as 4.0, plus the graph-context bit
   kPayloadV7 = 7,  ///< format 7.0: as 6.0, plus the shared-table bit
+  kPayloadV8 = 8,  ///< format 8.0: as 7.0, plus predictor 8
 };
 constexpr size_t kMaxGraphItemsPerByte = 16;         ///< graph record: vertices + neighbours <= 16 * bytes
 
 /// True for predictors that read another channel (ref_distance >= 1 in the header).
 inline bool usesReferenceChannel(uint32_t predictor, uint32_t ref_distance) {
   return predictor == kPredictReference || predictor == kPredictReferenceGradient ||
-         predictor == kPredictNeighbourResidual || (predictor == kPredictMirrorResidual && ref_distance != 0);
+         predictor == kPredictNeighbourResidual || predictor == kPredictTwoResiduals ||
+         (predictor == kPredictMirrorResidual && ref_distance != 0);
 }
 /// True for predictors whose header carries ref_distance.
 inline bool hasRefDistance(uint32_t predictor) {
   return predictor == kPredictReference || predictor == kPredictReferenceGradient ||
-         predictor == kPredictMirrorResidual || predictor == kPredictNeighbourResidual;
+         predictor == kPredictMirrorResidual || predictor == kPredictNeighbourResidual ||
+         predictor == kPredictTwoResiduals;
 }
+/// True for the predictor whose header carries a second reference and scales (format 8.0).
+inline bool hasSecondReference(uint32_t predictor) { return predictor == kPredictTwoResiduals; }
 /// True for predictors that need the base's prediction graph.
 inline bool usesGraph(uint32_t predictor) { return predictor >= kPredictNeighbours; }
 /// True for predictors whose header carries per-component scales.
 inline bool hasScales(uint32_t predictor) {
   return predictor == kPredictReference || predictor == kPredictReferenceGradient ||
          predictor == kPredictMirrorResidual || predictor == kPredictMirror ||
-         predictor == kPredictNeighbourResidual;
+         predictor == kPredictNeighbourResidual || predictor == kPredictTwoResiduals;
 }
 
 /// Maps a value (< 2^32) to its token; `nextra` receives the count of raw extra bits and
@@ -213,13 +221,15 @@ inline void neighbourMean(const GraphView& g, const int32_t* dense, uint32_t com
   const int64_t w = neighbourWeight(e - b);
   for (uint32_t k = 0; k < nc; ++k) out[k] = floorShift16(sum[k] * w + 32768);
 }
-/// The prediction (mod 2^32) of every component of vertex `i` under graph predictor kP (4..7).
+/// The prediction (mod 2^32) of every component of vertex `i` under graph predictor kP (4..8).
 /// `dense` holds the channel's decoded integers (vertex-major, nc a vertex; vertices below i
 /// final, the others not read), `ref_dense` those of the reference channel of predictors 5
-/// (null for self) and 7. `scale`: the header's scales.
+/// (null for self), 7 and 8, `ref2_dense` those of predictor 8's second reference. `scale`,
+/// `scale2`: the header's scales.
 template <uint32_t kP, uint32_t kC = 0>
 inline void predictFromGraph(const GraphView& g, const int32_t* dense, const int32_t* ref_dense,
-                             uint32_t components, uint32_t i, const int64_t* scale, uint32_t* pred) {
+                             uint32_t components, uint32_t i, const int64_t* scale, uint32_t* pred,
+                             const int32_t* ref2_dense = nullptr, const int64_t* scale2 = nullptr) {
   const uint32_t nc = kC ? kC : components;
   int64_t nm[4];
   neighbourMean<kC>(g, dense, nc, i, nm);
@@ -236,6 +246,14 @@ inline void predictFromGraph(const GraphView& g, const int32_t* dense, const int
     neighbourMean<kC>(g, ref_dense, nc, i, rm);
     for (uint32_t k = 0; k < nc; ++k)
       pred[k] = uint32_t(nm[k]) + uint32_t((uint64_t(scale[k] * (int64_t(ref_dense[size_t(i) * nc + k]) - rm[k])) + 2048) >> 12);
+  } else if (kP == kPredictTwoResiduals) {
+    int64_t rm[4], qm[4];
+    neighbourMean<kC>(g, ref_dense, nc, i, rm);
+    neighbourMean<kC>(g, ref2_dense, nc, i, qm);
+    for (uint32_t k = 0; k < nc; ++k)
+      pred[k] = uint32_t(nm[k]) +
+                uint32_t((uint64_t(scale[k] * (int64_t(ref_dense[size_t(i) * nc + k]) - rm[k])) + 2048) >> 12) +
+                uint32_t((uint64_t(scale2[k] * (int64_t(ref2_dense[size_t(i) * nc + k]) - qm[k])) + 2048) >> 12);
   } else if (kP == kPredictMirror && m != kNoMirror && m < i) {
     for (uint32_t k = 0; k < nc; ++k)
       pred[k] = uint32_t((uint64_t(scale[k] * int64_t(dense[size_t(m) * nc + k])) + 2048) >> 12);
@@ -553,6 +571,8 @@ struct PayloadHeader {
   uint32_t predictor = 0;     ///< mode bits 0-3
   uint32_t ref_distance = 0;  ///< predictors 2 and 3: the reference is this many channels back
   int32_t scale[4] = {0, 0, 0, 0};
+  uint32_t ref_distance2 = 0;  ///< predictor 8 (format 8.0): the second reference, this many channels back
+  int32_t scale2[4] = {0, 0, 0, 0};  ///< predictor 8: the second reference's scales
   const uint8_t* rans = nullptr;
   size_t rans_size = 0;
   const uint8_t* raw = nullptr;
@@ -571,7 +591,7 @@ inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t 
   const uint8_t* end = data + size;
   if (p >= end) return "packed payload is empty";
   uint8_t mode = *p++;
-  const uint8_t reserved = version == kPayloadV7   ? 0x80
+  const uint8_t reserved = version >= kPayloadV7   ? 0x80
                            : version == kPayloadV6 ? 0xc0
                            : version == kPayloadV4 ? 0xe0
                            : version == kPayloadV2 ? 0xf0
@@ -581,24 +601,35 @@ inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t 
   h->graph_contexts = (mode & kGraphContextBit) != 0;
   h->shared_tables = (mode & kSharedTableBit) != 0;
   mode &= uint8_t(~(kParityBit | kGraphContextBit | kSharedTableBit));
-  if (mode > kMaxPredictor) return "packed payload has an unknown predictor";
+  if (mode > (version >= kPayloadV8 ? kMaxPredictor8 : kMaxPredictor)) return "packed payload has an unknown predictor";
   if (h->graph_contexts && !usesGraph(mode)) return "graph-context bit on a payload without a graph predictor";
   if (h->parity && storage != kSparseQuantized) return "parity bit on a float channel";
   if (h->parity && components < 2) return "parity bit on a channel of one component";
   h->predictor = mode;
   h->ref_distance = 0;
+  h->ref_distance2 = 0;
   if (h->predictor >= kPredictReference) {
     if (storage != kSparseQuantized) return "reference predictor on a float channel";
     if (hasRefDistance(h->predictor) &&
         (!readVarint(p, end, &h->ref_distance) ||
          (h->ref_distance == 0 && h->predictor != kPredictMirrorResidual)))
       return "packed payload has a malformed reference distance";
-    for (uint32_t k = 0; k < components && hasScales(h->predictor); ++k) {
-      uint32_t z;
-      if (!readVarint(p, end, &z)) return "packed payload has a malformed reference scale";
-      int32_t s = int32_t(unzigzag(z));
-      if (s > kMaxScale || s < -kMaxScale) return "packed payload reference scale is out of range";
-      h->scale[k] = s;
+    auto readScales = [&](int32_t* scale) -> const char* {
+      for (uint32_t k = 0; k < components; ++k) {
+        uint32_t z;
+        if (!readVarint(p, end, &z)) return "packed payload has a malformed reference scale";
+        int32_t s = int32_t(unzigzag(z));
+        if (s > kMaxScale || s < -kMaxScale) return "packed payload reference scale is out of range";
+        scale[k] = s;
+      }
+      return nullptr;
+    };
+    if (hasScales(h->predictor))
+      if (const char* err = readScales(h->scale)) return err;
+    if (hasSecondReference(h->predictor)) {
+      if (!readVarint(p, end, &h->ref_distance2) || h->ref_distance2 == 0 || h->ref_distance2 == h->ref_distance)
+        return "packed payload has a malformed second reference distance";
+      if (const char* err = readScales(h->scale2)) return err;
     }
   }
   uint32_t rs, ws;
@@ -663,7 +694,10 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
   SymbolReader sr = reader;
   const PayloadTables t = tables;
   const int64_t scale[4] = {h.scale[0], h.scale[1], h.scale[2], h.scale[3]};
+  const int64_t scale2[4] = {h.scale2[0], h.scale2[1], h.scale2[2], h.scale2[3]};
   const uint32_t nc = kC ? kC : components;
+  // Predictor 8: the second reference follows the first in the scratch.
+  const int32_t* ref2_dense = kP == kPredictTwoResiduals ? ref_dense + size_t(vertex_count) * nc : nullptr;
   const uint32_t base_pred = quantized ? 0u : 0x80000000u;  // 0 or the order of +0.0f
   uint32_t prev[4] = {base_pred, base_pred, base_pred, base_pred};
   uint32_t aux_prev[4] = {0, 0, 0, 0};  // value aux of each component's previous token
@@ -709,7 +743,7 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
     const int32_t* rv = nullptr;
     uint32_t gp[4];
     if (kP >= kPredictNeighbours) {
-      predictFromGraph<kP, kC>(*graph, dense, ref_dense, nc, uint32_t(index), scale, gp);
+      predictFromGraph<kP, kC>(*graph, dense, ref_dense, nc, uint32_t(index), scale, gp, ref2_dense, scale2);
     } else if (kP >= kPredictReference) {
       while (rp < ref_entries && ref_indices[rp] < index) ++rp;
       if (rp < ref_entries && ref_indices[rp] == index) rv = ref_values + size_t(rp) * nc;
@@ -821,11 +855,12 @@ inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, co
 /// Writes `entries` indices (sparse storages only; may be null for dense) and
 /// entries * components value words (int32 for quantized, float32 bit patterns otherwise).
 /// `tables` must hold kTableScratchWords words. `version`: the payload rules of the file's
-/// major version (readPayloadHeader). Formats 2.0 and later: predictors 4..7 need
+/// major version (readPayloadHeader). Formats 2.0 and later: predictors 4..8 need
 /// `graph`, the prediction graph of the channel's base (vertex_count vertices), and `dense_scratch`,
-/// 2 * vertex_count * components int32 words followed by vertex_count * components bytes
+/// 3 * vertex_count * components int32 words followed by vertex_count * components bytes
 /// (graph contexts, format 6.0), all zero, and zero again on return (kGraphScratchWordsPerVertex
-/// words a vertex cover any component count).
+/// words a vertex cover any component count). Predictor 8 (format 8.0) also needs the second
+/// reference's indices and values (`ref2_indices`, `ref2_values`, `ref2_entries` entries).
 /// Returns nullptr or an error message.
 inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t storage,
                                  uint32_t components, uint32_t entries, uint32_t vertex_count,
@@ -833,7 +868,9 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
                                  uint32_t ref_entries, uint32_t* indices, uint32_t* values,
                                  uint32_t* tables, const GraphView* graph = nullptr,
                                  int32_t* dense_scratch = nullptr, PayloadVersion version = kPayloadV1,
-                                 const TableGroup* table_groups = nullptr, size_t table_group_count = 0) {
+                                 const TableGroup* table_groups = nullptr, size_t table_group_count = 0,
+                                 const uint32_t* ref2_indices = nullptr, const int32_t* ref2_values = nullptr,
+                                 uint32_t ref2_entries = 0) {
   if (storage > kSparseQuantized) return "unknown storage";
   if (components < 1 || components > 4) return "component count not in 1..4";
   if (entries > vertex_count) return "more entries than vertices";
@@ -844,6 +881,7 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
   const bool quantized = storage == kSparseQuantized;
   if (usesReferenceChannel(h.predictor, h.ref_distance) && (!ref_indices || !ref_values))
     return "reference channel is missing";
+  if (hasSecondReference(h.predictor) && (!ref2_indices || !ref2_values)) return "second reference channel is missing";
   if (usesGraph(h.predictor) && (!graph || graph->vertex_count != vertex_count || !dense_scratch))
     return "graph predictor on a base without a prediction graph";
   if (entries == 0) {
@@ -901,19 +939,27 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
       const size_t words = size_t(vertex_count) * components;
       int32_t* ref_dense = nullptr;
       // Graph contexts: the tokens + 1 of each decoded vertex, after the two dense arrays.
-      uint8_t* tokens = h.graph_contexts ? reinterpret_cast<uint8_t*>(dense_scratch + 2 * words) : nullptr;
+      uint8_t* tokens = h.graph_contexts ? reinterpret_cast<uint8_t*>(dense_scratch + 3 * words) : nullptr;
       if (h.ref_distance != 0) {
         ref_dense = dense_scratch + words;
         for (uint32_t r = 0; r < ref_entries; ++r)
           for (uint32_t k = 0; k < components; ++k)
             ref_dense[size_t(ref_indices[r]) * components + k] = ref_values[size_t(r) * components + k];
       }
+      // Predictor 8: the second reference right after the first (decodeEntries finds it there).
+      int32_t* ref2_dense = hasSecondReference(h.predictor) ? dense_scratch + 2 * words : nullptr;
+      if (ref2_dense)
+        for (uint32_t r = 0; r < ref2_entries; ++r)
+          for (uint32_t k = 0; k < components; ++k)
+            ref2_dense[size_t(ref2_indices[r]) * components + k] = ref2_values[size_t(r) * components + k];
       if (h.predictor == kPredictNeighbours)
         err = detail::decodeEntriesFor<kPredictNeighbours>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense, tokens);
       else if (h.predictor == kPredictMirrorResidual)
         err = detail::decodeEntriesFor<kPredictMirrorResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense, tokens);
       else if (h.predictor == kPredictNeighbourResidual)
         err = detail::decodeEntriesFor<kPredictNeighbourResidual>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense, tokens);
+      else if (h.predictor == kPredictTwoResiduals)
+        err = detail::decodeEntriesFor<kPredictTwoResiduals>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense, tokens);
       else
         err = detail::decodeEntriesFor<kPredictMirror>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, false, h.parity, graph, dense_scratch, ref_dense, tokens);
       // Leave the scratch zero.
@@ -930,6 +976,9 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
       if (ref_dense)
         for (uint32_t r = 0; r < ref_entries; ++r)
           for (uint32_t k = 0; k < components; ++k) ref_dense[size_t(ref_indices[r]) * components + k] = 0;
+      if (ref2_dense)
+        for (uint32_t r = 0; r < ref2_entries; ++r)
+          for (uint32_t k = 0; k < components; ++k) ref2_dense[size_t(ref2_indices[r]) * components + k] = 0;
       break;
     }
   }
@@ -1092,6 +1141,7 @@ constexpr uint8_t kGraphDerived = 1;
 constexpr uint32_t kFormatMajor5 = 5;               ///< container version with derived graphs
 constexpr uint32_t kFormatMajor6 = 6;               ///< container version with graph contexts (5.0 + mode bit 5)
 constexpr uint32_t kFormatMajor7 = 7;               ///< container version with shared tables (6.0 + TABS + mode bit 6)
+constexpr uint32_t kFormatMajor8 = 8;               ///< container version with predictor 8 (7.0, TABS optional)
 
 /// FNV-1a 64 of the u32 `v` as 4 little-endian bytes, continuing `h`.
 inline uint64_t fnvU32(uint64_t h, uint32_t v) {
@@ -1480,6 +1530,7 @@ struct ChannelInfo {
   const uint8_t* payload = nullptr;
   size_t payload_size = 0;
   int32_t ref = -1;       ///< packed: ordinal of the reference channel, or -1
+  int32_t ref2 = -1;      ///< packed, predictor 8: ordinal of the second reference channel, or -1
   int32_t slot = -1;      ///< packed: scratch slot holding this channel while others need it
   bool uses_graph = false; ///< packed: its predictor reads its base's prediction graph
 };
@@ -1569,7 +1620,7 @@ class TargetFile {
   /// 1, 2 (format 2.0 holds prediction graphs), 3 (format 3.0: the block layout), 4 (format
   /// 4.0: payloads may couple the parity of their components; prediction graphs optional), 5
   /// (derived prediction graphs) or 6 (payloads may take their contexts from the graph).
-  uint32_t versionMajor() const { return version7_ ? 7 : version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
+  uint32_t versionMajor() const { return version8_ ? 8 : version7_ ? 7 : version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
   size_t baseCount() const { return bases_.size(); }
   const BaseInfo& base(size_t i) const { return bases_[i]; }
   size_t targetCount() const { return targets_.size(); }
@@ -1624,10 +1675,12 @@ class TargetFile {
  private:
   bool fail(std::string* error, const std::string& m) const { if (error) *error = m; return false; }
   // Decodes channel `c` into indices + values words. Its reference comes from `ref_indices` /
-  // `ref_values` when given, else from its slot, which must be ready.
+  // `ref_values` when given, else from its slot, which must be ready; so does predictor 8's
+  // second reference (`ref2_indices` / `ref2_values`).
   const char* decodeRaw(uint32_t c, uint32_t* indices, uint32_t* values, uint32_t* tables,
                         uint32_t* slots, const uint32_t* ref_indices = nullptr,
-                        const int32_t* ref_values = nullptr) const;
+                        const int32_t* ref_values = nullptr, const uint32_t* ref2_indices = nullptr,
+                        const int32_t* ref2_values = nullptr) const;
   uint32_t* slotIndices(uint32_t* slots, int32_t s) const { return slots + size_t(s) * slot_words_; }
   /// Zeroes the dense arrays of the graph predictors (decodePayload keeps them zero after).
   void clearDense(uint32_t* scratch) const {
@@ -1646,6 +1699,8 @@ class TargetFile {
   bool version5_ = false;  ///< 4.0's payloads; GRPH required, records with a kind byte (derived graphs)
   bool version6_ = false;  ///< as 5.0, payloads may have the graph-context bit
   bool version7_ = false;  ///< as 6.0, plus section 3 'TABS' and the shared-table bit
+  bool version8_ = false;  ///< as 7.0 with 'TABS' optional, plus predictor 8
+  bool tabs_ = false;      ///< section 3 is 'TABS' (7.0, and 8.0 with shared tables)
   std::vector<TableGroup> table_groups_;  ///< format 7.0: the groups of TABS
   PayloadVersion payload_version_ = kPayloadV1;
   std::vector<Graph> graphs_;
@@ -1710,18 +1765,19 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
   if (major != 1 && major != kFormatMajor2 && major != kFormatMajor3 && major != kFormatMajor4 &&
-      major != kFormatMajor5 && major != kFormatMajor6 && major != kFormatMajor7)
+      major != kFormatMajor5 && major != kFormatMajor6 && major != kFormatMajor7 && major != kFormatMajor8)
     return fail(error, "unsupported format version");
   // Format 5.0 reads as 2.0 (GRPH required) with 4.0's payloads, plus the graph kind bytes;
   // 6.0 as 5.0 with the graph-context bit in its payloads; 7.0 as 6.0 with section 3 'TABS'
-  // and the shared-table bit.
-  version7_ = major == kFormatMajor7;
+  // and the shared-table bit; 8.0 as 7.0 with 'TABS' optional and predictor 8.
+  version8_ = major == kFormatMajor8;
+  version7_ = major == kFormatMajor7 || version8_;
   version6_ = major == kFormatMajor6 || version7_;
   version5_ = major == kFormatMajor5 || version6_;
   version2_ = major == kFormatMajor2 || version5_;
   version3_ = major == kFormatMajor3;
   version4_ = major == kFormatMajor4 || version5_;
-  payload_version_ = version7_ ? kPayloadV7 : version6_ ? kPayloadV6 : version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
+  payload_version_ = version8_ ? kPayloadV8 : version7_ ? kPayloadV7 : version6_ ? kPayloadV6 : version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
   if (file_size != size) return fail(error, "file size does not match the header");
   if (flags & ~1u) return fail(error, "unknown header flags");
   if (reserved) return fail(error, "reserved header field is not zero");
@@ -1751,10 +1807,12 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   // Format 2.0: section 2 is 'GRPH' and the file is packed. Format 4.0: packed, and section 2
   // is 'GRPH' when the file has prediction graphs.
   const bool graph_section = version2_ || (version4_ && section_count >= 3 && sec[2].type == detail::fourcc("GRPH"));
-  const uint32_t first_chan = graph_section ? (version7_ ? 4 : 3) : 2;
+  // Format 7.0: section 3 is 'TABS'; 8.0: when the file has shared tables.
+  tabs_ = version7_ && (!version8_ || (section_count >= 4 && sec[3].type == detail::fourcc("TABS")));
+  const uint32_t first_chan = graph_section ? (tabs_ ? 4 : 3) : 2;
   if (version2_ && (section_count < 3 || sec[2].type != detail::fourcc("GRPH") || !packed_))
     return fail(error, "a format 2.0 file must be packed and have section 2 'GRPH'");
-  if (version7_) {
+  if (tabs_) {
     if (section_count < 4 || sec[3].type != detail::fourcc("TABS"))
       return fail(error, "a format 7.0 file must have section 3 'TABS'");
     if (const char* err = readTableGroups(sec[3].p, sec[3].n, table_groups_)) return fail(error, err);
@@ -1881,14 +1939,19 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
           if (usesGraph(ph.predictor) && base_graph_[t.base] < 0)
             return fail(error, where + ": graph predictor on a base without a prediction graph");
           c.uses_graph = usesGraph(ph.predictor);
-          if (usesReferenceChannel(ph.predictor, ph.ref_distance)) {
-            if (ph.ref_distance > channels_.size()) return fail(error, where + ": reference channel is missing");
-            c.ref = int32_t(channels_.size() - ph.ref_distance);
-            const ChannelInfo& rc = channels_[size_t(c.ref)];
-            if (rc.storage != kSparseQuantized || rc.components != c.components ||
-                targets_[rc.target].base != t.base)
-              return fail(error, where + ": reference channel is not a quantized channel of the same shape and base");
-          }
+          // A reference (`what`: "reference" or "second reference") `distance` channels back.
+          auto reference = [&](uint32_t distance, const char* what, int32_t* ref) {
+            if (distance > channels_.size()) return fail(error, where + ": " + what + " channel is missing");
+            *ref = int32_t(channels_.size() - distance);
+            const ChannelInfo& rc = channels_[size_t(*ref)];
+            if (rc.storage != kSparseQuantized || rc.components != c.components || targets_[rc.target].base != t.base)
+              return fail(error, where + ": " + what + " channel is not a quantized channel of the same shape and base");
+            return true;
+          };
+          if (usesReferenceChannel(ph.predictor, ph.ref_distance) && !reference(ph.ref_distance, "reference", &c.ref))
+            return false;
+          if (hasSecondReference(ph.predictor) && !reference(ph.ref_distance2, "second reference", &c.ref2))
+            return false;
         } else {
           uint64_t want = (c.storage == kDenseFloat ? 0 : uint64_t(c.entries) * 4) + words * 4;
           if (c.payload_size != want) return fail(error, where + ": payload size does not match its entry count");
@@ -1905,7 +1968,8 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   // decoding to its last use; slots are assigned greedily in file order.
   std::vector<uint32_t> last_use(channels_.size(), 0);
   for (uint32_t c = 0; c < channels_.size(); ++c)
-    if (channels_[c].ref >= 0) last_use[size_t(channels_[c].ref)] = c;
+    for (int32_t r : {channels_[c].ref, channels_[c].ref2})
+      if (r >= 0) last_use[size_t(r)] = c;
   std::vector<int64_t> slot_owner;  // ordinal occupying each slot
   for (uint32_t c = 0; c < channels_.size(); ++c) {
     if (last_use[c] <= c) continue;
@@ -1921,8 +1985,8 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   // tables | slots | indices (max entries) | values (4 * max entries) | channel flags
   scratch_words_ = kTableScratchWords + slot_count_ * slot_words_ + max_entries_ * 5 +
                    (channels_.size() + 3) / 4 + 2;
-  // Graph predictors: two dense vertex_count x 4 arrays and the graph contexts' tokens, kept
-  // zero between decodes.
+  // Graph predictors: three dense vertex_count x 4 arrays (the channel's, its references') and
+  // the graph contexts' tokens, kept zero between decodes.
   dense_offset_ = scratch_words_;
   scratch_words_ += max_graph_vertices * kGraphScratchWordsPerVertex;
   return true;
@@ -1954,7 +2018,8 @@ inline bool TargetFile::setBaseMesh(uint32_t base, const float* positions, uint3
 
 inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t* values,
                                          uint32_t* tables, uint32_t* slots,
-                                         const uint32_t* ref_indices, const int32_t* ref_values) const {
+                                         const uint32_t* ref_indices, const int32_t* ref_values,
+                                         const uint32_t* ref2_indices, const int32_t* ref2_values) const {
   const ChannelInfo& ch = channels_[c];
   uint32_t vc = bases_[targets_[ch.target].base].vertex_count;
   if (ch.uses_graph && needsBaseMesh(targets_[ch.target].base))
@@ -1972,40 +2037,43 @@ inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t
     for (size_t k = 0; k < size_t(ch.entries) * ch.components; ++k) values[k] = get();
     return nullptr;
   }
-  const uint32_t* ri = nullptr;
-  const int32_t* rv = nullptr;
-  uint32_t rn = 0;
-  if (ch.ref >= 0) {
-    const ChannelInfo& rc = channels_[size_t(ch.ref)];
-    ri = ref_indices ? ref_indices : slotIndices(slots, rc.slot);
-    rv = ref_values ? ref_values : reinterpret_cast<const int32_t*>(ri + max_entries_);
-    rn = rc.entries;
-  }
+  // A reference's indices, values and entry count: as given, else from its slot.
+  auto reference = [&](int32_t r, const uint32_t* given_indices, const int32_t* given_values, const uint32_t** ri,
+                       const int32_t** rv, uint32_t* rn) {
+    if (r < 0) return;
+    const ChannelInfo& rc = channels_[size_t(r)];
+    *ri = given_indices ? given_indices : slotIndices(slots, rc.slot);
+    *rv = given_values ? given_values : reinterpret_cast<const int32_t*>(*ri + max_entries_);
+    *rn = rc.entries;
+  };
+  const uint32_t *ri = nullptr, *qi = nullptr;
+  const int32_t *rv = nullptr, *qv = nullptr;
+  uint32_t rn = 0, qn = 0;
+  reference(ch.ref, ref_indices, ref_values, &ri, &rv, &rn);
+  reference(ch.ref2, ref2_indices, ref2_values, &qi, &qv, &qn);
   const int32_t g = base_graph_[targets_[ch.target].base];
   return decodePayload(ch.payload, ch.payload_size, ch.storage, ch.components, ch.entries, vc, ri,
                        rv, rn, indices, values, tables, g >= 0 ? &graphs_[size_t(g)].view : nullptr,
                        g >= 0 ? reinterpret_cast<int32_t*>(tables) + dense_offset_ : nullptr, payload_version_,
-                       table_groups_.data(), table_groups_.size());
+                       table_groups_.data(), table_groups_.size(), qi, qv, qn);
 }
 
 inline const char* TargetFile::decodeChain(uint32_t c, uint32_t* tables, uint32_t* slots) const {
-  // Decode the references of `c` (oldest first) into their slots.
-  uint32_t chain[64];
-  uint32_t depth = 0;
-  for (int32_t r = channels_[c].ref; r >= 0; r = channels_[size_t(r)].ref) {
-    if (depth == 64) {
-      // Deep chains: decode the older half first (recursion is bounded by the ordinals).
-      if (const char* err = decodeChain(uint32_t(r), tables, slots)) return err;
-      uint32_t* si = slotIndices(slots, channels_[size_t(r)].slot);
-      if (const char* err = decodeRaw(uint32_t(r), si, si + max_entries_, tables, slots)) return err;
-      break;
-    }
-    chain[depth++] = uint32_t(r);
+  // Decode the channels that `c` reads, directly or through others (its references, theirs, ...),
+  // oldest first into their slots. Every such channel has a slot (a later channel reads it), and
+  // in file order none of them is overwritten before its last reader among them is decoded.
+  uint8_t* needed = reinterpret_cast<uint8_t*>(slots + slot_count_ * slot_words_ + max_entries_ * 5);
+  std::memset(needed, 0, size_t(c) + 1);
+  needed[c] = 1;
+  for (size_t o = size_t(c) + 1; o-- > 0;) {
+    if (!needed[o]) continue;
+    for (int32_t r : {channels_[o].ref, channels_[o].ref2})
+      if (r >= 0) needed[size_t(r)] = 1;
   }
-  while (depth > 0) {
-    uint32_t r = chain[--depth];
-    uint32_t* si = slotIndices(slots, channels_[r].slot);
-    if (const char* err = decodeRaw(r, si, si + max_entries_, tables, slots)) return err;
+  for (uint32_t o = 0; o < c; ++o) {
+    if (!needed[o]) continue;
+    uint32_t* si = slotIndices(slots, channels_[o].slot);
+    if (const char* err = decodeRaw(o, si, si + max_entries_, tables, slots)) return err;
   }
   return nullptr;
 }
@@ -2051,7 +2119,9 @@ inline bool TargetFile::accumulate(uint32_t base, uint8_t semantic, const float*
     if (weights[t] != 0.0f) needed[c] = 1;
   }
   for (size_t c = channels_.size(); c-- > 0;)
-    if (needed[c] && channels_[c].ref >= 0) needed[size_t(channels_[c].ref)] |= 2;
+    if (needed[c])
+      for (int32_t r : {channels_[c].ref, channels_[c].ref2})
+        if (r >= 0) needed[size_t(r)] |= 2;
   for (uint32_t c = 0; c < channels_.size(); ++c) {
     if (!needed[c]) continue;
     const ChannelInfo& ch = channels_[c];
@@ -2106,7 +2176,9 @@ inline bool TargetFile::decodeTargets(uint32_t base, uint8_t semantic, SparseTar
   out->indices.resize(total);
   out->values.resize(size_t(total) * out->components);
   for (size_t c = channels_.size(); c-- > 0;)
-    if (needed[c] && channels_[c].ref >= 0) needed[size_t(channels_[c].ref)] |= 2;
+    if (needed[c])
+      for (int32_t r : {channels_[c].ref, channels_[c].ref2})
+        if (r >= 0) needed[size_t(r)] |= 2;
   // Channels of `out` decode into it (and are read there as references); the others, needed
   // only as references, into their slots.
   auto place = [&](uint32_t c, uint32_t** idx, uint32_t** val) {
@@ -2133,7 +2205,11 @@ inline bool TargetFile::decodeTargets(uint32_t base, uint8_t semantic, SparseTar
     uint32_t* ri = nullptr;
     uint32_t* rv = nullptr;
     if (ch.ref >= 0 && (needed[size_t(ch.ref)] & 1)) place(uint32_t(ch.ref), &ri, &rv);
-    if (const char* err = decodeRaw(c, idx, val, tables, slots, ri, reinterpret_cast<const int32_t*>(rv)))
+    uint32_t* qi = nullptr;
+    uint32_t* qv = nullptr;
+    if (ch.ref2 >= 0 && (needed[size_t(ch.ref2)] & 1)) place(uint32_t(ch.ref2), &qi, &qv);
+    if (const char* err = decodeRaw(c, idx, val, tables, slots, ri, reinterpret_cast<const int32_t*>(rv), qi,
+                                    reinterpret_cast<const int32_t*>(qv)))
       return fail(error, err);
   }
   return true;

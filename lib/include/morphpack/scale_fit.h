@@ -39,4 +39,28 @@ class ScaleFit {
   std::vector<double> x_, y_;
 };
 
+/// Triples (x1, x2, y) of one component, and the scales (a, b) of y ~ a * x1 + b * x2 that they
+/// fit (predictor 8: the residuals of two references): least squares in two unknowns, then the
+/// rounds of ScaleFit with the same weights and the same cap on the pairs they read. Where the
+/// two terms are nearly collinear, the fit of x1 alone (b = 0). Deterministic as ScaleFit.
+class TwoScaleFit {
+ public:
+  void clear() {
+    x1_.clear();
+    x2_.clear();
+    y_.clear();
+  }
+  void add(double x1, double x2, double y) {
+    if (x1 == 0 && x2 == 0) return;
+    x1_.push_back(x1);
+    x2_.push_back(x2);
+    y_.push_back(y);
+  }
+  /// The fitted scales in the format's fixed point, each clamped to +-rt::kMaxScale.
+  void fixedScales(int32_t* a, int32_t* b) const;
+
+ private:
+  std::vector<double> x1_, x2_, y_;
+};
+
 }  // namespace morphpack

@@ -74,6 +74,12 @@ struct WriteOptions {
   /// False: the files of formats 2.0 to 6.0, byte for byte as before. WriteOptions::encoded
   /// must have been encoded with the same setting.
   bool shared_tables = true;
+  /// With prediction bases: let channels predict from two earlier channels as well (predictor
+  /// 8, format 8.0, docs/format-packed.md "Format 8.0: two references"), where that makes the
+  /// payloads smaller by at least 1/64; the file is 8.0 when one does. False: the files of
+  /// formats 2.0 to 7.0, byte for byte as before. WriteOptions::encoded must have been encoded
+  /// with the same setting.
+  bool two_references = true;
   /// With prediction bases: write 2.0 even when it is not smaller (test vectors of the format).
   bool force_version2 = false;
   /// packed: the payload layout. kBlock writes a format 3.0 file (no prediction graph: with
