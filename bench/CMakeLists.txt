@@ -18,3 +18,7 @@ target_link_libraries(kernels_bench PRIVATE morphpack_formats benchmark::benchma
 # meshopt's vertex codec on quantized deltas, and the error of a peer's GLB after decoding.
 add_executable(rd_bench rd_bench.cpp)
 target_link_libraries(rd_bench PRIVATE morphpack_formats meshoptimizer::meshoptimizer)
+
+# The runtime's decode and blend speed on given packed files, side by side (docs/runtime.md).
+add_executable(file_decode_bench file_decode_bench.cpp)
+target_link_libraries(file_decode_bench PRIVATE morphpack_formats benchmark::benchmark)

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "min_reporter.h"
 #include "morphpack/block_codec.h"
 #include "morphpack/codec.h"
 #include "morphpack/formats/obj.h"
@@ -584,25 +585,17 @@ void runtimeAccumulateSparse(benchmark::State& state) {
 
 // Console output plus, at the end, each benchmark's minimum CPU time over the repetitions
 // next to meshopt's.
-class RatioReporter : public benchmark::ConsoleReporter {
+class RatioReporter : public MinTimeReporter {
  public:
-  void ReportRuns(const std::vector<Run>& runs) override {
-    ConsoleReporter::ReportRuns(runs);
-    for (const Run& r : runs)
-      if (r.run_type == Run::RT_Aggregate && r.aggregate_name == "min")
-        min_ms_.emplace_back(r.run_name.function_name, r.GetAdjustedCPUTime());  // ms (the unit)
-  }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    if (min_ms_.size() < 2 || min_ms_[0].first != "meshopt_decodeVertexBuffer") return;
+    const auto& min_ms = minTimes();
+    if (min_ms.size() < 2 || min_ms[0].first != "meshopt_decodeVertexBuffer") return;
     std::printf("\nall %zu targets, one core, CPU time (min over the repetitions):\n",
                 corpus.q.targets.size());
-    for (const auto& [name, ms] : min_ms_)
-      std::printf("  %-28s %8.3f ms  %6.2f x meshopt\n", name.c_str(), ms, ms / min_ms_[0].second);
+    for (const auto& [name, ms] : min_ms)
+      std::printf("  %-28s %8.3f ms  %6.2f x meshopt\n", name.c_str(), ms, ms / min_ms[0].second);
   }
-
- private:
-  std::vector<std::pair<std::string, double>> min_ms_;  // in the order they ran
 };
 
 }  // namespace

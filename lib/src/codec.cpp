@@ -859,8 +859,12 @@ namespace {
 // a prediction graph for the channel's base).
 constexpr size_t kReferenceWindow = 8;
 constexpr size_t kGraphReferenceWindow = 2;
-// Predictor 8 (format 8.0) tries every pair of this many nearest references.
+// Predictor 8 (format 8.0) pairs the reference of predictor 7 with each other of this many
+// nearest references.
 constexpr size_t kTwoReferenceWindow = 3;
+// A predictor 8 candidate whose second scales all fit below this (1/16, in 1/4096) is not costed:
+// the second reference adds little there (expressions rather than frames of a motion).
+constexpr int32_t kMinSecondScale = 256;
 
 }  // namespace
 
@@ -1335,8 +1339,8 @@ struct EncodeScratch {
   std::vector<int64_t> residual, residual2;
   std::vector<uint8_t> residual_on;
   ScaleFit fit[4];
-  // Predictor 8: the neighbour-mean residuals of the nearest references, and the fits.
-  std::vector<int64_t> near_residual[kTwoReferenceWindow];
+  // Predictor 8: the neighbour-mean residuals of its two references, and the fits.
+  std::vector<int64_t> near_residual[2];
   TwoScaleFit two_fit[4];
 };
 
@@ -1465,46 +1469,6 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
           }
         }
       }
-      // Format 8.0: the neighbour mean plus the residuals of two references at the same vertex
-      // (a periodic motion has x(t) = a x(t-1) + b x(t-2)), every pair of the nearest ones.
-      if (graph && two_references) {
-        std::vector<size_t> near;  // nearest first
-        for (size_t i = candidates.size(); i-- > 0 && near.size() < kTwoReferenceWindow;) near.push_back(candidates[i]);
-        if (near.size() >= 2) {
-          for (size_t a = 0; a < near.size(); ++a) {
-            scatter(*earlier[near[a]].channel, vc, w.ref2_dense);
-            residualsOf(c, views[base], w.ref2_dense.data(), false, w.near_residual[a], w.residual_on);
-          }
-          const uint32_t nc = c.components;
-          for (size_t a = 0; a < near.size(); ++a)
-            for (size_t b = a + 1; b < near.size(); ++b) {
-              PredictorChoice q;
-              q.predictor = rt::kPredictTwoResiduals;
-              q.graph = &views[base];
-              q.dense = w.dense.data();
-              q.ref = earlier[near[a]].channel;
-              q.ref_distance = uint32_t(k - near[a]);
-              q.ref_dense = w.ref_dense.data();  // scattered again once chosen
-              q.ref2 = earlier[near[b]].channel;
-              q.ref_distance2 = uint32_t(k - near[b]);
-              q.ref2_dense = w.ref2_dense.data();
-              const int64_t* ra = w.near_residual[a].data();
-              const int64_t* rb = w.near_residual[b].data();
-              for (uint32_t kk = 0; kk < nc; ++kk) w.two_fit[kk].clear();
-              for (size_t e = 0; e < c.indices.size(); ++e)
-                for (uint32_t kk = 0; kk < nc; ++kk) {
-                  const size_t j = e * nc + kk;
-                  w.two_fit[kk].add(double(ra[j]), double(rb[j]), double(c.quantized[j] - f.nm[j]));
-                }
-              for (uint32_t kk = 0; kk < nc; ++kk) w.two_fit[kk].fixedScales(&q.scale[kk], &q.scale2[kk]);
-              CandidateTerms terms;
-              terms.residual = ra;
-              terms.residual_on = w.residual_on.data();
-              terms.residual2 = rb;
-              consider(q, terms);
-            }
-        }
-      }
       // Format 2.0: the mesh-neighbour and mirror predictors.
       if (graph) {
         CandidateTerms self;  // predictor 5 from the channel's own mirror residual
@@ -1536,6 +1500,57 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
             consider(q, tterms);
             break;
           }
+        }
+      }
+      // Format 8.0: the neighbour mean plus the residuals of two references at the same vertex
+      // (a periodic motion has x(t) = a x(t-1) + b x(t-2)). Tried only where predictor 7 leads
+      // (predictor 8 is predictor 7 with a second term): its reference with each other of the
+      // nearest references, costed where the fit gives the second term some weight. ICT-FaceKit
+      // (default flags): the same file in 0.42 s against 0.41 s without predictor 8; every pair
+      // of the 3 nearest, costed for every channel, took 0.57 s against 0.45 s. Flamingo and Horse:
+      // the same bytes either way.
+      if (graph && two_references && best.predictor == rt::kPredictNeighbourResidual) {
+        const size_t first = k - best.ref_distance;
+        scatter(*earlier[first].channel, vc, w.ref2_dense);
+        residualsOf(c, views[base], w.ref2_dense.data(), false, w.near_residual[0], w.residual_on);
+        const PredictorChoice leader = best;
+        size_t tried = 0;
+        for (size_t i = candidates.size(); i-- > 0 && tried + 1 < kTwoReferenceWindow;) {
+          const size_t second = candidates[i];
+          if (second == first) continue;
+          ++tried;
+          scatter(*earlier[second].channel, vc, w.ref2_dense);
+          residualsOf(c, views[base], w.ref2_dense.data(), false, w.near_residual[1], w.residual_on);
+          const uint32_t nc = c.components;
+          PredictorChoice q;
+          q.predictor = rt::kPredictTwoResiduals;
+          q.graph = &views[base];
+          q.dense = w.dense.data();
+          q.ref = leader.ref;
+          q.ref_distance = leader.ref_distance;
+          q.ref_dense = w.ref_dense.data();  // both scattered again once chosen
+          q.ref2 = earlier[second].channel;
+          q.ref_distance2 = uint32_t(k - second);
+          q.ref2_dense = w.ref2_dense.data();
+          const int64_t* ra = w.near_residual[0].data();
+          const int64_t* rb = w.near_residual[1].data();
+          for (uint32_t kk = 0; kk < nc; ++kk) w.two_fit[kk].clear();
+          for (size_t e = 0; e < c.indices.size(); ++e)
+            for (uint32_t kk = 0; kk < nc; ++kk) {
+              const size_t j = e * nc + kk;
+              w.two_fit[kk].add(double(ra[j]), double(rb[j]), double(c.quantized[j] - f.nm[j]));
+            }
+          bool second_term = false;
+          for (uint32_t kk = 0; kk < nc; ++kk) {
+            w.two_fit[kk].fixedScales(&q.scale[kk], &q.scale2[kk]);
+            second_term = second_term || std::abs(q.scale2[kk]) >= kMinSecondScale;
+          }
+          if (!second_term) continue;  // predictor 7 with extra header bytes: not costed
+          CandidateTerms terms;
+          terms.residual = ra;
+          terms.residual_on = w.residual_on.data();
+          terms.residual2 = rb;
+          consider(q, terms);
         }
       }
     }
