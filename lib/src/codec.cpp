@@ -1743,13 +1743,16 @@ std::vector<uint8_t> finishPayloads(const std::vector<BaseFingerprint>& bases, c
                                     const std::vector<EarlierChannel>& earlier, const std::vector<KeptChoice>& kept,
                                     std::vector<std::vector<uint8_t>>& payloads, unsigned threads, bool graph_contexts,
                                     bool share, bool two_references) {
-  std::vector<size_t> again;
-  for (size_t k = 0; k < payloads.size(); ++k)
-    if (payloadUsesTwoReferences(payloads[k])) again.push_back(k);
+  // The payloads before sharing: the encoding without predictor 8 starts from them.
   std::vector<std::vector<uint8_t>> alt;
-  if (!again.empty()) alt = payloads;
+  if (two_references) alt = payloads;
   std::vector<uint8_t> tabs;
   if (share) tabs = shareTablesChoosingContexts(bases, views, earlier, kept, payloads, threads, two_references);
+  if (!two_references) return tabs;
+  // The channels with predictor 8, before sharing or after it (which may encode some again).
+  std::vector<size_t> again;
+  for (size_t k = 0; k < payloads.size(); ++k)
+    if (payloadUsesTwoReferences(alt[k]) || payloadUsesTwoReferences(payloads[k])) again.push_back(k);
   if (again.empty()) return tabs;
   std::vector<KeptChoice> flat = kept;
   {
