@@ -64,6 +64,16 @@ seed_patterns() {  # the file names that seed each target
   esac
 }
 
+copy_seeds() {  # copy_seeds FROM PATTERN: the files below FROM (under 1 MiB, not the fuzz
+  # regressions) named PATTERN into $work, each named by its path below FROM, so that files of
+  # one name in two folders (testdata/face/base.obj, testdata/flag/base.obj) both seed
+  local from=$1 pat=$2 f rel
+  while IFS= read -r -d '' f; do
+    rel=${f#"$from"/}
+    cp "$f" "$work/${rel//\//_}"
+  done < <(find "$from" -path "$from/fuzz-regressions" -prune -o -type f -name "$pat" -size -1024k -print0)
+}
+
 seed_formats_missing() {  # the packed formats (" 1.0 2.0 ...") no *.mtp seed in $1 has
   local major f found missing=""
   for major in 1 2 3 4 5 6 7 8; do
@@ -90,9 +100,8 @@ for t in "${targets[@]}"; do
     "$bin/make_fuzz_seeds" "$work" || { echo "fuzz.sh: error: make_fuzz_seeds failed" >&2; exit 2; }
   fi
   for pat in $(seed_patterns "$t"); do
-    find "$root/testdata" -path "$root/testdata/fuzz-regressions" -prune -o -type f -name "$pat" -size -1024k -print0 |
-      xargs -0 -r cp -t "$work"
-    [[ -d $corpus_root ]] && find "$corpus_root" -type f -name "$pat" -size -1024k -print0 | xargs -0 -r cp -t "$work"
+    copy_seeds "$root/testdata" "$pat"
+    [[ -d $corpus_root ]] && copy_seeds "$corpus_root" "$pat"
   done
   if [[ $t == fuzz_target_file* || $t == fuzz_runtime* ]]; then
     # Every format the readers read is seeded: 1.0 and 3.0 by make_fuzz_seeds, 2.0, 4.0 (the
