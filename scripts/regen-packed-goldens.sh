@@ -7,7 +7,8 @@
 # with --no-graph-contexts --no-shared-tables), the format 7.0 face.diff.v7.mtp, packed with
 # --base testdata/face/base.obj (the default: shared tables), and the format 4.0
 # face.quantize.v4.mtp, packed from face.quantize.v1.mtf moved onto the parity lattice by scripts/make-parity-input.py,
-# and the format 8.0 flag.quantize.v8.mtp, packed with --base testdata/flag/base.obj)
+# the format 8.0 flag.quantize.v8.mtp, packed with --base testdata/flag/base.obj, and the format
+# 9.0 face.quantize.v9.mtp and face.threshold.v9.mtp, packed with --plain-payloads)
 # from the plain goldens beside them (morph-pack of one file each) and prints their sizes. Review
 # `git diff --stat testdata/golden` before committing: a changed .mtp means the packed
 # encoding the tools write has changed (tests/lit/morph-pack/golden.test and the unit test
@@ -69,3 +70,10 @@ printf '%-24s %7s -> %7s bytes (--base, shared tables)\n' face.diff.v7.mtp "$(wc
 "$bin/morph-pack" flag.quantize.v1.mtf --base ../flag/base.obj -o flag.quantize.v8.mtp
 printf '%-24s %7s -> %7s bytes (--base, two references)\n' flag.quantize.v8.mtp "$(wc -c < flag.quantize.v1.mtf | tr -d ' ')" \
   "$(wc -c < flag.quantize.v8.mtp | tr -d ' ')"
+# Format 9.0: the quantized and thresholded rigs with plain payloads (morph-pack
+# --plain-payloads, no --base): their small channels are stored without tables or rANS states.
+for name in quantize threshold; do
+  "$bin/morph-pack" face.$name.v1.mtf --plain-payloads -o face.$name.v9.mtp
+  printf '%-24s %7s -> %7s bytes (--plain-payloads)\n' face.$name.v9.mtp "$(wc -c < face.$name.v1.mtf | tr -d ' ')" \
+    "$(wc -c < face.$name.v9.mtp | tr -d ' ')"
+done

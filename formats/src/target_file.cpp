@@ -46,6 +46,7 @@ constexpr uint16_t kVersion5Major = rt::kFormatMajor5;
 constexpr uint16_t kVersion6Major = rt::kFormatMajor6;
 constexpr uint16_t kVersion7Major = rt::kFormatMajor7;
 constexpr uint16_t kVersion8Major = rt::kFormatMajor8;
+constexpr uint16_t kVersion9Major = rt::kFormatMajor9;
 
 // ---- little-endian writer ----
 struct Writer {
@@ -337,6 +338,31 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   bool contexts = false;  // a payload uses the graph-context bit: format 6.0
   bool shared = false;    // a payload uses the shared-table bit: format 7.0
   bool two = false;       // a payload uses predictor 8: format 8.0
+  size_t plain = 0;       // payloads with the plain-coding bit: format 9.0 when not 0
+  // Format 9.0: a channel whose plain payload is smaller than its entropy-coded one (tiny
+  // channels: no tables, no rANS states) takes the plain payload. It reads no other channel,
+  // and the channels that read it see the same integers.
+  auto plainWhereSmaller = [&](std::vector<uint64_t>* without_graph) {
+    if (!options.plain_payloads) return;
+    size_t k = 0;
+    for (const Target& t : set.targets)
+      for (const Channel& c : t.channels) {
+        std::vector<uint8_t>& p = payloads[k];
+        if (!payloadUsesSharedTables(p) && !payloadUsesPlainCoding(p)) {
+          std::vector<uint8_t> q = encodePlainPayload(c, set.bases[t.base].vertex_count);
+          if (without_graph && !q.empty()) (*without_graph)[k] = std::min<uint64_t>((*without_graph)[k], q.size());
+          if (!q.empty() && q.size() < p.size()) p = std::move(q);
+        }
+        ++k;
+      }
+    plain = size_t(std::count_if(payloads.begin(), payloads.end(),
+                                 [](const std::vector<uint8_t>& p) { return payloadUsesPlainCoding(p); }));
+  };
+  auto plainName = [&](const std::string& name) {
+    return plain ? "format 9.0 (" + std::to_string(plain) + " plain payload" + (plain == 1 ? "" : "s") +
+                       "; otherwise " + name + ")"
+                 : name;
+  };
   if (with_graph) {
     std::vector<const PredictionGraph*> by_base(set.bases.size(), nullptr);
     for (size_t g = 0; g < graphs.size(); ++g) by_base[graph_bases[g]] = &graphs[g];
@@ -366,8 +392,9 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       return internalError("pack: the payloads and the shared tables disagree");
     two = std::any_of(payloads.begin(), payloads.end(),
                       [](const std::vector<uint8_t>& p) { return payloadUsesTwoReferences(p); });
-    // Formats 5.0 to 8.0: every graph record starts with its kind byte.
-    const bool kinds = derive || contexts || shared || two;
+    plainWhereSmaller(&without_graph);
+    // Formats 5.0 to 9.0: every graph record starts with its kind byte.
+    const bool kinds = derive || contexts || shared || two || plain;
     grph.u32(uint32_t(graphs.size()));
     for (size_t g = 0; g < graphs.size(); ++g) {
       std::vector<uint8_t> record = encodePredictionGraph(graphs[g], derive);
@@ -379,8 +406,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     // The parity rule reads the channel's integers alone: the file without graphs uses the
     // parity bit exactly when this one does, so the choice is 4.0 with or without graphs then.
     parity = anyParity();
-    const std::string with_name = versionWithGraph(two, shared, contexts, derive, parity);
-    const uint16_t with_major = two ? kVersion8Major : shared ? kVersion7Major : contexts ? kVersion6Major : derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
+    const std::string with_name = plainName(versionWithGraph(two, shared, contexts, derive, parity));
+    const uint16_t with_major = plain ? kVersion9Major : two ? kVersion8Major : shared ? kVersion7Major : contexts ? kVersion6Major : derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
     // The 2.0 file costs the graph (section, table entry, alignment) and saves on the channels
     // that use a graph predictor, against the encoder's estimate of their best without one.
     uint64_t estimate = 0, v2_payloads = 0;
@@ -425,9 +452,11 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       }
   } else if (options.packed && options.encoded) {
     MORPHPACK_RETURN_IF_ERROR(copyEncoded(set, *options.encoded, payloads, nullptr));
+    plainWhereSmaller(nullptr);
     parity = anyParity();
   } else if (options.packed) {
     MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads));
+    plainWhereSmaller(nullptr);
     parity = anyParity();
   } else {
     for (size_t ti = 0; ti < set.targets.size(); ++ti)
@@ -463,6 +492,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   out.b.reserve(file_size);
   out.b.insert(out.b.end(), kMagic, kMagic + 4);
   const uint16_t major = version3 ? kFormatVersion3Major
+                         : plain    ? kVersion9Major
                          : two      ? kVersion8Major
                          : shared   ? kVersion7Major
                          : contexts ? kVersion6Major
@@ -494,38 +524,41 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   if (!v1_file.empty()) {  // in doubt: the smaller file, the one without graphs on a tie
     const bool keep2 = out.b.size() < v1_file.size();
     if (options.report) {
-      options.report->version_major = keep2 && two ? kVersion8Major
-                                      : keep2 && shared ? kVersion7Major
-                                      : keep2 && contexts ? kVersion6Major
-                                      : keep2 && derive ? kVersion5Major
-                                      : parity        ? kVersion4Major
-                                      : keep2         ? kVersion2Major
-                                                      : kFormatVersionMajor;
-      if (contexts || shared || two)
-        options.report->reason = (keep2 ? versionWithGraph(two, shared, contexts, derive, parity)
-                                        : std::string(parity ? "format 4.0 without a prediction graph" : "format 1.0")) +
+      // The file without graphs chose its own version (4.0 with the parity bit, 9.0 with plain payloads).
+      const uint16_t v1_major = uint16_t(v1_file[4] | v1_file[5] << 8);
+      options.report->version_major = !keep2 ? v1_major : major;
+      const std::string v1_name = v1_major == kVersion9Major   ? "format 9.0 without a prediction graph"
+                                  : v1_major == kVersion4Major ? "format 4.0 without a prediction graph"
+                                                               : "format 1.0";
+      if (contexts || shared || two || plain)
+        options.report->reason = (keep2 ? plainName(versionWithGraph(two, shared, contexts, derive, parity)) : v1_name) +
                                  ": the file with the " + (derive ? "derived " : "") + "graph (" + std::to_string(out.b.size()) + " bytes, graph included) is " +
                                  (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
                                  std::to_string(v1_file.size()) + " bytes)";
       else if (derive)
-        options.report->reason = std::string(keep2 ? "format 5.0 (derived prediction graph)" : parity ? "format 4.0 without a prediction graph" : "format 1.0") +
+        options.report->reason = std::string(keep2 ? "format 5.0 (derived prediction graph)" : v1_name) +
                                  ": the file with the derived graph (" + std::to_string(out.b.size()) + " bytes, mirror map included) is " +
                                  (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
                                  std::to_string(v1_file.size()) + " bytes)";
       else if (parity)
-        options.report->reason = std::string(keep2 ? "format 4.0 with the prediction graph" : "format 4.0 without a prediction graph") +
+        options.report->reason = std::string(keep2 ? "format 4.0 with the prediction graph" : v1_name) +
                                  ": the file with the graph (" + std::to_string(out.b.size()) + " bytes, graph included) is " +
                                  (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
                                  std::to_string(v1_file.size()) + " bytes)";
       else
-        options.report->reason = std::string(keep2 ? "format 2.0" : "format 1.0") + ": the 2.0 file (" +
+        options.report->reason = std::string(keep2 ? "format 2.0" : v1_name) + ": the 2.0 file (" +
                                  std::to_string(out.b.size()) + " bytes, prediction graph included) is " +
                                  (keep2 ? "smaller than" : "not smaller than") + " the 1.0 file (" +
                                  std::to_string(v1_file.size()) + " bytes)";
     }
     if (!keep2) return v1_file;
   }
-  if (options.report && options.report->version_major == 0) options.report->version_major = major;
+  if (options.report && options.report->version_major == 0) {
+    options.report->version_major = major;
+    if (plain && options.report->reason.empty())
+      options.report->reason = "format 9.0: " + std::to_string(plain) + " channel" + (plain == 1 ? "" : "s") +
+                               " smaller as plain payloads (no tables, no entropy-coded stream)";
+  }
   return std::move(out.b);
 }
 }  // namespace
@@ -602,15 +635,17 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   if (info.version_major != kFormatVersionMajor && info.version_major != kVersion2Major &&
       info.version_major != kFormatVersion3Major && info.version_major != kVersion4Major &&
       info.version_major != kVersion5Major && info.version_major != kVersion6Major &&
-      info.version_major != kVersion7Major && info.version_major != kVersion8Major)
+      info.version_major != kVersion7Major && info.version_major != kVersion8Major &&
+      info.version_major != kVersion9Major)
     return unsupported("format version " + std::to_string(info.version_major) + "." +
                        std::to_string(info.version_minor) + " is not supported (this reader reads " +
-                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0 and 8.0 files)");
-  const bool version8 = info.version_major == kVersion8Major;  // 7.0 with TABS optional and predictor 8
+                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0 and 9.0 files)");
+  const bool version9 = info.version_major == kVersion9Major;  // 8.0 with GRPH optional and plain payloads
+  const bool version8 = info.version_major == kVersion8Major || version9;  // 7.0 with TABS optional and predictor 8
   const bool version7 = info.version_major == kVersion7Major || version8;  // 6.0 with the TABS section and the shared-table bit
   const bool version6 = info.version_major == kVersion6Major || version7;  // 5.0 with the graph-context bit
   const bool version5 = info.version_major == kVersion5Major || version6;  // 4.0's payloads, GRPH with kind bytes
-  const bool version2 = info.version_major == kVersion2Major || version5;
+  const bool version2 = info.version_major == kVersion2Major || (version5 && !version9);  // GRPH required
   const bool version3 = info.version_major == kFormatVersion3Major;
   const bool version4 = info.version_major == kVersion4Major || version5;
   if (file_size != size)
@@ -662,12 +697,14 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   // GRPH: section 2 of every 2.0 file, and of the 4.0 files that have prediction graphs.
   const bool with_graph = version2 || (version4 && section_count >= 3 && types[2] == kGrph);
   // TABS: section 3 of every 7.0 file, and of the 8.0 files that have shared tables.
-  const bool tabs = version7 && (!version8 || (section_count >= 4 && types[3] == kTabs));
-  const uint32_t first_chan = with_graph ? (tabs ? 4 : 3) : 2;
-  const std::string vname = version8 ? "8.0" : version7 ? "7.0" : version6 ? "6.0" : version5 ? "5.0" : "2.0";
+  // 9.0: GRPH optional, and TABS after it (or after TGTS) when the file has shared tables.
+  const uint32_t tabs_at = with_graph ? 3 : 2;
+  const bool tabs = version7 && (!version8 || (section_count > tabs_at && types[tabs_at] == kTabs));
+  const uint32_t first_chan = tabs_at + (tabs ? 1 : 0);
+  const std::string vname = version9 ? "9.0" : version8 ? "8.0" : version7 ? "7.0" : version6 ? "6.0" : version5 ? "5.0" : "2.0";
   if (version2 && (section_count < 3 || types[2] != kGrph))
     return invalidInput("a format " + vname + " file must have section 2 'GRPH'");
-  if (tabs && (section_count < 4 || types[3] != kTabs))
+  if (tabs && (section_count <= tabs_at || types[tabs_at] != kTabs))
     return invalidInput("a format 7.0 file must have section 3 'TABS'");
   if (version2 && !info.packed()) return invalidInput("a format " + vname + " file must be packed");
   if (version3 && !info.packed()) return invalidInput("a format 3.0 file must be packed");
@@ -821,13 +858,14 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   if (info.packed() && !version3)
     MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(
         set, payloads, entry_counts, graph_of,
-        version8   ? PackedVersion::k8
+        version9   ? PackedVersion::k9
+        : version8 ? PackedVersion::k8
         : version7 ? PackedVersion::k7
         : version6 ? PackedVersion::k6
         : version4 ? PackedVersion::k4
         : version2 ? PackedVersion::k2
                    : PackedVersion::k1,
-        tabs ? spans[3] : ByteSpan{}));
+        tabs ? spans[tabs_at] : ByteSpan{}));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
   if (info_out) *info_out = std::move(info);
   return set;

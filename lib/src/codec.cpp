@@ -31,7 +31,8 @@ using rt::kValueClasses;
 static_assert(rt::kMaxValuesPerPackedByte == kMaxValuesPerPackedByte, "rule shared with the container");
 static_assert(uint8_t(PackedVersion::k1) == rt::kPayloadV1 && uint8_t(PackedVersion::k2) == rt::kPayloadV2 &&
                   uint8_t(PackedVersion::k4) == rt::kPayloadV4 && uint8_t(PackedVersion::k6) == rt::kPayloadV6 &&
-                  uint8_t(PackedVersion::k7) == rt::kPayloadV7 && uint8_t(PackedVersion::k8) == rt::kPayloadV8,
+                  uint8_t(PackedVersion::k7) == rt::kPayloadV7 && uint8_t(PackedVersion::k8) == rt::kPayloadV8 &&
+                  uint8_t(PackedVersion::k9) == rt::kPayloadV9,
               "the same version numbers");
 
 // Context ids of the encoder: 0..2 gap contexts, 3 + k * 12 + class value contexts; with graph
@@ -62,6 +63,11 @@ struct BitWriter {
 };
 
 uint32_t floorLog2(uint32_t v) {
+  uint32_t n = 0;
+  while (v >>= 1) ++n;
+  return n;
+}
+uint32_t floorLog2Wide(uint64_t v) {
   uint32_t n = 0;
   while (v >>= 1) ++n;
   return n;
@@ -1963,6 +1969,62 @@ Result<EncodedChannels> PackedChannelEncoder::finish() {
   st.encoded.shared_tables = finishPayloads(st.bases, st.views, st.earlier, kept, st.encoded.payloads, st.threads,
                                             st.graph_contexts, st.shared_tables, st.two_references);
   return std::move(st.encoded);
+}
+
+namespace {
+/// Bits of the plain code of v: the Elias gamma code of v + 1 (v + 1 <= 2^32).
+uint32_t plainBits(uint32_t v) { return 2 * floorLog2Wide(uint64_t(v) + 1) + 1; }
+void putPlain(BitWriter& w, uint32_t v) {
+  const uint64_t x = uint64_t(v) + 1;
+  const uint32_t n = floorLog2Wide(x);
+  w.put(0, n);
+  w.put(1, 1);
+  w.put(uint32_t(x), n);  // the n low bits of x (n <= 32)
+}
+}  // namespace
+
+std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count) {
+  const size_t n = c.entryCount(vertex_count);
+  if (n == 0) return {};
+  const bool dense = c.storage == Storage::kDenseFloat;
+  const uint32_t nc = c.components;
+  const uint32_t base = c.storage == Storage::kSparseQuantized ? 0u : 0x80000000u;
+  auto word = [&](size_t e, uint32_t k) -> uint32_t {
+    if (c.storage == Storage::kSparseQuantized) return uint32_t(c.quantized[e * nc + k]);
+    uint32_t b;
+    std::memcpy(&b, &c.values[e * nc + k], 4);
+    return rt::floatOrder(b);
+  };
+  // The values of predictor p in symbol order, as encodePlainPayload writes them.
+  auto forEachValue = [&](uint32_t p, auto&& sink) {
+    uint32_t prev[4] = {base, base, base, base};
+    for (size_t e = 0; e < n; ++e) {
+      if (!dense) sink(e == 0 ? c.indices[0] : c.indices[e] - c.indices[e - 1] - 1);
+      for (uint32_t k = 0; k < nc; ++k) {
+        const uint32_t w = word(e, k);
+        sink(rt::zigzag(w - (p == rt::kPredictPrevious ? prev[k] : base)));
+        prev[k] = w;
+      }
+    }
+  };
+  uint64_t bits[2] = {0, 0};
+  for (uint32_t p = 0; p < 2; ++p) forEachValue(p, [&](uint32_t v) { bits[p] += plainBits(v); });
+  const uint32_t p = bits[1] < bits[0] ? rt::kPredictPrevious : rt::kPredictZero;
+  BitWriter raw;
+  forEachValue(p, [&](uint32_t v) { putPlain(raw, v); });
+  raw.flush();
+  std::vector<uint8_t> out;
+  out.push_back(uint8_t(p | rt::kPlainBit));
+  putVarint(out, 0);
+  putVarint(out, uint32_t(raw.bytes.size()));
+  out.insert(out.end(), raw.bytes.begin(), raw.bytes.end());
+  // The container's bound on values per payload byte (kMaxValuesPerPackedByte).
+  if (out.size() * kMaxValuesPerPackedByte < n * nc) out.resize((n * nc + kMaxValuesPerPackedByte - 1) / kMaxValuesPerPackedByte, 0);
+  return out;
+}
+
+bool payloadUsesPlainCoding(const std::vector<uint8_t>& payload) {
+  return !payload.empty() && (payload[0] & rt::kPlainBit) != 0;
 }
 
 bool payloadUsesParity(const std::vector<uint8_t>& payload) {

@@ -566,11 +566,19 @@ TEST(CodecV2, VersionAndGraphSectionMustAgree) {
     EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
     EXPECT_EQ(r.status().message(), "a format " + std::to_string(major) + ".0 file must have section 2 'GRPH'");
   }
+  // Format 9.0 has GRPH optional (plain payloads, plain_payload_test.cpp): the 1.0 file relabelled
+  // 9.0 reads as the same targets. Version 10 is unsupported.
   setMajor(v1, 9);
+  r = readTargetFile(v1.data(), v1.size());
+  ASSERT_TRUE(r.isOk()) << r.status().message();
+  Result<TargetSet> r1 = readTargetFile(slurp(g + "v1.mtp").data(), slurp(g + "v1.mtp").size());
+  ASSERT_TRUE(r1.isOk());
+  EXPECT_EQ(writeTargetFile(r.value(), {}).value(), writeTargetFile(r1.value(), {}).value());
+  setMajor(v1, 10);
   r = readTargetFile(v1.data(), v1.size());
   ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
-  EXPECT_EQ(r.status().message(), "format version 9.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0 and 8.0 files)");
+  EXPECT_EQ(r.status().message(), "format version 10.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0 and 9.0 files)");
   // The runtime agrees.
   rt::TargetFile f;
   std::string error;

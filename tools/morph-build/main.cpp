@@ -114,6 +114,11 @@ int main(int argc, char** argv) {
                "Never let a channel predict from two earlier targets (predictor 8, format 8.0, used "
                "where it saves at least 1/64 of the payloads): larger where it would be used, but "
                "readable by readers of formats 2.0 to 7.0");
+  bool plain_payloads = false;
+  app.add_flag("--plain-payloads", plain_payloads,
+               "Store a channel without entropy coding where that is smaller (format 9.0 plain "
+               "payloads: channels of a few entries, whose tables and coder states outweigh their "
+               "values): smaller tiny files, readable only by readers of format 9.0");
   app.add_option("--threads", threads,
                  "Targets read, diffed, thresholded and quantized in parallel, and as many threads "
                  "packing the channels of the targets already diffed (0 = all cores; output is the "
@@ -236,6 +241,7 @@ int main(int argc, char** argv) {
   wo.graph_contexts = !no_graph_contexts;
   wo.shared_tables = !no_shared_tables;
   wo.two_references = !no_two_references;
+  wo.plain_payloads = plain_payloads;
   EncodedChannels encoded;
   if (encoder) {  // (a single glTF/GLB input is encoded by the writer)
     Result<EncodedChannels> e = encoder->finish();

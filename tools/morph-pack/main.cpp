@@ -50,6 +50,11 @@ int main(int argc, char** argv) {
                "With --base: never let a channel predict from two earlier targets (predictor 8, "
                "format 8.0, used where it saves at least 1/64 of the payloads): larger where it "
                "would be used, but readable by readers of formats 2.0 to 7.0");
+  bool plain_payloads = false;
+  app.add_flag("--plain-payloads", plain_payloads,
+               "Store a channel without entropy coding where that is smaller (format 9.0 plain "
+               "payloads: channels of a few entries, whose tables and coder states outweigh their "
+               "values): smaller tiny files, readable only by readers of format 9.0");
   std::string layout = "entropy";
   app.add_option("--layout", layout,
                  "Payload layout: 'entropy' (entropy-coded, formats 1.0, 2.0 and 4.0 to 8.0: smallest) or 'block' "
@@ -69,6 +74,7 @@ int main(int argc, char** argv) {
   wo.graph_contexts = !no_graph_contexts;
   wo.shared_tables = !no_shared_tables;
   wo.two_references = !no_two_references;
+  wo.plain_payloads = plain_payloads;
   if (layout == "block") {
     if (!base_paths.empty()) return tool.usage("--layout block stores no prediction graph: drop --base");
     wo.layout = PackedLayout::kBlock;

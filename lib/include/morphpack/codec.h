@@ -37,6 +37,7 @@ enum class PackedVersion : uint8_t {
   k6 = 6,  ///< format 6.0: as 4.0, plus the graph-context bit
   k7 = 7,  ///< format 7.0: as 6.0, plus the shared-table bit (tables from the file's TABS section)
   k8 = 8,  ///< format 8.0: as 7.0, plus predictor 8 (two references)
+  k9 = 9,  ///< format 9.0: as 8.0, plus the plain-coding bit (no rANS stream, no tables)
 };
 
 /// True when `payload` (one of encodePackedChannels' payloads) has the parity bit set: it can
@@ -49,6 +50,15 @@ bool payloadUsesTwoReferences(const std::vector<uint8_t>& payload);
 /// True when `payload` has the shared-table bit set: it can be stored only in a format 7.0 file,
 /// with the TABS section its encoder gave.
 bool payloadUsesSharedTables(const std::vector<uint8_t>& payload);
+
+/// True when `payload` has the plain-coding bit set (no tables, no rANS stream): it can be
+/// stored only in a format 9.0 file.
+bool payloadUsesPlainCoding(const std::vector<uint8_t>& payload);
+/// The plain payload of channel `c` of a base of `vertex_count` vertices (format 9.0's mode bit 7,
+/// docs/format-packed.md "Format 9.0: plain payloads"): predictor 0 or 1, whichever takes fewer
+/// bits, every gap and residual an Elias gamma code in the raw bit stream. Empty for a channel
+/// without entries. Writers store it in place of the entropy-coded payload where it is smaller.
+std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count);
 
 /// Encodes the deltas of every channel of `set`, in target order then channel order, into one
 /// payload per channel. Channels may be predicted from channels that come before them. A

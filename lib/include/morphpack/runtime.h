@@ -71,6 +71,7 @@ constexpr uint32_t kFormatMajor4 = 4;               ///< container version with 
 constexpr uint8_t kParityBit = 0x10;                ///< format 4.0 mode bit 4: parity-coupled components
 constexpr uint8_t kGraphContextBit = 0x20;          ///< format 6.0 mode bit 5: contexts from the graph neighbours
 constexpr uint8_t kSharedTableBit = 0x40;           ///< format 7.0 mode bit 6: tables from the file's TABS section
+constexpr uint8_t kPlainBit = 0x80;                 ///< format 9.0 mode bit 7: values in Elias gamma codes, no rANS
 
 /// Which payload rules apply: those of the file's major version (docs/format-packed.md,
 /// "Payload layout"). Not a bool, so that no caller passes a stale `version2` flag.
@@ -81,6 +82,7 @@ enum PayloadVersion : uint8_t {
   kPayloadV6 = 6,  ///< format 6.0: as 4.0, plus the graph-context bit
   kPayloadV7 = 7,  ///< format 7.0: as 6.0, plus the shared-table bit
   kPayloadV8 = 8,  ///< format 8.0: as 7.0, plus predictor 8
+  kPayloadV9 = 9,  ///< format 9.0: as 8.0, plus the plain-coding bit
 };
 constexpr size_t kMaxGraphItemsPerByte = 16;         ///< graph record: vertices + neighbours <= 16 * bytes
 
@@ -496,6 +498,7 @@ struct SymbolReader {
   size_t raw_pos = 0;  ///< bytes of the raw stream moved into `buf` (may pass raw_size)
   uint64_t buf = 0;    ///< the next `count` bits of the raw stream, first bit lowest
   uint32_t count = 0;
+  bool bad = false;    ///< plainValue read a malformed code
 
   bool init(const uint8_t* data, size_t size) {
     if (size < 8) return false;
@@ -562,6 +565,28 @@ struct SymbolReader {
     count -= n;
     return v;
   }
+  /// Format 9.0's plain coding: the next value of the raw stream, the Elias gamma code of the
+  /// value + 1 (at most 32 leading zeros, value < 2^32); sets `bad` on a malformed code.
+  uint32_t plainValue() {
+    if (count < 33) refill();
+    if ((buf & ((uint64_t(1) << 33) - 1)) == 0) {
+      bad = true;
+      return 0;
+    }
+    uint32_t n = 0;
+    while (!((buf >> n) & 1)) ++n;
+    buf >>= n + 1;
+    count -= n + 1;
+    if (count < n) refill();
+    const uint64_t x = (uint64_t(1) << n) | (buf & ((uint64_t(1) << n) - 1));
+    buf >>= n;
+    count -= n;
+    if (x - 1 > 0xffffffffu) {
+      bad = true;
+      return 0;
+    }
+    return uint32_t(x - 1);
+  }
   /// True when the stream was consumed exactly and both states are back at their start.
   bool finished() const { return !overrun && p == end && x0 == kRansLow && x1 == kRansLow; }
 };
@@ -580,6 +605,7 @@ struct PayloadHeader {
   bool parity = false;        ///< format 4.0 mode bit 4: components 1..C-1 coupled to the parity of 0
   bool graph_contexts = false;  ///< format 6.0 mode bit 5: gap and value contexts from the graph
   bool shared_tables = false;   ///< format 7.0 mode bit 6: contexts may take the file's tables
+  bool plain = false;           ///< format 9.0 mode bit 7: no tables, no rANS stream, gamma codes
 };
 
 /// Parses a payload's header and stream layout. Returns nullptr or an error message.
@@ -591,7 +617,8 @@ inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t 
   const uint8_t* end = data + size;
   if (p >= end) return "packed payload is empty";
   uint8_t mode = *p++;
-  const uint8_t reserved = version >= kPayloadV7   ? 0x80
+  const uint8_t reserved = version >= kPayloadV9   ? 0x00
+                           : version >= kPayloadV7 ? 0x80
                            : version == kPayloadV6 ? 0xc0
                            : version == kPayloadV4 ? 0xe0
                            : version == kPayloadV2 ? 0xf0
@@ -600,11 +627,15 @@ inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t 
   h->parity = (mode & kParityBit) != 0;
   h->graph_contexts = (mode & kGraphContextBit) != 0;
   h->shared_tables = (mode & kSharedTableBit) != 0;
-  mode &= uint8_t(~(kParityBit | kGraphContextBit | kSharedTableBit));
+  h->plain = (mode & kPlainBit) != 0;
+  mode &= uint8_t(~(kParityBit | kGraphContextBit | kSharedTableBit | kPlainBit));
   if (mode > (version >= kPayloadV8 ? kMaxPredictor8 : kMaxPredictor)) return "packed payload has an unknown predictor";
   if (h->graph_contexts && !usesGraph(mode)) return "graph-context bit on a payload without a graph predictor";
   if (h->parity && storage != kSparseQuantized) return "parity bit on a float channel";
   if (h->parity && components < 2) return "parity bit on a channel of one component";
+  if (h->plain && mode > kPredictPrevious) return "plain-coding bit on a payload with a predictor other than 0 or 1";
+  if (h->plain && (h->parity || h->graph_contexts || h->shared_tables))
+    return "plain-coding bit with the parity, graph-context or shared-table bit";
   h->predictor = mode;
   h->ref_distance = 0;
   h->ref_distance2 = 0;
@@ -636,6 +667,7 @@ inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t 
   if (!readVarint(p, end, &rs) || !readVarint(p, end, &ws))
     return "packed payload has malformed stream sizes";
   if (uint64_t(rs) + ws > uint64_t(end - p)) return "packed payload streams run past its end";
+  if (h->plain && rs != 0) return "plain payload has an entropy-coded stream";
   h->rans = p;
   h->rans_size = rs;
   h->raw = p + rs;
@@ -683,7 +715,7 @@ inline uint32_t neighbourTokens(const GraphView& g, const uint8_t* tokens, uint3
 /// kGraphCtx (format 6.0's mode bit 5, graph predictors only): the gap and value contexts come
 /// from the graph neighbours; `tokens` (vertex_count * components bytes, zero) receives each
 /// decoded entry's value tokens + 1 at its vertex.
-template <uint32_t kP, uint32_t kC, bool kSparse, bool kParity = false, bool kGraphCtx = false>
+template <uint32_t kP, uint32_t kC, bool kSparse, bool kParity = false, bool kGraphCtx = false, bool kPlain = false>
 inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tables, const PayloadHeader& h,
                                  uint32_t components, bool quantized, uint32_t entries,
                                  uint32_t vertex_count, const uint32_t* ref_indices,
@@ -730,10 +762,17 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
         }
         gctx = graphGapContext(n, nb_stored);
       }
-      const uint32_t g = sr.decode(safe, t.slots, t.context[gctx]);
-      gap_aux = slotAux(g);
-      gap_bit = gap_aux >> 2;
-      index = (e == 0 ? 0 : index + 1) + sr.value(g);
+      uint32_t gv;
+      if constexpr (kPlain) {
+        (void)gctx;
+        gv = sr.plainValue();
+      } else {
+        const uint32_t g = sr.decode(safe, t.slots, t.context[gctx]);
+        gap_aux = slotAux(g);
+        gap_bit = gap_aux >> 2;
+        gv = sr.value(g);
+      }
+      index = (e == 0 ? 0 : index + 1) + gv;
       if (index >= vertex_count) return "index gap runs past the vertex count";
       indices[e] = uint32_t(index);
     } else {
@@ -769,10 +808,16 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
       } else {
         ctx = kGapContexts + k * kValueClasses + (aux_prev[k] > left ? aux_prev[k] : left) + gap_bit;
       }
-      const uint32_t s = sr.decode(safe, t.slots, t.context[ctx]);
-      if (kGraphCtx) tokens[size_t(index) * nc + k] = uint8_t((s & 0x7f) + 1);
-      left = aux_prev[k] = slotAux(s);
-      const uint32_t z = sr.value(s);
+      uint32_t z;
+      if constexpr (kPlain) {
+        (void)ctx;
+        z = sr.plainValue();
+      } else {
+        const uint32_t s = sr.decode(safe, t.slots, t.context[ctx]);
+        if (kGraphCtx) tokens[size_t(index) * nc + k] = uint8_t((s & 0x7f) + 1);
+        left = aux_prev[k] = slotAux(s);
+        z = sr.value(s);
+      }
       uint32_t pred;
       if (kP == kPredictZero) {
         pred = base_pred;
@@ -825,6 +870,20 @@ MORPHPACK_RT_NOINLINE inline const char* decodeGraphContextEntries(
   if (parity)
     return decodeEntries<kP, 0, true, true, true>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, graph, dense_values, ref_dense, tokens);
   return decodeEntries<kP, 0, true, false, true>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, graph, dense_values, ref_dense, tokens);
+}
+
+/// decodeEntries of a plain payload (format 9.0's mode bit 7; predictors 0 and 1 only), out of line.
+template <uint32_t kP>
+MORPHPACK_RT_NOINLINE inline const char* decodePlainEntries(SymbolReader& sr, const PayloadHeader& h,
+                                                            uint32_t components, bool quantized, uint32_t entries,
+                                                            uint32_t vertex_count, uint32_t* indices,
+                                                            uint32_t* values, bool dense) {
+  const PayloadTables t{};
+  if (dense)
+    return decodeEntries<kP, 0, false, false, false, true>(sr, t, h, components, quantized, entries, vertex_count,
+                                                           nullptr, nullptr, 0, indices, values, nullptr, nullptr, nullptr);
+  return decodeEntries<kP, 0, true, false, false, true>(sr, t, h, components, quantized, entries, vertex_count,
+                                                        nullptr, nullptr, 0, indices, values, nullptr, nullptr, nullptr);
 }
 
 template <uint32_t kP>
@@ -886,6 +945,21 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
     return "graph predictor on a base without a prediction graph";
   if (entries == 0) {
     if (h.rans_size || h.raw_size) return "packed payload of an empty channel has streams";
+    return nullptr;
+  }
+  if (h.plain) {  // format 9.0: the raw stream holds every value's gamma code, in symbol order
+    SymbolReader sr;
+    sr.initBits(h.raw, h.raw_size, 0);
+    const char* err = h.predictor == kPredictZero
+                          ? detail::decodePlainEntries<kPredictZero>(sr, h, components, quantized, entries,
+                                                                     vertex_count, indices, values, dense)
+                          : detail::decodePlainEntries<kPredictPrevious>(sr, h, components, quantized, entries,
+                                                                         vertex_count, indices, values, dense);
+    if (err) return err;
+    if (sr.bad) return "plain payload has a malformed value code";
+    const uint64_t bits = sr.bitsRead();
+    if ((bits + 7) / 8 != h.raw_size) return "raw bit stream length does not match its contents";
+    if (bits % 8 && (h.raw[h.raw_size - 1] >> (bits % 8)) != 0) return "raw bit stream padding is not zero";
     return nullptr;
   }
   // The frequencies of every context, then their tables, one after the other in `tables`.
@@ -1142,6 +1216,7 @@ constexpr uint32_t kFormatMajor5 = 5;               ///< container version with 
 constexpr uint32_t kFormatMajor6 = 6;               ///< container version with graph contexts (5.0 + mode bit 5)
 constexpr uint32_t kFormatMajor7 = 7;               ///< container version with shared tables (6.0 + TABS + mode bit 6)
 constexpr uint32_t kFormatMajor8 = 8;               ///< container version with predictor 8 (7.0, TABS optional)
+constexpr uint32_t kFormatMajor9 = 9;               ///< container version with plain payloads (8.0, GRPH optional)
 
 /// FNV-1a 64 of the u32 `v` as 4 little-endian bytes, continuing `h`.
 inline uint64_t fnvU32(uint64_t h, uint32_t v) {
@@ -1620,7 +1695,7 @@ class TargetFile {
   /// 1, 2 (format 2.0 holds prediction graphs), 3 (format 3.0: the block layout), 4 (format
   /// 4.0: payloads may couple the parity of their components; prediction graphs optional), 5
   /// (derived prediction graphs) or 6 (payloads may take their contexts from the graph).
-  uint32_t versionMajor() const { return version8_ ? 8 : version7_ ? 7 : version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
+  uint32_t versionMajor() const { return version9_ ? 9 : version8_ ? 8 : version7_ ? 7 : version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
   size_t baseCount() const { return bases_.size(); }
   const BaseInfo& base(size_t i) const { return bases_[i]; }
   size_t targetCount() const { return targets_.size(); }
@@ -1700,6 +1775,7 @@ class TargetFile {
   bool version6_ = false;  ///< as 5.0, payloads may have the graph-context bit
   bool version7_ = false;  ///< as 6.0, plus section 3 'TABS' and the shared-table bit
   bool version8_ = false;  ///< as 7.0 with 'TABS' optional, plus predictor 8
+  bool version9_ = false;  ///< as 8.0 with 'GRPH' optional, plus the plain-coding bit
   bool tabs_ = false;      ///< section 3 is 'TABS' (7.0, and 8.0 with shared tables)
   std::vector<TableGroup> table_groups_;  ///< format 7.0: the groups of TABS
   PayloadVersion payload_version_ = kPayloadV1;
@@ -1765,19 +1841,21 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
   if (major != 1 && major != kFormatMajor2 && major != kFormatMajor3 && major != kFormatMajor4 &&
-      major != kFormatMajor5 && major != kFormatMajor6 && major != kFormatMajor7 && major != kFormatMajor8)
+      major != kFormatMajor5 && major != kFormatMajor6 && major != kFormatMajor7 && major != kFormatMajor8 && major != kFormatMajor9)
     return fail(error, "unsupported format version");
   // Format 5.0 reads as 2.0 (GRPH required) with 4.0's payloads, plus the graph kind bytes;
   // 6.0 as 5.0 with the graph-context bit in its payloads; 7.0 as 6.0 with section 3 'TABS'
-  // and the shared-table bit; 8.0 as 7.0 with 'TABS' optional and predictor 8.
-  version8_ = major == kFormatMajor8;
+  // and the shared-table bit; 8.0 as 7.0 with 'TABS' optional and predictor 8; 9.0 as 8.0 with
+  // 'GRPH' optional as well and the plain-coding bit.
+  version9_ = major == kFormatMajor9;
+  version8_ = major == kFormatMajor8 || version9_;
   version7_ = major == kFormatMajor7 || version8_;
   version6_ = major == kFormatMajor6 || version7_;
   version5_ = major == kFormatMajor5 || version6_;
-  version2_ = major == kFormatMajor2 || version5_;
+  version2_ = major == kFormatMajor2 || (version5_ && !version9_);
   version3_ = major == kFormatMajor3;
   version4_ = major == kFormatMajor4 || version5_;
-  payload_version_ = version8_ ? kPayloadV8 : version7_ ? kPayloadV7 : version6_ ? kPayloadV6 : version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
+  payload_version_ = version9_ ? kPayloadV9 : version8_ ? kPayloadV8 : version7_ ? kPayloadV7 : version6_ ? kPayloadV6 : version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
   if (file_size != size) return fail(error, "file size does not match the header");
   if (flags & ~1u) return fail(error, "unknown header flags");
   if (reserved) return fail(error, "reserved header field is not zero");
@@ -1808,14 +1886,16 @@ inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* erro
   // is 'GRPH' when the file has prediction graphs.
   const bool graph_section = version2_ || (version4_ && section_count >= 3 && sec[2].type == detail::fourcc("GRPH"));
   // Format 7.0: section 3 is 'TABS'; 8.0: when the file has shared tables.
-  tabs_ = version7_ && (!version8_ || (section_count >= 4 && sec[3].type == detail::fourcc("TABS")));
-  const uint32_t first_chan = graph_section ? (tabs_ ? 4 : 3) : 2;
+  // 9.0: 'GRPH' optional, then 'TABS' when the file has shared tables.
+  const uint32_t tabs_at = graph_section ? 3 : 2;
+  tabs_ = version7_ && (!version8_ || (section_count > tabs_at && sec[tabs_at].type == detail::fourcc("TABS")));
+  const uint32_t first_chan = tabs_at + (tabs_ ? 1 : 0);
   if (version2_ && (section_count < 3 || sec[2].type != detail::fourcc("GRPH") || !packed_))
     return fail(error, "a format 2.0 file must be packed and have section 2 'GRPH'");
   if (tabs_) {
-    if (section_count < 4 || sec[3].type != detail::fourcc("TABS"))
+    if (section_count <= tabs_at || sec[tabs_at].type != detail::fourcc("TABS"))
       return fail(error, "a format 7.0 file must have section 3 'TABS'");
-    if (const char* err = readTableGroups(sec[3].p, sec[3].n, table_groups_)) return fail(error, err);
+    if (const char* err = readTableGroups(sec[tabs_at].p, sec[tabs_at].n, table_groups_)) return fail(error, err);
   }
   if (version3_ && !packed_) return fail(error, "a format 3.0 file must be packed");
   if (version4_ && !packed_) return fail(error, "a format 4.0 file must be packed");

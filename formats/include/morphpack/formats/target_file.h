@@ -80,6 +80,12 @@ struct WriteOptions {
   /// formats 2.0 to 7.0, byte for byte as before. WriteOptions::encoded must have been encoded
   /// with the same setting.
   bool two_references = true;
+  /// packed (entropy layout): store a channel as a plain payload (format 9.0's plain-coding bit,
+  /// docs/format-packed.md "Format 9.0: plain payloads": no tables, no entropy-coded stream)
+  /// where that is smaller, as it is for channels of a few entries; the file is 9.0 when one
+  /// is. Off by default: readers of formats 1.0 to 8.0 cannot read a 9.0 file, and the saving
+  /// is a few dozen bytes a tiny channel. False: the files of formats 1.0 to 8.0 as before.
+  bool plain_payloads = false;
   /// With prediction bases: write 2.0 even when it is not smaller (test vectors of the format).
   bool force_version2 = false;
   /// packed: the payload layout. kBlock writes a format 3.0 file (no prediction graph: with
