@@ -2014,12 +2014,11 @@ std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count)
   forEachValue(p, [&](uint32_t v) { putPlain(raw, v); });
   raw.flush();
   std::vector<uint8_t> out;
+  // The mode byte, then the raw bit stream to the end of the payload. Every value takes at
+  // least a bit, so the container's bound on values per payload byte (kMaxValuesPerPackedByte)
+  // holds without padding (which the reader would take for raw bits).
   out.push_back(uint8_t(p | rt::kPlainBit));
-  putVarint(out, 0);
-  putVarint(out, uint32_t(raw.bytes.size()));
   out.insert(out.end(), raw.bytes.begin(), raw.bytes.end());
-  // The container's bound on values per payload byte (kMaxValuesPerPackedByte).
-  if (out.size() * kMaxValuesPerPackedByte < n * nc) out.resize((n * nc + kMaxValuesPerPackedByte - 1) / kMaxValuesPerPackedByte, 0);
   return out;
 }
 

@@ -77,14 +77,14 @@ const char* decodeOne(const std::vector<uint8_t>& payload, uint32_t storage, uin
 
 }  // namespace
 
-TEST(PlainPayloads, OneEntryIsSevenBytesAsTheSpecSpellsThem) {
+TEST(PlainPayloads, OneEntryIsFiveBytesAsTheSpecSpellsThem) {
   // Entry at vertex 2, (-45, 45, 0): predictor 0 (predictor 1 costs the same for one entry, and
   // the tie goes to 0). Gamma codes, least significant bit first: gap 2 -> 3 = 011; zigzag(-45)
   // = 89 -> 90 = 000000 1 010110 (the 6 low bits of 90, 26, low bit first); zigzag(45) = 90 ->
-  // 91 = 000000 1 110110; 0 -> 1 = 1. 30 bits: 0x06 0x6a 0xc0 0x2d.
+  // 91 = 000000 1 110110; 0 -> 1 = 1. 30 bits: 0x06 0x6a 0xc0 0x2d, after the mode byte.
   const Channel c = quantizedChannel({2}, {-45, 45, 0});
   const std::vector<uint8_t> p = encodePlainPayload(c, 3);
-  EXPECT_EQ(p, (std::vector<uint8_t>{0x80, 0x00, 0x04, 0x06, 0x6a, 0xc0, 0x2d}));
+  EXPECT_EQ(p, (std::vector<uint8_t>{0x80, 0x06, 0x6a, 0xc0, 0x2d}));
   EXPECT_TRUE(payloadUsesPlainCoding(p));
   EXPECT_FALSE(payloadUsesParity(p));
   std::vector<uint32_t> idx, val;
@@ -94,7 +94,7 @@ TEST(PlainPayloads, OneEntryIsSevenBytesAsTheSpecSpellsThem) {
   // The entropy-coded payload of the same channel takes 30 bytes.
   auto coded = encodePackedChannels(oneTargetSet(3, {c}));
   ASSERT_TRUE(coded.isOk());
-  EXPECT_GT((*coded)[0].size(), 4 * p.size());
+  EXPECT_EQ((*coded)[0].size(), 30u);
   // No entries: no plain payload (the empty payload is 3 bytes either way).
   EXPECT_TRUE(encodePlainPayload(quantizedChannel({}, {}), 3).empty());
 }
@@ -264,12 +264,14 @@ TEST(PlainPayloads, EarlierFilesRelabelledNineAreTheSameFiles) {
 }
 
 TEST(PlainPayloads, PayloadHeaderRules) {
-  // Plain, predictor 0, no streams' rans bytes, 4 raw bytes.
-  const std::vector<uint8_t> p = {0x80, 0x00, 0x04, 0x06, 0x6a, 0xc0, 0x2d};
+  // Plain, predictor 0: the raw bit stream is the rest of the payload (no stream sizes).
+  const std::vector<uint8_t> p = {0x80, 0x06, 0x6a, 0xc0, 0x2d};
   rt::PayloadHeader h;
   ASSERT_EQ(rt::readPayloadHeader(p.data(), p.size(), rt::kSparseQuantized, 3, &h, rt::kPayloadV9), nullptr);
   EXPECT_TRUE(h.plain);
   EXPECT_EQ(h.predictor, 0u);
+  EXPECT_EQ(h.rans_size, 0u);
+  EXPECT_EQ(h.raw, p.data() + 1);
   EXPECT_EQ(h.raw_size, 4u);
   // Before format 9.0 bit 7 is reserved.
   for (rt::PayloadVersion v : {rt::kPayloadV1, rt::kPayloadV2, rt::kPayloadV4, rt::kPayloadV6, rt::kPayloadV7,
@@ -288,35 +290,36 @@ TEST(PlainPayloads, PayloadHeaderRules) {
                  "plain-coding bit with the parity, graph-context or shared-table bit")
         << int(bit);
   }
-  // No entropy-coded stream.
-  bad = {0x80, 0x01, 0x04, 0x00, 0x06, 0x6a, 0xc0, 0x2d};
-  EXPECT_STREQ(rt::readPayloadHeader(bad.data(), bad.size(), rt::kSparseQuantized, 3, &h, rt::kPayloadV9),
-               "plain payload has an entropy-coded stream");
+  // An empty channel's plain payload is the mode byte alone.
+  std::vector<uint32_t> idx, val;
+  EXPECT_EQ(decodeOne({0x80}, rt::kSparseQuantized, 3, 0, 3, &idx, &val), nullptr);
+  EXPECT_STREQ(decodeOne({0x80, 0x00}, rt::kSparseQuantized, 3, 0, 3, &idx, &val),
+               "packed payload of an empty channel has streams");
 }
 
 TEST(PlainPayloads, MalformedCodesAreRejected) {
   std::vector<uint32_t> idx, val;
-  const std::vector<uint8_t> good = {0x80, 0x00, 0x04, 0x06, 0x6a, 0xc0, 0x2d};
-  // A byte more or less in the raw stream.
-  std::vector<uint8_t> p = {0x80, 0x00, 0x05, 0x06, 0x6a, 0xc0, 0x2d, 0x00};
+  const std::vector<uint8_t> good = {0x80, 0x06, 0x6a, 0xc0, 0x2d};
+  // A byte more (zero: padding is not allowed, the stream runs to the end) or less.
+  std::vector<uint8_t> p = {0x80, 0x06, 0x6a, 0xc0, 0x2d, 0x00};
   EXPECT_STREQ(decodeOne(p, rt::kSparseQuantized, 3, 1, 3, &idx, &val),
                "raw bit stream length does not match its contents");
-  p = {0x80, 0x00, 0x03, 0x06, 0x6a, 0xc0};
+  p = {0x80, 0x06, 0x6a, 0xc0};
   EXPECT_STREQ(decodeOne(p, rt::kSparseQuantized, 3, 1, 3, &idx, &val), "plain payload has a malformed value code");
   // A set bit after the last code.
   p = good;
-  p[6] |= 0x40;
+  p[4] |= 0x40;
   EXPECT_STREQ(decodeOne(p, rt::kSparseQuantized, 3, 1, 3, &idx, &val), "raw bit stream padding is not zero");
   // An index past the vertex count.
   EXPECT_STREQ(decodeOne(good, rt::kSparseQuantized, 3, 1, 2, &idx, &val), "index gap runs past the vertex count");
   // 33 leading zeros, and a code of 2^32 + 1 (32 zeros, a one, then low bits 0...01): no
   // value of 32 bits.
-  p = {0x80, 0x00, 0x05, 0x00, 0x00, 0x00, 0x00, 0x02};
+  p = {0x80, 0x00, 0x00, 0x00, 0x00, 0x02};
   EXPECT_STREQ(decodeOne(p, rt::kSparseQuantized, 1, 1, 3, &idx, &val), "plain payload has a malformed value code");
-  p = {0x80, 0x00, 0x09, 0x00, 0x00, 0x00, 0x00, 0x03, 0x00, 0x00, 0x00, 0x00};
+  p = {0x80, 0x00, 0x00, 0x00, 0x00, 0x03, 0x00, 0x00, 0x00, 0x00};
   EXPECT_STREQ(decodeOne(p, rt::kSparseQuantized, 1, 1, 3, &idx, &val), "plain payload has a malformed value code");
   // The largest value, 2^32 - 1 (code 2^32: 32 zeros, a one, 32 zero bits), is a gap of 2^32 - 1.
-  p[7] = 0x01;
+  p[5] = 0x01;
   EXPECT_STREQ(decodeOne(p, rt::kSparseQuantized, 1, 1, 3, &idx, &val), "index gap runs past the vertex count");
 }
 

@@ -605,7 +605,7 @@ struct PayloadHeader {
   bool parity = false;        ///< format 4.0 mode bit 4: components 1..C-1 coupled to the parity of 0
   bool graph_contexts = false;  ///< format 6.0 mode bit 5: gap and value contexts from the graph
   bool shared_tables = false;   ///< format 7.0 mode bit 6: contexts may take the file's tables
-  bool plain = false;           ///< format 9.0 mode bit 7: no tables, no rANS stream, gamma codes
+  bool plain = false;           ///< format 9.0 mode bit 7: no sizes, tables or rANS stream; gamma codes
 };
 
 /// Parses a payload's header and stream layout. Returns nullptr or an error message.
@@ -663,11 +663,17 @@ inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t 
       if (const char* err = readScales(h->scale2)) return err;
     }
   }
+  if (h->plain) {  // format 9.0: the raw bit stream is the rest of the payload
+    h->rans = p;
+    h->rans_size = 0;
+    h->raw = p;
+    h->raw_size = size_t(end - p);
+    return nullptr;
+  }
   uint32_t rs, ws;
   if (!readVarint(p, end, &rs) || !readVarint(p, end, &ws))
     return "packed payload has malformed stream sizes";
   if (uint64_t(rs) + ws > uint64_t(end - p)) return "packed payload streams run past its end";
-  if (h->plain && rs != 0) return "plain payload has an entropy-coded stream";
   h->rans = p;
   h->rans_size = rs;
   h->raw = p + rs;
