@@ -77,6 +77,8 @@ int main(int argc, char** argv) {
   wo.plain_payloads = plain_payloads;
   if (layout == "block") {
     if (!base_paths.empty()) return tool.usage("--layout block stores no prediction graph: drop --base");
+    if (plain_payloads)
+      return tool.usage("--plain-payloads codes payloads of the entropy layout: drop it or --layout block");
     wo.layout = PackedLayout::kBlock;
   }
 
