@@ -1473,6 +1473,10 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
               q.scale[kk] = int32_t((int64_t(fitted.scale[kk]) * fs + 2048) / 4096);
             consider(q, rterms);
           }
+          // Predictor 8 below pairs the leading predictor 7 reference with others: keep its
+          // residual, which the next reference's overwrites in w.residual.
+          if (two_references && best.predictor == rt::kPredictNeighbourResidual && best.ref == &rc)
+            w.near_residual[0].assign(w.residual.begin(), w.residual.end());
         }
       }
       // Format 2.0: the mesh-neighbour and mirror predictors.
@@ -1516,9 +1520,7 @@ std::vector<uint8_t> encodeChannel(const std::vector<BaseFingerprint>& bases, co
       // of the 3 nearest, costed for every channel, took 0.57 s against 0.45 s. Flamingo and Horse:
       // the same bytes either way.
       if (graph && two_references && best.predictor == rt::kPredictNeighbourResidual) {
-        const size_t first = k - best.ref_distance;
-        scatter(*earlier[first].channel, vc, w.ref2_dense);
-        residualsOf(c, views[base], w.ref2_dense.data(), false, w.near_residual[0], w.residual_on);
+        const size_t first = k - best.ref_distance;  // its residual is in w.near_residual[0]
         const PredictorChoice leader = best;
         size_t tried = 0;
         for (size_t i = candidates.size(); i-- > 0 && tried + 1 < kTwoReferenceWindow;) {
