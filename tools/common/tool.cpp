@@ -35,7 +35,7 @@ Tool::Tool(const char* name, const char* description) : name_(name), app_(descri
                             std::to_string(kFormatVersionMajor) + "." + std::to_string(kFormatVersionMinor) +
                             " (2.0 with a prediction graph, 3.0 with the block layout, 4.0 with parity-coupled"
                             " payloads, 5.0 with derived prediction graphs, 6.0 with graph contexts, 7.0 with shared tables,"
-                            " 8.0 with two references)",
+                            " 8.0 with two references, 9.0 with plain payloads)",
                         "Print the tool and format versions and exit");
   app_.add_option("--depfile", depfile_,
                   "Also write a Make dependency file listing the inputs this run read");

@@ -57,7 +57,7 @@ int main(int argc, char** argv) {
                "values): smaller tiny files, readable only by readers of format 9.0");
   std::string layout = "entropy";
   app.add_option("--layout", layout,
-                 "Payload layout: 'entropy' (entropy-coded, formats 1.0, 2.0 and 4.0 to 8.0: smallest) or 'block' "
+                 "Payload layout: 'entropy' (entropy-coded, formats 1.0, 2.0 and 4.0 to 9.0: smallest) or 'block' "
                  "(format 3.0: bit-packed blocks, fastest to decode and blend)")
       ->capture_default_str()
       ->check(CLI::IsMember({"entropy", "block"}));
