@@ -162,6 +162,37 @@ void Tool::addBaseInputOptions(MeshReadOptions* options, int64_t* base_index) {
       ->check(CLI::NonNegativeNumber);
 }
 
+void Tool::PackFeatures::applyTo(WriteOptions& wo) const {
+  wo.graph_contexts = !no_graph_contexts;
+  wo.shared_tables = !no_shared_tables;
+  wo.two_references = !no_two_references;
+  wo.plain_payloads = plain_payloads;
+}
+
+void Tool::addPackFeatureOptions(PackFeatures* features, bool needs_base) {
+  // "With --base: code ..." or "Code ...".
+  auto help = [&](std::string text) {
+    if (!needs_base) text[0] = char(std::toupper(static_cast<unsigned char>(text[0])));
+    return needs_base ? "With --base: " + text : text;
+  };
+  app_.add_flag("--no-graph-contexts", features->no_graph_contexts,
+                help("code the channels that predict from the graph with the contexts of formats 2.0 to 5.0 "
+                     "instead of contexts from the graph neighbours (format 6.0): larger; with "
+                     "--no-shared-tables too, readable by readers of those formats"));
+  app_.add_flag("--no-shared-tables", features->no_shared_tables,
+                help("give every channel its own frequency tables instead of letting channels take tables "
+                     "shared by the whole file (format 7.0): larger, but readable by readers of formats 2.0 "
+                     "to 6.0"));
+  app_.add_flag("--no-two-references", features->no_two_references,
+                help("never let a channel predict from two earlier targets (predictor 8, format 8.0, used "
+                     "where it saves at least 1/64 of the payloads): larger where it would be used, but "
+                     "readable by readers of formats 2.0 to 7.0"));
+  app_.add_flag("--plain-payloads", features->plain_payloads,
+                "Store a channel without entropy coding where that is smaller (format 9.0 plain payloads: "
+                "channels of a few entries, whose tables and coder states outweigh their values): smaller "
+                "tiny files, readable only by readers of format 9.0");
+}
+
 int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions& options,
                              const std::string& targets_path, int64_t base_index, const std::string& out_path,
                              BaseAndTargets* out) {

@@ -99,26 +99,8 @@ int main(int argc, char** argv) {
                       "mesh's faces: smaller, but reading the file needs the base mesh)");
 
   unsigned threads = std::max(1u, std::thread::hardware_concurrency());
-  bool no_graph_contexts = false;
-  app.add_flag("--no-graph-contexts", no_graph_contexts,
-               "Code the channels that predict from the graph with the contexts of formats 2.0 to "
-               "5.0 instead of contexts from the graph neighbours (format 6.0): larger; with "
-               "--no-shared-tables too, readable by readers of those formats");
-  bool no_shared_tables = false;
-  app.add_flag("--no-shared-tables", no_shared_tables,
-               "Give every channel its own frequency tables instead of letting channels take "
-               "tables shared by the whole file (format 7.0): larger, but readable by readers of "
-               "formats 2.0 to 6.0");
-  bool no_two_references = false;
-  app.add_flag("--no-two-references", no_two_references,
-               "Never let a channel predict from two earlier targets (predictor 8, format 8.0, used "
-               "where it saves at least 1/64 of the payloads): larger where it would be used, but "
-               "readable by readers of formats 2.0 to 7.0");
-  bool plain_payloads = false;
-  app.add_flag("--plain-payloads", plain_payloads,
-               "Store a channel without entropy coding where that is smaller (format 9.0 plain "
-               "payloads: channels of a few entries, whose tables and coder states outweigh their "
-               "values): smaller tiny files, readable only by readers of format 9.0");
+  Tool::PackFeatures features;
+  tool.addPackFeatureOptions(&features, false);
   app.add_option("--threads", threads,
                  "Targets read, diffed, thresholded and quantized in parallel, and as many threads "
                  "packing the channels of the targets already diffed (0 = all cores; output is the "
@@ -156,9 +138,9 @@ int main(int argc, char** argv) {
     if (Status s = checkQuantizeOptions(qopt); !s) return tool.fail("", s);
   const bool block = layout == "block";
   if (block && plain) return tool.usage("--layout is the layout of a packed file: drop --plain");
-  if (plain_payloads && plain)
+  if (features.plain_payloads && plain)
     return tool.usage("--plain-payloads codes the payloads of a packed file: drop --plain");
-  if (plain_payloads && block)
+  if (features.plain_payloads && block)
     return tool.usage("--plain-payloads codes payloads of the entropy layout: drop it or --layout block");
 
   // The packer predicts from the base mesh, as morph-pack --base BASE does. A single glTF/GLB
@@ -203,7 +185,7 @@ int main(int argc, char** argv) {
       }
       encoder = std::make_unique<PackedChannelEncoder>(
           s.bases, graph ? std::vector<const PredictionGraph*>{&base_graph} : std::vector<const PredictionGraph*>{},
-          threads, !no_graph_contexts, graph && !no_shared_tables, graph && !no_two_references);
+          threads, !features.no_graph_contexts, graph && !features.no_shared_tables, graph && !features.no_two_references);
       encoder_ready = encoder.get();
       return Status::ok();
     };
@@ -222,9 +204,9 @@ int main(int argc, char** argv) {
     qopt.threads = threads;
     qopt.graphs = {&base_graph};
     qopt.derived_graphs = graph_mode == "faces";
-    qopt.graph_contexts = !no_graph_contexts;
-    qopt.shared_tables = !no_shared_tables;
-    qopt.two_references = !no_two_references;
+    qopt.graph_contexts = !features.no_graph_contexts;
+    qopt.shared_tables = !features.no_shared_tables;
+    qopt.two_references = !features.no_two_references;
     QuantizeReport report;
     qopt.report = &report;
     Result<TargetSet> q = quantizeDeltas(set, qopt);
@@ -242,10 +224,7 @@ int main(int argc, char** argv) {
     wo.prediction_graphs = {&base_graph};
     wo.derive_graphs = graph_mode == "faces";
   }
-  wo.graph_contexts = !no_graph_contexts;
-  wo.shared_tables = !no_shared_tables;
-  wo.two_references = !no_two_references;
-  wo.plain_payloads = plain_payloads;
+  features.applyTo(wo);
   EncodedChannels encoded;
   if (encoder) {  // (a single glTF/GLB input is encoded by the writer)
     Result<EncodedChannels> e = encoder->finish();

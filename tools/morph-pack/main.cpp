@@ -35,26 +35,8 @@ int main(int argc, char** argv) {
                "With --base: write the file with the prediction graph (format 2.0; 4.0, 5.0, 6.0, 7.0 or 8.0 "
                "where the payloads or --graph need them) even when it is not smaller than the file "
                "without (format 1.0)");
-  bool no_graph_contexts = false;
-  app.add_flag("--no-graph-contexts", no_graph_contexts,
-               "With --base: code the channels that predict from the graph with the contexts of "
-               "formats 2.0 to 5.0 instead of contexts from the graph neighbours (format 6.0): "
-               "larger; with --no-shared-tables too, readable by readers of those formats");
-  bool no_shared_tables = false;
-  app.add_flag("--no-shared-tables", no_shared_tables,
-               "With --base: give every channel its own frequency tables instead of letting "
-               "channels take tables shared by the whole file (format 7.0): larger, but readable "
-               "by readers of formats 2.0 to 6.0");
-  bool no_two_references = false;
-  app.add_flag("--no-two-references", no_two_references,
-               "With --base: never let a channel predict from two earlier targets (predictor 8, "
-               "format 8.0, used where it saves at least 1/64 of the payloads): larger where it "
-               "would be used, but readable by readers of formats 2.0 to 7.0");
-  bool plain_payloads = false;
-  app.add_flag("--plain-payloads", plain_payloads,
-               "Store a channel without entropy coding where that is smaller (format 9.0 plain "
-               "payloads: channels of a few entries, whose tables and coder states outweigh their "
-               "values): smaller tiny files, readable only by readers of format 9.0");
+  Tool::PackFeatures features;
+  tool.addPackFeatureOptions(&features, true);
   std::string layout = "entropy";
   app.add_option("--layout", layout,
                  "Payload layout: 'entropy' (entropy-coded, formats 1.0, 2.0 and 4.0 to 9.0: smallest) or 'block' "
@@ -71,13 +53,10 @@ int main(int argc, char** argv) {
   if (graph == "faces" && base_paths.empty())
     return tool.usage("--graph faces needs --base MESH (the mesh whose faces give the graph)");
   wo.derive_graphs = graph == "faces";
-  wo.graph_contexts = !no_graph_contexts;
-  wo.shared_tables = !no_shared_tables;
-  wo.two_references = !no_two_references;
-  wo.plain_payloads = plain_payloads;
+  features.applyTo(wo);
   if (layout == "block") {
     if (!base_paths.empty()) return tool.usage("--layout block stores no prediction graph: drop --base");
-    if (plain_payloads)
+    if (features.plain_payloads)
       return tool.usage("--plain-payloads codes payloads of the entropy layout: drop it or --layout block");
     wo.layout = PackedLayout::kBlock;
   }
