@@ -15,9 +15,9 @@ BUILD/bench/rd_bench). For every float input of ../shared/corpus and every bound
 (and the same with --rounding rate, which passes --base to morph-quantize too, so that the rate
 choice aims at the prediction graph; with --lattice auto as well; and that last one packed with
 morph-pack --graph faces, format 5.0, whose GRPH section holds only the mirror maps and whose
-readers derive the neighbours from the base mesh, when this morph-pack has --graph, and with
---plain-payloads, format 9.0, which stores the channels of a few entries without tables or rANS
-states, when it has that),
+readers derive the neighbours from the base mesh, when this morph-pack has --graph; every
+column lets morph-pack store the channels of a few entries as format 9.0 plain payloads, without
+tables or rANS states, as it does by default),
 
 and reports the packed position payload bytes with the measured max / RMS error, next to dense
 and sparse float32 (morph-stats' baselines), the same quantized integers through meshopt's vertex
@@ -219,9 +219,7 @@ class Bench:
                 qf = q[:-4] + "-faces.mtf"
                 self.run(["morph-quantize", ref, "--max-error", value, "--rounding", rounding] + relative + aim +
                          extra + graph + ["-o", qf])
-            # The smallest configuration also lets small channels be plain payloads (format 9.0).
-            plain = ["--plain-payloads"] if self.has_flag("morph-pack", "--plain-payloads") else []
-            row["derived"] = self.measure(qf, packed[:-4] + "-faces.mtp", ref, list(base), graph + plain, derived)
+            row["derived"] = self.measure(qf, packed[:-4] + "-faces.mtp", ref, list(base), graph, derived)
         return row
 
     def measure(self, q, packed, ref, base, extra=(), meshes=()):

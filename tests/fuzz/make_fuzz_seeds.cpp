@@ -1,4 +1,5 @@
-// Writes the sample target sets (sample_sets.h) as plain, packed and block-layout (format 3.0)
+// Writes the sample target sets (sample_sets.h) as plain, packed (by default: format 9.0 where a
+// payload is plain, else 1.0), packed without plain payloads (1.0) and block-layout (format 3.0)
 // target files into a folder: the generated part of fuzz_target_file's seed corpus (scripts/fuzz.sh).
 #include <cstdio>
 #include <string>
@@ -15,16 +16,17 @@ int main(int argc, char** argv) {
     return 1;
   }
   for (const auto& [name, set] : samples::sampleSets())
-    for (int layout = 0; layout < 3; ++layout) {  // plain, packed (entropy), packed (block, 3.0)
+    for (int layout = 0; layout < 4; ++layout) {  // plain, packed, packed (block, 3.0), packed (1.0)
       const bool packed = layout > 0;
       WriteOptions options{packed};
       if (layout == 2) options.layout = PackedLayout::kBlock;
+      if (layout == 3) options.plain_payloads = false;
       Result<std::vector<uint8_t>> bytes = writeTargetFile(set, options);
       if (!bytes) {
         std::fprintf(stderr, "make_fuzz_seeds: error: %s: %s\n", name.c_str(), bytes.status().message().c_str());
         return int(bytes.status().code());
       }
-      std::string path = std::string(argv[1]) + "/" + name + (layout == 2 ? ".block" : packed ? ".packed" : ".plain") + ".mtp";
+      std::string path = std::string(argv[1]) + "/" + name + (layout == 3 ? ".packed1" : layout == 2 ? ".block" : packed ? ".packed" : ".plain") + ".mtp";
       if (Status s = writeOutput(path, bytes->data(), bytes->size()); !s) {
         std::fprintf(stderr, "make_fuzz_seeds: error: '%s': %s\n", path.c_str(), s.message().c_str());
         return int(s.code());

@@ -375,7 +375,10 @@ TEST(Codec, GoldenPackedFilesDecodeExactly) {
     EXPECT_EQ(*unpacked, plain) << name << ": unpacking the golden does not give the plain golden";
     auto from_plain = readTargetFile(plain.data(), plain.size());
     ASSERT_TRUE(from_plain.isOk());
-    auto repacked = writeTargetFile(*from_plain, WriteOptions{true});
+    WriteOptions v1;  // format 1.0: no plain payloads (the v9 goldens have them)
+    v1.packed = true;
+    v1.plain_payloads = false;
+    auto repacked = writeTargetFile(*from_plain, v1);
     ASSERT_TRUE(repacked.isOk());
     EXPECT_EQ(*repacked, packed) << name << ": packing the plain golden does not give the packed golden";
   }
@@ -516,6 +519,7 @@ TEST(CodecV2, GoldenFilesDecodeExactlyAndRepackByteForByte) {
     wo.force_version2 = true;
     wo.graph_contexts = false;
     wo.shared_tables = false;
+    wo.plain_payloads = false;
     for (unsigned threads : {1u, 2u, 3u}) {
       wo.threads = threads;
       auto repacked = writeTargetFile(*from_plain, wo);

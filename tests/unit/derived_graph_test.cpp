@@ -60,6 +60,7 @@ Files faceFiles() {
   wo.force_version2 = true;
   wo.graph_contexts = false;  // formats 2.0 and 5.0 (6.0: graph_context_test.cpp)
   wo.shared_tables = false;   // (7.0: shared_tables_test.cpp)
+  wo.plain_payloads = false;
   Result<std::vector<uint8_t>> stored = writeTargetFile(f.set, wo);
   EXPECT_TRUE(stored.isOk());
   f.stored = *stored;
@@ -113,6 +114,7 @@ TEST(DerivedGraph, SameChannelsAsTheStoredGraphWithOnlyTheMirrorMapInTheFile) {
   wo.derive_graphs = true;
   wo.graph_contexts = false;
   wo.shared_tables = false;
+  wo.plain_payloads = false;
   Result<std::vector<uint8_t>> again = writeTargetFile(*read, wo);
   ASSERT_TRUE(again.isOk());
   EXPECT_EQ(*again, f.derived);
@@ -312,6 +314,7 @@ TEST(DerivedGraph, WriterDropsTheMirrorMapWhereItCostsMoreThanItSaves) {
     wo.derive_graphs = derive;
     wo.graph_contexts = false;  // formats 2.0 and 5.0
     wo.shared_tables = false;
+    wo.plain_payloads = false;
     wo.two_references = false;
     WriteReport report;
     wo.report = &report;

@@ -82,6 +82,7 @@ TEST(GraphContexts, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   wo.prediction_bases = {&mesh};
   wo.force_version2 = true;
   wo.shared_tables = false;
+  wo.plain_payloads = false;
   for (unsigned threads : {1u, 2u, 3u}) {
     wo.threads = threads;
     WriteReport report;
@@ -110,6 +111,7 @@ TEST(GraphContexts, DerivedGraphsTakeThemTooWithTheSamePayloadsAsTheStoredGraph)
   wo.prediction_bases = {&mesh};
   wo.force_version2 = true;
   wo.shared_tables = false;
+  wo.plain_payloads = false;
   wo.derive_graphs = true;
   WriteReport report;
   wo.report = &report;
@@ -244,6 +246,7 @@ TEST(GraphContexts, WithoutThemTheWriterGivesTheFilesOfFormats2To5) {
   wo.force_version2 = true;
   wo.graph_contexts = false;
   wo.shared_tables = false;
+  wo.plain_payloads = false;
   auto v2 = writeTargetFile(set, wo);
   ASSERT_TRUE(v2.isOk());
   EXPECT_EQ(*v2, testdata("golden/face.quantize.v2.mtp"));
@@ -254,6 +257,7 @@ TEST(GraphContexts, WithoutThemTheWriterGivesTheFilesOfFormats2To5) {
   // Without prediction bases nothing uses a graph: the 1.0 golden either way.
   WriteOptions plain;
   plain.packed = true;
+  plain.plain_payloads = false;
   auto v1 = writeTargetFile(set, plain);
   ASSERT_TRUE(v1.isOk());
   EXPECT_EQ(*v1, testdata("golden/face.quantize.v1.mtp"));

@@ -27,6 +27,14 @@ namespace {
 
 using testing_data::faceMesh;
 using testing_data::readSet;
+
+// Packed, without format 9.0's plain payloads: the files of format 4.0 these tests are about.
+WriteOptions packed4() {
+  WriteOptions wo;
+  wo.packed = true;
+  wo.plain_payloads = false;
+  return wo;
+}
 using testing_data::testdata;
 
 // The mode byte of every CHAN payload, in file order.
@@ -161,8 +169,7 @@ TEST(Parity, EveryPredictorRoundTripsExactlyIncludingTheEndsOfTheInt32Range) {
         ASSERT_EQ((*forced)[0], uint8_t(p | rt::kParityBit)) << "channel " << k << " predictor " << p;
         EncodedChannels enc{*chosen, without, {}};
         enc.payloads[k] = *forced;
-        WriteOptions wo;
-        wo.packed = true;
+        WriteOptions wo = packed4();
         wo.prediction_bases = {&mesh};
         wo.force_version2 = true;
         wo.encoded = &enc;
@@ -193,7 +200,7 @@ TEST(Parity, SixteenEntriesOfOneParityEachSwitchTheBitOnAndNothingElseDoes) {
     t.channels.push_back(c);
     s.targets.push_back(t);
     EXPECT_TRUE(validateTargetSet(s).isOk()) << validateTargetSet(s).message();
-    Result<std::vector<uint8_t>> f = writeTargetFile(s, WriteOptions{true});
+    Result<std::vector<uint8_t>> f = writeTargetFile(s, packed4());
     EXPECT_TRUE(f.isOk()) << f.status().message();
     if (f.isOk()) expectSameChannels(s, readSet(*f), "entries " + std::to_string(c.indices.size()));
     return f.isOk() ? *f : std::vector<uint8_t>{};
@@ -270,7 +277,7 @@ TEST(Parity, ReadersRejectTheBitOutsideFormat4AndWhereItDoesNotApply) {
   fl.values.assign(120, 0.5f);
   t.channels.push_back(fl);
   s.targets.push_back(t);
-  Result<std::vector<uint8_t>> file = writeTargetFile(s, WriteOptions{true});
+  Result<std::vector<uint8_t>> file = writeTargetFile(s, packed4());
   ASSERT_TRUE(file.isOk()) << file.status().message();
   ASSERT_EQ(majorOf(*file), 4u);
   TargetFileInfo info;
@@ -326,6 +333,7 @@ TEST(Parity, FileVersionIs4ExactlyWhenAPayloadUsesTheBitAndGraphsAreOptional) {
   wo.prediction_bases = {&mesh};
   wo.graph_contexts = false;
   wo.shared_tables = false;
+  wo.plain_payloads = false;
   WriteReport report;
   wo.report = &report;
   Result<std::vector<uint8_t>> chosen = writeTargetFile(s, wo);
@@ -397,7 +405,7 @@ TEST(Parity, GoldenDecodesToTheLatticeRigAndRepacksByteForByte) {
     EXPECT_EQ((m[t] & rt::kParityBit) != 0, c.indices.size() >= kParityMinEntries) << t;
   }
   for (unsigned threads : {1u, 2u, 3u}) {
-    WriteOptions wo{true};
+    WriteOptions wo = packed4();
     wo.threads = threads;
     Result<std::vector<uint8_t>> again = writeTargetFile(s, wo);
     ASSERT_TRUE(again.isOk());
@@ -408,7 +416,7 @@ TEST(Parity, GoldenDecodesToTheLatticeRigAndRepacksByteForByte) {
   for (const Target& t : s.targets) ASSERT_TRUE(encoder.add(t).isOk());
   Result<EncodedChannels> enc = encoder.finish();
   ASSERT_TRUE(enc.isOk());
-  WriteOptions wo{true};
+  WriteOptions wo = packed4();
   wo.encoded = &*enc;
   Result<std::vector<uint8_t>> from_encoder = writeTargetFile(s, wo);
   ASSERT_TRUE(from_encoder.isOk());

@@ -51,7 +51,7 @@ TargetSet oneTargetSet(uint32_t vertex_count, std::vector<Channel> channels) {
 WriteOptions packPlain() {
   WriteOptions wo;
   wo.packed = true;
-  wo.plain_payloads = true;
+  EXPECT_TRUE(wo.plain_payloads);  // the default
   return wo;
 }
 
@@ -158,9 +158,10 @@ TEST(PlainPayloads, EveryStorageAndTheEndsOfTheRangesRoundTrip) {
   EXPECT_EQ(std::memcmp(d.deltas[1].data(), sf.values.data(), 12), 0);
   EXPECT_EQ(std::memcmp(d.deltas[2].data(), df.values.data(), 60), 0);
   for (size_t k = 0; k < qc.quantized.size(); ++k) EXPECT_EQ(d.deltas[0][k], float(qc.quantized[k]) * qc.step) << k;
-  // Off by default: the same set packs as it always did.
+  // Off: the same set packs as it did before format 9.0.
   WriteOptions plain_off;
   plain_off.packed = true;
+  plain_off.plain_payloads = false;
   auto old = writeTargetFile(set, plain_off);
   ASSERT_TRUE(old.isOk());
   EXPECT_EQ(readSet(*old, &info).targets.size(), 1u);
@@ -168,8 +169,8 @@ TEST(PlainPayloads, EveryStorageAndTheEndsOfTheRangesRoundTrip) {
 }
 
 TEST(PlainPayloads, GoldenFilesDecodeExactlyAndRepackByteForByte) {
-  // testdata/golden/face.{quantize,threshold}.v9.mtp are morph-pack --plain-payloads of the
-  // plain goldens beside them (scripts/regen-packed-goldens.sh): 9.0 files without GRPH, whose
+  // testdata/golden/face.{quantize,threshold}.v9.mtp are morph-pack of the plain goldens
+  // beside them (scripts/regen-packed-goldens.sh): 9.0 files without GRPH, whose
   // small channels are plain payloads.
   for (const std::string name : {"quantize", "threshold"}) {
     const std::vector<uint8_t> v9 = testdata("golden/face." + name + ".v9.mtp");
@@ -194,10 +195,11 @@ TEST(PlainPayloads, GoldenFilesDecodeExactlyAndRepackByteForByte) {
       ASSERT_TRUE(again.isOk()) << again.status().message();
       EXPECT_EQ(*again, v9) << name << " " << threads << " threads";
     }
-    // Smaller than the 1.0 golden of the same integers, which the default still writes.
+    // Smaller than the 1.0 golden of the same integers, which the writer gives without them.
     EXPECT_LT(v9.size(), v1.size()) << name;
     WriteOptions wo;
     wo.packed = true;
+    wo.plain_payloads = false;
     auto old = writeTargetFile(from_plain, wo);
     ASSERT_TRUE(old.isOk());
     EXPECT_EQ(*old, v1) << name;

@@ -216,6 +216,7 @@ TEST(SharedTables, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   // Without shared tables the 2.0 file is larger than 1.0: the writer keeps the 1.0 golden.
   wo.report = nullptr;
   wo.shared_tables = false;
+  wo.plain_payloads = false;
   auto without = writeTargetFile(from_plain, wo);
   ASSERT_TRUE(without.isOk());
   EXPECT_EQ(*without, v1);
@@ -278,6 +279,7 @@ TEST(SharedTables, GraphContextChannelsShareTablesOfTheirOwnLayout) {
   EXPECT_EQ((*file)[4], 7);
   expectSameChannels(s, readSet(*file));
   wo.shared_tables = false;
+  wo.plain_payloads = false;
   auto file6 = writeTargetFile(s, wo);
   ASSERT_TRUE(file6.isOk());
   EXPECT_EQ((*file6)[4], 6);
@@ -337,6 +339,7 @@ TEST(SharedTables, VersionOneContextsReplaceGraphContextsWhereSharingSavesMore) 
   EXPECT_EQ((*file)[4], 7);
   expectSameChannels(s, readSet(*file));
   wo.shared_tables = false;
+  wo.plain_payloads = false;
   auto file6 = writeTargetFile(s, wo);
   ASSERT_TRUE(file6.isOk());
   EXPECT_LT(file->size(), file6->size());

@@ -166,7 +166,7 @@ void Tool::PackFeatures::applyTo(WriteOptions& wo) const {
   wo.graph_contexts = !no_graph_contexts;
   wo.shared_tables = !no_shared_tables;
   wo.two_references = !no_two_references;
-  wo.plain_payloads = plain_payloads;
+  wo.plain_payloads = !no_plain_payloads;
 }
 
 void Tool::addPackFeatureOptions(PackFeatures* features, bool needs_base) {
@@ -187,10 +187,15 @@ void Tool::addPackFeatureOptions(PackFeatures* features, bool needs_base) {
                 help("never let a channel predict from two earlier targets (predictor 8, format 8.0, used "
                      "where it saves at least 1/64 of the payloads): larger where it would be used, but "
                      "readable by readers of formats 2.0 to 7.0"));
+  CLI::Option* no_plain = app_.add_flag(
+      "--no-plain-payloads", features->no_plain_payloads,
+      "Entropy-code every channel instead of storing a channel without entropy coding where that is "
+      "smaller (format 9.0 plain payloads: channels of a few entries, whose tables and coder states "
+      "outweigh their values): larger tiny files, but readable by readers of formats 1.0 to 8.0");
   app_.add_flag("--plain-payloads", features->plain_payloads,
-                "Store a channel without entropy coding where that is smaller (format 9.0 plain payloads: "
-                "channels of a few entries, whose tables and coder states outweigh their values): smaller "
-                "tiny files, readable only by readers of format 9.0");
+                "Store a channel without entropy coding where that is smaller (the default; kept for "
+                "scripts that ask for it)")
+      ->excludes(no_plain);
 }
 
 int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions& options,

@@ -70,18 +70,20 @@ class Tool {
   int readBaseAndTargets(const std::string& base_path, const MeshReadOptions& options,
                          const std::string& targets_path, int64_t base_index, const std::string& out_path,
                          BaseAndTargets* out);
-  /// The flags of morph-pack and morph-build that turn a packed-format feature off (or plain
-  /// payloads on).
+  /// The flags of morph-pack and morph-build that turn a packed-format feature off.
   struct PackFeatures {
     bool no_graph_contexts = false;  ///< --no-graph-contexts: the contexts of formats 2.0 to 5.0
     bool no_shared_tables = false;   ///< --no-shared-tables: every channel its own tables
     bool no_two_references = false;  ///< --no-two-references: never predictor 8
-    bool plain_payloads = false;     ///< --plain-payloads: format 9.0's plain payloads
+    bool no_plain_payloads = false;  ///< --no-plain-payloads: never format 9.0's plain payloads
+    /// --plain-payloads: asks for the default, kept for scripts that pass it; with
+    /// --no-plain-payloads, or where there are no entropy-coded payloads, a usage error.
+    bool plain_payloads = false;
     /// The matching WriteOptions fields.
     void applyTo(WriteOptions& wo) const;
   };
-  /// Adds --no-graph-contexts, --no-shared-tables, --no-two-references and --plain-payloads into
-  /// `*features`; `needs_base`: the first three apply with --base only (morph-pack), which their
+  /// Adds --no-graph-contexts, --no-shared-tables, --no-two-references, --no-plain-payloads and
+  /// --plain-payloads into `*features`; `needs_base`: the first three apply with --base only (morph-pack), which their
   /// help says.
   void addPackFeatureOptions(PackFeatures* features, bool needs_base);
   /// Adds `--graph stored|faces` (default 'stored'), how a packed file holds each base's

@@ -83,9 +83,9 @@ struct WriteOptions {
   /// packed (entropy layout): store a channel as a plain payload (format 9.0's plain-coding bit,
   /// docs/format-packed.md "Format 9.0: plain payloads": no tables, no entropy-coded stream)
   /// where that is smaller, as it is for channels of a few entries; the file is 9.0 when one
-  /// is. Off by default: readers of formats 1.0 to 8.0 cannot read a 9.0 file, and the saving
-  /// is a few dozen bytes a tiny channel. False: the files of formats 1.0 to 8.0 as before.
-  bool plain_payloads = false;
+  /// is. False: the files of formats 1.0 to 8.0, byte for byte as before (readers of those
+  /// formats cannot read 9.0). The block layout ignores it.
+  bool plain_payloads = true;
   /// With prediction bases: write 2.0 even when it is not smaller (test vectors of the format).
   bool force_version2 = false;
   /// packed: the payload layout. kBlock writes a format 3.0 file (no prediction graph: with
