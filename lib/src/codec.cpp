@@ -1987,7 +1987,7 @@ void putPlain(BitWriter& w, uint32_t v) {
 
 std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count) {
   const size_t n = c.entryCount(vertex_count);
-  if (n == 0) return {};
+  if (n == 0) return {uint8_t(rt::kPredictZero | rt::kPlainBit)};  // the mode byte alone
   const bool dense = c.storage == Storage::kDenseFloat;
   const uint32_t nc = c.components;
   const uint32_t base = c.storage == Storage::kSparseQuantized ? 0u : 0x80000000u;

@@ -95,8 +95,21 @@ TEST(PlainPayloads, OneEntryIsFiveBytesAsTheSpecSpellsThem) {
   auto coded = encodePackedChannels(oneTargetSet(3, {c}));
   ASSERT_TRUE(coded.isOk());
   EXPECT_EQ((*coded)[0].size(), 30u);
-  // No entries: no plain payload (the empty payload is 3 bytes either way).
-  EXPECT_TRUE(encodePlainPayload(quantizedChannel({}, {}), 3).empty());
+  // No entries: the mode byte alone, against 3 bytes entropy-coded; it decodes to no entries.
+  const Channel empty = quantizedChannel({}, {});
+  const std::vector<uint8_t> e = encodePlainPayload(empty, 3);
+  EXPECT_EQ(e, std::vector<uint8_t>{0x80});
+  ASSERT_EQ(decodeOne(e, rt::kSparseQuantized, 3, 0, 3, &idx, &val), nullptr);
+  EXPECT_TRUE(idx.empty());
+  EXPECT_TRUE(val.empty());
+  auto coded_empty = encodePackedChannels(oneTargetSet(3, {empty}));
+  ASSERT_TRUE(coded_empty.isOk());
+  EXPECT_EQ((*coded_empty)[0].size(), 3u);
+  WriteOptions wo;
+  wo.packed = true;
+  auto file = writeTargetFile(oneTargetSet(3, {empty}), wo);
+  ASSERT_TRUE(file.isOk()) << file.status().message();
+  EXPECT_EQ(payloadsOf(*file), std::vector<std::vector<uint8_t>>{e});
 }
 
 TEST(PlainPayloads, PredictorOneWhereEntriesRepeat) {

@@ -21,8 +21,8 @@ int main(int argc, char** argv) {
   app.add_option("--base", base_paths,
                  "Base mesh to predict from (repeatable, one per base; matched by fingerprint): "
                  "writes format 2.0 with its prediction graph (6.0 where graph contexts pay, 7.0 where shared "
-                 "tables do, 8.0 where two references do) when that is "
-                 "smaller than 1.0, else 1.0");
+                 "tables do, 8.0 where two references do, 9.0 where a payload is plain) when that is "
+                 "smaller than the file without it (1.0, or 4.0 or 9.0), else that file");
   std::string graph;
   tool.addGraphOption(&graph,
                       "With --base: 'stored' (the file holds each base's prediction graph) or 'faces' "

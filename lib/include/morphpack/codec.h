@@ -56,8 +56,9 @@ bool payloadUsesSharedTables(const std::vector<uint8_t>& payload);
 bool payloadUsesPlainCoding(const std::vector<uint8_t>& payload);
 /// The plain payload of channel `c` of a base of `vertex_count` vertices (format 9.0's mode bit 7,
 /// docs/format-packed.md "Format 9.0: plain payloads"): predictor 0 or 1, whichever takes fewer
-/// bits, every gap and residual an Elias gamma code in the raw bit stream. Empty for a channel
-/// without entries. Writers store it in place of the entropy-coded payload where it is smaller.
+/// bits, every gap and residual an Elias gamma code in the raw bit stream; for a channel without
+/// entries the mode byte alone (predictor 0). Writers store it in place of the entropy-coded
+/// payload where it is smaller.
 std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count);
 
 /// Encodes the deltas of every channel of `set`, in target order then channel order, into one
