@@ -1,16 +1,6 @@
 #include "base_meshes.h"
 
-#include <cctype>
-
 namespace morphpack {
-
-namespace {
-bool isGltfPath(const std::string& path) {
-  std::string ext = path.substr(path.find_last_of('.') == std::string::npos ? path.size() : path.find_last_of('.'));
-  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-  return ext == ".gltf" || ext == ".glb";
-}
-}  // namespace
 
 int readMeshFiles(const Tool& tool, const std::vector<std::string>& paths, std::vector<Mesh>& out) {
   for (const std::string& path : paths) {
@@ -40,7 +30,7 @@ int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths, cons
     const Mesh& mesh = plain[i];
     bool found = matches(mesh);
     if (found && !taken(mesh)) out.push_back(mesh);
-    if (isGltfPath(path) && !bases.empty()) {
+    if (Tool::isGltfPath(path) && !bases.empty()) {
       std::vector<std::pair<uint32_t, uint32_t>> primitives;
       for (const BaseFingerprint& b : bases) primitives.push_back({b.mesh_index, b.primitive_index});
       std::vector<Result<Mesh>> read = tool.readGltfPrimitives(path, primitives);

@@ -233,12 +233,8 @@ Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* inf
   // base of this file whose derived graph still needs its mesh, the primitive the base names
   // (its mesh and primitive index), where it is that base.
   std::vector<std::string> gltf_paths;
-  for (const std::string& p : base_mesh_paths_) {
-    const size_t dot = p.rfind('.');
-    std::string ext = dot == std::string::npos ? "" : p.substr(dot);
-    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
-    if (ext == ".gltf" || ext == ".glb") gltf_paths.push_back(p);
-  }
+  for (const std::string& p : base_mesh_paths_)
+    if (isGltfPath(p)) gltf_paths.push_back(p);
   rt::TargetFile file;  // its BASE and GRPH say which bases need a mesh
   if (!gltf_paths.empty() && file.open(bytes.data(), bytes.size(), nullptr)) {
     for (const std::string& p : gltf_paths) {
@@ -268,6 +264,13 @@ Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* inf
   options.base_meshes = base_meshes_given_;
   for (const Mesh& m : base_mesh_files_) options.base_meshes.push_back(&m);
   return readTargetFile(bytes.data(), bytes.size(), info, options);
+}
+
+bool Tool::isGltfPath(const std::string& path) {
+  const size_t dot = path.rfind('.');
+  std::string ext = dot == std::string::npos ? "" : path.substr(dot);
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".gltf" || ext == ".glb";
 }
 
 Status Tool::writeTargets(const std::string& path, const TargetSet& set,

@@ -119,6 +119,9 @@ class Tool {
   /// why it could not be read.
   std::vector<Result<Mesh>> readGltfPrimitives(const std::string& path,
                                                const std::vector<std::pair<uint32_t, uint32_t>>& primitives) const;
+  /// True when `path` names a glTF/GLB file by its extension (.gltf or .glb, any case): one whose
+  /// primitives readGltfPrimitives can read.
+  static bool isGltfPath(const std::string& path);
   /// Records `path` for --depfile as readFile does, for inputs read elsewhere (e.g. by worker
   /// threads with readInput). Not thread-safe: call it from the main thread.
   void recordInput(const std::string& path) const;
