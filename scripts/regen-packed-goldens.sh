@@ -8,7 +8,7 @@
 # --base testdata/face/base.obj (the default: shared tables), and the format 4.0
 # face.quantize.v4.mtp, packed from face.quantize.v1.mtf moved onto the parity lattice by scripts/make-parity-input.py,
 # the format 8.0 flag.quantize.v8.mtp, packed with --base testdata/flag/base.obj, and the format
-# 9.0 face.quantize.v9.mtp and face.threshold.v9.mtp, packed with the defaults; every file of
+# 9.0 face.quantize.v9.mtp, face.threshold.v9.mtp and face.diff.v9.mtp, packed with the defaults; every file of
 # an earlier format is packed with --no-plain-payloads) from the plain goldens beside them (morph-pack of one file each) and prints their sizes. Review
 # `git diff --stat testdata/golden` before committing: a changed .mtp means the packed
 # encoding the tools write has changed (tests/lit/morph-pack/golden.test and the unit test
@@ -70,10 +70,11 @@ printf '%-24s %7s -> %7s bytes (--base, shared tables)\n' face.diff.v7.mtp "$(wc
 "$bin/morph-pack" flag.quantize.v1.mtf --base ../flag/base.obj --no-plain-payloads -o flag.quantize.v8.mtp
 printf '%-24s %7s -> %7s bytes (--base, two references)\n' flag.quantize.v8.mtp "$(wc -c < flag.quantize.v1.mtf | tr -d ' ')" \
   "$(wc -c < flag.quantize.v8.mtp | tr -d ' ')"
-# Format 9.0: the quantized and thresholded rigs as morph-pack writes them by default (no
-# --base): their small channels are plain payloads, stored without tables or rANS states.
-for name in quantize threshold; do
+# Format 9.0: the quantized, thresholded and float rigs as morph-pack writes them by default (no
+# --base): the quantized rig's small channels are plain payloads, stored without tables or rANS
+# states; the float channels of the other two share tables (TABS without GRPH).
+for name in quantize threshold diff; do
   "$bin/morph-pack" face.$name.v1.mtf -o face.$name.v9.mtp
-  printf '%-24s %7s -> %7s bytes (plain payloads)\n' face.$name.v9.mtp "$(wc -c < face.$name.v1.mtf | tr -d ' ')" \
+  printf '%-24s %7s -> %7s bytes (defaults)\n' face.$name.v9.mtp "$(wc -c < face.$name.v1.mtf | tr -d ' ')" \
     "$(wc -c < face.$name.v9.mtp | tr -d ' ')"
 done

@@ -450,13 +450,39 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
           payloads.push_back(std::move(w.b));
         }
       }
-  } else if (options.packed && options.encoded) {
-    MORPHPACK_RETURN_IF_ERROR(copyEncoded(set, *options.encoded, payloads, nullptr));
-    plainWhereSmaller(nullptr);
-    parity = anyParity();
   } else if (options.packed) {
-    MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads));
+    if (options.encoded) {
+      MORPHPACK_RETURN_IF_ERROR(copyEncoded(set, *options.encoded, payloads, nullptr));
+    } else {
+      MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads));
+    }
     plainWhereSmaller(nullptr);
+    if (options.shared_tables && options.plain_payloads) {
+      // Format 9.0 (GRPH optional): the file without graphs may share tables too. The writer
+      // encodes the channels once more with shared tables, gives them plain payloads where
+      // smaller as well, and keeps the result with its TABS section where the whole is smaller.
+      std::vector<uint8_t> t;
+      MORPHPACK_ASSIGN_OR_RETURN(std::vector<std::vector<uint8_t>> with,
+                                 encodePackedChannels(set, options.threads, {}, nullptr, false, &t, false));
+      if (!t.empty()) {
+        auto bytesOf = [](const std::vector<std::vector<uint8_t>>& ps) {
+          uint64_t n = 0;
+          for (const std::vector<uint8_t>& p : ps) n += (p.size() + 7) & ~uint64_t(7);
+          return n;
+        };
+        const uint64_t own = bytesOf(payloads);
+        const size_t plain_own = plain;
+        payloads.swap(with);
+        plainWhereSmaller(nullptr);
+        if (bytesOf(payloads) + ((t.size() + 7) & ~uint64_t(7)) + kSectionEntrySize < own) {
+          tabs = std::move(t);
+          shared = true;
+        } else {
+          payloads.swap(with);
+          plain = plain_own;
+        }
+      }
+    }
     parity = anyParity();
   } else {
     for (size_t ti = 0; ti < set.targets.size(); ++ti)
@@ -473,7 +499,9 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       }
   }
 
-  sections.emplace_back(kTgts, targetsSection(with_graph ? (shared ? 4 : 3) : 2));
+  const size_t shared_payloads = size_t(std::count_if(
+      payloads.begin(), payloads.end(), [](const std::vector<uint8_t>& p) { return payloadUsesSharedTables(p); }));
+  sections.emplace_back(kTgts, targetsSection((with_graph ? 3 : 2) + (shared ? 1 : 0)));
   if (with_graph) sections.emplace_back(kGrph, std::move(grph.b));
   if (shared) sections.emplace_back(kTabs, std::move(tabs));
   for (auto& p : payloads) sections.emplace_back(kChan, std::move(p));
@@ -491,8 +519,9 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   Writer out;
   out.b.reserve(file_size);
   out.b.insert(out.b.end(), kMagic, kMagic + 4);
+  const bool tabs_without_graph = shared && !with_graph;  // only 9.0 has TABS without GRPH
   const uint16_t major = version3 ? kFormatVersion3Major
-                         : plain    ? kVersion9Major
+                         : plain || tabs_without_graph ? kVersion9Major
                          : two      ? kVersion8Major
                          : shared   ? kVersion7Major
                          : contexts ? kVersion6Major
@@ -555,9 +584,16 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   }
   if (options.report && options.report->version_major == 0) {
     options.report->version_major = major;
-    if (plain && options.report->reason.empty())
-      options.report->reason = "format 9.0: " + std::to_string(plain) + " channel" + (plain == 1 ? "" : "s") +
-                               " smaller as plain payloads (no tables, no entropy-coded stream)";
+    if ((plain || tabs_without_graph) && options.report->reason.empty()) {
+      std::string what;
+      if (plain)
+        what = std::to_string(plain) + " channel" + (plain == 1 ? "" : "s") +
+               " smaller as plain payloads (no tables, no entropy-coded stream)";
+      if (tabs_without_graph)
+        what += (plain ? "; " : "") + std::to_string(shared_payloads) + " channel" +
+                (shared_payloads == 1 ? "" : "s") + " taking shared tables without a prediction graph";
+      options.report->reason = "format 9.0: " + what;
+    }
   }
   return std::move(out.b);
 }

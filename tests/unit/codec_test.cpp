@@ -716,7 +716,10 @@ TEST(CodecV2, GraphPredictorsRoundTripExactly) {
   EXPECT_EQ(modes[1], rt::kPredictMirrorResidual | rt::kGraphContextBit);
   EXPECT_GE(modes[2] & 0x0f, rt::kPredictNeighbours);
   EXPECT_EQ(modes[2] & rt::kGraphContextBit, rt::kGraphContextBit);
-  auto v1 = writeTargetFile(s, WriteOptions{true});
+  WriteOptions v1_options;  // format 1.0
+  v1_options.packed = true;
+  v1_options.plain_payloads = false;
+  auto v1 = writeTargetFile(s, v1_options);
   ASSERT_TRUE(v1.isOk());
   auto smoothBytes = [](const std::vector<uint8_t>& file) {  // payloads of the three smooth targets
     TargetFileInfo info;

@@ -344,6 +344,8 @@ TEST(DerivedGraph, WriterDropsTheMirrorMapWhereItCostsMoreThanItSaves) {
     // when that is not smaller, the one without graphs.
     WriteOptions plain_options;
     plain_options.packed = true;
+    plain_options.shared_tables = false;  // as the file without graphs of `wo`
+    plain_options.plain_payloads = false;
     Result<std::vector<uint8_t>> plain = writeTargetFile(set, plain_options);
     ASSERT_TRUE(plain.isOk());
     const size_t with_it = std::min(with_mirror->size(), plain->size());

@@ -182,10 +182,11 @@ TEST(PlainPayloads, EveryStorageAndTheEndsOfTheRangesRoundTrip) {
 }
 
 TEST(PlainPayloads, GoldenFilesDecodeExactlyAndRepackByteForByte) {
-  // testdata/golden/face.{quantize,threshold}.v9.mtp are morph-pack of the plain goldens
-  // beside them (scripts/regen-packed-goldens.sh): 9.0 files without GRPH, whose
-  // small channels are plain payloads.
-  for (const std::string name : {"quantize", "threshold"}) {
+  // testdata/golden/face.{quantize,threshold,diff}.v9.mtp are morph-pack of the plain goldens
+  // beside them (scripts/regen-packed-goldens.sh): 9.0 files without GRPH. The quantized
+  // rig's small channels are plain payloads; the float channels of the thresholded and float
+  // rigs share tables (TABS at section 2, without a graph).
+  for (const std::string name : {"quantize", "threshold", "diff"}) {
     const std::vector<uint8_t> v9 = testdata("golden/face." + name + ".v9.mtp");
     const std::vector<uint8_t> plain = testdata("golden/face." + name + ".v1.mtf");
     const std::vector<uint8_t> v1 = testdata("golden/face." + name + ".v1.mtp");
@@ -193,13 +194,18 @@ TEST(PlainPayloads, GoldenFilesDecodeExactlyAndRepackByteForByte) {
     TargetFileInfo info;
     const TargetSet set = readSet(v9, &info);
     EXPECT_EQ(info.version_major, 9u) << name;
-    EXPECT_EQ(info.sections[2].type, "CHAN") << name;
+    EXPECT_EQ(info.sections[2].type, name == "quantize" ? "CHAN" : "TABS") << name;
+    for (const SectionInfo& sec : info.sections) EXPECT_NE(sec.type, "GRPH") << name;
     auto unpacked = writeTargetFile(set, WriteOptions{false});
     ASSERT_TRUE(unpacked.isOk());
     EXPECT_EQ(*unpacked, plain) << name;
-    size_t n_plain = 0;
-    for (const std::vector<uint8_t>& p : payloadsOf(v9)) n_plain += payloadUsesPlainCoding(p);
-    EXPECT_GE(n_plain, 2u) << name;
+    size_t n_plain = 0, n_shared = 0;
+    for (const std::vector<uint8_t>& p : payloadsOf(v9)) {
+      n_plain += payloadUsesPlainCoding(p);
+      n_shared += payloadUsesSharedTables(p);
+    }
+    EXPECT_EQ(n_plain, name == "quantize" ? 5u : 0u) << name;
+    EXPECT_EQ(n_shared, name == "quantize" ? 0u : 6u) << name;
     const TargetSet from_plain = readSet(plain);
     for (unsigned threads : {1u, 3u}) {
       WriteOptions wo = packPlain();

@@ -196,11 +196,13 @@ TEST(SharedTables, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   EXPECT_FALSE(groups[0].graph_contexts);
   EXPECT_EQ(groups[0].components, 3u);
   EXPECT_EQ(groups[0].count, rt::kGapContexts + 3 * rt::kValueClasses);
-  // The writer gives the golden again, on any thread count, and says why.
+  // The writer gives the golden again, on any thread count, and says why (without format 9.0,
+  // whose file without graphs shares tables too and is smaller: below).
   const TargetSet from_plain = readSet(plain);
   WriteOptions wo;
   wo.packed = true;
   wo.prediction_bases = {&mesh};
+  wo.plain_payloads = false;
   for (unsigned threads : {1u, 2u, 3u}) {
     wo.threads = threads;
     WriteReport report;
@@ -225,6 +227,39 @@ TEST(SharedTables, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   std::string err;
   ASSERT_TRUE(f.open(v7.data(), v7.size(), &err)) << err;
   EXPECT_EQ(f.versionMajor(), 7u);
+  // By default (format 9.0) the file without graphs shares tables as well: 9.0 with TABS at
+  // section 2 and no GRPH, smaller than the 7.0 golden, which it decodes as.
+  wo = WriteOptions{};
+  wo.packed = true;
+  wo.prediction_bases = {&mesh};
+  WriteReport report;
+  wo.report = &report;
+  auto v9 = writeTargetFile(from_plain, wo);
+  ASSERT_TRUE(v9.isOk()) << v9.status().message();
+  EXPECT_LT(v9->size(), v7.size());
+  EXPECT_EQ(report.version_major, 9u);
+  EXPECT_EQ(report.reason, "format 9.0 without a prediction graph: the file with the graph (" +
+                               std::to_string(v7.size()) + " bytes, graph included) is not smaller than the file without (" +
+                               std::to_string(v9->size()) + " bytes)");
+  TargetFileInfo info9;
+  expectSameChannels(readSet(*v9, &info9), from_plain);
+  EXPECT_EQ(info9.version_major, 9u);
+  ASSERT_GE(info9.sections.size(), 3u);
+  EXPECT_EQ(info9.sections[2].type, "TABS");
+  for (const SectionInfo& sec : info9.sections) EXPECT_NE(sec.type, "GRPH");
+  expectSameDecoding(*v9, v7);
+  // It is the file morph-pack writes without --base (the 9.0 golden), and without shared
+  // tables the file without graphs is the 1.0 golden (no channel of it is smaller plain).
+  WriteOptions no_base;
+  no_base.packed = true;
+  auto alone = writeTargetFile(from_plain, no_base);
+  ASSERT_TRUE(alone.isOk());
+  EXPECT_EQ(*alone, *v9);
+  EXPECT_EQ(*v9, testdata("golden/face.diff.v9.mtp"));
+  no_base.shared_tables = false;
+  auto unshared = writeTargetFile(from_plain, no_base);
+  ASSERT_TRUE(unshared.isOk());
+  EXPECT_EQ(*unshared, v1);
 }
 
 TEST(SharedTables, GraphContextChannelsShareTablesOfTheirOwnLayout) {

@@ -180,9 +180,9 @@ void Tool::addPackFeatureOptions(PackFeatures* features, bool needs_base) {
                      "instead of contexts from the graph neighbours (format 6.0): larger; with "
                      "--no-shared-tables too, readable by readers of those formats"));
   app_.add_flag("--no-shared-tables", features->no_shared_tables,
-                help("give every channel its own frequency tables instead of letting channels take tables "
-                     "shared by the whole file (format 7.0): larger, but readable by readers of formats 2.0 "
-                     "to 6.0"));
+                "Give every channel its own frequency tables instead of letting channels take tables shared by "
+                "the whole file (format 7.0, or 9.0 in a file without a prediction graph): larger, but "
+                "readable by readers of formats 1.0 to 6.0");
   app_.add_flag("--no-two-references", features->no_two_references,
                 help("never let a channel predict from two earlier targets (predictor 8, format 8.0, used "
                      "where it saves at least 1/64 of the payloads): larger where it would be used, but "
