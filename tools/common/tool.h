@@ -83,8 +83,8 @@ class Tool {
     void applyTo(WriteOptions& wo) const;
   };
   /// Adds --no-graph-contexts, --no-shared-tables, --no-two-references, --no-plain-payloads and
-  /// --plain-payloads into `*features`; `needs_base`: the first three apply with --base only (morph-pack), which their
-  /// help says.
+  /// --plain-payloads into `*features`; `needs_base`: --no-graph-contexts and --no-two-references
+  /// apply with --base only (morph-pack), which their help says.
   void addPackFeatureOptions(PackFeatures* features, bool needs_base);
   /// Adds `--graph stored|faces` (default 'stored'), how a packed file holds each base's
   /// prediction graph, into `*mode`; `help` says what it means to the tool.

@@ -32,9 +32,9 @@ int main(int argc, char** argv) {
   WriteOptions wo;
   wo.packed = true;
   app.add_flag("--force-v2", wo.force_version2,
-               "With --base: write the file with the prediction graph (format 2.0; 4.0, 5.0, 6.0, 7.0 or 8.0 "
+               "With --base: write the file with the prediction graph (format 2.0; 4.0, 5.0, 6.0, 7.0, 8.0 or 9.0 "
                "where the payloads or --graph need them) even when it is not smaller than the file "
-               "without (format 1.0)");
+               "without (format 1.0, 4.0 or 9.0)");
   Tool::PackFeatures features;
   tool.addPackFeatureOptions(&features, true);
   std::string layout = "entropy";
