@@ -451,36 +451,41 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
         }
       }
   } else if (options.packed) {
+    // Format 9.0 (GRPH optional): the file without graphs may share tables too. The writer
+    // encodes the channels with shared tables as well (`with`, and the TABS body `t`; one
+    // encoding gives both, unless the channels come encoded), gives them plain payloads where
+    // smaller as well, and keeps the result with its TABS section where the whole is smaller.
+    const bool try_tabs = options.shared_tables && options.plain_payloads;
+    std::vector<std::vector<uint8_t>> with;
+    std::vector<uint8_t> t;
     if (options.encoded) {
       MORPHPACK_RETURN_IF_ERROR(copyEncoded(set, *options.encoded, payloads, nullptr));
+      if (try_tabs) {
+        MORPHPACK_ASSIGN_OR_RETURN(with, encodePackedChannels(set, options.threads, {}, nullptr, false, &t, false));
+      }
+    } else if (try_tabs) {
+      MORPHPACK_ASSIGN_OR_RETURN(with,
+                                 encodePackedChannels(set, options.threads, {}, nullptr, false, &t, false, &payloads));
     } else {
       MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads));
     }
     plainWhereSmaller(nullptr);
-    if (options.shared_tables && options.plain_payloads) {
-      // Format 9.0 (GRPH optional): the file without graphs may share tables too. The writer
-      // encodes the channels once more with shared tables, gives them plain payloads where
-      // smaller as well, and keeps the result with its TABS section where the whole is smaller.
-      std::vector<uint8_t> t;
-      MORPHPACK_ASSIGN_OR_RETURN(std::vector<std::vector<uint8_t>> with,
-                                 encodePackedChannels(set, options.threads, {}, nullptr, false, &t, false));
-      if (!t.empty()) {
-        auto bytesOf = [](const std::vector<std::vector<uint8_t>>& ps) {
-          uint64_t n = 0;
-          for (const std::vector<uint8_t>& p : ps) n += (p.size() + 7) & ~uint64_t(7);
-          return n;
-        };
-        const uint64_t own = bytesOf(payloads);
-        const size_t plain_own = plain;
+    if (!t.empty()) {
+      auto bytesOf = [](const std::vector<std::vector<uint8_t>>& ps) {
+        uint64_t n = 0;
+        for (const std::vector<uint8_t>& p : ps) n += (p.size() + 7) & ~uint64_t(7);
+        return n;
+      };
+      const uint64_t own = bytesOf(payloads);
+      const size_t plain_own = plain;
+      payloads.swap(with);
+      plainWhereSmaller(nullptr);
+      if (bytesOf(payloads) + ((t.size() + 7) & ~uint64_t(7)) + kSectionEntrySize < own) {
+        tabs = std::move(t);
+        shared = true;
+      } else {
         payloads.swap(with);
-        plainWhereSmaller(nullptr);
-        if (bytesOf(payloads) + ((t.size() + 7) & ~uint64_t(7)) + kSectionEntrySize < own) {
-          tabs = std::move(t);
-          shared = true;
-        } else {
-          payloads.swap(with);
-          plain = plain_own;
-        }
+        plain = plain_own;
       }
     }
     parity = anyParity();

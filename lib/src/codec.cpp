@@ -1793,7 +1793,8 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
                                                                const std::vector<const PredictionGraph*>& graphs,
                                                                std::vector<uint64_t>* bytes_without_graph,
                                                                bool graph_contexts, std::vector<uint8_t>* shared_tables,
-                                                               bool two_references) {
+                                                               bool two_references,
+                                                               std::vector<std::vector<uint8_t>>* unshared) {
   if (threads > 1024)
     return usageError("pack: threads must be at most 1024, got " + std::to_string(threads));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
@@ -1811,6 +1812,7 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
   std::vector<std::vector<uint8_t>> out(earlier.size());
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   auto share = [&](std::vector<std::vector<uint8_t>>& payloads) {
+    if (unshared) *unshared = payloads;  // each channel with its own tables: what sharing starts from
     std::vector<uint8_t> tabs = finishPayloads(set.bases, views, earlier, kept, payloads, threads, graph_contexts,
                                                shared_tables != nullptr, two_references);
     if (shared_tables) *shared_tables = std::move(tabs);

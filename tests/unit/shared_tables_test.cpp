@@ -305,6 +305,26 @@ TEST(SharedTables, GraphContextChannelsShareTablesOfTheirOwnLayout) {
   ASSERT_TRUE(one.isOk());
   EXPECT_EQ(*one, *shared);
   EXPECT_EQ(tabs1, tabs);
+  // The payloads before sharing, which the same call gives on request, are those without
+  // shared tables, with the graph and without it (the writer's file without graphs), on any
+  // thread count; the shared ones are unchanged by the request.
+  for (unsigned threads : {1u, 3u}) {
+    for (bool with_graph : {true, false}) {
+      const std::vector<const PredictionGraph*> g = with_graph ? graphs : std::vector<const PredictionGraph*>{};
+      std::vector<std::vector<uint8_t>> before;
+      std::vector<uint8_t> t;
+      auto after = encodePackedChannels(s, threads, g, nullptr, with_graph, &t, false, &before);
+      auto alone = encodePackedChannels(s, threads, g, nullptr, with_graph);
+      ASSERT_TRUE(after.isOk() && alone.isOk());
+      EXPECT_EQ(before, *alone) << threads << " " << with_graph;
+      EXPECT_FALSE(t.empty());
+      EXPECT_NE(*after, before);
+      if (with_graph) {
+        EXPECT_EQ(*after, *shared);
+        EXPECT_EQ(t, tabs);
+      }
+    }
+  }
   WriteOptions wo;
   wo.packed = true;
   wo.prediction_bases = {&mesh};

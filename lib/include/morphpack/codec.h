@@ -90,12 +90,17 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
 /// (predictor 8, payloadUsesTwoReferences; the payloads must then be stored in a format 8.0
 /// file), where the payloads that use it are smaller by at least 1/64 of all the payloads (and
 /// shared tables) without it. False: the payloads of formats 1.0 to 7.0.
+/// `unshared`, when not null, receives the payloads as the same call with `shared_tables` null
+/// gives them, byte for byte, when `two_references` is false (the channels before sharing; with
+/// predictor 8 the encoder may take it back after sharing, so they can differ then). A writer
+/// that compares the file with shared tables against the one without needs one encoding.
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
                                                                const std::vector<const PredictionGraph*>& graphs,
                                                                std::vector<uint64_t>* bytes_without_graph = nullptr,
                                                                bool graph_contexts = false,
                                                                std::vector<uint8_t>* shared_tables = nullptr,
-                                                               bool two_references = false);
+                                                               bool two_references = false,
+                                                               std::vector<std::vector<uint8_t>>* unshared = nullptr);
 
 /// For tests of the decoders: the payload of channel `channel` (file order) of `set` under
 /// the given predictor (0..7), whatever the encoder would choose: `ref_distance` for the
