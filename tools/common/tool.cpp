@@ -169,6 +169,13 @@ void Tool::PackFeatures::applyTo(WriteOptions& wo) const {
   wo.plain_payloads = !no_plain_payloads;
 }
 
+std::string Tool::PackFeatures::conflict(bool block_layout, bool unpacked) const {
+  if (plain_payloads && unpacked) return "--plain-payloads codes the payloads of a packed file: drop --plain";
+  if (plain_payloads && block_layout)
+    return "--plain-payloads codes payloads of the entropy layout: drop it or --layout block";
+  return "";
+}
+
 void Tool::addPackFeatureOptions(PackFeatures* features, bool needs_base) {
   // "With --base: code ..." or "Code ...".
   auto help = [&](std::string text) {

@@ -81,6 +81,9 @@ class Tool {
     bool plain_payloads = false;
     /// The matching WriteOptions fields.
     void applyTo(WriteOptions& wo) const;
+    /// Why these flags do not go with the file the tool was asked to write (`block_layout`:
+    /// --layout block; `unpacked`: morph-build --plain), for usage(); empty when they do.
+    std::string conflict(bool block_layout, bool unpacked) const;
   };
   /// Adds --no-graph-contexts, --no-shared-tables, --no-two-references, --no-plain-payloads and
   /// --plain-payloads into `*features`; `needs_base`: --no-graph-contexts and --no-two-references

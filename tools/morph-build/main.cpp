@@ -138,10 +138,7 @@ int main(int argc, char** argv) {
     if (Status s = checkQuantizeOptions(qopt); !s) return tool.fail("", s);
   const bool block = layout == "block";
   if (block && plain) return tool.usage("--layout is the layout of a packed file: drop --plain");
-  if (features.plain_payloads && plain)
-    return tool.usage("--plain-payloads codes the payloads of a packed file: drop --plain");
-  if (features.plain_payloads && block)
-    return tool.usage("--plain-payloads codes payloads of the entropy layout: drop it or --layout block");
+  if (std::string why = features.conflict(block, plain); !why.empty()) return tool.usage(why);
 
   // The packer predicts from the base mesh, as morph-pack --base BASE does. A single glTF/GLB
   // input brings its targets without a base mesh file: packed as morph-pack packs it then.

@@ -56,10 +56,9 @@ int main(int argc, char** argv) {
   features.applyTo(wo);
   if (layout == "block") {
     if (!base_paths.empty()) return tool.usage("--layout block stores no prediction graph: drop --base");
-    if (features.plain_payloads)
-      return tool.usage("--plain-payloads codes payloads of the entropy layout: drop it or --layout block");
     wo.layout = PackedLayout::kBlock;
   }
+  if (std::string why = features.conflict(layout == "block", false); !why.empty()) return tool.usage(why);
 
   // The --base meshes also give the graphs of inputs packed with --graph faces.
   std::vector<Mesh> base_files;
