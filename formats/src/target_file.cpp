@@ -459,8 +459,18 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     std::vector<std::vector<uint8_t>> with;
     std::vector<uint8_t> t;
     if (options.encoded) {
-      MORPHPACK_RETURN_IF_ERROR(copyEncoded(set, *options.encoded, payloads, nullptr));
-      if (try_tabs) {
+      const EncodedChannels& e = *options.encoded;
+      MORPHPACK_RETURN_IF_ERROR(copyEncoded(set, e, payloads, nullptr));
+      if (!e.shared_tables.empty()) {
+        if (!e.tables_without_graph || e.unshared.size() != payloads.size())
+          return internalError("pack: the encoded payloads share tables, but not as a file without graphs");
+        if (!try_tabs)
+          return usageError("pack: the encoded payloads share tables without a graph, the write options do not "
+                            "allow them");
+        with = std::move(payloads);
+        payloads = e.unshared;
+        t = e.shared_tables;
+      } else if (try_tabs && !e.tables_without_graph) {
         MORPHPACK_ASSIGN_OR_RETURN(with, encodePackedChannels(set, options.threads, {}, nullptr, false, &t, false));
       }
     } else if (try_tabs) {

@@ -1970,8 +1970,12 @@ Result<EncodedChannels> PackedChannelEncoder::finish() {
   if (st.done != st.earlier.size()) return internalError("pack: the encoder did not encode every channel");
   std::vector<KeptChoice> kept(std::make_move_iterator(st.kept.begin()), std::make_move_iterator(st.kept.end()));
   st.kept.clear();
+  st.encoded.tables_without_graph =
+      st.shared_tables && std::all_of(st.views.begin(), st.views.end(), [](const rt::GraphView& v) { return !v.first; });
+  if (st.encoded.tables_without_graph) st.encoded.unshared = st.encoded.payloads;
   st.encoded.shared_tables = finishPayloads(st.bases, st.views, st.earlier, kept, st.encoded.payloads, st.threads,
                                             st.graph_contexts, st.shared_tables, st.two_references);
+  if (st.encoded.shared_tables.empty()) std::vector<std::vector<uint8_t>>().swap(st.encoded.unshared);
   return std::move(st.encoded);
 }
 

@@ -179,6 +179,40 @@ TEST(PackedChannelEncoder, TheWriterGivenItsPayloadsWritesTheSameFile) {
   auto given = writeTargetFile(s, wo);
   ASSERT_TRUE(given.isOk());
   EXPECT_EQ(*given, *v1);
+  // Without prediction bases, an encoder with shared tables gives the writer both files to
+  // compare (format 9.0: TABS without GRPH, and the channels with their own tables): the same
+  // file, on any thread count, without a second encoding.
+  for (unsigned threads : {1u, 3u}) {
+    EncodedChannels tables = encodeInTurn(s, {}, threads, false, true);
+    EXPECT_TRUE(tables.tables_without_graph);
+    ASSERT_FALSE(tables.shared_tables.empty()) << "the rig's channels share tables without a graph";
+    EXPECT_EQ(tables.unshared, encoded.payloads);
+    EXPECT_NE(tables.payloads, tables.unshared);
+    wo.encoded = &tables;
+    auto from_tables = writeTargetFile(s, wo);
+    ASSERT_TRUE(from_tables.isOk()) << from_tables.status().message();
+    EXPECT_EQ(*from_tables, *v1) << "threads " << threads;
+    // Formats 1.0 to 8.0 have no TABS without GRPH.
+    WriteOptions old = wo;
+    old.plain_payloads = false;
+    auto refused = writeTargetFile(s, old);
+    ASSERT_FALSE(refused.isOk());
+    EXPECT_EQ(refused.status().code(), ErrorCode::kUsage);
+    EXPECT_EQ(refused.status().message(),
+              "pack: the encoded payloads share tables without a graph, the write options do not allow them");
+  }
+  {
+    TargetFileInfo info;
+    ASSERT_TRUE(readTargetFile(v1->data(), v1->size(), &info).isOk());
+    EXPECT_EQ(info.version_major, 9u);
+    ASSERT_GE(info.sections.size(), 3u);
+    EXPECT_EQ(info.sections[2].type, "TABS");
+  }
+  // With a graph the encoder's tables are those of the file with the graph.
+  EncodedChannels with_graph = encodeInTurn(s, {&*graph}, 2, false, true);
+  EXPECT_FALSE(with_graph.tables_without_graph);
+  EXPECT_TRUE(with_graph.unshared.empty());
+  wo.encoded = &encoded;
   // Payloads of another set are refused before anything is written.
   encoded.payloads.pop_back();
   auto short_by_one = writeTargetFile(s, wo);

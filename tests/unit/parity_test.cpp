@@ -167,7 +167,9 @@ TEST(Parity, EveryPredictorRoundTripsExactlyIncludingTheEndsOfTheInt32Range) {
         Result<std::vector<uint8_t>> forced = encodePackedChannelWith(s, graphs, k, p, d, scale);
         ASSERT_TRUE(forced.isOk()) << forced.status().message();
         ASSERT_EQ((*forced)[0], uint8_t(p | rt::kParityBit)) << "channel " << k << " predictor " << p;
-        EncodedChannels enc{*chosen, without, {}};
+        EncodedChannels enc;
+        enc.payloads = *chosen;
+        enc.bytes_without_graph = without;
         enc.payloads[k] = *forced;
         WriteOptions wo = packed4();
         wo.prediction_bases = {&mesh};

@@ -182,7 +182,10 @@ int main(int argc, char** argv) {
       }
       encoder = std::make_unique<PackedChannelEncoder>(
           s.bases, graph ? std::vector<const PredictionGraph*>{&base_graph} : std::vector<const PredictionGraph*>{},
-          threads, !features.no_graph_contexts, graph && !features.no_shared_tables, graph && !features.no_two_references);
+          threads, !features.no_graph_contexts,
+          // Without a graph the file may share tables in format 9.0 only (with plain payloads).
+          !features.no_shared_tables && (graph || !features.no_plain_payloads),
+          graph && !features.no_two_references);
       encoder_ready = encoder.get();
       return Status::ok();
     };

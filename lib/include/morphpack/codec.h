@@ -118,6 +118,14 @@ struct EncodedChannels {
   std::vector<std::vector<uint8_t>> payloads;  ///< one per channel, in target then channel order
   std::vector<uint64_t> bytes_without_graph;   ///< per channel, as encodePackedChannels gives it
   std::vector<uint8_t> shared_tables;          ///< format 7.0: the TABS section body (empty: none)
+  /// True when the encoder shared tables among channels without any prediction graph
+  /// (PackedChannelEncoder with shared tables and no graph): the file without graphs of format
+  /// 9.0, which the writer compares with the one whose channels keep their own tables.
+  bool tables_without_graph = false;
+  /// With tables_without_graph and shared_tables not empty: the payloads before sharing (each
+  /// channel with its own tables), so that the writer need not encode them again. Empty
+  /// otherwise.
+  std::vector<std::vector<uint8_t>> unshared;
 };
 
 /// encodePackedChannels one target at a time, so that a tool can encode each target's channels

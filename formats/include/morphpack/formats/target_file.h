@@ -101,7 +101,10 @@ struct WriteOptions {
   /// packed: the channel payloads already encoded by the caller (PackedChannelEncoder) for
   /// exactly this set, with the graphs of the prediction bases (none without prediction bases:
   /// 1.0 payloads), so the writer does not encode them again; when it falls back to the 1.0
-  /// file it encodes that one itself. Null: the writer encodes them.
+  /// file it encodes that one itself. Without prediction bases, payloads encoded with shared
+  /// tables (EncodedChannels::tables_without_graph) give the 9.0 file with TABS and the one
+  /// without from that one encoding; otherwise the writer encodes them with shared tables
+  /// itself (shared_tables and plain_payloads). Null: the writer encodes them.
   const EncodedChannels* encoded = nullptr;
   /// When not null, receives the format written and why.
   WriteReport* report = nullptr;
