@@ -74,8 +74,8 @@ struct WriteOptions {
   /// False: the files of formats 2.0 to 6.0, byte for byte as before. WriteOptions::encoded
   /// must have been encoded with the same setting. With plain_payloads as well, the file
   /// without prediction graphs may share tables too (format 9.0, TABS without GRPH): the
-  /// writer encodes its channels a second time with shared tables and keeps that file where it
-  /// is smaller.
+  /// writer keeps that file where it is smaller than the one whose channels keep their own
+  /// tables (one encoding gives both).
   bool shared_tables = true;
   /// With prediction bases: let channels predict from two earlier channels as well (predictor
   /// 8, format 8.0, docs/format-packed.md "Format 8.0: two references"), where that makes the
