@@ -49,6 +49,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
+  tool.allowOutputOverTargets();  // `-o IN` rewrites the target file in place
   if (wo.force_version2 && base_paths.empty()) return tool.usage("--force-v2 needs --base MESH");
   if (graph == "faces" && base_paths.empty())
     return tool.usage("--graph faces needs --base MESH (the mesh whose faces give the graph)");
@@ -64,6 +65,7 @@ int main(int argc, char** argv) {
   std::vector<Mesh> base_files;
   if (int rc = readMeshFiles(tool, base_paths, base_files); rc >= 0) return rc;
   for (const Mesh& m : base_files) tool.addBaseMesh(m);
+  if (std::count(inputs.begin(), inputs.end(), "-") > 1) return tool.usage("'-' (stdin) can be given only once");
   std::vector<TargetSet> sets;
   for (size_t i = 0; i < inputs.size(); ++i) {
     tool.progress("reading", i, inputs.size());
@@ -72,8 +74,13 @@ int main(int argc, char** argv) {
     sets.push_back(std::move(s).value());
   }
   tool.progress("reading", inputs.size(), inputs.size());
-  Result<TargetSet> merged = mergeTargetSets(sets);
-  if (!merged) return tool.fail(inputs.size() == 1 ? inputs[0] : "", merged.status());
+  MergeFailure at;
+  Result<TargetSet> merged = mergeTargetSets(sets, &at);
+  if (!merged) {
+    auto shown = [](const std::string& p) { return p == "-" ? std::string("<stdin>") : p; };
+    return tool.fail(shown(inputs[at.input]), Status(merged.status().code(), merged.status().message() + " ('" +
+                                                                             shown(inputs[at.other]) + "')"));
+  }
   // Each --base file gives the meshes (for a glTF, the primitives) that match a base.
   std::vector<Mesh> bases;
   if (int rc = readBaseMeshes(tool, base_paths, base_files, merged->bases, bases); rc >= 0) return rc;
