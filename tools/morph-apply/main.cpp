@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   app.add_flag("--ply-binary", ply_binary, "Write binary little-endian PLY instead of ASCII");
   tool.addBaseMeshOption();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
+  if (out_path == "-" && format.empty()) return tool.usage("-o - (stdout) needs --format (obj, ply, gltf or glb)");
 
   BlendOptions options;
   options.mode = mode == "average" ? BlendMode::kAverage : mode == "convex" ? BlendMode::kConvex : BlendMode::kAdditive;
