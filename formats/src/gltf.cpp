@@ -390,14 +390,14 @@ Result<Gltf> loadGltf(const std::string& path, const std::vector<uint8_t>& bytes
       if (uri->string.rfind("data:", 0) == 0) continue;  // tinygltf decodes data URIs
       std::string name = decodeUri(uri->string);
       if (path == "-")
-        return unsupported(where + ": external buffer '" + name + "' cannot be read when the glTF comes from stdin");
+        return unsupported(where + ": external buffer " + quotedName(name) + " cannot be read when the glTF comes from stdin");
       size_t colon = name.find(':'), slash = name.find_first_of("/\\");
       if (colon != std::string::npos && colon > 1 && (slash == std::string::npos || colon < slash))
-        return unsupported(where + ": external buffer '" + name + "' is a URL; only local files are read");
+        return unsupported(where + ": external buffer " + quotedName(name) + " is a URL; only local files are read");
       if (!options.allow_external) {
         std::string problem = externalUriProblem(name);
         if (!problem.empty())
-          return unsupported(where + ": external buffer '" + name + "' " + problem + " (allowed only with --allow-external)");
+          return unsupported(where + ": external buffer " + quotedName(name) + " " + problem + " (allowed only with --allow-external)");
       }
       std::string file = joinPath(base_dir, name);
       if (fs_context.files.count(file)) continue;
@@ -406,9 +406,9 @@ Result<Gltf> loadGltf(const std::string& path, const std::vector<uint8_t>& bytes
         options.files_read->push_back(file);
       auto content = readInput(file);
       if (!content)
-        return Status(content.status().code(), where + ": external buffer '" + name + "': " + content.status().message());
+        return Status(content.status().code(), where + ": external buffer " + quotedName(name) + ": " + content.status().message());
       if (content->size() < byte_length)
-        return invalidInput(where + ": external buffer '" + name + "' has " + std::to_string(content->size()) + " bytes, byteLength is " + std::to_string(byte_length));
+        return invalidInput(where + ": external buffer " + quotedName(name) + " has " + std::to_string(content->size()) + " bytes, byteLength is " + std::to_string(byte_length));
       content->resize(byte_length);  // tinygltf wants the exact byteLength
       fs_context.files[file] = std::move(content).value();
     }
@@ -1043,7 +1043,7 @@ Result<TargetSet> readGltfTargets(const std::string& path, const std::vector<uin
         target.name = name;
         for (int k = 2; used.count(target.name); ++k) target.name = name + "_" + std::to_string(k);
         if (target.name != name && options.warnings)
-          options.warnings->push_back(label + ": target " + std::to_string(t) + " '" + name + "' repeats a name; renamed to '" + target.name + "'");
+          options.warnings->push_back(label + ": target " + std::to_string(t) + " " + quotedName(name) + " repeats a name; renamed to " + quotedName(target.name));
         used.insert(target.name);
         const std::string tlabel = label + " target " + std::to_string(t);
         for (const auto& kv : prim.targets[t]) {
