@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstring>
 #include <cstdlib>
+#include <utility>
 
 namespace morphpack {
 
@@ -86,54 +87,75 @@ Status readInputInto(const std::string& path, std::vector<uint8_t>& out) {
   return s;
 }
 
-Status writeOutput(const std::string& path, const void* data, size_t size,
-                   const OutputOptions& options) {
-  if (path == "-") {
-    if (options.binary && isatty(STDOUT_FILENO))
-      return usageError("refusing to write binary output to a terminal");
-    MORPHPACK_RETURN_IF_ERROR(writeAll(STDOUT_FILENO, data, size));
-    return Status::ok();
+StagedOutput::StagedOutput(StagedOutput&& o) noexcept { *this = std::move(o); }
+
+StagedOutput& StagedOutput::operator=(StagedOutput&& o) noexcept {
+  if (this != &o) {
+    discard();
+    path_ = std::move(o.path_);
+    temp_ = std::move(o.temp_);
+    real_ = std::move(o.real_);
+    data_ = o.data_;
+    size_ = o.size_;
+    binary_ = o.binary_;
+    o.path_.clear();
+    o.temp_.clear();
+    o.data_ = nullptr;
+    o.size_ = 0;
   }
+  return *this;
+}
+
+StagedOutput::~StagedOutput() { discard(); }
+
+void StagedOutput::discard() {
+  if (!temp_.empty()) ::unlink(temp_.c_str());
+  temp_.clear();
+  path_.clear();
+}
+
+Result<StagedOutput> StagedOutput::stage(const std::string& path, const void* data, size_t size,
+                                         const OutputOptions& options) {
+  StagedOutput out;
+  out.path_ = path;
+  out.binary_ = options.binary;
   struct stat st;
-  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) return ioError("is a directory");
-  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode)) {
-    // A device, FIFO or socket (/dev/null, /dev/full, a pipe) cannot be replaced atomically and
-    // must never be replaced by a regular file (as root, rename() would do exactly that): write
-    // into it directly.
-    int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
-    if (fd < 0) return ioError(lowerFirst(osReason(errno)));
-    if (options.binary && isatty(fd)) {
-      ::close(fd);
+  if (path == "-" || (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode))) {
+    if (path != "-" && S_ISDIR(st.st_mode)) return ioError("is a directory");
+    if (path == "-" && options.binary && isatty(STDOUT_FILENO))
       return usageError("refusing to write binary output to a terminal");
-    }
-    Status s = writeAll(fd, data, size);
-    if (::close(fd) != 0 && s) s = ioError(lowerFirst(osReason(errno)));
-    return s;
+    // stdout, or a device, FIFO or socket (/dev/null, /dev/full, a pipe): it cannot be replaced
+    // atomically and must never be replaced by a regular file (as root, rename() would do
+    // exactly that), so commit() writes into it directly.
+    out.data_ = data;
+    out.size_ = size;
+    return out;
   }
   // An output that is a symbolic link to an existing file: replace the file it points to (in
   // its own folder, so that the rename stays atomic), not the link.
-  std::string real = path;
+  out.real_ = path;
   if (::lstat(path.c_str(), &st) == 0 && S_ISLNK(st.st_mode)) {
     if (char* resolved = ::realpath(path.c_str(), nullptr)) {
-      real = resolved;
+      out.real_ = resolved;
       std::free(resolved);
     }
   }
   std::string dir = ".";
-  std::string base = real;
-  size_t slash = real.find_last_of('/');
+  std::string base = out.real_;
+  size_t slash = out.real_.find_last_of('/');
   if (slash != std::string::npos) {
-    dir = slash == 0 ? "/" : real.substr(0, slash);
-    base = real.substr(slash + 1);
+    dir = slash == 0 ? "/" : out.real_.substr(0, slash);
+    base = out.real_.substr(slash + 1);
   }
   std::string tmpl = dir + "/." + base + ".tmp.XXXXXX";
   std::vector<char> name(tmpl.begin(), tmpl.end());
   name.push_back('\0');
   int fd = mkstemp(name.data());
   if (fd < 0) return ioError(lowerFirst(osReason(errno)));
+  out.temp_ = name.data();  // from here on, failing removes it
   // Keep the permissions an existing output had; new files get 0666 & ~umask like fopen.
   mode_t mode;
-  if (::stat(real.c_str(), &st) == 0) {
+  if (::stat(out.real_.c_str(), &st) == 0) {
     mode = st.st_mode & 07777;
   } else {
     mode_t mask = umask(0);
@@ -142,12 +164,40 @@ Status writeOutput(const std::string& path, const void* data, size_t size,
   }
   fchmod(fd, mode);
   Status s = writeAll(fd, data, size);
-  if (s && fsync(fd) != 0 && errno != EINVAL && errno != EROFS)
-    s = ioError(lowerFirst(osReason(errno)));
+  if (s && fsync(fd) != 0 && errno != EINVAL && errno != EROFS) s = ioError(lowerFirst(osReason(errno)));
   if (::close(fd) != 0 && s) s = ioError(lowerFirst(osReason(errno)));
-  if (s && ::rename(name.data(), real.c_str()) != 0) s = ioError(lowerFirst(osReason(errno)));
-  if (!s) ::unlink(name.data());
+  if (!s) return s;
+  return out;
+}
+
+Status StagedOutput::commit() {
+  if (path_.empty()) return internalError("output: commit() of nothing staged");
+  Status s = Status::ok();
+  if (!temp_.empty()) {
+    if (::rename(temp_.c_str(), real_.c_str()) != 0) s = ioError(lowerFirst(osReason(errno)));
+    else temp_.clear();
+  } else if (path_ == "-") {
+    s = writeAll(STDOUT_FILENO, data_, size_);
+  } else {
+    int fd = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+    if (fd < 0) {
+      s = ioError(lowerFirst(osReason(errno)));
+    } else if (binary_ && isatty(fd)) {
+      ::close(fd);
+      s = usageError("refusing to write binary output to a terminal");
+    } else {
+      s = writeAll(fd, data_, size_);
+      if (::close(fd) != 0 && s) s = ioError(lowerFirst(osReason(errno)));
+    }
+  }
+  discard();
   return s;
+}
+
+Status writeOutput(const std::string& path, const void* data, size_t size,
+                   const OutputOptions& options) {
+  MORPHPACK_ASSIGN_OR_RETURN(StagedOutput out, StagedOutput::stage(path, data, size, options));
+  return out.commit();
 }
 
 std::string pathStem(const std::string& path) {

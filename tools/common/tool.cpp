@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <clocale>
+#include <cstring>
 
 #include "morphpack/blend.h"
 #include "morphpack/formats/file_io.h"
@@ -76,11 +78,11 @@ Status expandResponseFiles(std::vector<std::string>& args, int depth) {
   return Status::ok();
 }
 
-// Escapes a path for a Make rule: spaces and '#' with a backslash, '$' doubled.
+// Escapes a path for a Make rule: spaces, tabs, '#' and ':' with a backslash, '$' doubled.
 std::string makeEscape(const std::string& p) {
   std::string o;
   for (char c : p) {
-    if (c == ' ' || c == '#' || c == '\t') o.push_back('\\');
+    if (c == ' ' || c == '#' || c == '\t' || c == ':') o.push_back('\\');
     if (c == '$') o.push_back('$');
     o.push_back(c);
   }
@@ -113,8 +115,8 @@ int Tool::parse(int argc, char** argv) {
 }
 
 int Tool::fail(const std::string& given_path, const Status& status) const {
-  const std::string path = failed_base_mesh_.empty() ? given_path : failed_base_mesh_;
-  failed_base_mesh_.clear();
+  const std::string path = failed_path_.empty() ? given_path : failed_path_;
+  failed_path_.clear();
   if (path.empty())
     std::fprintf(stderr, "%s: error: %s\n", name_.c_str(), status.message().c_str());
   else
@@ -229,13 +231,14 @@ Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* inf
     for (const std::string& p : base_mesh_paths_) {
       Result<Mesh> mesh = readMeshFile(p, MeshReadOptions{});
       if (!mesh) {
-        failed_base_mesh_ = p;
+        failed_path_ = p;
         return mesh.status();
       }
       base_mesh_files_.push_back(std::move(mesh).value());
     }
   }
   MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, readFile(path));
+  if (output_over_targets_ && path != "-") replaceable_inputs_.push_back(path);
   // A glTF/GLB --base-mesh holds one base per primitive, and a plain read gives one: for each
   // base of this file whose derived graph still needs its mesh, the primitive the base names
   // (its mesh and primitive index), where it is that base.
@@ -325,17 +328,55 @@ void Tool::recordInput(const std::string& path) const {
 }
 
 Status Tool::writeFile(const std::string& path, const void* data, size_t size, bool binary) const {
+  MORPHPACK_RETURN_IF_ERROR(checkNotInput(path));
+  MORPHPACK_RETURN_IF_ERROR(checkDepfile(path));
   OutputOptions o;
   o.binary = binary;
-  MORPHPACK_RETURN_IF_ERROR(writeOutput(path, data, size, o));
-  return writeDepfile(path);
+  MORPHPACK_ASSIGN_OR_RETURN(StagedOutput out, StagedOutput::stage(path, data, size, o));
+  StagedOutput dep;
+  std::string text;
+  if (!depfile_.empty()) {
+    text = depfileText(path);
+    o.binary = false;
+    Result<StagedOutput> d = StagedOutput::stage(depfile_, text.data(), text.size(), o);
+    if (!d) {
+      failed_path_ = depfile_;
+      return d.status();
+    }
+    dep = std::move(*d);
+  }
+  MORPHPACK_RETURN_IF_ERROR(out.commit());
+  if (depfile_.empty()) return Status::ok();
+  Status s = dep.commit();
+  if (!s) failed_path_ = depfile_;
+  return s;
 }
 
-Status Tool::writeDepfile(const std::string& target) const {
+Status Tool::checkNotInput(const std::string& path) const {
+  if (path != "-")
+    for (const std::string& in : inputs_)
+      if ((path == in || sameFile(path, in)) &&
+          std::find(replaceable_inputs_.begin(), replaceable_inputs_.end(), in) == replaceable_inputs_.end())
+        return usageError("is also an input of this run: not overwritten");
+  return Status::ok();
+}
+
+Status Tool::checkDepfile(const std::string& target) const {
   if (depfile_.empty()) return Status::ok();
-  std::string t = depfile_target_.empty() ? target : depfile_target_;
-  if (t.empty() || t == "-")
-    return usageError("--depfile needs --depfile-target when the output is stdout");
+  const std::string t = depfile_target_.empty() ? target : depfile_target_;
+  if (t.empty() || t == "-") return usageError("--depfile needs --depfile-target when the output is stdout");
+  Status refused = Status::ok();
+  if (depfile_ == "-" || (target != "-" && (depfile_ == target || sameFile(depfile_, target))))
+    refused = usageError("--depfile names the output: not overwritten");
+  for (const std::string& in : inputs_)
+    if (refused && (depfile_ == in || sameFile(depfile_, in)))
+      refused = usageError("--depfile names an input of this run: not overwritten");
+  if (!refused) failed_path_ = depfile_;
+  return refused;
+}
+
+std::string Tool::depfileText(const std::string& target) const {
+  const std::string t = depfile_target_.empty() ? target : depfile_target_;
   std::vector<std::string> deps;  // input order, each once
   for (const std::string& d : inputs_)
     if (std::find(deps.begin(), deps.end(), d) == deps.end()) deps.push_back(d);
@@ -343,9 +384,24 @@ Status Tool::writeDepfile(const std::string& target) const {
   for (const std::string& d : deps) text += " \\\n  " + makeEscape(d);
   text += "\n";
   for (const std::string& d : deps) text += "\n" + makeEscape(d) + ":\n";
+  return text;
+}
+
+Status Tool::writeDepfile(const std::string& target) const {
+  if (depfile_.empty()) return Status::ok();
+  MORPHPACK_RETURN_IF_ERROR(checkDepfile(target));
+  const std::string text = depfileText(target);
   OutputOptions o;
   o.binary = false;
-  return writeOutput(depfile_, text.data(), text.size(), o);
+  Status s = writeOutput(depfile_, text.data(), text.size(), o);
+  if (!s) failed_path_ = depfile_;
+  return s;
+}
+
+Status Tool::flushStdout() {
+  // errno is what the failed write set; printf and fwrite may have failed before this flush.
+  if (std::fflush(stdout) == 0 && !std::ferror(stdout)) return Status::ok();
+  return ioError(errno ? lowerFirst(std::strerror(errno)) : "cannot write to stdout");
 }
 
 void Tool::progress(const char* what, size_t done, size_t total) const {

@@ -128,12 +128,33 @@ class Tool {
   /// Records `path` for --depfile as readFile does, for inputs read elsewhere (e.g. by worker
   /// threads with readInput). Not thread-safe: call it from the main thread.
   void recordInput(const std::string& path) const;
-  /// Writes an output atomically (see writeOutput) and then the --depfile, if one was asked for.
+  /// Writes an output atomically (see writeOutput) together with the --depfile, if one was asked
+  /// for: both are written to temporary files first and put in place only when both could be
+  /// written, so a failure leaves both files as they were. Refused where checkNotInput and
+  /// checkDepfile refuse. A failure about the depfile
+  /// makes the next fail() name the depfile.
   Status writeFile(const std::string& path, const void* data, size_t size, bool binary) const;
-  /// Writes the --depfile (if asked for) naming `target` as depending on every input read so
-  /// far. Tools whose primary output goes to stdout call this themselves; its target is
-  /// --depfile-target, or `target` when that is not given.
+  /// kUsage when `path` (not "-") is the same file as one of the inputs read so far: an output
+  /// never replaces an input of another kind (a mesh, a weights file, a target file read by a
+  /// tool whose output is not a target file), nor, without allowOutputOverTargets, any input.
+  Status checkNotInput(const std::string& path) const;
+  /// For the tools that rewrite target files (morph-threshold, morph-quantize, morph-pack,
+  /// morph-unpack): the output may replace a target file that readTargets reads (`-o IN`, as
+  /// `sed -i` does; every input is read whole before the output is written).
+  void allowOutputOverTargets() { output_over_targets_ = true; }
+  /// Why the --depfile cannot be written for the output `target` ("-" = stdout): stdout without
+  /// --depfile-target, or a depfile that is the output or one of the inputs read so far (kUsage;
+  /// the next fail() names the depfile). Ok without --depfile. Tools whose primary output goes
+  /// to stdout call it before they print, and writeDepfile after.
+  Status checkDepfile(const std::string& target) const;
+  /// Writes the --depfile (if asked for, after checkDepfile) naming `target` as depending on
+  /// every input read so far: its rule target is --depfile-target, or `target` when that is
+  /// not given.
   Status writeDepfile(const std::string& target) const;
+
+  /// Flushes what the tool printed to stdout: kIo with the reason (a full disk, a closed stdout)
+  /// when some of it could not be written, for tools whose output is text on stdout.
+  static Status flushStdout();
 
   /// Progress on stderr ("name: what 3/57") only when stderr is a terminal and not --quiet.
   void progress(const char* what, size_t done, size_t total) const;
@@ -150,6 +171,8 @@ class Tool {
   };
   /// Records the files of `report` for --depfile and warns what it holds, about `path`.
   void reportReader(const std::string& path, const ReaderReport& report) const;
+  /// The text of the --depfile for the output `target`.
+  std::string depfileText(const std::string& target) const;
 
   std::string name_;
   CLI::App app_;
@@ -159,13 +182,17 @@ class Tool {
   std::string depfile_;
   std::string depfile_target_;
   mutable std::vector<std::string> inputs_;
+  bool output_over_targets_ = false;
+  mutable std::vector<std::string> replaceable_inputs_;  // target files, with output_over_targets_
   std::vector<std::string> base_mesh_paths_;     // --base-mesh
   mutable bool base_meshes_read_ = false;         // base_mesh_paths_ read into base_mesh_files_
   mutable std::vector<Mesh> base_mesh_files_;     // the --base-mesh meshes
   // (path, mesh, primitive) of the glTF primitives readTargets has tried for derived graphs.
   mutable std::set<std::tuple<std::string, uint32_t, uint32_t>> gltf_primitives_read_;
   std::vector<const Mesh*> base_meshes_given_;    // addBaseMesh
-  mutable std::string failed_base_mesh_;          // the --base-mesh file the last failure is about
+  // The file the last failure is about when it is not the path fail() is given: a --base-mesh
+  // file, or the --depfile.
+  mutable std::string failed_path_;
 };
 
 /// Formats a number as printf("%.9g") in the C locale (round-trips float32 exactly).

@@ -26,6 +26,6 @@ int main(int argc, char** argv) {
   TargetSet set;
   if (int rc = diffInputs(tool, flags, output, threads, nullptr, set); rc >= 0) return rc;
   if (Status s = tool.writeTargets(output, std::move(set)); !s)
-    return tool.fail(output == "-" ? "<stdin>" : output, s);
+    return tool.fail(output == "-" ? "<stdout>" : output, s);
   return 0;
 }

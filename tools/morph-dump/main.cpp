@@ -1,6 +1,7 @@
 // morph-dump: a stable text view of a target file, for people and golden tests.
 // The format is specified in docs/tools/morph-dump.md; golden tests depend on it, so change it
 // only together with that page and every golden.
+#include <cerrno>
 #include <cinttypes>
 #include <cmath>
 #include <cstdio>
@@ -42,6 +43,8 @@ int main(int argc, char** argv) {
   TargetFileInfo info;
   Result<TargetSet> set = tool.readTargets(input, &info);
   if (!set) return tool.fail(input, set.status());
+  if (Status s = tool.checkDepfile("-"); !s) return tool.fail("", s);  // stdout: needs --depfile-target
+  errno = 0;  // what a failed write below sets
 
   std::printf("file: version=%u.%u layout=%s size=%" PRIu64 " sections=%zu\n", info.version_major,
               info.version_minor, info.packed() ? "packed" : "plain", info.file_size,
@@ -93,6 +96,8 @@ int main(int argc, char** argv) {
   }
   std::printf("total: bases=%zu targets=%zu channels=%zu entries=%zu payload-bytes=%" PRIu64 "\n",
               set->bases.size(), set->targets.size(), channels, entries, payload_bytes);
-  if (Status s = tool.writeDepfile("-"); !s) return tool.fail("", s);  // stdout: needs --depfile-target
+  // A full disk or a closed stdout: the dump is cut short, which must not pass for success.
+  if (Status s = Tool::flushStdout(); !s) return tool.fail("-", s);
+  if (Status s = tool.writeDepfile("-"); !s) return tool.fail("", s);
   return 0;
 }

@@ -83,6 +83,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
+  tool.allowOutputOverTargets();  // `-o IN` rewrites the target file in place
   opt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;
   opt.lattice = lattice == "bcc" ? Lattice::kBcc : lattice == "auto" ? Lattice::kAuto : Lattice::kCubic;
   opt.step_rule = stepRuleNamed(step_rule);

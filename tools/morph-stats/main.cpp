@@ -1,4 +1,5 @@
 // morph-stats: where the bytes of a target file go and how far it is from its reference.
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -143,10 +144,14 @@ int main(int argc, char** argv) {
   Result<PictureSet> pics = drawPictures(*set, ref ? &*ref : nullptr, mesh ? &*mesh : nullptr, view_name, ro);
   if (!pics) return tool.fail(base_path, pics.status());
   if (pics->skipped && !heatmap_dir.empty()) tool.warn("'" + base_path + "': " + pics->note);
+  if (!html_path.empty())
+    if (Status s = tool.checkNotInput(html_path); !s) return tool.fail(html_path, s);
   std::string text = json ? renderJson(view) : csv ? renderCsv(view) : renderText(view);
   if (output.empty() || output == "-") {
+    if (Status s = tool.checkDepfile("-"); !s) return tool.fail("", s);
+    errno = 0;  // what a failed write sets
     std::fwrite(text.data(), 1, text.size(), stdout);
-    if (std::fflush(stdout) != 0) return tool.fail("-", ioError("cannot write to stdout"));
+    if (Status s = Tool::flushStdout(); !s) return tool.fail("-", s);
     if (Status s = tool.writeDepfile("-"); !s) return tool.fail("", s);
   } else if (Status s = tool.writeFile(output, text.data(), text.size(), false); !s) {
     return tool.fail(output, s);

@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0u, 1024u));
   tool.addBaseMeshOption();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
+  tool.allowOutputOverTargets();  // `-o IN` rewrites the target file in place
   for (auto [flag, v] : {std::pair<const char*, double>{"--position", opt.position},
                          {"--normal", opt.normal}, {"--tangent", opt.tangent}, {"--other", opt.other}})
     if (!(v >= 0) || !std::isfinite(v))

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   app.add_option("-o,--output", output, "Plain output file ('-' = stdout)")->required();
   tool.addBaseMeshOption();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
+  tool.allowOutputOverTargets();  // `-o IN` rewrites the target file in place
   Result<TargetSet> set = tool.readTargets(input);
   if (!set) return tool.fail(input, set.status());
   if (Status s = tool.writeTargets(output, *set); !s) return tool.fail(output, s);
