@@ -29,8 +29,9 @@ int main(int argc, char** argv) {
                                  "of a packed one");
   bool no_base_prediction = false;
   app.add_flag("--no-base-prediction", no_base_prediction,
-               "Pack without the base mesh's prediction graph: format 1.0, the bytes of morph-pack "
-               "without --base (default: format 2.0 or later, the bytes of morph-pack --base BASE)");
+               "Pack without the base mesh's prediction graph: the bytes of morph-pack without --base "
+               "(format 9.0 where its shared tables or plain payloads are smaller, else 1.0; default: "
+               "the bytes of morph-pack --base BASE)");
 
   // morph-threshold's flags; its --relative is --threshold-relative here.
   ThresholdOptions topt;
