@@ -206,7 +206,8 @@ Result<BlendResult> blendTargets(const Mesh& base, const TargetSet& set, uint32_
     }
     size_t t = candidates[static_cast<size_t>(it - names.begin())];
     if (given[t]) return usageError("weight of '" + name + "' given twice");
-    if (!std::isfinite(w)) return usageError("weight of '" + name + "' is not finite");
+    if (!std::isfinite(w))
+      return usageError("weight of '" + name + "' is not finite (weights are float32: at most about 3.4e38)");
     given[t] = 1;
     target_weight[t] = static_cast<double>(w);
     sum += static_cast<double>(w);

@@ -188,7 +188,7 @@ TEST(Blend, UnknownNamesSuggestCloseOnes) {
   EXPECT_EQ(blendError(base, set, {{"jawOpen", 1}, {"jawOpen", 2}}, BlendMode::kAdditive),
             "weight of 'jawOpen' given twice");
   EXPECT_EQ(blendError(base, set, {{"jawOpen", std::numeric_limits<float>::infinity()}}, BlendMode::kAdditive),
-            "weight of 'jawOpen' is not finite");
+            "weight of 'jawOpen' is not finite (weights are float32: at most about 3.4e38)");
   // Targets of another base are not candidates.
   set.bases.push_back(set.bases[0]);
   set.targets[2].base = 1;
