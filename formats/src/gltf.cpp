@@ -211,7 +211,7 @@ Status decodeMeshoptView(Gltf* g, size_t view_index, const Value& ext) {
     return unsupported(where + "filter 'COLOR' is not supported: the installed meshoptimizer " +
                        meshoptVersion() + " has no colour filter decoder (meshoptimizer 0.25 and newer)");
   if (filter != "NONE" && filter != "OCTAHEDRAL" && filter != "QUATERNION" && filter != "EXPONENTIAL")
-    return unsupported(where + "filter '" + filter + "' is not supported");
+    return unsupported(where + "filter " + quotedName(filter) + " is not supported");
   std::vector<unsigned char> out(count * stride);
   int rc = 0;
   if (mode == "ATTRIBUTES") {
@@ -229,9 +229,9 @@ Status decodeMeshoptView(Gltf* g, size_t view_index, const Value& ext) {
     } else {
       rc = meshopt_decodeIndexSequence(out.data(), count, stride, data, src_length);
     }
-    if (filter != "NONE") return invalidInput(where + "filter '" + filter + "' on index data");
+    if (filter != "NONE") return invalidInput(where + "filter " + quotedName(filter) + " on index data");
   } else {
-    return unsupported(where + "mode '" + mode + "' is not supported");
+    return unsupported(where + "mode " + quotedName(mode) + " is not supported");
   }
   if (rc != 0) return invalidInput(where + "compressed data is corrupt (error " + std::to_string(rc) + ")");
   if (filter == "OCTAHEDRAL") {
@@ -318,7 +318,7 @@ Result<Gltf> loadGltf(const std::string& path, const std::vector<uint8_t>& bytes
     for (const Value& e : req->array) {
       if (!e.isString()) return invalidInput("extensionsRequired holds a non-string");
       if (!isSupportedExtension(e.string))
-        return unsupported("required extension '" + e.string + "' is not supported");
+        return unsupported("required extension " + quotedName(e.string) + " is not supported");
     }
   }
 
@@ -1060,7 +1060,7 @@ Result<TargetSet> readGltfTargets(const std::string& path, const std::vector<uin
             if (std::find(wanted.begin(), wanted.end(), channel_label) == wanted.end()) continue;
             found.insert(channel_label);
           } else if (!known) {
-            return unsupported(tlabel + ": target attribute '" + kv.first + "' is not supported");
+            return unsupported(tlabel + ": target attribute " + quotedName(kv.first) + " is not supported");
           }
           MORPHPACK_ASSIGN_OR_RETURN(AccessorData a, readAccessor(g, kv.second, tlabel + " " + kv.first));
           if (a.components < kind.min_components || a.components > kind.max_components)

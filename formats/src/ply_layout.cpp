@@ -4,6 +4,8 @@
 #include <cstring>
 #include <string>
 
+#include "morphpack/mesh.h"  // quotedName
+
 namespace morphpack {
 
 namespace {
@@ -93,7 +95,7 @@ bool isNumber(const uint8_t* b, const uint8_t* e, bool integer) {
 }
 
 std::string where(const Element& el, uint64_t entry) {
-  return "element '" + el.name + "' entry " + std::to_string(entry);
+  return "element " + quotedName(el.name) + " entry " + std::to_string(entry);
 }
 
 }  // namespace
@@ -124,8 +126,8 @@ Result<std::vector<uint8_t>> canonicalizePly(const std::vector<uint8_t>& bytes) 
       if (w.size() != 3 || w[0] != "format")
         return headerError(number, "expected 'format <ascii|binary_little_endian|binary_big_endian> 1.0'");
       if (w[1] != "ascii" && w[1] != "binary_little_endian" && w[1] != "binary_big_endian")
-        return headerError(number, "unknown format '" + w[1].substr(0, 40) + "'");
-      if (w[2] != "1.0") return headerError(number, "unsupported version '" + w[2].substr(0, 40) + "'");
+        return headerError(number, "unknown format " + quotedName(w[1].substr(0, 40)));
+      if (w[2] != "1.0") return headerError(number, "unsupported version " + quotedName(w[2].substr(0, 40)));
       format = w[1];
       continue;
     }
@@ -141,20 +143,20 @@ Result<std::vector<uint8_t>> canonicalizePly(const std::vector<uint8_t>& bytes) 
       bool integer = false;
       if (w.size() == 5 && w[1] == "list") {
         prop.count_size = typeSize(w[2], &integer);
-        if (prop.count_size == 0 || !integer) return headerError(number, "bad list count type '" + w[2].substr(0, 40) + "'");
+        if (prop.count_size == 0 || !integer) return headerError(number, "bad list count type " + quotedName(w[2].substr(0, 40)));
         prop.size = typeSize(w[3], &prop.integer);
-        if (prop.size == 0) return headerError(number, "unknown type '" + w[3].substr(0, 40) + "'");
+        if (prop.size == 0) return headerError(number, "unknown type " + quotedName(w[3].substr(0, 40)));
         prop.line = "property list " + w[2] + " " + w[3] + " " + w[4];
       } else if (w.size() == 3 && w[1] != "list") {
         prop.size = typeSize(w[1], &prop.integer);
-        if (prop.size == 0) return headerError(number, "unknown type '" + w[1].substr(0, 40) + "'");
+        if (prop.size == 0) return headerError(number, "unknown type " + quotedName(w[1].substr(0, 40)));
         prop.line = "property " + w[1] + " " + w[2];
       } else {
         return headerError(number, "expected 'property <type> <name>' or 'property list <type> <type> <name>'");
       }
       elements.back().properties.push_back(prop);
     } else {
-      return headerError(number, "unexpected '" + w[0].substr(0, 40) + "'");
+      return headerError(number, "unexpected " + quotedName(w[0].substr(0, 40)));
     }
   }
 
@@ -165,7 +167,7 @@ Result<std::vector<uint8_t>> canonicalizePly(const std::vector<uint8_t>& bytes) 
   for (const Element& el : elements) {
     if (el.properties.empty()) continue;
     if (el.count > uint64_t(end - p))
-      return invalidInput("ply: element '" + el.name + "' claims " + std::to_string(el.count) +
+      return invalidInput("ply: element " + quotedName(el.name) + " claims " + std::to_string(el.count) +
                           " entries, more than the " + std::to_string(end - data) + " bytes of data hold");
     for (uint64_t entry = 0; entry < el.count; ++entry) {
       for (const Property& prop : el.properties) {
@@ -194,7 +196,7 @@ Result<std::vector<uint8_t>> canonicalizePly(const std::vector<uint8_t>& bytes) 
           for (uint64_t v = 0; v < values; ++v) {
             if (!nextToken(p, end, &tok)) return invalidInput("ply: the data ends inside " + where(el, entry));
             if (!isNumber(tok, p, prop.integer))
-              return invalidInput("ply: '" + std::string(tok, p).substr(0, 32) + "' is not " +
+              return invalidInput("ply: " + quotedName(std::string(tok, p).substr(0, 32)) + " is not " +
                                   (prop.integer ? "an integer" : "a number") + ", in " + where(el, entry));
           }
         }
