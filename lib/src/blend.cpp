@@ -53,7 +53,7 @@ std::string listWeights(const std::vector<std::pair<std::string, float>>& weight
   for (const auto& [name, w] : weights) {
     if (!pick(w)) continue;
     if (!out.empty()) out += ", ";
-    out += "'" + name + "'=" + shortFloat(w);
+    out += quotedName(name) + "=" + shortFloat(w);
   }
   return out;
 }
@@ -107,8 +107,8 @@ Result<std::vector<std::pair<std::string, float>>> parseWeightsText(const std::s
       return invalidInput("line " + std::to_string(line) + ": expected 'name weight'");
     for (size_t i = 0; i < out.size(); ++i)
       if (out[i].first == words[0])
-        return usageError("line " + std::to_string(line) + ": weight of '" + words[0] +
-                          "' given twice (first on line " + std::to_string(first_line[i]) + ")");
+        return usageError("line " + std::to_string(line) + ": weight of " + quotedName(words[0]) +
+                          " given twice (first on line " + std::to_string(first_line[i]) + ")");
     out.emplace_back(words[0], w);
     first_line.push_back(line);
   }
@@ -195,7 +195,7 @@ Result<BlendResult> blendTargets(const Mesh& base, const TargetSet& set, uint32_
   for (const auto& [name, w] : weights) {
     auto it = std::find(names.begin(), names.end(), name);
     if (it == names.end()) {
-      std::string m = "no target '" + name + "'";
+      std::string m = "no target " + quotedName(name);
       std::vector<std::string> close = suggestNames(name, names);
       if (!close.empty()) {
         m += " (did you mean ";
@@ -205,9 +205,9 @@ Result<BlendResult> blendTargets(const Mesh& base, const TargetSet& set, uint32_
       return usageError(m);
     }
     size_t t = candidates[static_cast<size_t>(it - names.begin())];
-    if (given[t]) return usageError("weight of '" + name + "' given twice");
+    if (given[t]) return usageError("weight of " + quotedName(name) + " given twice");
     if (!std::isfinite(w))
-      return usageError("weight of '" + name + "' is not finite (weights are float32: at most about 3.4e38)");
+      return usageError("weight of " + quotedName(name) + " is not finite (weights are float32: at most about 3.4e38)");
     given[t] = 1;
     target_weight[t] = static_cast<double>(w);
     sum += static_cast<double>(w);

@@ -9,7 +9,7 @@ namespace morphpack {
 namespace {
 
 std::string theBase(const DiffOptions& o) {
-  return o.base_name.empty() ? "the base" : "the base '" + o.base_name + "'";
+  return o.base_name.empty() ? "the base" : "the base " + quotedName(o.base_name);
 }
 
 std::string article(const std::string& word) {
@@ -115,9 +115,9 @@ Status parseDiffChannels(const std::string& list, DiffOptions& options) {
     std::string item = list.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     while (!item.empty() && item.front() == ' ') item.erase(item.begin());
     while (!item.empty() && item.back() == ' ') item.pop_back();
-    if (item.empty()) return usageError("empty item in channel list '" + list + "'");
+    if (item.empty()) return usageError("empty item in channel list " + quotedName(list));
     if (std::find(items.begin(), items.end(), item) != items.end())
-      return usageError("channel '" + item + "' is listed twice");
+      return usageError("channel " + quotedName(item) + " is listed twice");
     items.push_back(item);
     if (comma == std::string::npos) break;
     start = comma + 1;
@@ -137,8 +137,8 @@ Status parseDiffChannels(const std::string& list, DiffOptions& options) {
     } else if (validLabel(item)) {
       options.attribute_labels.push_back(item);
     } else {
-      return usageError("unknown channel '" + item +
-                        "' (expected all, position, normal, tangent, texcoordN, colorN or "
+      return usageError("unknown channel " + quotedName(item) +
+                        " (expected all, position, normal, tangent, texcoordN, colorN or "
                         "custom:NAME)");
     }
   }

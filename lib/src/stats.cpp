@@ -203,10 +203,10 @@ Result<SizeReport> measureSizes(const TargetSet& set, const FileLayout& layout,
 
   for (size_t ti = 0; ti < set.targets.size(); ++ti) {
     const Target& t = set.targets[ti];
-    if (t.base >= set.bases.size()) return invalidInput("stats: target '" + t.name + "' has no base");
+    if (t.base >= set.bases.size()) return invalidInput("stats: target " + quotedName(t.name) + " has no base");
     const uint32_t vc = set.bases[t.base].vertex_count;
     if (layout.channel_sections[ti].size() != t.channels.size())
-      return invalidInput("stats: layout of target '" + t.name + "' lists " +
+      return invalidInput("stats: layout of target " + quotedName(t.name) + " lists " +
                           std::to_string(layout.channel_sections[ti].size()) + " channels, the set has " +
                           std::to_string(t.channels.size()));
     const Target* ref_target = nullptr;
@@ -221,7 +221,7 @@ Result<SizeReport> measureSizes(const TargetSet& set, const FileLayout& layout,
       const Channel& c = t.channels[ci];
       uint32_t sec = layout.channel_sections[ti][ci];
       if (sec >= layout.sections.size())
-        return invalidInput("stats: target '" + t.name + "' channel " + c.label() +
+        return invalidInput("stats: target " + quotedName(t.name) + " channel " + printableText(c.label()) +
                             " names section " + std::to_string(sec) + " of " +
                             std::to_string(layout.sections.size()));
       if (r.section_roles[sec] == "payload" || sec < 2)
@@ -237,7 +237,7 @@ Result<SizeReport> measureSizes(const TargetSet& set, const FileLayout& layout,
       if (!layout.packed) {
         uint64_t idx = c.storage == Storage::kDenseFloat ? 0 : 4 * cs.entries;
         if (idx > cs.payload_bytes)
-          return invalidInput("stats: target '" + t.name + "' channel " + c.label() +
+          return invalidInput("stats: target " + quotedName(t.name) + " channel " + printableText(c.label()) +
                               ": payload is smaller than its indices");
         cs.index_bytes = idx;
         cs.value_bytes = cs.payload_bytes - idx;
@@ -303,7 +303,7 @@ Result<ErrorReport> measureErrors(const TargetSet& file, const TargetSet& refere
     int j = matchBase(file.bases[i], reference);
     if (j < 0) {
       const BaseFingerprint& b = file.bases[i];
-      return invalidInput("base " + std::to_string(i) + (b.name.empty() ? "" : " '" + b.name + "'") +
+      return invalidInput("base " + std::to_string(i) + (b.name.empty() ? "" : " " + quotedName(b.name)) +
                           " (" + std::to_string(b.vertex_count) + " vertices, position hash " +
                           hex64(b.position_hash) + ") matches no base of the reference");
     }
@@ -497,7 +497,7 @@ std::vector<GateFailure> checkGates(const TargetSet& file, const ErrorReport* er
   }
   for (const BlendSample& s : errors->blends) {
     for (const BlendChannelError& c : s.channels) {
-      std::string what = "blend '" + s.name + "' " + c.label;
+      std::string what = "blend " + quotedName(s.name) + " " + printableText(c.label);
       bool position = c.label == channelLabel(Semantic::kPosition, 0, "");
       if (position && (o.blend_max_error || o.max_error)) {
         for (const BlendBaseError& b : c.bases) {

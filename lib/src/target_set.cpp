@@ -88,7 +88,7 @@ Status validateTargetSet(const TargetSet& set) {
       return invalidInput("target " + quotedName(t.name) + " refers to base " + std::to_string(t.base) +
                           " of " + std::to_string(set.bases.size()));
     if (!names.insert({t.base, t.name}).second)
-      return invalidInput("duplicate target name '" + t.name + "'");
+      return invalidInput("duplicate target name " + quotedName(t.name));
     std::set<std::tuple<int, uint32_t, std::string>> channels;
     for (const Channel& c : t.channels) {
       if (!channels.insert({int(c.semantic), c.set, c.name}).second)

@@ -40,6 +40,16 @@ TEST(TargetFile, RoundTripsPlainAndPacked) {
   }
 }
 
+// A name read from a file may hold any bytes: the message shows it escaped, on one line.
+TEST(TargetFile, ADuplicateNameIsShownEscaped) {
+  TargetSet s = smallSet();
+  s.targets[0].name = "jaw\nOpen";
+  s.targets.push_back(s.targets[0]);
+  Status st = validateTargetSet(s);
+  EXPECT_EQ(st.code(), ErrorCode::kInvalidInput);
+  EXPECT_EQ(st.message(), "duplicate target name 'jaw\\x0aOpen'");
+}
+
 TEST(TargetFile, EveryTruncationIsRejected) {
   auto bytes = writeTargetFile(smallSet(), WriteOptions{});
   ASSERT_TRUE(bytes.isOk());
