@@ -94,19 +94,27 @@ inline void fuzzRuntime(const uint8_t* data, size_t size, bool fix_crc) {
   Result<TargetSet> lib = readTargetFile(data, size, nullptr, fuzzReadOptions());
   rt::TargetFile file;
   std::string error;
-  if (!file.open(data, size, &error)) {
-    if (error.empty()) fail("runtime open failed without a message");
-    if (lib) fail("the library reads the file but the runtime refuses it: " + error);
-    return;
+  {
+    // Opened here, decoded below through a copy once this one is gone: a copy must not read the
+    // original's memory (its prediction graphs).
+    rt::TargetFile original;
+    if (!original.open(data, size, &error)) {
+      if (error.empty()) fail("runtime open failed without a message");
+      if (lib) fail("the library reads the file but the runtime refuses it: " + error);
+      if (original.baseCount() || original.targetCount() || original.channelCount() || original.scratchBytes())
+        fail("a failed open left a half-read file: " + error);
+      return;
+    }
+    // Derived graphs (format 5.0): the mesh the library was given, where it is the base.
+    if (const Mesh* m = derivedGraphMesh())
+      for (uint32_t b = 0; b < original.baseCount(); ++b)
+        if (original.needsBaseMesh(b) &&
+            !original.setBaseMesh(b, m->positions.data(), m->vertexCount(), m->face_sizes.data(),
+                                  m->face_sizes.size(), m->face_indices.data(), m->face_indices.size(), &error) &&
+            error.empty())
+          fail("runtime setBaseMesh failed without a message");
+    file = original;
   }
-  // Derived graphs (format 5.0): the mesh the library was given, where it is the base.
-  if (const Mesh* m = derivedGraphMesh())
-    for (uint32_t b = 0; b < file.baseCount(); ++b)
-      if (file.needsBaseMesh(b) &&
-          !file.setBaseMesh(b, m->positions.data(), m->vertexCount(), m->face_sizes.data(), m->face_sizes.size(),
-                            m->face_indices.data(), m->face_indices.size(), &error) &&
-          error.empty())
-        fail("runtime setBaseMesh failed without a message");
   if (file.scratchBytes() > kMaxScratchBytes) {
     if (lib) fail("runtime wants " + std::to_string(file.scratchBytes()) + " bytes of scratch");
     return;

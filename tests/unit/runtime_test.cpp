@@ -5,12 +5,14 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <random>
 #include <sstream>
 
 #include "morphpack/blend.h"
 #include "morphpack/formats/target_file.h"
 #include "morphpack/runtime.h"
+#include "../fuzz/check.h"  // fixChecksums
 
 #include "../runtime/example.cpp"
 
@@ -418,4 +420,64 @@ TEST(Runtime, DecodesFormat2FilesExactly) {
     st.accumulate(weights.data(), b.data());
     EXPECT_EQ(0, std::memcmp(a.data(), b.data(), a.size() * 4)) << name;
   }
+}
+
+// A copy of an open file owns its prediction graphs: it decodes the same once the original is
+// gone (it used to keep pointers into the original's graphs: use after free).
+TEST(Runtime, ACopyDecodesWithoutTheOriginal) {
+  std::string path = std::string(MORPHPACK_TESTDATA) + "/golden/face.quantize.v2.mtp";
+  std::ifstream in(path, std::ios::binary);
+  std::vector<uint8_t> file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_FALSE(file.empty()) << path;
+  std::string error;
+  rt::TargetFile fresh;
+  ASSERT_TRUE(fresh.open(file.data(), file.size(), &error)) << error;
+  auto original = std::make_unique<rt::TargetFile>();
+  ASSERT_TRUE(original->open(file.data(), file.size(), &error)) << error;
+  rt::TargetFile copied(*original);
+  rt::TargetFile assigned;
+  assigned = *original;
+  original.reset();
+  std::vector<uint64_t> scratch((fresh.scratchBytes() + 7) / 8);
+  ASSERT_GT(fresh.channelCount(), 1u);
+  for (const rt::TargetFile* f : {&copied, &assigned}) {
+    ASSERT_EQ(f->channelCount(), fresh.channelCount());
+    for (size_t c = 0; c < fresh.channelCount(); ++c) {
+      const rt::ChannelInfo& info = fresh.channel(c);
+      std::vector<uint32_t> want_i(info.entries), got_i(info.entries);
+      std::vector<float> want_d(size_t(info.entries) * info.components), got_d(want_d.size());
+      ASSERT_TRUE(fresh.decodeChannel(c, want_i.data(), want_d.data(), scratch.data(), scratch.size() * 8, &error))
+          << error;
+      ASSERT_TRUE(f->decodeChannel(c, got_i.data(), got_d.data(), scratch.data(), scratch.size() * 8, &error))
+          << error;
+      EXPECT_EQ(got_i, want_i) << c;
+      EXPECT_EQ(0, std::memcmp(got_d.data(), want_d.data(), want_d.size() * 4)) << c;
+    }
+  }
+}
+
+// A failed open leaves the object empty, as a new one, whatever it held before and however
+// far the reading got: here the last channel names the payload section of the first, which is
+// found only after every target and channel was listed.
+TEST(Runtime, AFailedOpenLeavesNothingHalfRead) {
+  TargetSet s = rig();
+  std::vector<uint8_t> good = fileOf(s, false);
+  std::vector<uint8_t> bad = good;
+  uint64_t tgts_off, tgts_len;
+  std::memcpy(&tgts_off, &bad[32 + 24 + 8], 8);  // section 1, TGTS: its offset and size
+  std::memcpy(&tgts_len, &bad[32 + 24 + 16], 8);
+  const uint32_t first_payload = 2;  // BASE, TGTS, then the payloads
+  std::memcpy(&bad[tgts_off + tgts_len - 4], &first_payload, 4);
+  fuzzcheck::fixChecksums(bad);
+  rt::TargetFile f;
+  std::string error;
+  ASSERT_TRUE(f.open(good.data(), good.size(), &error)) << error;
+  ASSERT_GT(f.channelCount(), 0u);
+  EXPECT_FALSE(f.open(bad.data(), bad.size(), &error));
+  EXPECT_NE(error.find("payload section is missing or shared"), std::string::npos) << error;
+  EXPECT_EQ(f.baseCount(), 0u);
+  EXPECT_EQ(f.targetCount(), 0u);
+  EXPECT_EQ(f.channelCount(), 0u);
+  EXPECT_EQ(f.scratchBytes(), 0u);
+  EXPECT_EQ(f.versionMajor(), 1u);
 }

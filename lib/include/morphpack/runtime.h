@@ -1692,15 +1692,20 @@ struct SparseTargets {
 class TargetFile {
  public:
   /// Validates header, section table, checksums, BASE and TGTS (and the reference structure of
-  /// packed payloads); reads format 1.x, 2.0, 3.0 (block layout), 4.0 (parity-coupled payloads), 5.0 (derived prediction graphs) and 6.0 (graph contexts) and decodes the
-  /// prediction graphs (GRPH) of 2.0, 4.0, 5.0 and 6.0 files (5.0 and 6.0: derived graphs wait for setBaseMesh) into
-  /// memory it owns. Payload contents are validated when they are decoded.
+  /// packed payloads); reads format 1.x, 2.0, 3.0 (block layout), 4.0 (parity-coupled
+  /// payloads), 5.0 (derived prediction graphs), 6.0 (graph contexts), 7.0 (shared tables), 8.0
+  /// (two references) and 9.0 (plain payloads) and decodes the prediction graphs (GRPH; derived
+  /// graphs wait for setBaseMesh) into memory it owns. Payload contents are validated when they
+  /// are decoded. Whatever the object held before is dropped; when open fails the object is
+  /// empty (no base, target or channel), as a new one is. A copy of an open TargetFile is
+  /// independent of it (its graphs are its own); both read the same `data`.
   bool open(const uint8_t* data, size_t size, std::string* error);
 
   bool packed() const { return packed_; }
   /// 1, 2 (format 2.0 holds prediction graphs), 3 (format 3.0: the block layout), 4 (format
   /// 4.0: payloads may couple the parity of their components; prediction graphs optional), 5
-  /// (derived prediction graphs) or 6 (payloads may take their contexts from the graph).
+  /// (derived prediction graphs), 6 (payloads may take their contexts from the graph), 7
+  /// (shared tables), 8 (two references) or 9 (plain payloads).
   uint32_t versionMajor() const { return version9_ ? 9 : version8_ ? 8 : version7_ ? 7 : version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
   size_t baseCount() const { return bases_.size(); }
   const BaseInfo& base(size_t i) const { return bases_[i]; }
@@ -1769,10 +1774,30 @@ class TargetFile {
   }
   const char* decodeChain(uint32_t c, uint32_t* tables, uint32_t* slots) const;
 
+  /// A prediction graph and the view of it that decoding reads. The view points into `state`
+  /// (null where the graph waits for setBaseMesh), so a copy points into its own state.
   struct Graph {
     GraphState state;
     GraphView view;
+    Graph() = default;
+    Graph(const Graph& o) : state(o.state), view(o.view) { rebind(o.view); }
+    Graph(Graph&&) noexcept = default;  // moved vectors keep their arrays: the view stays valid
+    Graph& operator=(const Graph& o) {
+      if (this != &o) {
+        state = o.state;
+        view = o.view;
+        rebind(o.view);
+      }
+      return *this;
+    }
+    Graph& operator=(Graph&&) noexcept = default;
+    void rebind(const GraphView& from) {
+      view.first = from.first ? state.first.data() : nullptr;
+      view.neighbours = from.neighbours ? state.neighbours.data() : nullptr;
+      view.mirror = from.mirror ? state.mirror.data() : nullptr;
+    }
   };
+  bool openFile(const uint8_t* data, size_t size, std::string* error);
   bool packed_ = false;
   bool version2_ = false;
   bool version3_ = false;  ///< block layout: quantized payloads are blocks, float ones plain
@@ -1829,13 +1854,14 @@ inline uint32_t fourcc(const char* s) {
 }  // namespace detail
 
 inline bool TargetFile::open(const uint8_t* data, size_t size, std::string* error) {
+  *this = TargetFile();  // nothing of an earlier file stays
+  if (openFile(data, size, error)) return true;
+  *this = TargetFile();  // a failed open leaves no target and no channel half read
+  return false;
+}
+
+inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* error) {
   using detail::Cursor;
-  bases_.clear();
-  targets_.clear();
-  channels_.clear();
-  table_groups_.clear();
-  graphs_.clear();
-  max_entries_ = 0;
   if (size < 32 || std::memcmp(data, "MRPH", 4) != 0) return fail(error, "not a morphpack target file");
   Cursor h{data, size};
   h.pos = 4;
