@@ -90,6 +90,11 @@ c++ -std=c++17 "$here/main.cpp" -o "$work/count-targets-pc" $flags || fail "buil
 got=$("$work/count-targets-pc" "$work/face.mtp" "$work/base.obj")
 [[ "$got" == "$want" ]] || fail "pkg-config consumer printed:
 $got"
+# A GLB too: the link order of the .pc file's Requires decides whether tinygltf can read it.
+got=$("$work/count-targets-pc" "$work/face.mtp" "$root/testdata/gltf/good-small.glb" 2>&1) \
+  || fail "pkg-config consumer cannot read a GLB: $got"
+grep -q "^mesh vertices=" <<< "$got" || fail "pkg-config consumer printed for a GLB:
+$got"
 echo "install-test: ok: pkg-config consumer"
 # 3. The CMake + Ninja asset-build example against the installed tools (imported executables,
 #    find_package(morphpack COMPONENTS tools) in a project without languages).
