@@ -132,6 +132,11 @@ Result<std::vector<uint8_t>> canonicalizePly(const std::vector<uint8_t>& bytes) 
       continue;
     }
     if (w.empty() || w[0] == "comment" || w[0] == "obj_info") continue;
+    // Words are split at spaces and tabs only; Draco's reader splits at every isspace byte, so a
+    // vertical tab or form feed would make it read another header than this walk checked.
+    for (char c : line)
+      if ((static_cast<unsigned char>(c) < 0x20 && c != '\t') || c == 0x7f)
+        return headerError(number, "control character in the header");
     if (w[0] == "end_header" && w.size() == 1) {
       ended = true;
     } else if (w[0] == "element") {

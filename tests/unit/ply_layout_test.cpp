@@ -67,6 +67,11 @@ TEST(PlyLayout, HeaderErrorsNameTheLine) {
       {"ply\nformat ascii 1.0\nelement vertex 1\nproperty list float int v\nend_header\n",
        "ply: header line 4: bad list count type 'float'"},
       {"ply\nformat ascii 1.0\nelement vertex 1\n", "ply: the header has no end_header line"},
+      // Draco splits words at a vertical tab too (it read "element ve -1 ..." here and threw).
+      {"ply\nformat ascii 1.0\nelement ve\v-1\vrtex 1\nproperty float x\nend_header\n0\n",
+       "ply: header line 3: control character in the header"},
+      {"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\x7f\nend_header\n0\n",
+       "ply: header line 4: control character in the header"},
   };
   for (const Case& c : cases) {
     auto m = readPly(bytesOf(c.text));
