@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "morphpack/blend.h"
+#include "morphpack/normals.h"
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/gltf.h"
 #include "morphpack/runtime.h"
@@ -162,6 +163,11 @@ void Tool::addBaseInputOptions(MeshReadOptions* options, int64_t* base_index) {
       ->check(CLI::Range(-1, 1 << 30));
   app_.add_option("--base", *base_index, "Base index in the target file (default: the base the mesh matches)")
       ->check(CLI::NonNegativeNumber);
+  app_.add_option("--normals", base_normals_,
+                  "Base normals the normal deltas apply to: 'file' (as BASE carries them) or 'recompute' "
+                  "(area-weighted face normals, as morph-diff --normals recompute measured the deltas against)")
+      ->check(CLI::IsMember({"file", "recompute"}))
+      ->capture_default_str();
 }
 
 void Tool::PackFeatures::applyTo(WriteOptions& wo) const {
@@ -215,6 +221,11 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
   Result<Mesh> mesh = readMeshFile(base_path, options);
   if (!mesh) return fail(base_path, mesh.status());
   out->mesh = std::move(*mesh);
+  if (base_normals_ == "recompute")
+    if (size_t degenerate = recomputeNormals(out->mesh); degenerate > 0)
+      warn("'" + base_path + "': " + std::to_string(degenerate) +
+           (degenerate == 1 ? " vertex has" : " vertices have") +
+           " no face of non-zero area; its recomputed normal is (0, 0, 0)");
   addBaseMesh(out->mesh);
   Result<TargetSet> set = readTargets(targets_path);
   if (!set) return fail(targets_path, set.status());

@@ -53,8 +53,9 @@ class Tool {
   /// primitive is the base.
   void addBaseMeshOption();
   /// Adds the options of a tool that reads a base mesh and a target file of it (morph-apply,
-  /// morph-gltf): --allow-external, --mesh and --primitive into `*options` (a glTF base), and
-  /// --base, the base of the target file, into `*base_index` (-1: the one the mesh matches).
+  /// morph-gltf): --allow-external, --mesh and --primitive into `*options` (a glTF base),
+  /// --base, the base of the target file, into `*base_index` (-1: the one the mesh matches), and
+  /// --normals file|recompute, the base normals the normal deltas apply to (readBaseAndTargets).
   void addBaseInputOptions(MeshReadOptions* options, int64_t* base_index);
   /// A base mesh and the targets that apply to it (readBaseAndTargets).
   struct BaseAndTargets {
@@ -62,8 +63,8 @@ class Tool {
     TargetSet set;
     uint32_t base = 0;  ///< the base of `set` that `mesh` is (selectBase)
   };
-  /// Refuses `out_path` when it is one of the inputs, reads the base mesh `base_path` and hands
-  /// it over with addBaseMesh (it also gives the graphs of a file packed with --graph faces),
+  /// Refuses `out_path` when it is one of the inputs, reads the base mesh `base_path` (with
+  /// --normals recompute, replaces its normals as morph-diff does) and hands it over with addBaseMesh (it also gives the graphs of a file packed with --graph faces),
   /// reads the targets `targets_path` and selects the base of the set that the mesh is
   /// (selectBase with `base_index`). `*out` must stay where it is while the tool reads target
   /// files. Returns -1 to go on, or the exit code to return.
@@ -180,6 +181,7 @@ class Tool {
   bool verbose_ = false;
   bool progress_enabled_ = false;
   std::string depfile_;
+  std::string base_normals_ = "file";  // --normals of addBaseInputOptions
   std::string depfile_target_;
   mutable std::vector<std::string> inputs_;
   bool output_over_targets_ = false;
