@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cerrno>
 #include <clocale>
+#include <cstdlib>
 #include <cstring>
 
 #include "morphpack/blend.h"
@@ -77,6 +78,24 @@ Status expandResponseFiles(std::vector<std::string>& args, int depth) {
   }
   args = std::move(out);
   return Status::ok();
+}
+
+// True when `a` and `b` name the same file, existing or not: the same file, or the same name in
+// the same folder ("a.d" and "./a.d" before either exists).
+bool sameDestination(const std::string& a, const std::string& b) {
+  if (a == b || sameFile(a, b)) return true;
+  auto where = [](const std::string& p) {
+    const size_t slash = p.find_last_of('/');
+    const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : p.substr(0, slash);
+    std::string out;
+    if (char* real = ::realpath(dir.c_str(), nullptr)) {
+      out = std::string(real) + "/" + (slash == std::string::npos ? p : p.substr(slash + 1));
+      std::free(real);
+    }
+    return out;
+  };
+  const std::string x = where(a);
+  return !x.empty() && x == where(b);
 }
 
 // Escapes a path for a Make rule: spaces, tabs, '#' and ':' with a backslash, '$' doubled.
@@ -376,8 +395,9 @@ Status Tool::checkDepfile(const std::string& target) const {
   if (depfile_.empty()) return Status::ok();
   const std::string t = depfile_target_.empty() ? target : depfile_target_;
   if (t.empty() || t == "-") return usageError("--depfile needs --depfile-target when the output is stdout");
+  if (depfile_ == "-") return usageError("--depfile cannot be stdout: give a file");
   Status refused = Status::ok();
-  if (depfile_ == "-" || (target != "-" && (depfile_ == target || sameFile(depfile_, target))))
+  if (target != "-" && sameDestination(depfile_, target))
     refused = usageError("--depfile names the output: not overwritten");
   for (const std::string& in : inputs_)
     if (refused && (depfile_ == in || sameFile(depfile_, in)))
