@@ -1,8 +1,8 @@
 #include "morphpack/merge.h"
 
 #include <map>
-#include <utility>
 #include <string>
+#include <utility>
 
 namespace morphpack {
 

@@ -150,13 +150,7 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
   } else {
     base_bytes = std::vector<uint8_t>();
   }
-  if (recompute) {
-    size_t degenerate = recomputeNormals(*base);
-    if (degenerate > 0)
-      tool.warn("'" + shownPath(base_path) + "': " + std::to_string(degenerate) +
-                (degenerate == 1 ? " vertex has" : " vertices have") +
-                " no face of non-zero area; its recomputed normal is (0, 0, 0)");
-  }
+  if (recompute) tool.recomputeNormalsOf(*base, shownPath(base_path));
   if (Status s = checkDiffChannels(*base, opt); !s) return tool.fail(shownPath(base_path), s);
   set.bases.push_back(fingerprintMesh(*base));
   const BaseFingerprint& fingerprint = set.bases.back();

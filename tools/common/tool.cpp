@@ -240,11 +240,7 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
   Result<Mesh> mesh = readMeshFile(base_path, options);
   if (!mesh) return fail(base_path, mesh.status());
   out->mesh = std::move(*mesh);
-  if (base_normals_ == "recompute")
-    if (size_t degenerate = recomputeNormals(out->mesh); degenerate > 0)
-      warn("'" + base_path + "': " + std::to_string(degenerate) +
-           (degenerate == 1 ? " vertex has" : " vertices have") +
-           " no face of non-zero area; its recomputed normal is (0, 0, 0)");
+  if (base_normals_ == "recompute") recomputeNormalsOf(out->mesh, base_path);
   addBaseMesh(out->mesh);
   Result<TargetSet> set = readTargets(targets_path);
   if (!set) return fail(targets_path, set.status());
@@ -427,6 +423,12 @@ Status Tool::writeDepfile(const std::string& target) const {
   Status s = writeOutput(depfile_, text.data(), text.size(), o);
   if (!s) failed_path_ = depfile_;
   return s;
+}
+
+void Tool::recomputeNormalsOf(Mesh& mesh, const std::string& shown_path) const {
+  if (size_t degenerate = recomputeNormals(mesh); degenerate > 0)
+    warn("'" + shown_path + "': " + std::to_string(degenerate) + (degenerate == 1 ? " vertex has" : " vertices have") +
+         " no face of non-zero area; its recomputed normal is (0, 0, 0)");
 }
 
 Status Tool::flushStdout() {

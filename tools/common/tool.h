@@ -157,6 +157,10 @@ class Tool {
   /// when some of it could not be written, for tools whose output is text on stdout.
   static Status flushStdout();
 
+  /// Replaces the normals of `mesh` (recomputeNormals, as --normals recompute asks) and warns,
+  /// about `shown_path`, how many vertices got (0, 0, 0) for having no face of non-zero area.
+  void recomputeNormalsOf(Mesh& mesh, const std::string& shown_path) const;
+
   /// Progress on stderr ("name: what 3/57") only when stderr is a terminal and not --quiet.
   void progress(const char* what, size_t done, size_t total) const;
 

@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0u, 1024u));
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   tool.allowOutputOverTargets();  // `-o IN` rewrites the target file in place
+  if (std::count(inputs.begin(), inputs.end(), "-") > 1) return tool.usage("'-' (stdin) can be given only once");
   if (wo.force_version2 && base_paths.empty()) return tool.usage("--force-v2 needs --base MESH");
   if (graph == "faces" && base_paths.empty())
     return tool.usage("--graph faces needs --base MESH (the mesh whose faces give the graph)");
@@ -65,7 +66,6 @@ int main(int argc, char** argv) {
   std::vector<Mesh> base_files;
   if (int rc = readMeshFiles(tool, base_paths, base_files); rc >= 0) return rc;
   for (const Mesh& m : base_files) tool.addBaseMesh(m);
-  if (std::count(inputs.begin(), inputs.end(), "-") > 1) return tool.usage("'-' (stdin) can be given only once");
   std::vector<TargetSet> sets;
   for (size_t i = 0; i < inputs.size(); ++i) {
     tool.progress("reading", i, inputs.size());
