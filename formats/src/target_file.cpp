@@ -343,20 +343,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   // channels: no tables, no rANS states) takes the plain payload. It reads no other channel,
   // and the channels that read it see the same integers.
   auto plainWhereSmaller = [&](std::vector<uint64_t>* without_graph) {
-    if (!options.plain_payloads) return;
-    size_t k = 0;
-    for (const Target& t : set.targets)
-      for (const Channel& c : t.channels) {
-        std::vector<uint8_t>& p = payloads[k];
-        if (!payloadUsesSharedTables(p) && !payloadUsesPlainCoding(p)) {
-          std::vector<uint8_t> q = encodePlainPayload(c, set.bases[t.base].vertex_count);
-          if (without_graph && !q.empty()) (*without_graph)[k] = std::min<uint64_t>((*without_graph)[k], q.size());
-          if (!q.empty() && q.size() < p.size()) p = std::move(q);
-        }
-        ++k;
-      }
-    plain = size_t(std::count_if(payloads.begin(), payloads.end(),
-                                 [](const std::vector<uint8_t>& p) { return payloadUsesPlainCoding(p); }));
+    if (options.plain_payloads) plain = usePlainPayloadsWhereSmaller(set, payloads, without_graph);
   };
   auto plainName = [&](const std::string& name) {
     return plain ? "format 9.0 (" + std::to_string(plain) + " plain payload" + (plain == 1 ? "" : "s") +
@@ -481,16 +468,10 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     }
     plainWhereSmaller(nullptr);
     if (!t.empty()) {
-      auto bytesOf = [](const std::vector<std::vector<uint8_t>>& ps) {
-        uint64_t n = 0;
-        for (const std::vector<uint8_t>& p : ps) n += (p.size() + 7) & ~uint64_t(7);
-        return n;
-      };
-      const uint64_t own = bytesOf(payloads);
       const size_t plain_own = plain;
       payloads.swap(with);
       plainWhereSmaller(nullptr);
-      if (bytesOf(payloads) + ((t.size() + 7) & ~uint64_t(7)) + kSectionEntrySize < own) {
+      if (sharedTablesPayWithoutGraph(with, payloads, t.size())) {
         tabs = std::move(t);
         shared = true;
       } else {
@@ -759,7 +740,8 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
     return invalidInput("a format 7.0 file must have section 3 'TABS'");
   if (version2 && !info.packed()) return invalidInput("a format " + vname + " file must be packed");
   if (version3 && !info.packed()) return invalidInput("a format 3.0 file must be packed");
-  if (version4 && !info.packed()) return invalidInput("a format 4.0 file must be packed");
+  if (version4 && !info.packed())
+    return invalidInput(std::string("a format ") + (version9 ? "9.0" : "4.0") + " file must be packed");
   for (uint32_t i = first_chan; i < section_count; ++i) {
     bool ancillary = (types[i] & 0xff) >= 'a' && (types[i] & 0xff) <= 'z';
     if (types[i] != kChan && !ancillary)

@@ -14,6 +14,7 @@
 
 #include "morphpack/runtime.h"
 #include "morphpack/scale_fit.h"
+#include "morphpack/stats.h"
 #include "morphpack/twin.h"
 
 namespace morphpack {
@@ -2032,6 +2033,33 @@ std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count)
 
 bool payloadUsesPlainCoding(const std::vector<uint8_t>& payload) {
   return !payload.empty() && (payload[0] & rt::kPlainBit) != 0;
+}
+
+size_t usePlainPayloadsWhereSmaller(const TargetSet& set, std::vector<std::vector<uint8_t>>& payloads,
+                                    std::vector<uint64_t>* smallest) {
+  size_t k = 0;
+  for (const Target& t : set.targets)
+    for (const Channel& c : t.channels) {
+      if (k >= payloads.size()) break;
+      std::vector<uint8_t>& p = payloads[k];
+      if (!payloadUsesSharedTables(p) && !payloadUsesPlainCoding(p)) {
+        std::vector<uint8_t> q = encodePlainPayload(c, set.bases[t.base].vertex_count);
+        if (smallest && k < smallest->size() && !q.empty()) (*smallest)[k] = std::min<uint64_t>((*smallest)[k], q.size());
+        if (!q.empty() && q.size() < p.size()) p = std::move(q);
+      }
+      ++k;
+    }
+  return size_t(std::count_if(payloads.begin(), payloads.end(),
+                              [](const std::vector<uint8_t>& p) { return payloadUsesPlainCoding(p); }));
+}
+
+bool sharedTablesPayWithoutGraph(const std::vector<std::vector<uint8_t>>& own,
+                                 const std::vector<std::vector<uint8_t>>& shared, size_t tables_bytes) {
+  auto aligned = [](uint64_t n) { return (n + 7) & ~uint64_t(7); };
+  uint64_t own_bytes = 0, shared_bytes = aligned(tables_bytes) + kTargetFileSectionEntryBytes;
+  for (const std::vector<uint8_t>& p : own) own_bytes += aligned(p.size());
+  for (const std::vector<uint8_t>& p : shared) shared_bytes += aligned(p.size());
+  return tables_bytes > 0 && shared_bytes < own_bytes;
 }
 
 bool payloadUsesParity(const std::vector<uint8_t>& payload) {

@@ -824,15 +824,23 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
   return out;
 }
 
-/// Bytes of the packed payloads of `set` with `graphs` exactly (format 1.0 without graphs; with
-/// them the payloads of the format options.derived_graphs, graph_contexts and shared_tables
-/// give, plus the GRPH section of the bases that have a graph and the TABS section, each with
-/// its section table entry and 8 bytes of alignment, as the writer's rule counts them). With
-/// graphs, `without_graph` (when given) receives the encoder's estimate of the same payloads
-/// without graph predictors.
+/// Bytes of the packed payloads of `set` with `graphs` exactly, as the writer stores them: with
+/// graphs the payloads of the format options.derived_graphs, graph_contexts, shared_tables and
+/// two_references give, plus the GRPH section of the bases that have a graph and the TABS
+/// section, each with its section table entry and 8 bytes of alignment, as the writer's rule
+/// counts them; without graphs the file of format 9.0 (or 1.0 with neither shared tables nor
+/// plain payloads): each channel with its own tables, or with shared tables and the TABS
+/// section where that is smaller. Plain payloads (format 9.0) replace the entropy-coded ones
+/// where smaller, unless options.plain_payloads is false. With graphs, `without_graph` (when
+/// given) receives the encoder's estimate of the same payloads without graph predictors.
 Result<uint64_t> packedBytesWith(const TargetSet& set, unsigned threads, const QuantizeOptions& options,
                                  const std::vector<const PredictionGraph*>& used, uint64_t* without_graph) {
   constexpr uint64_t kSectionCost = kTargetFileSectionEntryBytes + 8;
+  auto payloadBytes = [](const std::vector<std::vector<uint8_t>>& payloads) {
+    uint64_t n = 0;
+    for (const std::vector<uint8_t>& p : payloads) n += p.size();
+    return n;
+  };
   uint64_t total = 0;
   bool any = false;
   size_t records = 0;
@@ -842,23 +850,37 @@ Result<uint64_t> packedBytesWith(const TargetSet& set, unsigned threads, const Q
       ++records;
       total += 8 + encodePredictionGraph(*g, options.derived_graphs).size();  // base, size, record
     }
+  if (!any) {
+    // The writer's file without graphs (target_file.cpp): format 9.0 may share tables.
+    if (!options.plain_payloads || !options.shared_tables) {
+      MORPHPACK_ASSIGN_OR_RETURN(std::vector<std::vector<uint8_t>> payloads, encodePackedChannels(set, threads));
+      if (options.plain_payloads) usePlainPayloadsWhereSmaller(set, payloads);
+      return payloadBytes(payloads);
+    }
+    std::vector<std::vector<uint8_t>> own;
+    std::vector<uint8_t> tables;
+    MORPHPACK_ASSIGN_OR_RETURN(std::vector<std::vector<uint8_t>> shared,
+                               encodePackedChannels(set, threads, {}, nullptr, false, &tables, false, &own));
+    usePlainPayloadsWhereSmaller(set, own);
+    if (tables.empty()) return payloadBytes(own);
+    usePlainPayloadsWhereSmaller(set, shared);
+    if (!sharedTablesPayWithoutGraph(own, shared, tables.size())) return payloadBytes(own);
+    return payloadBytes(shared) + tables.size() + kSectionCost;
+  }
   std::vector<uint64_t> estimate;
   std::vector<uint8_t> tables;
-  Result<std::vector<std::vector<uint8_t>>> payloads =
-      any ? encodePackedChannels(set, threads, used, &estimate, options.graph_contexts,
-                                 options.shared_tables ? &tables : nullptr, options.two_references)
-          : encodePackedChannels(set, threads);
-  if (!payloads) return payloads.status();
-  if (any) {
-    // The record count, and from format 5.0 a kind byte each record.
-    const bool kinds = options.derived_graphs || !tables.empty() ||
-                       std::any_of(payloads->begin(), payloads->end(), [](const std::vector<uint8_t>& p) {
-                         return payloadUsesGraphContexts(p) || payloadUsesTwoReferences(p);
-                       });
-    total += 4 + (kinds ? records : 0) + kSectionCost;
-  }
+  MORPHPACK_ASSIGN_OR_RETURN(std::vector<std::vector<uint8_t>> payloads,
+                             encodePackedChannels(set, threads, used, &estimate, options.graph_contexts,
+                                                  options.shared_tables ? &tables : nullptr, options.two_references));
+  size_t plain = options.plain_payloads ? usePlainPayloadsWhereSmaller(set, payloads, &estimate) : 0;
+  // The record count, and from format 5.0 a kind byte each record.
+  const bool kinds = options.derived_graphs || !tables.empty() || plain > 0 ||
+                     std::any_of(payloads.begin(), payloads.end(), [](const std::vector<uint8_t>& p) {
+                       return payloadUsesGraphContexts(p) || payloadUsesTwoReferences(p);
+                     });
+  total += 4 + (kinds ? records : 0) + kSectionCost;
   if (!tables.empty()) total += tables.size() + kSectionCost;
-  for (const std::vector<uint8_t>& p : *payloads) total += p.size();
+  total += payloadBytes(payloads);
   if (without_graph) {
     *without_graph = 0;
     for (uint64_t e : estimate) *without_graph += e;
@@ -967,19 +989,19 @@ Result<TargetSet> chooseLattice(const TargetSet& in, const QuantizeOptions& opti
 
 }  // namespace
 
-Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options) {
-  MORPHPACK_RETURN_IF_ERROR(checkQuantizeOptions(options));
-  bool graphs = false;
-  for (size_t b = 0; b < in.bases.size() && b < options.graphs.size(); ++b)
-    graphs = graphs || (options.graphs[b] && options.rounding == Rounding::kRate);
-  if (!graphs) return quantizeSet(in, options);
-  unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
+namespace {
+
+/// The rate choice (Rounding::kRate) with graphs: the aims, lattices and step rules tried as
+/// quantizeDeltas describes; `*bytes` receives the kept set's packed bytes.
+Result<TargetSet> chooseWithGraphs(const TargetSet& in, const QuantizeOptions& options, unsigned threads,
+                                   uint64_t* bytes_out) {
   QuantizeOptions first = options;
   if (options.step_rule == StepRule::kAuto) first.step_rule = StepRule::kLargest;
   uint64_t bytes = 0;
   Lattice kept = options.lattice;
   QuantizeCounts counts;
   MORPHPACK_ASSIGN_OR_RETURN(TargetSet chosen, chooseLattice(in, first, threads, &bytes, &kept, &counts));
+  *bytes_out = bytes;
   if (options.step_rule != StepRule::kAuto) return chosen;
   // StepRule::kAuto: the guaranteed steps too, on the lattice choice kept, where some channel's
   // search found a larger step (otherwise the set would be the same). A larger step is not
@@ -987,6 +1009,7 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   // each entry, and where the steps differ from channel to channel the aims at other targets'
   // integers go through scales (ICT-FaceKit at 1e-3: 283,857 bytes at the guaranteed steps
   // against 289,313 at the largest; Flamingo the other way).
+  *bytes_out = bytes;
   if (counts.larger_steps.load() == 0) {
     if (options.report) options.report->same_steps = true;
     return chosen;
@@ -1011,7 +1034,43 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
     r.previous_bytes = guaranteed_report.previous_bytes;
     r.guaranteed_kept = true;
   }
+  *bytes_out = guaranteed_bytes;
   return second;
+}
+
+}  // namespace
+
+Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options) {
+  MORPHPACK_RETURN_IF_ERROR(checkQuantizeOptions(options));
+  bool graphs = false;
+  for (size_t b = 0; b < in.bases.size() && b < options.graphs.size(); ++b)
+    graphs = graphs || (options.graphs[b] && options.rounding == Rounding::kRate);
+  // Without graphs each target is quantized on its own (quantizeTarget gives the same), so that
+  // morph-build can quantize targets as they are read.
+  if (!graphs) return quantizeSet(in, options);
+  const unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
+  uint64_t bytes = 0;
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet chosen, chooseWithGraphs(in, options, threads, &bytes));
+  // The rate choice picks each entry by estimates of the bits it costs; where the packed file
+  // (its tables, contexts, plain payloads) disagrees, the nearest integers can pack smaller (tiny
+  // rigs, by a few bytes). They are a candidate too, packed with and without the graphs, so that
+  // with graphs --rounding rate is never larger than --rounding nearest; a tie keeps the rate
+  // choice.
+  QuantizeOptions nearest = options;
+  nearest.rounding = Rounding::kNearest;
+  nearest.graphs.clear();
+  nearest.report = nullptr;
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet near, quantizeSet(in, nearest));
+  MORPHPACK_ASSIGN_OR_RETURN(uint64_t near_bytes, packedBytes(near, threads, options, {}));
+  MORPHPACK_ASSIGN_OR_RETURN(uint64_t with_graphs, packedBytes(near, threads, options, options.graphs));
+  near_bytes = std::min(near_bytes, with_graphs);
+  if (options.report) {
+    options.report->rate_bytes = bytes;
+    options.report->nearest_bytes = near_bytes;
+    options.report->nearest_kept = near_bytes < bytes;
+  }
+  if (near_bytes < bytes) return near;
+  return chosen;
 }
 
 }  // namespace morphpack

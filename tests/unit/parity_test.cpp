@@ -377,6 +377,14 @@ TEST(Parity, FileVersionIs4ExactlyWhenAPayloadUsesTheBitAndGraphsAreOptional) {
   std::string error;
   EXPECT_FALSE(rf.open(plain.data(), plain.size(), &error));
   EXPECT_EQ(error, "a format 4.0 file must be packed");
+  // Nor 9.0, and the message names the file's version.
+  plain[4] = 9;
+  fuzzcheck::fixChecksums(plain);
+  r = readTargetFile(plain.data(), plain.size());
+  ASSERT_FALSE(r.isOk());
+  EXPECT_EQ(r.status().message(), "a format 9.0 file must be packed");
+  EXPECT_FALSE(rf.open(plain.data(), plain.size(), &error));
+  EXPECT_EQ(error, "a format 9.0 file must be packed");
 }
 
 TEST(Parity, GoldenDecodesToTheLatticeRigAndRepacksByteForByte) {

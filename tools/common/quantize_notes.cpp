@@ -23,11 +23,11 @@ void noteQuantizeChoice(const Tool& tool, const QuantizeReport& report) {
   const std::string aimed = std::to_string(report.graph_aimed_bytes), previous = std::to_string(report.previous_bytes);
   if (report.graph_aimed_bytes > 0 && report.previous_bytes == 0)
     tool.note("aimed at the prediction graph: " + aimed + " packed bytes (graph included), at most 7/8 of the " +
-              std::to_string(report.aimed_without_graph_bytes) + " estimated for 1.0");
+              std::to_string(report.aimed_without_graph_bytes) + " estimated without it");
   else if (report.graph_aimed_bytes > 0)
     tool.note(report.graph_aimed ? "aimed at the prediction graph: " + aimed + " packed bytes (graph included) against " +
-                                       previous + " aimed at the previous entry (1.0)"
-                                 : "aimed at the previous entry: " + previous + " packed bytes (format 1.0) against " +
+                                       previous + " aimed at the previous entry (without the graph)"
+                                 : "aimed at the previous entry: " + previous + " packed bytes (without the graph) against " +
                                        aimed + " aimed at the prediction graph (graph included)");
   if (report.all_cubic)
     tool.note("--lattice auto: every channel took the cubic lattice, so the set was not quantized again on it");
@@ -48,6 +48,12 @@ void noteQuantizeChoice(const Tool& tool, const QuantizeReport& report) {
                                      : "--step-rule auto: each channel's largest step, " +
                                            std::to_string(report.largest_bytes) + " packed bytes against " +
                                            std::to_string(report.guaranteed_bytes) + " at the guaranteed steps");
+  if (report.rate_bytes > 0)
+    tool.note(report.nearest_kept ? "--rounding rate: the nearest integers, " + std::to_string(report.nearest_bytes) +
+                                        " packed bytes against " + std::to_string(report.rate_bytes) +
+                                        " for the rate choice"
+                                  : "--rounding rate: " + std::to_string(report.rate_bytes) + " packed bytes against " +
+                                        std::to_string(report.nearest_bytes) + " with the nearest integers");
 }
 
 }  // namespace morphpack

@@ -208,6 +208,7 @@ int main(int argc, char** argv) {
     qopt.graph_contexts = !features.no_graph_contexts;
     qopt.shared_tables = !features.no_shared_tables;
     qopt.two_references = !features.no_two_references;
+    qopt.plain_payloads = !features.no_plain_payloads;
     QuantizeReport report;
     qopt.report = &report;
     Result<TargetSet> q = quantizeDeltas(set, qopt);

@@ -75,6 +75,9 @@ int main(int argc, char** argv) {
                "With --base: morph-pack will be given --no-shared-tables (the same choice)");
   app.add_flag("--no-two-references", no_two_references,
                "With --base: morph-pack will be given --no-two-references (the same choice)");
+  bool no_plain_payloads = false;
+  app.add_flag("--no-plain-payloads", no_plain_payloads,
+               "With --base: morph-pack will be given --no-plain-payloads (the same choice)");
   tool.addBaseMeshOption();
   opt.threads = std::max(1u, std::thread::hardware_concurrency());
   app.add_option("--threads", opt.threads,
@@ -97,13 +100,15 @@ int main(int argc, char** argv) {
   if (by_error && !std::isfinite(opt.max_error))
     return tool.usage("--max-error must be finite, got " + formatFloat(opt.max_error));
   if (!base_paths.empty() && opt.rounding != Rounding::kRate) return tool.usage("--base needs --rounding rate");
-  for (const char* flag : {"--graph", "--no-graph-contexts", "--no-shared-tables", "--no-two-references"})
+  for (const char* flag : {"--graph", "--no-graph-contexts", "--no-shared-tables", "--no-two-references",
+                           "--no-plain-payloads"})
     if (app.count(flag) && base_paths.empty())
       return tool.usage(std::string(flag) + " describes how the graph of --base will be packed: give --base");
   opt.derived_graphs = graph == "faces";
   opt.graph_contexts = !no_graph_contexts;
   opt.shared_tables = !no_shared_tables;
   opt.two_references = !no_two_references;
+  opt.plain_payloads = !no_plain_payloads;
   if (opt.relative && !by_error) return tool.usage("--relative applies to --max-error only");
   if (opt.lattice != Lattice::kCubic && !by_error && !(opt.normal_max_error > 0) && !(opt.tangent_max_error > 0) &&
       !(opt.other_max_error > 0))

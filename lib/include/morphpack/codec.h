@@ -60,6 +60,20 @@ bool payloadUsesPlainCoding(const std::vector<uint8_t>& payload);
 /// entries the mode byte alone (predictor 0). Writers store it in place of the entropy-coded
 /// payload where it is smaller.
 std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count);
+/// Format 9.0: replaces each payload of `payloads` (one per channel of `set`, in target then
+/// channel order) that neither takes shared tables nor is plain already by the channel's plain
+/// payload where that is smaller, as writers do. `smallest`, when given (one per channel), is
+/// lowered to the plain payload's size where that is smaller. Returns how many payloads are
+/// plain.
+size_t usePlainPayloadsWhereSmaller(const TargetSet& set, std::vector<std::vector<uint8_t>>& payloads,
+                                    std::vector<uint64_t>* smallest = nullptr);
+/// The writer's choice for a packed file without prediction graphs (format 9.0): true when the
+/// channels with shared tables (`shared`, with a TABS body of `tables_bytes`) make a smaller
+/// file than the channels with their own tables (`own`), both after
+/// usePlainPayloadsWhereSmaller; every payload and the TABS body count 8-byte aligned, TABS
+/// with its section table entry.
+bool sharedTablesPayWithoutGraph(const std::vector<std::vector<uint8_t>>& own,
+                                 const std::vector<std::vector<uint8_t>>& shared, size_t tables_bytes);
 
 /// Encodes the deltas of every channel of `set`, in target order then channel order, into one
 /// payload per channel. Channels may be predicted from channels that come before them. A

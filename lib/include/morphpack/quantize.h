@@ -51,7 +51,7 @@ struct QuantizeReport {
   bool graph_aimed = false;                ///< the graph-aimed integers were kept
   uint64_t graph_aimed_bytes = 0;          ///< their packed payloads (format 2.0) plus graph records
   uint64_t aimed_without_graph_bytes = 0;  ///< the encoder's estimate of their 1.0 payloads
-  uint64_t previous_bytes = 0;  ///< the previous-entry-aimed integers' 1.0 payloads; 0 when not
+  uint64_t previous_bytes = 0;  ///< the previous-entry-aimed integers packed without graphs; 0 when not
                                 ///< measured (graph_aimed_bytes <= 7/8 of the estimate above)
   /// Lattice::kAuto with graphs: the packed bytes of the set with each channel's lattice chosen
   /// (auto_bytes) and with the cubic lattice for the whole set (cubic_bytes); cubic_kept when
@@ -71,6 +71,12 @@ struct QuantizeReport {
   uint64_t guaranteed_bytes = 0;
   bool guaranteed_kept = false;
   bool same_steps = false;
+  /// Rounding::kRate with a bound: the packed bytes of the rate choice's set (rate_bytes, after
+  /// the choices above) and of the nearest integers' set (nearest_bytes, the smaller of with and
+  /// without the graphs); nearest_kept when the second was smaller and kept.
+  uint64_t rate_bytes = 0;
+  uint64_t nearest_bytes = 0;
+  bool nearest_kept = false;
 };
 
 /// What to quantize and how finely. Exactly one of `max_error`, `bits` and `step` drives positions.
@@ -114,6 +120,9 @@ struct QuantizeOptions {
   bool graph_contexts = true;
   bool shared_tables = true;
   bool two_references = true;
+  /// With Rounding::kRate: the packer may store format 9.0's plain payloads where smaller
+  /// (`morph-pack --no-plain-payloads` clears it), as the comparisons of the rate choice pack.
+  bool plain_payloads = true;
   QuantizeReport* report = nullptr;  ///< when set, quantizeDeltas fills it (not quantizeTarget)
 };
 
@@ -141,8 +150,11 @@ struct QuantizeOptions {
 /// those token bits. The targets are then quantized one after the other. Unless the graph-aimed
 /// set's packed payloads (format 2.0) plus graph records are at most 7/8 of the encoder's
 /// estimate of its 1.0 payloads, the whole set is also quantized without the graphs, and the
-/// graph-aimed set is kept only when no larger than that set's payloads (format 1.0); see
-/// QuantizeReport. With kNearest (and with `bits`, whose
+/// graph-aimed set is kept only when no larger than that set packed without graphs (the file of
+/// format 9.0 the writer makes then: shared tables where they pay, plain payloads where smaller,
+/// as `shared_tables` and `plain_payloads` allow). Last, the set of kNearest is packed with and
+/// without the graphs and kept where smaller than the set chosen, so that with graphs kRate
+/// never packs larger than kNearest; see QuantizeReport. With kNearest (and with `bits`, whose
 /// step follows from the largest component) q = nearest integer to delta/step and entries
 /// whose integers are all 0 are dropped.
 /// With `step` every position channel uses that step and nearest rounding.

@@ -1930,7 +1930,7 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
     if (const char* err = readTableGroups(sec[tabs_at].p, sec[tabs_at].n, table_groups_)) return fail(error, err);
   }
   if (version3_ && !packed_) return fail(error, "a format 3.0 file must be packed");
-  if (version4_ && !packed_) return fail(error, "a format 4.0 file must be packed");
+  if (version4_ && !packed_) return fail(error, version9_ ? "a format 9.0 file must be packed" : "a format 4.0 file must be packed");
   for (uint32_t i = first_chan; i < section_count; ++i) {
     bool ancillary = (sec[i].type & 0xff) >= 'a' && (sec[i].type & 0xff) <= 'z';
     if (sec[i].type != kChan && !ancillary) return fail(error, "unknown required section");
