@@ -234,6 +234,19 @@ def make_custom():
     write_json("custom.gltf", b.gltf([mesh]))
 
 
+def make_quoted_attribute():
+    """A custom attribute whose name holds a quote and a backslash (valid JSON, escaped), in the
+    base and in one target: writers must escape it again."""
+    b, pos, idx = quad_builder()
+    name = '_PRE"S\\S'
+    prs = b.accessor([0.5, 0.5, 0.5, 0.5], FLOAT, "SCALAR")
+    targets = [{"POSITION": b.accessor([0, 0, 0.25] + [0] * 9),
+                name: b.accessor([0, 0, 0.125, 0], FLOAT, "SCALAR")}]
+    mesh = {"name": "quoted", "primitives": [prim({"POSITION": pos, name: prs}, idx, targets)],
+            "extras": {"targetNames": ["lift"]}}
+    write_json("quoted-attribute.gltf", b.gltf([mesh]))
+
+
 def make_multi():
     """GLB: mesh 0 'Body' with a morphed and an unmorphed primitive, mesh 1 unnamed and morphed."""
     b, pos, idx = quad_builder()
@@ -454,6 +467,7 @@ def main():
     make_sparse()
     make_interleaved()
     make_custom()
+    make_quoted_attribute()
     make_multi()
     make_plain_pair()
     make_external()

@@ -5,10 +5,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <memory>
 #include <set>
 
 #include "morphpack/formats/base64.h"
 #include "morphpack/formats/mesh_write.h"
+#include "morphpack/normals.h"
+#include "morphpack/runtime.h"
 
 namespace morphpack {
 
@@ -34,19 +37,29 @@ std::string jsonFloat(double v) {
   return buf;
 }
 
+/// `s` as a JSON string, quotes included. glTF's JSON must be UTF-8: a byte that is not part of
+/// a well-formed UTF-8 sequence (a PLY property name may hold any bytes) is written as the
+/// code point of the same value (\u00XX), so the asset stays valid.
 std::string jsonString(const std::string& s) {
   std::string out = "\"";
-  for (unsigned char c : s) {
+  for (size_t i = 0; i < s.size();) {
+    if (const size_t len = rt::detail::utf8SequenceAt(s, i)) {  // kept as it is
+      out.append(s, i, len);
+      i += len;
+      continue;
+    }
+    const unsigned char c = static_cast<unsigned char>(s[i]);
     if (c == '"' || c == '\\') {
       out += '\\';
       out += static_cast<char>(c);
-    } else if (c < 0x20) {
+    } else if (c < 0x20 || c >= 0x7f) {
       char buf[8];
       std::snprintf(buf, sizeof buf, "\\u%04x", c);
       out += buf;
     } else {
       out += static_cast<char>(c);
     }
+    ++i;
   }
   return out + "\"";
 }
@@ -154,7 +167,63 @@ struct PrimitiveLayout {
   std::vector<GltfAttribute> attributes;  ///< besides POSITION
   std::vector<uint32_t> triangles;        ///< fan-triangulated faces
   bool points = false;                    ///< no faces at all
+  std::unique_ptr<VertexAttribute> unit_normals;  ///< NORMAL as written, where the mesh's were not unit
+  std::vector<std::string> changed;               ///< what was written otherwise than the mesh has it
 };
+
+/// glTF's NORMAL must be unit length: the mesh's normals where they are (within float rounding),
+/// otherwise a copy with each normal normalized, and each zero or non-finite one replaced by the
+/// vertex's area-weighted normal from the faces (recomputeNormals), or (0, 0, 1) where the faces
+/// give none. Null when every normal is unit; `changed` receives one line per kind of change.
+std::unique_ptr<VertexAttribute> unitNormals(const Mesh& mesh, const VertexAttribute& n,
+                                             std::vector<std::string>& changed) {
+  const uint32_t vc = mesh.vertexCount();
+  auto lengthSquared = [](const float* v) {
+    return double(v[0]) * v[0] + double(v[1]) * v[1] + double(v[2]) * v[2];
+  };
+  auto unit = [&](const float* v) {
+    const double l2 = lengthSquared(v);
+    return std::isfinite(l2) && std::fabs(l2 - 1.0) <= 1e-4;
+  };
+  bool all = true;
+  for (uint32_t v = 0; v < vc && all; ++v) all = unit(&n.values[size_t(v) * 3]);
+  if (all) return nullptr;
+  auto out = std::make_unique<VertexAttribute>(n);
+  std::unique_ptr<Mesh> faces;  // the normals from the faces, made once if needed
+  size_t scaled = 0, replaced = 0, fallback = 0;
+  for (uint32_t v = 0; v < vc; ++v) {
+    float* x = &out->values[size_t(v) * 3];
+    if (unit(x)) continue;
+    const double l2 = lengthSquared(x);
+    if (std::isfinite(l2) && l2 > 1e-30) {
+      const double l = std::sqrt(l2);
+      for (int k = 0; k < 3; ++k) x[k] = float(x[k] / l);
+      ++scaled;
+      continue;
+    }
+    if (!faces) {
+      faces = std::make_unique<Mesh>();
+      faces->positions = mesh.positions;
+      faces->face_sizes = mesh.face_sizes;
+      faces->face_indices = mesh.face_indices;
+      recomputeNormals(*faces);
+    }
+    const VertexAttribute* r = faces->findAttribute(Semantic::kNormal, 0, "");
+    const float* f = r ? &r->values[size_t(v) * 3] : nullptr;
+    if (f && unit(f)) {
+      for (int k = 0; k < 3; ++k) x[k] = f[k];
+      ++replaced;
+    } else {
+      x[0] = 0.0f, x[1] = 0.0f, x[2] = 1.0f;
+      ++fallback;
+    }
+  }
+  auto count = [](size_t k, const char* what) { return std::to_string(k) + " " + what + (k == 1 ? "" : "s"); };
+  if (scaled) changed.push_back(count(scaled, "normal") + " not of unit length, written normalized");
+  if (replaced) changed.push_back(count(replaced, "zero normal") + " written as the normal from the faces");
+  if (fallback) changed.push_back(count(fallback, "zero normal") + " of vertices without area written as (0, 0, 1)");
+  return out;
+}
 
 Result<PrimitiveLayout> layoutPrimitive(const Mesh& mesh, std::vector<std::string>& dropped) {
   PrimitiveLayout p;
@@ -169,6 +238,10 @@ Result<PrimitiveLayout> layoutPrimitive(const Mesh& mesh, std::vector<std::strin
       continue;
     }
     used.insert(name);
+    if (name == "NORMAL" && (p.unit_normals = unitNormals(mesh, a, p.changed))) {
+      p.attributes.push_back({name, p.unit_normals.get()});
+      continue;
+    }
     p.attributes.push_back({name, &a});
   }
   std::stable_sort(p.attributes.begin(), p.attributes.end(), [](const GltfAttribute& x, const GltfAttribute& y) {
@@ -202,7 +275,7 @@ std::string writePrimitive(Builder& b, const Mesh& mesh, const PrimitiveLayout& 
   std::string s = "\"attributes\":{\"POSITION\":" +
                   std::to_string(b.addFloatAccessor(mesh.positions, 3, true));
   for (const GltfAttribute& a : p.attributes)
-    s += ",\"" + a.name + "\":" + std::to_string(b.addFloatAccessor(a.source->values, a.source->components, false));
+    s += "," + jsonString(a.name) + ":" + std::to_string(b.addFloatAccessor(a.source->values, a.source->components, false));
   s += "}";
   if (p.points) return s + ",\"mode\":0";
   const bool wide = mesh.vertexCount() > 65535;
@@ -220,7 +293,8 @@ std::string writePrimitive(Builder& b, const Mesh& mesh, const PrimitiveLayout& 
 }
 
 Result<MeshWriteResult> finishAsset(Builder& b, const std::string& extensions, const std::string& mesh_json,
-                                    bool binary, std::vector<std::string> dropped) {
+                                    bool binary, std::vector<std::string> dropped,
+                                    std::vector<std::string> changed = {}) {
   std::vector<uint8_t>& bin = b.bin();
   while (bin.size() % 4) bin.push_back(0);
   std::string json = "{\"asset\":{\"generator\":\"morphpack\",\"version\":\"2.0\"}" + extensions +
@@ -232,6 +306,7 @@ Result<MeshWriteResult> finishAsset(Builder& b, const std::string& extensions, c
   MeshWriteResult result;
   std::sort(dropped.begin(), dropped.end());
   result.dropped = std::move(dropped);
+  result.changed = std::move(changed);
   if (!binary) {
     json += "\n";
     result.bytes.assign(json.begin(), json.end());
@@ -424,7 +499,7 @@ Result<MeshWriteResult> writeGltfMesh(const Mesh& mesh, bool binary) {
   MORPHPACK_ASSIGN_OR_RETURN(PrimitiveLayout layout, layoutPrimitive(mesh, dropped));
   Builder b;
   std::string prim = writePrimitive(b, mesh, layout);
-  return finishAsset(b, "", "{\"primitives\":[{" + prim + "}]}", binary, std::move(dropped));
+  return finishAsset(b, "", "{\"primitives\":[{" + prim + "}]}", binary, std::move(dropped), std::move(layout.changed));
 }
 
 Result<MeshWriteResult> writeGltfWithTargets(const Mesh& mesh, const TargetSet& set, uint32_t base_index,
@@ -499,7 +574,7 @@ Result<MeshWriteResult> writeGltfWithTargets(const Mesh& mesh, const TargetSet& 
         if (c && c->components != ta.components) c = nullptr;  // dropped above
         uint32_t acc = writeTargetAccessor(b, c, ta.components, vc, ta.semantic == Semantic::kPosition, options,
                                            report, &used_ints);
-        prim += (ai ? ",\"" : "\"") + ta.name + "\":" + std::to_string(acc);
+        prim += (ai ? "," : "") + jsonString(ta.name) + ":" + std::to_string(acc);
       }
       prim += "}";
     }
@@ -521,7 +596,7 @@ Result<MeshWriteResult> writeGltfWithTargets(const Mesh& mesh, const TargetSet& 
   std::string ext = used_ints ? ",\"extensionsUsed\":[\"KHR_mesh_quantization\"],\"extensionsRequired\":[\"KHR_mesh_quantization\"]"
                               : "";
   if (report_out) *report_out = report;
-  return finishAsset(b, ext, mesh_json, binary, std::move(dropped));
+  return finishAsset(b, ext, mesh_json, binary, std::move(dropped), std::move(layout.changed));
 }
 
 }  // namespace morphpack

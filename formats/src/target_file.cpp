@@ -20,7 +20,6 @@ constexpr char kMagic[4] = {'M', 'R', 'P', 'H'};
 constexpr size_t kHeaderSize = 32;
 constexpr size_t kSectionEntrySize = 24;
 constexpr uint32_t kMaxSections = 1u << 24;
-constexpr uint32_t kMaxStringLength = 4096;
 
 uint32_t fourcc(const char* s) {
   return uint32_t(uint8_t(s[0])) | uint32_t(uint8_t(s[1])) << 8 | uint32_t(uint8_t(s[2])) << 16 |
@@ -85,7 +84,7 @@ struct Reader {
   double f64() { uint64_t v = u64(); double f; std::memcpy(&f, &v, 8); return f; }
   bool str(std::string& s) {
     uint32_t len = u32();
-    if (len > kMaxStringLength || !need(len)) { failed = true; return false; }
+    if (len > rt::kMaxStringBytes || !need(len)) { failed = true; return false; }
     s.assign(reinterpret_cast<const char*>(p + pos), len);
     pos += len;
     return true;
@@ -757,6 +756,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
     set.bases.resize(n);
     for (BaseFingerprint& b : set.bases) {
       r.str(b.name);
+      if (!rt::detail::validUtf8(b.name)) return invalidInput("'BASE' section: a base name is not UTF-8");
       b.mesh_index = r.u32();
       b.primitive_index = r.u32();
       b.vertex_count = r.u32();
@@ -836,6 +836,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
     for (uint32_t ti = 0; ti < n; ++ti) {
       Target& t = set.targets[ti];
       r.str(t.name);
+      if (!rt::detail::validUtf8(t.name)) return invalidInput("'TGTS' section: a target name is not UTF-8");
       t.base = r.u32();
       uint32_t cn = r.u32();
       // Each channel needs at least 32 bytes.
@@ -851,6 +852,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
         uint8_t pad = r.u8();
         c.set = r.u32();
         r.str(c.name);
+        if (!rt::detail::validUtf8(c.name)) return invalidInput("'TGTS' section: a channel name is not UTF-8");
         uint32_t entries = r.u32();
         c.step = r.f32();
         c.error_bound = r.f64();

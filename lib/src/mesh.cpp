@@ -35,8 +35,14 @@ std::string channelLabel(Semantic semantic, uint32_t set, const std::string& nam
 std::string printableText(const std::string& s) {
   std::string out;
   out.reserve(s.size());
-  for (unsigned char c : s) {
-    if (c < 0x20 || c == 0x7f) {
+  for (size_t i = 0; i < s.size();) {
+    if (const size_t len = rt::detail::utf8SequenceAt(s, i)) {  // a well-formed sequence is kept
+      out.append(s, i, len);
+      i += len;
+      continue;
+    }
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c < 0x20 || c >= 0x7f) {
       static const char kHex[] = "0123456789abcdef";
       out += "\\x";
       out += kHex[c >> 4];
@@ -44,6 +50,7 @@ std::string printableText(const std::string& s) {
     } else {
       out += static_cast<char>(c);
     }
+    ++i;
   }
   return out;
 }

@@ -1,5 +1,7 @@
 #include "morphpack/target_set.h"
 
+#include "morphpack/runtime.h"
+
 #include <cmath>
 #include <set>
 #include <tuple>
@@ -22,7 +24,16 @@ const Channel* Target::findChannel(Semantic semantic, uint32_t set,
   return nullptr;
 }
 
+Status checkName(const std::string& what, const std::string& s) {
+  if (s.size() > rt::kMaxStringBytes)
+    return invalidInput(what + " " + quotedName(s.substr(0, 40)) + "... is " + std::to_string(s.size()) +
+                        " bytes long; a target file holds names of at most " + std::to_string(rt::kMaxStringBytes));
+  if (!rt::detail::validUtf8(s)) return invalidInput(what + " " + quotedName(s) + " is not UTF-8");
+  return Status::ok();
+}
+
 namespace {
+
 Status channelError(const Target& t, const Channel& c, const std::string& what) {
   return invalidInput("target " + quotedName(t.name) + " channel " + printableText(c.label()) + ": " + what);
 }
@@ -82,8 +93,10 @@ Status validateChannel(const Target& t, const Channel& c, uint32_t vertex_count)
 }  // namespace
 
 Status validateTargetSet(const TargetSet& set) {
+  for (const BaseFingerprint& b : set.bases) MORPHPACK_RETURN_IF_ERROR(checkName("base name", b.name));
   std::set<std::pair<uint32_t, std::string>> names;
   for (const Target& t : set.targets) {
+    MORPHPACK_RETURN_IF_ERROR(checkName("target name", t.name));
     if (t.base >= set.bases.size())
       return invalidInput("target " + quotedName(t.name) + " refers to base " + std::to_string(t.base) +
                           " of " + std::to_string(set.bases.size()));
@@ -91,6 +104,7 @@ Status validateTargetSet(const TargetSet& set) {
       return invalidInput("duplicate target name " + quotedName(t.name));
     std::set<std::tuple<int, uint32_t, std::string>> channels;
     for (const Channel& c : t.channels) {
+      MORPHPACK_RETURN_IF_ERROR(checkName("target " + quotedName(t.name) + " channel name", c.name));
       if (!channels.insert({int(c.semantic), c.set, c.name}).second)
         return channelError(t, c, "appears twice");
       MORPHPACK_RETURN_IF_ERROR(validateChannel(t, c, set.bases[t.base].vertex_count));

@@ -2,6 +2,7 @@
 // reproduces a defect found by reading the code (see the comment above each test).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "morphpack/block_codec.h"
 #include "morphpack/formats/target_file.h"
 #include "morphpack/prediction_graph.h"
+#include "morphpack/runtime.h"
 
 using namespace morphpack;
 
@@ -118,4 +120,59 @@ TEST(Review, ReaderErrorsStayOneLineForNamesWithLineBreaks) {
   EXPECT_EQ(fuzzcheck::cleanErrorProblem(r.status()), "");
   EXPECT_NE(r.status().message().find("target 'jaw\\x0aOpen' channel position"), std::string::npos)
       << r.status().message();
+}
+
+// Strings in a target file are at most 4096 bytes of UTF-8 (format.md, Conventions). A longer
+// name made a writer emit a file that no reader could read back; a name that was not UTF-8 went
+// into the file and then into JSON (morph-stats --json, morph-gltf) that was not UTF-8 either.
+// Writers now refuse both, and readers reject a name that is not UTF-8.
+TEST(Review, NamesAreAtMost4096BytesOfUtf8) {
+  EXPECT_TRUE(rt::detail::validUtf8(std::string("jaw\xc3\xa9 \xe2\x82\xac \xf0\x9f\x98\x80")));
+  for (const char* bad : {"\xff", "a\xc3", "\xc0\xaf", "\xe0\x80\xaf", "\xed\xa0\x80", "\xf4\x90\x80\x80", "\x80"})
+    EXPECT_FALSE(rt::detail::validUtf8(std::string(bad))) << bad;
+  EXPECT_EQ(printableText("ok\xc3\xa9 \xff!"), "ok\xc3\xa9 \\xff!");
+
+  TargetSet set;
+  BaseFingerprint b;
+  b.vertex_count = 4;
+  set.bases.push_back(b);
+  Target t;
+  t.name = std::string(4096, 'x');
+  t.channels.push_back(quantizedChannel({0, 1}));
+  set.targets.push_back(t);
+  EXPECT_TRUE(validateTargetSet(set).isOk());
+  auto ok = writeTargetFile(set, WriteOptions{});
+  ASSERT_TRUE(ok.isOk()) << ok.status().message();
+  ASSERT_TRUE(readTargetFile(ok->data(), ok->size()).isOk());
+
+  set.targets[0].name = std::string(4097, 'x');
+  auto too_long = writeTargetFile(set, WriteOptions{});
+  ASSERT_FALSE(too_long.isOk());
+  EXPECT_EQ(too_long.status().code(), ErrorCode::kInvalidInput);
+  EXPECT_NE(too_long.status().message().find("is 4097 bytes long; a target file holds names of at most 4096"),
+            std::string::npos)
+      << too_long.status().message();
+
+  set.targets[0].name = "bad\xff";
+  auto not_utf8 = writeTargetFile(set, WriteOptions{});
+  ASSERT_FALSE(not_utf8.isOk());
+  EXPECT_EQ(not_utf8.status().message(), "target name 'bad\\xff' is not UTF-8");
+
+  // A file whose target name is not UTF-8 (a valid name's byte changed, checksums fixed).
+  set.targets[0].name = "bad!";
+  auto bytes = writeTargetFile(set, WriteOptions{});
+  ASSERT_TRUE(bytes.isOk());
+  std::vector<uint8_t> f = *bytes;
+  const std::string needle = "bad!";
+  auto at = std::search(f.begin(), f.end(), needle.begin(), needle.end());
+  ASSERT_NE(at, f.end());
+  at[3] = 0xff;
+  fuzzcheck::fixChecksums(f);
+  auto r = readTargetFile(f.data(), f.size());
+  ASSERT_FALSE(r.isOk());
+  EXPECT_EQ(r.status().message(), "'TGTS' section: a target name is not UTF-8");
+  rt::TargetFile rf;
+  std::string error;
+  EXPECT_FALSE(rf.open(f.data(), f.size(), &error));
+  EXPECT_EQ(error, "'TGTS' section: a target name is not UTF-8");
 }

@@ -122,10 +122,16 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
   if (!names.empty() && names.size() != targets.size())
     return tool.usage("--name given " + std::to_string(names.size()) + " times for " +
                       std::to_string(targets.size()) + " targets");
+  const bool named = !names.empty();
   if (names.empty())
     for (const std::string& t : targets) names.push_back(t == "-" ? "stdin" : pathStem(t));
   for (size_t i = 0; i < targets.size(); ++i) {
     if (names[i].empty()) return tool.usage("target " + std::to_string(i + 1) + " has an empty name");
+    // A target file holds names of at most 4096 bytes of UTF-8: refused before any work.
+    if (Status s = checkName("target name", names[i]); !s) {
+      if (named) return tool.usage("--name: " + s.message());
+      return tool.fail(shownPath(targets[i]), invalidInput(s.message() + " (a target is named after its file: give --name)"));
+    }
     for (size_t j = 0; j < i; ++j)
       if (names[j] == names[i])
         return tool.usage("targets " + std::to_string(j + 1) + " and " + std::to_string(i + 1) +

@@ -140,7 +140,7 @@ int Tool::fail(const std::string& given_path, const Status& status) const {
   if (path.empty())
     std::fprintf(stderr, "%s: error: %s\n", name_.c_str(), status.message().c_str());
   else
-    std::fprintf(stderr, "%s: error: '%s': %s\n", name_.c_str(), path.c_str(),
+    std::fprintf(stderr, "%s: error: '%s': %s\n", name_.c_str(), printableText(path).c_str(),
                  status.message().c_str());
   return static_cast<int>(status.code());
 }

@@ -86,6 +86,7 @@ int main(int argc, char** argv) {
   if (!written) return tool.fail(out_path, written.status());
   for (const std::string& d : written->dropped)
     tool.warn("'" + out_path + "': " + d + " not written (the format cannot hold it)");
+  for (const std::string& c : written->changed) tool.warn("'" + out_path + "': " + c);
   std::string f = format.empty() ? pathExtension(out_path) : format;
   bool text = f == "obj" || f == "gltf" || (f == "ply" && !ply_binary);
   if (Status s = tool.writeFile(out_path, written->bytes.data(), written->bytes.size(), !text); !s)

@@ -24,8 +24,9 @@ const char* semanticName(Semantic semantic);
 /// "texcoord1", "color0", "custom:_PRESSURE". Set 0 of texcoord/color prints as "texcoord0".
 std::string channelLabel(Semantic semantic, uint32_t set, const std::string& name);
 
-/// `s` with every control byte (below 0x20, and 0x7f) written as \xNN: names read from files
-/// may hold any bytes, and messages stay on one line.
+/// `s` with every control byte (below 0x20, and 0x7f) and every byte that is not part of a
+/// well-formed UTF-8 sequence written as \xNN: names read from files may hold any bytes, and
+/// messages stay on one line and UTF-8.
 std::string printableText(const std::string& s);
 
 /// A name for messages and text output: in single quotes, with quote and backslash escaped by

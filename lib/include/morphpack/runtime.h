@@ -35,6 +35,7 @@ constexpr uint32_t kValueClasses = 12;              ///< contexts per component 
 constexpr uint32_t kGraphGapContexts = 4;           ///< gap contexts with graph contexts (format 6.0)
 constexpr uint32_t kGraphValueClasses = 18;         ///< value classes per component with graph contexts
 constexpr uint32_t kMaxContexts = kGraphGapContexts + 4 * kGraphValueClasses;
+constexpr uint32_t kMaxStringBytes = 4096;          ///< a string's length limit (format.md, Conventions)
 constexpr uint32_t kScaleBits = 12;                 ///< reference scale: fixed point, 1/4096
 constexpr int32_t kMaxScale = 1 << 16;              ///< |reference scale| <= 16.0
 constexpr size_t kTableScratchWords = size_t(kMaxContexts) << kProbBits;
@@ -1823,6 +1824,37 @@ class TargetFile {
 };
 
 namespace detail {
+/// True when s[0..n) is well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates, nothing
+/// above U+10FFFF), as the format's strings must be.
+inline bool validUtf8(const char* s, size_t n) {
+  const unsigned char* p = reinterpret_cast<const unsigned char*>(s);
+  size_t i = 0;
+  while (i < n) {
+    const unsigned c = p[i];
+    if (c < 0x80) { ++i; continue; }
+    size_t len;
+    unsigned lo = 0x80, hi = 0xbf;  // the range of the second byte
+    if (c >= 0xc2 && c <= 0xdf) len = 2;
+    else if (c >= 0xe0 && c <= 0xef) { len = 3; if (c == 0xe0) lo = 0xa0; if (c == 0xed) hi = 0x9f; }
+    else if (c >= 0xf0 && c <= 0xf4) { len = 4; if (c == 0xf0) lo = 0x90; if (c == 0xf4) hi = 0x8f; }
+    else return false;
+    if (n - i < len || p[i + 1] < lo || p[i + 1] > hi) return false;
+    for (size_t k = 2; k < len; ++k)
+      if ((p[i + k] & 0xc0) != 0x80) return false;
+    i += len;
+  }
+  return true;
+}
+inline bool validUtf8(const std::string& s) { return validUtf8(s.data(), s.size()); }
+/// The length (2 to 4) of the well-formed multi-byte UTF-8 sequence that starts s[i], or 0 (an
+/// ASCII byte, or a byte no well-formed sequence starts with there).
+inline size_t utf8SequenceAt(const std::string& s, size_t i) {
+  const unsigned c = static_cast<unsigned char>(s[i]);
+  if (c < 0x80) return 0;
+  const size_t len = c >= 0xf0 ? 4 : c >= 0xe0 ? 3 : 2;
+  return s.size() - i >= len && validUtf8(s.data() + i, len) ? len : 0;
+}
+
 struct Cursor {
   const uint8_t* p;
   size_t n;
@@ -1842,7 +1874,7 @@ struct Cursor {
   double f64() { uint64_t v = u64(); double f; std::memcpy(&f, &v, 8); return f; }
   bool str(std::string& s) {
     uint32_t len = u32();
-    if (len > 4096 || !need(len)) { bad = true; return false; }
+    if (len > kMaxStringBytes || !need(len)) { bad = true; return false; }
     s.assign(reinterpret_cast<const char*>(p + pos), len);
     pos += len;
     return true;
@@ -1942,6 +1974,7 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
     bases_.resize(n);
     for (BaseInfo& b : bases_) {
       r.str(b.name);
+      if (!detail::validUtf8(b.name)) return fail(error, "'BASE' section: a base name is not UTF-8");
       b.mesh_index = r.u32();
       b.primitive_index = r.u32();
       b.vertex_count = r.u32();
@@ -2004,6 +2037,7 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
     for (uint32_t ti = 0; ti < n; ++ti) {
       TargetInfo& t = targets_[ti];
       r.str(t.name);
+      if (!detail::validUtf8(t.name)) return fail(error, "'TGTS' section: a target name is not UTF-8");
       t.base = r.u32();
       uint32_t cn = r.u32();
       if (r.bad || uint64_t(cn) * 32 > r.n - r.pos) return fail(error, "'TGTS' section is truncated");
@@ -2020,6 +2054,7 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
         uint8_t pad = r.u8();
         c.set = r.u32();
         r.str(c.name);
+        if (!detail::validUtf8(c.name)) return fail(error, "'TGTS' section: a channel name is not UTF-8");
         c.entries = r.u32();
         c.step = r.f32();
         c.error_bound = r.f64();

@@ -68,10 +68,15 @@ struct TargetSet {
   std::vector<Target> targets;
 };
 
-/// Checks every invariant a target file must satisfy: base indices, components, index order
-/// and range, value counts, finite values, step > 0, unique target names per base, unique
-/// channels per target. The message names the target and channel.
+/// Checks every invariant a target file must satisfy: names (checkName), base indices,
+/// components, index order and range, value counts, finite values, step > 0, unique target
+/// names per base, unique channels per target. The message names the target and channel.
 Status validateTargetSet(const TargetSet& set);
+
+/// The format's rule for its strings (base, target and channel names): at most
+/// rt::kMaxStringBytes (4096) bytes of well-formed UTF-8. kInvalidInput naming `what` ("target
+/// name") otherwise.
+Status checkName(const std::string& what, const std::string& s);
 
 /// The delta of `channel` for every vertex (zeros where nothing is stored), vertex-major,
 /// `vertex_count * components` floats.

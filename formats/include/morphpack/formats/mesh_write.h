@@ -22,6 +22,9 @@ struct MeshWriteResult {
   /// Labels of attributes (channelLabel) or other parts left out, sorted, for one warning each,
   /// e.g. "color0" (OBJ has no colours), "faces with fewer than 3 vertices" (glTF).
   std::vector<std::string> dropped;
+  /// What was written otherwise than the mesh has it, one warning each (glTF: "2 normals not of
+  /// unit length, written normalized"; NORMAL must be unit length).
+  std::vector<std::string> changed;
 };
 
 /// Wavefront OBJ text. `v x y z` per vertex (%.9g), `vt u v` per vertex when the mesh has
@@ -38,7 +41,8 @@ Result<MeshWriteResult> writeObj(const Mesh& mesh);
 Result<MeshWriteResult> writePly(const Mesh& mesh, bool binary);
 
 /// A glTF 2.0 asset with one node, one mesh, one primitive: float POSITION (with min/max),
-/// NORMAL, TANGENT (4 components only), TEXCOORD_n, COLOR_n (3 or 4 components) and custom
+/// NORMAL (unit length as glTF requires: a normal that is not is written normalized, a zero one
+/// as the normal from the faces; listed in `changed`), TANGENT (4 components only), TEXCOORD_n, COLOR_n (3 or 4 components) and custom
 /// attributes (named `_NAME`), faces fan-triangulated into UNSIGNED_SHORT or UNSIGNED_INT
 /// indices (POINTS without faces). `binary` = GLB; otherwise .gltf JSON with the buffer as a
 /// base64 data URI (one self-contained file).
