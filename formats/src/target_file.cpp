@@ -723,6 +723,9 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
     spans[i] = {data + off, size_t(len)};
     info.sections.push_back({name, off, len});
   }
+  // Nor is anything after the last section.
+  for (uint64_t k = prev_end; k < size; ++k)
+    if (data[k] != 0) return invalidInput("bytes after the last section are not zero");
   if (section_count < 2 || types[0] != kBase || types[1] != kTgts)
     return invalidInput("the first two sections must be 'BASE' and 'TGTS'");
   // GRPH: section 2 of every 2.0 file, and of the 4.0 files that have prediction graphs.

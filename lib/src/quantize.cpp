@@ -634,6 +634,11 @@ Status checkQuantizeOptions(const QuantizeOptions& options) {
   for (double b : {options.normal_max_error, options.tangent_max_error, options.other_max_error})
     if (!(b >= 0) || !std::isfinite(b))
       return usageError("quantize: channel bounds must be >= 0, got " + text(b));
+  // A step follows from the bound (2E/sqrt(3) and more) and must be a finite float32.
+  constexpr double kMaxBound = 1e30;
+  for (double b : {options.max_error, options.normal_max_error, options.tangent_max_error, options.other_max_error})
+    if (b > kMaxBound)
+      return usageError("quantize: error bounds must be at most 1e+30 (float32 steps), got " + text(b));
   if (options.threads > 1024)
     return usageError("quantize: threads must be at most 1024, got " + std::to_string(options.threads));
   return Status::ok();

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "../fuzz/check.h"
+#include "face_testdata.h"
 #include "morphpack/block_codec.h"
 #include "morphpack/formats/target_file.h"
 #include "morphpack/prediction_graph.h"
@@ -175,4 +176,52 @@ TEST(Review, NamesAreAtMost4096BytesOfUtf8) {
   std::string error;
   EXPECT_FALSE(rf.open(f.data(), f.size(), &error));
   EXPECT_EQ(error, "'TGTS' section: a target name is not UTF-8");
+}
+
+// No checksum covers the padding between payloads or the bytes after the last one, so readers
+// reject any that is not zero (format.md, "Section table"). The library reader checked the
+// padding only, and rt::TargetFile neither.
+TEST(Review, ReadersRejectNonZeroBytesOutsideTheSections) {
+  const std::vector<uint8_t> golden = testing_data::testdata("golden/face.quantize.v9.mtp");
+  auto check = [](const std::vector<uint8_t>& f, const std::string& lib_error, const std::string& rt_error) {
+    Result<TargetSet> r = readTargetFile(f.data(), f.size());
+    rt::TargetFile rf;
+    std::string error;
+    const bool opened = rf.open(f.data(), f.size(), &error);
+    if (lib_error.empty()) {
+      EXPECT_TRUE(r.isOk()) << r.status().message();
+      EXPECT_TRUE(opened) << error;
+      return;
+    }
+    ASSERT_FALSE(r.isOk());
+    EXPECT_EQ(r.status().message(), lib_error);
+    EXPECT_FALSE(opened);
+    EXPECT_EQ(error, rt_error);
+  };
+  // 8 bytes appended, file_size (offset 16) raised to match.
+  for (uint8_t last : {uint8_t(0), uint8_t(1)}) {
+    std::vector<uint8_t> f = golden;
+    f.resize(f.size() + 8, 0);
+    f.back() = last;
+    for (int k = 0; k < 8; ++k) f[16 + size_t(k)] = uint8_t(uint64_t(f.size()) >> (8 * k));
+    fuzzcheck::fixChecksums(f);
+    if (last == 0)
+      check(f, "", "");
+    else
+      check(f, "bytes after the last section are not zero", "bytes after the last section are not zero");
+  }
+  // A padding byte between two payloads.
+  TargetFileInfo info;
+  ASSERT_TRUE(readTargetFile(golden.data(), golden.size(), &info).isOk());
+  for (size_t i = 1; i < info.sections.size(); ++i) {
+    const uint64_t end = info.sections[i - 1].offset + info.sections[i - 1].size;
+    if (end == info.sections[i].offset) continue;
+    std::vector<uint8_t> f = golden;
+    f[size_t(end)] = 0x20;
+    const std::string n = std::to_string(i);
+    check(f, "padding before section " + n + " ('" + info.sections[i].type + "') is not zero",
+          "padding before section " + n + " is not zero");
+    return;
+  }
+  FAIL() << "the golden file has no padding between its payloads";
 }

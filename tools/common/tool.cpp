@@ -131,6 +131,23 @@ int Tool::parse(int argc, char** argv) {
     return static_cast<int>(ErrorCode::kUsage);
   }
   if (quiet_) progress_enabled_ = false;
+  // An empty path names no file: a usage error before any work, rather than an I/O error (an
+  // input) or nothing to stage (an output).
+  static const char* const kPathOptions[] = {"--output", "--depfile", "--depfile-target", "--html", "--heatmap",
+                                             "--weights-file", "--base", "--base-mesh", "--reference", "--input"};
+  for (const CLI::Option* opt : app_.get_options()) {
+    if (opt->count() == 0) continue;
+    const std::vector<std::string>& names = opt->get_lnames();
+    const bool path = opt->get_positional() ||
+                      std::any_of(std::begin(kPathOptions), std::end(kPathOptions), [&](const char* n) {
+                        return std::find(names.begin(), names.end(), std::string(n + 2)) != names.end();
+                      });
+    if (!path) continue;
+    for (const std::string& r : opt->results())
+      if (r.empty())
+        return usage(opt->get_positional() ? std::string("an empty input path names no file")
+                                           : "--" + names.front() + ": an empty path names no file");
+  }
   return -1;
 }
 
@@ -322,7 +339,13 @@ Status Tool::writeTargets(const std::string& path, TargetSet&& set,
 }
 
 Result<std::vector<uint8_t>> Tool::readFile(const std::string& path) const {
-  if (path != "-") inputs_.push_back(path);
+  if (path != "-") {
+    inputs_.push_back(path);
+  } else {
+    // Two inputs given as '-' would read one stream twice: the second would get nothing.
+    if (stdin_read_) return usageError("'-' (stdin) can be given only once");
+    stdin_read_ = true;
+  }
   return readInput(path);
 }
 

@@ -188,6 +188,7 @@ class Tool {
   std::string base_normals_ = "file";  // --normals of addBaseInputOptions
   std::string depfile_target_;
   mutable std::vector<std::string> inputs_;
+  mutable bool stdin_read_ = false;  ///< readFile read '-' once already
   bool output_over_targets_ = false;
   mutable std::vector<std::string> replaceable_inputs_;  // target files, with output_over_targets_
   std::vector<std::string> base_mesh_paths_;     // --base-mesh

@@ -126,7 +126,8 @@ int main(int argc, char** argv) {
     if (!quantize && app.count(f))
       return tool.usage(std::string(f) + " needs --max-error E, --bits N or --step S");
   // A zero --max-error or --step would read as "not given" to the library: say what is wrong.
-  for (auto [flag, v] : {std::pair<const char*, double>{"--max-error", qopt.max_error}, {"--step", qopt.step}})
+  for (auto [flag, v] : {std::pair<const char*, double>{"--max-error", qopt.max_error}, {"--step", qopt.step},
+                         {"--normal-step", qopt.normal_step}})
     if (app.count(flag) && !(v > 0)) return tool.usage(std::string(flag) + " must be > 0, got " + formatFloat(v));
   if (qopt.lattice != Lattice::kCubic && !app.count("--max-error") && !(qopt.normal_max_error > 0) &&
       !(qopt.tangent_max_error > 0) && !(qopt.other_max_error > 0))

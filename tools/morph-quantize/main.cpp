@@ -126,6 +126,12 @@ int main(int argc, char** argv) {
       return tool.usage(std::string(flag) + (v >= 0 ? " must be finite" : " must be >= 0") +
                         ", got " + formatFloat(v));
 
+  if (app.count("--normal-step") && !(opt.normal_step > 0 && std::isfinite(float(opt.normal_step)) &&
+                                      float(opt.normal_step) > 0))
+    return tool.usage("--normal-step must be a finite float32 > 0, got " + formatFloat(opt.normal_step));
+  // The rest of the option checks, before any file is read.
+  if (Status s = checkQuantizeOptions(opt); !s) return tool.fail("", s);
+
   // The --base meshes also give the graphs of an input packed with --graph faces.
   std::vector<Mesh> base_files;
   if (int rc = readMeshFiles(tool, base_paths, base_files); rc >= 0) return rc;

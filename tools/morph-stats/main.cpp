@@ -1,7 +1,9 @@
 // morph-stats: where the bytes of a target file go and how far it is from its reference.
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <string>
 #include <vector>
@@ -43,7 +45,10 @@ int main(int argc, char** argv) {
   app.add_option("--sort", sort, "Row order of the text and CSV tables")
       ->check(CLI::IsMember({"file", "name", "error", "size"}))->capture_default_str();
   app.add_option("--samples", eo.samples, "Random sparse blend samples (0..1000000)")->capture_default_str();
-  app.add_option("--seed", eo.seed, "Seed of the blend sample generator")->capture_default_str();
+  std::string seed_text = std::to_string(eo.seed);  // parsed below: CLI11 would wrap "-1" around
+  app.add_option("--seed", seed_text, "Seed of the blend sample generator, 0..2^64-1")
+      ->type_name("UINT")
+      ->capture_default_str();
   app.add_option("-o,--output", output, "Write the report here instead of stdout");
   app.add_option("--heatmap", heatmap_dir, "Write PNG pictures of the base per target into this folder (needs --base)");
   app.add_option("--html", html_path, "Also write the report as one self-contained HTML page (pictures with --base)");
@@ -72,6 +77,17 @@ int main(int argc, char** argv) {
   if (app.count("--blend-max-error") && reference.empty()) return tool.usage("--blend-max-error needs --reference");
   if ((app.count("--samples") || app.count("--seed")) && reference.empty())
     return tool.usage("--samples and --seed need --reference");
+  {
+    errno = 0;
+    char* end = nullptr;
+    const unsigned long long v = std::strtoull(seed_text.c_str(), &end, 10);
+    const bool digits = !seed_text.empty() && std::all_of(seed_text.begin(), seed_text.end(), [](char c) {
+      return c >= '0' && c <= '9';
+    });
+    if (!digits || errno == ERANGE || *end != '\0')
+      return tool.usage("--seed must be an integer in 0..18446744073709551615, got " + seed_text);
+    eo.seed = uint64_t(v);
+  }
   if (eo.samples > 1000000) return tool.usage("--samples must be in 0..1000000, got " + std::to_string(eo.samples));
   if (app.count("--max-error")) gate.max_error = max_error;
   if (app.count("--max-angle")) gate.max_angle = max_angle;

@@ -1938,11 +1938,16 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
     uint64_t len = h.u64();
     if (off < prev_end || off > size || len > size - off || (off & 7))
       return fail(error, "section " + std::to_string(i) + " lies outside the file or overlaps another");
+    // The padding before a section is covered by no checksum: it must be zero.
+    for (uint64_t k = prev_end; k < off; ++k)
+      if (data[k] != 0) return fail(error, "padding before section " + std::to_string(i) + " is not zero");
     prev_end = off + len;
     if (crc32(data + off, size_t(len)) != crc)
       return fail(error, "checksum mismatch in section " + std::to_string(i));
     sec[i] = {data + off, size_t(len), type};
   }
+  for (uint64_t k = prev_end; k < size; ++k)
+    if (data[k] != 0) return fail(error, "bytes after the last section are not zero");
   const uint32_t kChan = detail::fourcc("CHAN");
   if (section_count < 2 || sec[0].type != detail::fourcc("BASE") || sec[1].type != detail::fourcc("TGTS"))
     return fail(error, "the first two sections must be 'BASE' and 'TGTS'");
