@@ -377,15 +377,51 @@ void Tool::recordInput(const std::string& path) const {
 }
 
 Status Tool::writeFile(const std::string& path, const void* data, size_t size, bool binary) const {
-  MORPHPACK_RETURN_IF_ERROR(checkNotInput(path));
-  MORPHPACK_RETURN_IF_ERROR(checkDepfile(path));
-  OutputOptions o;
-  o.binary = binary;
-  MORPHPACK_ASSIGN_OR_RETURN(StagedOutput out, StagedOutput::stage(path, data, size, o));
+  return writeFiles(path, data, size, binary, {});
+}
+
+Status Tool::writeFiles(const std::string& path, const void* data, size_t size, bool binary,
+                        const std::vector<ExtraOutput>& extras, const std::function<Status()>& print) const {
+  // With `print` the tool prints the output to stdout itself; otherwise "-" is staged like a
+  // file (StagedOutput writes it to stdout on commit).
+  const bool to_stdout = path == "-";
+  // Every destination once; the main output is checked against the depfile by checkDepfile.
+  std::vector<ExtraOutput> all;
+  if (!print) all.push_back({path, data, size, binary});
+  all.insert(all.end(), extras.begin(), extras.end());
+  for (const ExtraOutput& e : all) {
+    if (Status s = checkNotInput(e.path); !s) {
+      failed_path_ = e.path;
+      return s;
+    }
+    if (!depfile_.empty() && e.path != path && sameDestination(e.path, depfile_)) {
+      failed_path_ = depfile_;
+      return usageError("is given for two outputs (--depfile and another): not overwritten");
+    }
+  }
+  for (size_t i = 0; i < all.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (all[i].path != "-" && sameDestination(all[i].path, all[j].path)) {
+        failed_path_ = all[i].path;
+        return usageError("is given for two outputs: not overwritten");
+      }
+  MORPHPACK_RETURN_IF_ERROR(checkDepfile(to_stdout ? "-" : path));
+  std::vector<StagedOutput> staged;
+  for (const ExtraOutput& e : all) {
+    OutputOptions o;
+    o.binary = e.binary;
+    Result<StagedOutput> st = StagedOutput::stage(e.path, e.data, e.size, o);
+    if (!st) {
+      failed_path_ = e.path;
+      return st.status();
+    }
+    staged.push_back(std::move(*st));
+  }
   StagedOutput dep;
   std::string text;
   if (!depfile_.empty()) {
-    text = depfileText(path);
+    text = depfileText(to_stdout ? "-" : path);
+    OutputOptions o;
     o.binary = false;
     Result<StagedOutput> d = StagedOutput::stage(depfile_, text.data(), text.size(), o);
     if (!d) {
@@ -394,7 +430,17 @@ Status Tool::writeFile(const std::string& path, const void* data, size_t size, b
     }
     dep = std::move(*d);
   }
-  MORPHPACK_RETURN_IF_ERROR(out.commit());
+  if (print) {
+    if (Status s = print(); !s) {
+      failed_path_ = "-";
+      return s;
+    }
+  }
+  for (size_t i = 0; i < staged.size(); ++i)
+    if (Status s = staged[i].commit(); !s) {
+      failed_path_ = all[i].path;
+      return s;
+    }
   if (depfile_.empty()) return Status::ok();
   Status s = dep.commit();
   if (!s) failed_path_ = depfile_;

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <functional>
 #include <set>
 #include <string>
 #include <tuple>
@@ -135,6 +136,20 @@ class Tool {
   /// checkDepfile refuse. A failure about the depfile
   /// makes the next fail() name the depfile.
   Status writeFile(const std::string& path, const void* data, size_t size, bool binary) const;
+  /// A further output of a tool that writes several (morph-stats' pictures and page).
+  struct ExtraOutput {
+    std::string path;
+    const void* data = nullptr;
+    size_t size = 0;
+    bool binary = true;
+  };
+  /// writeFile with further outputs: the output (`path`; "-" = stdout, printed by `print`, which
+  /// returns what printing failed with), its --depfile and every extra are staged first and
+  /// put in place only when all could be, so a failure leaves every file as it was. Two of them
+  /// naming one file is kUsage ("is given for two outputs"). The failing file is named by the
+  /// next fail() (failed_path_).
+  Status writeFiles(const std::string& path, const void* data, size_t size, bool binary,
+                    const std::vector<ExtraOutput>& extras, const std::function<Status()>& print = {}) const;
   /// kUsage when `path` (not "-") is the same file as one of the inputs read so far: an output
   /// never replaces an input of another kind (a mesh, a weights file, a target file read by a
   /// tool whose output is not a target file), nor, without allowOutputOverTargets, any input.

@@ -96,19 +96,12 @@ Result<PictureSet> drawPictures(const TargetSet& file, const TargetSet* referenc
   return out;
 }
 
-Status writePictures(const std::string& dir, const std::vector<Picture>& pictures, std::string* failed_path) {
+Status makePictureFolder(const std::string& dir, std::string* failed_path) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec || !std::filesystem::is_directory(dir)) {
     *failed_path = dir;
     return ioError("cannot create the heatmap folder: " + (ec ? ec.message() : "not a folder"));
-  }
-  for (const Picture& p : pictures) {
-    const std::string path = (std::filesystem::path(dir) / p.file).string();
-    if (Status s = writeOutput(path, p.png.data(), p.png.size()); !s) {
-      *failed_path = path;
-      return s;
-    }
   }
   return Status();
 }

@@ -49,9 +49,9 @@ Result<PictureSet> drawPictures(const TargetSet& file, const TargetSet* referenc
 /// Returns false for an unknown name.
 bool parseView(const std::string& name, const Mesh& mesh, ViewAxis* out);
 
-/// Creates `dir` (and its parents) if needed and writes every picture there, each atomically
-/// (not recorded as the --depfile target: that stays the report). On failure `failed_path`
-/// names the folder or file.
-Status writePictures(const std::string& dir, const std::vector<Picture>& pictures, std::string* failed_path);
+/// Creates the heatmap folder `dir` (and its parents) if needed; on failure `failed_path` names
+/// it. The pictures are written there with the report (Tool::writeFiles; not recorded as the
+/// --depfile target: that stays the report).
+Status makePictureFolder(const std::string& dir, std::string* failed_path);
 
 }  // namespace morphpack

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -160,24 +162,35 @@ int main(int argc, char** argv) {
   Result<PictureSet> pics = drawPictures(*set, ref ? &*ref : nullptr, mesh ? &*mesh : nullptr, view_name, ro);
   if (!pics) return tool.fail(base_path, pics.status());
   if (pics->skipped && !heatmap_dir.empty()) tool.warn("'" + base_path + "': " + pics->note);
-  if (!html_path.empty())
-    if (Status s = tool.checkNotInput(html_path); !s) return tool.fail(html_path, s);
   std::string text = json ? renderJson(view) : csv ? renderCsv(view) : renderText(view);
-  if (output.empty() || output == "-") {
-    if (Status s = tool.checkDepfile("-"); !s) return tool.fail("", s);
+  // The report, the pictures, the page and the depfile are put in place together, only when
+  // every one of them could be written.
+  std::vector<Tool::ExtraOutput> extras;
+  std::error_code exists_error;
+  const bool new_folder = !heatmap_dir.empty() && !std::filesystem::exists(heatmap_dir, exists_error);
+  if (!heatmap_dir.empty()) {
+    std::string failed;
+    if (Status s = makePictureFolder(heatmap_dir, &failed); !s) return tool.fail(failed, s);
+    for (const Picture& p : pics->pictures)
+      extras.push_back({(std::filesystem::path(heatmap_dir) / p.file).string(), p.png.data(), p.png.size(), true});
+  }
+  std::string page;
+  if (!html_path.empty()) {
+    page = renderHtml(view, *pics);
+    extras.push_back({html_path, page.data(), page.size(), false});
+  }
+  const bool to_stdout = output.empty() || output == "-";
+  auto print = [&]() -> Status {
     errno = 0;  // what a failed write sets
     std::fwrite(text.data(), 1, text.size(), stdout);
-    if (Status s = Tool::flushStdout(); !s) return tool.fail("-", s);
-    if (Status s = tool.writeDepfile("-"); !s) return tool.fail("", s);
-  } else if (Status s = tool.writeFile(output, text.data(), text.size(), false); !s) {
-    return tool.fail(output, s);
-  }
-  std::string failed;
-  if (!heatmap_dir.empty())
-    if (Status s = writePictures(heatmap_dir, pics->pictures, &failed); !s) return tool.fail(failed, s);
-  if (!html_path.empty()) {
-    std::string page = renderHtml(view, *pics);
-    if (Status s = writeOutput(html_path, page.data(), page.size(), {false}); !s) return tool.fail(html_path, s);
+    return Tool::flushStdout();
+  };
+  if (Status s = tool.writeFiles(to_stdout ? "-" : output, text.data(), text.size(), false, extras,
+                                 to_stdout ? std::function<Status()>(print) : std::function<Status()>());
+      !s) {
+    std::error_code ec;  // a heatmap folder made for this run goes again (it is empty)
+    if (new_folder) std::filesystem::remove(heatmap_dir, ec);
+    return tool.fail(to_stdout ? "" : output, s);
   }
   for (const GateFailure& f : view.failures) tool.fail(input, Status(ErrorCode::kCheckFailed, f.message));
   return view.failures.empty() ? 0 : static_cast<int>(ErrorCode::kCheckFailed);
