@@ -7,8 +7,11 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <cstdlib>
+#include <cstring>
+#include <new>
+#include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace morphpack {
@@ -32,11 +35,19 @@ Status readAll(int fd, std::vector<uint8_t>& out) {
   for (;;) {
     if (out.size() <= used) {  // grow only when full
       const size_t want = used + chunk;
-      if (want > out.capacity()) {
-        if (used == 0) std::vector<uint8_t>().swap(out);  // nothing to keep: no copy
-        out.reserve(want + want / 8);  // room for a somewhat larger next file in a reused buffer
+      try {
+        if (want > out.capacity()) {
+          if (used == 0) std::vector<uint8_t>().swap(out);  // nothing to keep: no copy
+          out.reserve(want + want / 8);  // room for a somewhat larger next file in a reused buffer
+        }
+        out.resize(want);
+      } catch (const std::bad_alloc&) {  // an endless stream (/dev/zero), or a file beyond memory
+        std::vector<uint8_t>().swap(out);
+        return ioError("does not fit in memory (" + std::to_string(used) + " bytes read)");
+      } catch (const std::length_error&) {
+        std::vector<uint8_t>().swap(out);
+        return ioError("does not fit in memory (" + std::to_string(used) + " bytes read)");
       }
-      out.resize(want);
     }
     ssize_t n = ::read(fd, out.data() + used, out.size() - used);
     if (n == 0) break;

@@ -154,6 +154,7 @@ int Tool::parse(int argc, char** argv) {
 int Tool::fail(const std::string& given_path, const Status& status) const {
   const std::string path = failed_path_.empty() ? given_path : failed_path_;
   failed_path_.clear();
+  endProgressLine();
   if (path.empty())
     std::fprintf(stderr, "%s: error: %s\n", name_.c_str(), status.message().c_str());
   else
@@ -163,16 +164,21 @@ int Tool::fail(const std::string& given_path, const Status& status) const {
 }
 
 int Tool::usage(const std::string& message) const {
+  endProgressLine();
   std::fprintf(stderr, "%s: error: %s\n", name_.c_str(), message.c_str());
   return static_cast<int>(ErrorCode::kUsage);
 }
 
 void Tool::warn(const std::string& message) const {
-  if (!quiet_) std::fprintf(stderr, "%s: warning: %s\n", name_.c_str(), message.c_str());
+  if (quiet_) return;
+  endProgressLine();
+  std::fprintf(stderr, "%s: warning: %s\n", name_.c_str(), message.c_str());
 }
 
 void Tool::note(const std::string& message) const {
-  if (verbose()) std::fprintf(stderr, "%s: %s\n", name_.c_str(), message.c_str());
+  if (!verbose()) return;
+  endProgressLine();
+  std::fprintf(stderr, "%s: %s\n", name_.c_str(), message.c_str());
 }
 
 void Tool::addBaseMeshOption() {
@@ -467,7 +473,21 @@ Status Tool::checkDepfile(const std::string& target) const {
   for (const std::string& in : inputs_)
     if (refused && (depfile_ == in || sameFile(depfile_, in)))
       refused = usageError("--depfile names an input of this run: not overwritten");
-  if (!refused) failed_path_ = depfile_;
+  if (!refused) {
+    failed_path_ = depfile_;
+    return refused;
+  }
+  // make reads a depfile line by line: no escape holds a line break.
+  auto breaks = [](const std::string& p) { return p.find_first_of("\n\r") != std::string::npos; };
+  for (const std::string& in : inputs_)
+    if (breaks(in)) {
+      failed_path_ = in;
+      return usageError("a depfile cannot name a path with a line break (make reads it line by line)");
+    }
+  if (breaks(t)) {
+    failed_path_ = t;
+    return usageError("a depfile cannot name a path with a line break (make reads it line by line)");
+  }
   return refused;
 }
 
@@ -509,8 +529,15 @@ Status Tool::flushStdout() {
 void Tool::progress(const char* what, size_t done, size_t total) const {
   if (!progress_enabled_) return;
   std::fprintf(stderr, "\r%s: %s %zu/%zu", name_.c_str(), what, done, total);
-  if (done == total) std::fputc('\n', stderr);
+  progress_open_ = done != total;
+  if (!progress_open_) std::fputc('\n', stderr);
   std::fflush(stderr);
+}
+
+void Tool::endProgressLine() const {
+  if (!progress_open_) return;
+  std::fputc('\n', stderr);  // a message starts on a line of its own
+  progress_open_ = false;
 }
 
 std::string formatFloat(double v) {

@@ -178,6 +178,9 @@ class Tool {
 
   /// Progress on stderr ("name: what 3/57") only when stderr is a terminal and not --quiet.
   void progress(const char* what, size_t done, size_t total) const;
+  /// Ends a progress line still open (done < total) so that the next message starts a line;
+  /// fail, usage, warn and note call it.
+  void endProgressLine() const;
 
  private:
   /// A mesh reader's options, whose warnings and extra files the reader reports into.
@@ -199,6 +202,7 @@ class Tool {
   bool quiet_ = false;
   bool verbose_ = false;
   bool progress_enabled_ = false;
+  mutable bool progress_open_ = false;  ///< a progress line without its newline is on stderr
   std::string depfile_;
   std::string base_normals_ = "file";  // --normals of addBaseInputOptions
   std::string depfile_target_;
