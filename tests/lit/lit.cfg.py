@@ -34,3 +34,10 @@ if os.path.isdir(corpus):
     config.available_features.add("corpus")
 else:
     lit_config.warning("SKIPPING corpus tests: %s is absent (clone beside ../shared to run them)" % corpus)
+
+# Tools built with AddressSanitizer (MORPHPACK_SANITIZE): a test of running out of memory
+# cannot run there, since the sanitizer ends the process on a failed allocation instead of
+# letting operator new throw.
+with open(os.path.join(config.morphpack_bin_dir, "morph-dump"), "rb") as f:
+    if b"__asan_init" in f.read():
+        config.available_features.add("asan")
