@@ -390,7 +390,6 @@ Status Tool::writeFiles(const std::string& path, const void* data, size_t size, 
                         const std::vector<ExtraOutput>& extras, const std::function<Status()>& print) const {
   // With `print` the tool prints the output to stdout itself; otherwise "-" is staged like a
   // file (StagedOutput writes it to stdout on commit).
-  const bool to_stdout = path == "-";
   // Every destination once; the main output is checked against the depfile by checkDepfile.
   std::vector<ExtraOutput> all;
   if (!print) all.push_back({path, data, size, binary});
@@ -411,7 +410,7 @@ Status Tool::writeFiles(const std::string& path, const void* data, size_t size, 
         failed_path_ = all[i].path;
         return usageError("is given for two outputs: not overwritten");
       }
-  MORPHPACK_RETURN_IF_ERROR(checkDepfile(to_stdout ? "-" : path));
+  MORPHPACK_RETURN_IF_ERROR(checkDepfile(path));
   std::vector<StagedOutput> staged;
   for (const ExtraOutput& e : all) {
     OutputOptions o;
@@ -426,7 +425,7 @@ Status Tool::writeFiles(const std::string& path, const void* data, size_t size, 
   StagedOutput dep;
   std::string text;
   if (!depfile_.empty()) {
-    text = depfileText(to_stdout ? "-" : path);
+    text = depfileText(path);
     OutputOptions o;
     o.binary = false;
     Result<StagedOutput> d = StagedOutput::stage(depfile_, text.data(), text.size(), o);
