@@ -360,7 +360,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads, by_base, &without_graph,
                                                                 options.graph_contexts,
                                                                 options.shared_tables ? &tabs : nullptr,
-                                                                options.two_references));
+                                                                options.two_references, nullptr, options.progress));
     }
     contexts = std::any_of(payloads.begin(), payloads.end(),
                            [](const std::vector<uint8_t>& p) { return payloadUsesGraphContexts(p); });
@@ -414,6 +414,10 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       v1_options.prediction_graphs.clear();
       v1_options.encoded = nullptr;
       v1_options.report = nullptr;
+      if (options.progress)
+        v1_options.progress = [&options](const char*, size_t done, size_t total) {
+          options.progress("encoding (without the graph)", done, total);
+        };
       MORPHPACK_ASSIGN_OR_RETURN(v1_file, writeTargetFileImpl(set, v1_options, nullptr));
     } else if (options.report) {
       options.report->version_major = with_major;
@@ -457,13 +461,15 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
         payloads = e.unshared;
         t = e.shared_tables;
       } else if (try_tabs && !e.tables_without_graph) {
-        MORPHPACK_ASSIGN_OR_RETURN(with, encodePackedChannels(set, options.threads, {}, nullptr, false, &t, false));
+        MORPHPACK_ASSIGN_OR_RETURN(with, encodePackedChannels(set, options.threads, {}, nullptr, false, &t, false,
+                                                              nullptr, options.progress));
       }
     } else if (try_tabs) {
-      MORPHPACK_ASSIGN_OR_RETURN(with,
-                                 encodePackedChannels(set, options.threads, {}, nullptr, false, &t, false, &payloads));
+      MORPHPACK_ASSIGN_OR_RETURN(with, encodePackedChannels(set, options.threads, {}, nullptr, false, &t, false,
+                                                            &payloads, options.progress));
     } else {
-      MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads));
+      MORPHPACK_ASSIGN_OR_RETURN(payloads, encodePackedChannels(set, options.threads, {}, nullptr, false, nullptr,
+                                                                false, nullptr, options.progress));
     }
     plainWhereSmaller(nullptr);
     if (!t.empty()) {
@@ -624,6 +630,11 @@ Result<std::vector<uint8_t>> writeChoosingMirrors(const TargetSet& set, const Wr
   b.encoded = nullptr;
   WriteReport report_b;
   b.report = options.report ? &report_b : nullptr;
+  if (options.progress)  // "encoding" and "encoding (without the graph)" of this second file
+    b.progress = [&options](const char* what, size_t done, size_t total) {
+      const std::string step = std::string(what) + " (graph without its mirror map)";
+      options.progress(std::strcmp(what, "encoding") == 0 ? step.c_str() : what, done, total);
+    };
   MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> file_b, writeTargetFileImpl(set, b, nullptr));
   if (file_b.size() >= file_a.size()) return file_a;
   if (options.report) {

@@ -1795,7 +1795,8 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
                                                                std::vector<uint64_t>* bytes_without_graph,
                                                                bool graph_contexts, std::vector<uint8_t>* shared_tables,
                                                                bool two_references,
-                                                               std::vector<std::vector<uint8_t>>* unshared) {
+                                                               std::vector<std::vector<uint8_t>>* unshared,
+                                                               const Progress& progress) {
   if (threads > 1024)
     return usageError("pack: threads must be at most 1024, got " + std::to_string(threads));
   MORPHPACK_RETURN_IF_ERROR(validateTargetSet(set));
@@ -1806,9 +1807,12 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
     for (const Channel& c : t.channels) earlier.push_back({&c, t.base, &t.name});
   std::vector<uint64_t> without_graph(earlier.size(), 0);
   std::vector<KeptChoice> kept(shared_tables ? earlier.size() : 0);
+  ProgressCount count(progress, "encoding", earlier.size());
   auto encodeOne = [&](size_t k, EncodeScratch& w) {
-    return encodeChannel(set.bases, views, earlier, k, w, graph_contexts, &without_graph[k],
-                         shared_tables ? &kept[k] : nullptr, two_references);
+    std::vector<uint8_t> p = encodeChannel(set.bases, views, earlier, k, w, graph_contexts, &without_graph[k],
+                                           shared_tables ? &kept[k] : nullptr, two_references);
+    count.finish();
+    return p;
   };
   std::vector<std::vector<uint8_t>> out(earlier.size());
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());

@@ -1,6 +1,7 @@
 #include "morphpack/quantize.h"
 
 #include "morphpack/codec.h"
+#include "morphpack/progress.h"
 #include "morphpack/runtime.h"
 #include "morphpack/scale_fit.h"
 #include "morphpack/stats.h"
@@ -773,13 +774,23 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
 }  // namespace
 
 namespace {
+/// The step a pass of the rate choice with graphs shows to QuantizeOptions::progress: the aim
+/// ("graph", "previous entry"), with the step rule and lattice of `options`.
+std::string passName(const QuantizeOptions& options, const char* aim) {
+  const char* steps = options.step_rule == StepRule::kGuaranteed ? "guaranteed" : "largest";
+  const char* lattice = options.lattice == Lattice::kCubic ? "cubic" : options.lattice == Lattice::kAuto ? "auto" : "bcc";
+  return std::string("quantizing (aim: ") + aim + ", steps: " + steps + ", lattice: " + lattice + ")";
+}
+
 /// quantizeDeltas without the options check and without the final choice between the graph
 /// aims and the previous-entry aim. `counts`: quantizeTargetWithReferences'.
-Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& options,
+/// `what`: the step shown to options.progress, one unit per target.
+Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& options, const std::string& what,
                               QuantizeCounts* counts = nullptr) {
   for (const Target& t : in.targets)
     if (t.base >= in.bases.size())
       return internalError("quantize: target '" + t.name + "' names a missing base");
+  ProgressCount progress(options.progress, what.c_str(), in.targets.size());
   std::vector<Result<Target>> results(in.targets.size(), Result<Target>(Status(ErrorCode::kInternal, "not quantized")));
   bool graphs = false;
   for (size_t b = 0; b < in.bases.size() && b < options.graphs.size(); ++b)
@@ -801,15 +812,18 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
       results[i] = quantizeTargetWithReferences(t, in.bases[t.base], options, twin, earlier, counts);
       // In set order, so the first error is the first target's, whatever its base.
       if (!results[i]) return results[i].status();
+      progress.finish();
     }
   } else {
     // Targets are independent: workers take them in turn and each result depends on its target
     // alone, so the set (and the first error, in target order) is the same for any thread count.
     std::atomic<size_t> next{0};
     auto work = [&]() {
-      for (size_t i; (i = next.fetch_add(1)) < in.targets.size();)
+      for (size_t i; (i = next.fetch_add(1)) < in.targets.size();) {
         results[i] = quantizeTargetWithReferences(in.targets[i], in.bases[in.targets[i].base], options, nullptr, {},
                                                   counts);
+        progress.finish();
+      }
     };
     unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
     size_t workers = std::min<size_t>(threads, in.targets.size());
@@ -919,7 +933,7 @@ namespace {
 /// `counts`: quantizeTargetWithReferences', over every set quantized.
 Result<TargetSet> chooseAim(const TargetSet& in, const QuantizeOptions& options, unsigned threads, uint64_t* bytes,
                             QuantizeReport* report, QuantizeCounts* counts = nullptr) {
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, quantizeSet(in, options, counts));
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet aimed, quantizeSet(in, options, passName(options, "graph"), counts));
   uint64_t estimate = 0;
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t aimed_bytes, packedBytes(aimed, threads, options, options.graphs, &estimate));
   if (report) {
@@ -939,7 +953,7 @@ Result<TargetSet> chooseAim(const TargetSet& in, const QuantizeOptions& options,
   }
   QuantizeOptions plain = options;
   plain.graphs.clear();
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain, counts));
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain, passName(options, "previous entry"), counts));
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t previous_bytes, packedBytes(previous, threads, options, {}));
   if (report) {
     report->graph_aimed = aimed_bytes <= previous_bytes;
@@ -1052,7 +1066,7 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
     graphs = graphs || (options.graphs[b] && options.rounding == Rounding::kRate);
   // Without graphs each target is quantized on its own (quantizeTarget gives the same), so that
   // morph-build can quantize targets as they are read.
-  if (!graphs) return quantizeSet(in, options);
+  if (!graphs) return quantizeSet(in, options, "quantizing");
   const unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
   uint64_t bytes = 0;
   MORPHPACK_ASSIGN_OR_RETURN(TargetSet chosen, chooseWithGraphs(in, options, threads, &bytes));
@@ -1065,7 +1079,7 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   nearest.rounding = Rounding::kNearest;
   nearest.graphs.clear();
   nearest.report = nullptr;
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet near, quantizeSet(in, nearest));
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet near, quantizeSet(in, nearest, "quantizing (nearest)"));
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t near_bytes, packedBytes(near, threads, options, {}));
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t with_graphs, packedBytes(near, threads, options, options.graphs));
   near_bytes = std::min(near_bytes, with_graphs);

@@ -28,6 +28,7 @@ config.substitutions.append(("%data", os.path.join(src, "testdata")))
 config.substitutions.append(("%corpus", corpus))
 config.substitutions.append(("%scripts", os.path.join(src, "scripts")))
 config.substitutions.append(("%expect-exit", os.path.join(config.test_source_root, "expect-exit")))
+config.substitutions.append(("%on-terminal", "python3 " + os.path.join(config.test_source_root, "on-terminal")))
 config.substitutions.append(("%bin", config.morphpack_bin_dir))
 
 if os.path.isdir(corpus):

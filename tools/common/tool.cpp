@@ -533,6 +533,11 @@ void Tool::progress(const char* what, size_t done, size_t total) const {
   std::fflush(stderr);
 }
 
+Progress Tool::progressFn() const {
+  if (!progress_enabled_) return {};
+  return [this](const char* what, size_t done, size_t total) { progress(what, done, total); };
+}
+
 void Tool::endProgressLine() const {
   if (!progress_open_) return;
   std::fputc('\n', stderr);  // a message starts on a line of its own

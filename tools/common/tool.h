@@ -14,6 +14,7 @@
 #include "morphpack/formats/mesh_io.h"
 #include "morphpack/formats/target_file.h"
 #include "morphpack/mesh.h"
+#include "morphpack/progress.h"
 #include "morphpack/status.h"
 #include "morphpack/target_set.h"
 
@@ -178,6 +179,9 @@ class Tool {
 
   /// Progress on stderr ("name: what 3/57") only when stderr is a terminal and not --quiet.
   void progress(const char* what, size_t done, size_t total) const;
+  /// The same for library work (QuantizeOptions::progress, WriteOptions::progress and the like):
+  /// empty, so that the library counts nothing, when progress is not shown.
+  Progress progressFn() const;
   /// Ends a progress line still open (done < total) so that the next message starts a line;
   /// fail, usage, warn and note call it.
   void endProgressLine() const;

@@ -212,6 +212,7 @@ int main(int argc, char** argv) {
     qopt.plain_payloads = !features.no_plain_payloads;
     QuantizeReport report;
     qopt.report = &report;
+    qopt.progress = tool.progressFn();
     Result<TargetSet> q = quantizeDeltas(set, qopt);
     if (!q) return tool.fail("", q.status());
     noteQuantizeChoice(tool, report);
@@ -237,6 +238,7 @@ int main(int argc, char** argv) {
   }
   WriteReport report;
   wo.report = &report;
+  wo.progress = tool.progressFn();
   if (Status s = tool.writeTargets(output, std::move(set), wo); !s)
     return tool.fail(output == "-" ? "<stdout>" : output, s);
   if (!report.reason.empty()) tool.note("'" + output + "': " + report.reason);

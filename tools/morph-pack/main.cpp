@@ -87,6 +87,7 @@ int main(int argc, char** argv) {
   for (const Mesh& m : bases) wo.prediction_bases.push_back(&m);
   WriteReport report;
   wo.report = &report;
+  wo.progress = tool.progressFn();
   if (Status s = tool.writeTargets(output, *merged, wo); !s) return tool.fail(output, s);
   if (!report.reason.empty()) tool.note("'" + output + "': " + report.reason);
   return 0;

@@ -153,6 +153,7 @@ int main(int argc, char** argv) {
       if (in->bases[b].sameGeometry(fingerprintMesh(meshes[m]))) opt.graphs[b] = &graphs[m];
   QuantizeReport report;
   opt.report = &report;
+  opt.progress = tool.progressFn();
   Result<TargetSet> out = quantizeDeltas(*in, opt);
   if (!out) return tool.fail(input, out.status());
   noteQuantizeChoice(tool, report);

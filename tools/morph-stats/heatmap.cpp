@@ -3,8 +3,10 @@
 #include "heatmap.h"
 
 #include <algorithm>
+#include <atomic>
 #include <filesystem>
 #include <system_error>
+#include <thread>
 
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/png.h"
@@ -27,7 +29,8 @@ bool parseView(const std::string& name, const Mesh& mesh, ViewAxis* out) {
 }
 
 Result<std::vector<Picture>> renderHeatmaps(const TargetSet& file, const TargetSet* reference, const Mesh& mesh,
-                                            const RasterOptions& options, std::vector<std::string>* skipped) {
+                                            const RasterOptions& options, std::vector<std::string>* skipped,
+                                            unsigned threads, const Progress& progress) {
   const BaseFingerprint fp = fingerprintMesh(mesh);
   int base = -1;
   for (size_t i = 0; i < file.bases.size() && base < 0; ++i)
@@ -57,31 +60,55 @@ Result<std::vector<Picture>> renderHeatmaps(const TargetSet& file, const TargetS
   }
   const std::vector<std::string> stems = uniqueFileStems(names);
 
-  std::vector<Picture> out;
-  auto draw = [&](size_t i, const char* kind, const std::vector<double>& values, double scale) -> Status {
-    Picture p;
-    p.target = targets[i];
-    p.kind = kind;
-    p.file = stems[i] + "." + kind + ".png";
-    for (double x : values) p.max = std::max(p.max, x);
-    p.scale = scale;
-    MORPHPACK_ASSIGN_OR_RETURN(Image img, rasterizeMesh(mesh, heatColors(values, scale), options));
+  // One job per picture, in the order of the result; workers take them in turn and each
+  // picture depends on its own values alone, so the pictures (and the first error, in picture
+  // order) are the same for any thread count.
+  struct Job {
+    size_t i;
+    const char* kind;
+    const std::vector<double>* values;
+    double scale;
+  };
+  std::vector<Job> jobs;
+  for (size_t i = 0; i < targets.size(); ++i) {
+    if (reference) jobs.push_back({i, "error", &errors[i], error_scale});
+    jobs.push_back({i, "delta", &deltas[i], *std::max_element(deltas[i].begin(), deltas[i].end())});
+  }
+  std::vector<Picture> out(jobs.size());
+  std::vector<Status> status(jobs.size());
+  ProgressCount count(progress, "drawing", jobs.size());
+  auto draw = [&](const Job& job, Picture& p) -> Status {
+    p.target = targets[job.i];
+    p.kind = job.kind;
+    p.file = stems[job.i] + "." + job.kind + ".png";
+    for (double x : *job.values) p.max = std::max(p.max, x);
+    p.scale = job.scale;
+    MORPHPACK_ASSIGN_OR_RETURN(Image img, rasterizeMesh(mesh, heatColors(*job.values, job.scale), options));
     p.width = img.width;
     p.height = img.height;
     MORPHPACK_ASSIGN_OR_RETURN(p.png, encodePng(img));
-    out.push_back(std::move(p));
     return Status();
   };
-  for (size_t i = 0; i < targets.size(); ++i) {
-    if (reference) MORPHPACK_RETURN_IF_ERROR(draw(i, "error", errors[i], error_scale));
-    double delta_scale = *std::max_element(deltas[i].begin(), deltas[i].end());
-    MORPHPACK_RETURN_IF_ERROR(draw(i, "delta", deltas[i], delta_scale));
-  }
+  std::atomic<size_t> next{0};
+  auto work = [&]() {
+    for (size_t k; (k = next.fetch_add(1)) < jobs.size();) {
+      status[k] = draw(jobs[k], out[k]);
+      count.finish();
+    }
+  };
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  const size_t workers = std::min<size_t>(threads, jobs.size());
+  std::vector<std::thread> pool;
+  for (size_t w = 1; w < workers; ++w) pool.emplace_back(work);
+  work();
+  for (std::thread& th : pool) th.join();
+  for (const Status& st : status) MORPHPACK_RETURN_IF_ERROR(st);
   return out;
 }
 
 Result<PictureSet> drawPictures(const TargetSet& file, const TargetSet* reference, const Mesh* mesh,
-                                const std::string& view, RasterOptions options) {
+                                const std::string& view, RasterOptions options, unsigned threads,
+                                const Progress& progress) {
   PictureSet out;
   if (!mesh) {
     out.note = "no pictures: --base not given";
@@ -89,7 +116,7 @@ Result<PictureSet> drawPictures(const TargetSet& file, const TargetSet* referenc
   }
   if (!parseView(view, *mesh, &options.view)) return usageError("unknown --view '" + view + "'");
   std::vector<std::string> skipped;
-  MORPHPACK_ASSIGN_OR_RETURN(out.pictures, renderHeatmaps(file, reference, *mesh, options, &skipped));
+  MORPHPACK_ASSIGN_OR_RETURN(out.pictures, renderHeatmaps(file, reference, *mesh, options, &skipped, threads, progress));
   out.view = viewAxisName(options.view);
   out.skipped = skipped.size();
   if (!skipped.empty()) out.note = std::to_string(skipped.size()) + " target(s) of other bases are not drawn";

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "morphpack/mesh.h"
+#include "morphpack/progress.h"
 #include "morphpack/raster.h"
 #include "morphpack/status.h"
 #include "morphpack/target_set.h"
@@ -28,9 +29,12 @@ struct Picture {
 /// of the position delta, scaled to the target's own maximum) and, with a reference, "error"
 /// (the position error against it, scaled to the largest error of any target so that the
 /// pictures compare). Targets of other bases are listed in `skipped`. kInvalidInput when the
-/// mesh matches no base of the file.
+/// mesh matches no base of the file. `threads` pictures are drawn at once (0 = one per hardware
+/// thread); the pictures are the same for any count. `progress`, when set, is told each picture
+/// drawn (step "drawing").
 Result<std::vector<Picture>> renderHeatmaps(const TargetSet& file, const TargetSet* reference, const Mesh& mesh,
-                                            const RasterOptions& options, std::vector<std::string>* skipped);
+                                            const RasterOptions& options, std::vector<std::string>* skipped,
+                                            unsigned threads = 1, const Progress& progress = {});
 
 /// The pictures of a run, and what to say about them.
 struct PictureSet {
@@ -43,7 +47,8 @@ struct PictureSet {
 /// The pictures for morph-stats: none when `mesh` is null (the note says --base is missing),
 /// else renderHeatmaps seen from `view` ("auto" or a viewAxisName()).
 Result<PictureSet> drawPictures(const TargetSet& file, const TargetSet* reference, const Mesh* mesh,
-                                const std::string& view, RasterOptions options);
+                                const std::string& view, RasterOptions options, unsigned threads = 1,
+                                const Progress& progress = {});
 
 /// "--view" values: "auto" (the base's thinnest axis) or one of viewAxisName().
 /// Returns false for an unknown name.

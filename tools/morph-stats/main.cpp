@@ -8,6 +8,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "morphpack/formats/file_io.h"
@@ -58,6 +59,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "+x", "-x", "+y", "-y", "+z", "-z"}))->capture_default_str();
   RasterOptions ro;
   app.add_option("--heatmap-size", ro.size, "Pixels along the longer side of a picture (16..4096)")->capture_default_str();
+  unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+  app.add_option("--threads", threads, "Pictures drawn in parallel (0 = all cores; output is the same for any value)")
+      ->capture_default_str()
+      ->check(CLI::Range(0u, 1024u));
   tool.addBaseMeshOption();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
@@ -159,7 +164,8 @@ int main(int argc, char** argv) {
   view.gate_requested = gate.max_error || gate.max_angle || gate.blend_max_error || gate.check_bounds;
   view.failures = checkGates(*set, view.errors, gate);
 
-  Result<PictureSet> pics = drawPictures(*set, ref ? &*ref : nullptr, mesh ? &*mesh : nullptr, view_name, ro);
+  Result<PictureSet> pics = drawPictures(*set, ref ? &*ref : nullptr, mesh ? &*mesh : nullptr, view_name, ro, threads,
+                                               tool.progressFn());
   if (!pics) return tool.fail(base_path, pics.status());
   if (pics->skipped && !heatmap_dir.empty()) tool.warn("'" + base_path + "': " + pics->note);
   std::string text = json ? renderJson(view) : csv ? renderCsv(view) : renderText(view);

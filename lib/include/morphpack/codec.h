@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "morphpack/prediction_graph.h"
+#include "morphpack/progress.h"
 #include "morphpack/status.h"
 #include "morphpack/target_set.h"
 
@@ -108,13 +109,15 @@ Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& 
 /// gives them, byte for byte, when `two_references` is false (the channels before sharing; with
 /// predictor 8 the encoder may take it back after sharing, so they can differ then). A writer
 /// that compares the file with shared tables against the one without needs one encoding.
+/// `progress`, when set, is told each channel encoded (step "encoding").
 Result<std::vector<std::vector<uint8_t>>> encodePackedChannels(const TargetSet& set, unsigned threads,
                                                                const std::vector<const PredictionGraph*>& graphs,
                                                                std::vector<uint64_t>* bytes_without_graph = nullptr,
                                                                bool graph_contexts = false,
                                                                std::vector<uint8_t>* shared_tables = nullptr,
                                                                bool two_references = false,
-                                                               std::vector<std::vector<uint8_t>>* unshared = nullptr);
+                                                               std::vector<std::vector<uint8_t>>* unshared = nullptr,
+                                                               const Progress& progress = {});
 
 /// For tests of the decoders: the payload of channel `channel` (file order) of `set` under
 /// the given predictor (0..7), whatever the encoder would choose: `ref_distance` for the

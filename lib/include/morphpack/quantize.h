@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "morphpack/prediction_graph.h"
+#include "morphpack/progress.h"
 #include "morphpack/status.h"
 #include "morphpack/target_set.h"
 
@@ -124,6 +125,10 @@ struct QuantizeOptions {
   /// (`morph-pack --no-plain-payloads` clears it), as the comparisons of the rate choice pack.
   bool plain_payloads = true;
   QuantizeReport* report = nullptr;  ///< when set, quantizeDeltas fills it (not quantizeTarget)
+  /// When set, quantizeDeltas tells it each target quantized: step "quantizing" without graphs;
+  /// with graphs one step per pass of the rate choice, "quantizing (aim: graph, steps: largest,
+  /// lattice: auto)" and the like, then "quantizing (nearest)" for the nearest candidate.
+  Progress progress = {};
 };
 
 /// Quantizes the selected channels to sparse-quantized storage with one step per channel of

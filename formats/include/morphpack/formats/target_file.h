@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "morphpack/mesh.h"
+#include "morphpack/progress.h"
 #include "morphpack/status.h"
 #include "morphpack/target_set.h"
 
@@ -108,6 +109,9 @@ struct WriteOptions {
   const EncodedChannels* encoded = nullptr;
   /// When not null, receives the format written and why.
   WriteReport* report = nullptr;
+  /// packed, entropy layout: when set, told each channel the writer encodes (step "encoding";
+  /// "encoding (without the graph)" for the file without graphs it encodes to compare).
+  Progress progress = {};
 };
 
 /// One section as found in a file.
