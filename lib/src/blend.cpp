@@ -250,7 +250,7 @@ Result<BlendResult> blendTargets(const Mesh& base, const TargetSet& set, uint32_
         const VertexAttribute* a = base.findAttribute(ch.semantic, ch.set, ch.name);
         if (!a)
           return invalidInput("target " + quotedName(target.name) + " has a " + ch.label() +
-                              " channel but the mesh has no " + ch.label() + " attribute");
+                              " channel but the base mesh has no " + ch.label() + " attribute");
         size_t ai = static_cast<size_t>(a - base.attributes.data());
         bool tangent_xyz = ch.semantic == Semantic::kTangent && ch.components == 3 &&
                            (a->components == 3 || a->components == 4);
@@ -283,7 +283,7 @@ Result<BlendResult> blendTargets(const Mesh& base, const TargetSet& set, uint32_
     mesh.positions[i] = static_cast<float>(pos[i]);
     if (!std::isfinite(mesh.positions[i]))
       return invalidInput("blend: the position of vertex " + std::to_string(i / 3) +
-                          " is not finite");
+                          " is not finite (the weighted deltas exceed float32)");
   }
   for (size_t a = 0; a < base.attributes.size(); ++a) {
     VertexAttribute& out = mesh.attributes[a];
@@ -307,7 +307,7 @@ Result<BlendResult> blendTargets(const Mesh& base, const TargetSet& set, uint32_
         o[k] = static_cast<float>(in[k]);
         if (!std::isfinite(o[k]))
           return invalidInput("blend: the " + channelLabel(out.semantic, out.set, out.name) +
-                              " of vertex " + std::to_string(v) + " is not finite");
+                              " of vertex " + std::to_string(v) + " is not finite (the weighted deltas exceed float32)");
       }
     }
   }

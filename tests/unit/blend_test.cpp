@@ -259,7 +259,7 @@ TEST(Blend, ChannelTheBaseLacksIsInvalidInput) {
   set.targets.push_back(t);
   Result<BlendResult> r = blendTargets(base, set, 0, {{"n", 1}}, {});
   EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
-  EXPECT_EQ(r.status().message(), "target 'n' has a normal channel but the mesh has no normal attribute");
+  EXPECT_EQ(r.status().message(), "target 'n' has a normal channel but the base mesh has no normal attribute");
   EXPECT_TRUE(blendTargets(base, set, 0, {{"n", 0}}, {}).isOk());
 }
 

@@ -72,7 +72,13 @@ int main(int argc, char** argv) {
   }
 
   Result<BlendResult> blended = blendTargets(in.mesh, in.set, in.base, weights, options);
-  if (!blended) return tool.fail("", blended.status());
+  // A weight that breaks a rule is about the command line; anything else (a channel the base
+  // lacks, a blended value beyond float32) is about the targets, so the message names their file.
+  if (!blended)
+    return tool.fail(blended.status().code() == ErrorCode::kUsage ? std::string()
+                     : file_path == "-"                          ? std::string("<stdin>")
+                                                                 : file_path,
+                     blended.status());
   auto count = [](uint32_t n, const char* what) { return std::to_string(n) + " " + what + (n == 1 ? "" : "s"); };
   if (blended->zero_normals)
     tool.warn(count(blended->zero_normals, "normal") + " blended to zero length kept the base normal");
