@@ -811,7 +811,10 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
       }
       results[i] = quantizeTargetWithReferences(t, in.bases[t.base], options, twin, earlier, counts);
       // In set order, so the first error is the first target's, whatever its base.
-      if (!results[i]) return results[i].status();
+      if (!results[i]) {
+        if (options.failed_target) *options.failed_target = i;
+        return results[i].status();
+      }
       progress.finish();
     }
   } else {
@@ -837,7 +840,10 @@ Result<TargetSet> quantizeSet(const TargetSet& in, const QuantizeOptions& option
   out.bases = in.bases;
   out.targets.reserve(in.targets.size());
   for (Result<Target>& r : results) {
-    if (!r) return r.status();
+    if (!r) {
+      if (options.failed_target) *options.failed_target = size_t(&r - results.data());
+      return r.status();
+    }
     out.targets.push_back(std::move(r).value());
   }
   return out;

@@ -213,8 +213,15 @@ int main(int argc, char** argv) {
     QuantizeReport report;
     qopt.report = &report;
     qopt.progress = tool.progressFn();
+    size_t failed = set.targets.size();
+    qopt.failed_target = &failed;
     Result<TargetSet> q = quantizeDeltas(set, qopt);
-    if (!q) return tool.fail("", q.status());
+    // A target's failure names its mesh file (the inputs are BASE TARGET...: a graph needs a
+    // base mesh file), as the failures of the targets quantized as they are read do.
+    if (!q) {
+      const std::string path = failed + 1 < flags.inputs.size() ? flags.inputs[failed + 1] : std::string();
+      return tool.fail(path == "-" ? "<stdin>" : path, q.status());
+    }
     noteQuantizeChoice(tool, report);
     set = std::move(*q);
   }

@@ -129,6 +129,9 @@ struct QuantizeOptions {
   /// with graphs one step per pass of the rate choice, "quantizing (aim: graph, steps: largest,
   /// lattice: auto)" and the like, then "quantizing (nearest)" for the nearest candidate.
   Progress progress = {};
+  /// When set and quantizeDeltas fails on a target (deltas too large for the integer range at
+  /// the step), receives that target's index, so that the caller can name the file it came from.
+  size_t* failed_target = nullptr;
 };
 
 /// Quantizes the selected channels to sparse-quantized storage with one step per channel of
