@@ -303,3 +303,31 @@ TEST(BlockLayout, MutatedPayloadsWithRepairedChecksums) {
               "to another valid set\n", n.rejected, n.accepted);
   EXPECT_GT(n.rejected, 100u);
 }
+
+// Only rANS payloads take the table area of the scratch (rt::kTableScratchWords words): a 3.0
+// file and a plain file ask for none, a packed 1.0 file for all of it, and each decodes within
+// exactly what it asks for.
+TEST(BlockLayout, ScratchHasATableAreaOnlyForEntropyCodedPayloads) {
+  const std::string dir = std::string(MORPHPACK_TESTDATA) + "/golden/";
+  const size_t table_bytes = rt::kTableScratchWords * 4;
+  for (const char* name : {"face.quantize.v3.mtp", "face.quantize.v1.mtf", "face.quantize.v1.mtp"}) {
+    const std::vector<uint8_t> bytes = readBytes(dir + name);
+    ASSERT_FALSE(bytes.empty()) << name;
+    rt::TargetFile f;
+    std::string error;
+    ASSERT_TRUE(f.open(bytes.data(), bytes.size(), &error)) << name << ": " << error;
+    const bool entropy = std::string(name) == "face.quantize.v1.mtp";
+    if (entropy) {
+      EXPECT_GT(f.scratchBytes(), table_bytes) << name;
+    } else {
+      EXPECT_LT(f.scratchBytes(), table_bytes / 8) << name;
+    }
+    std::vector<uint64_t> scratch((f.scratchBytes() + 7) / 8);
+    const uint32_t vc = f.base(0).vertex_count;
+    std::vector<float> weights(f.targetCount(), 0.5f), out(size_t(vc) * 3, 0.0f);
+    EXPECT_TRUE(f.accumulate(0, rt::kPosition, weights.data(), out.data(), scratch.data(), f.scratchBytes(), &error))
+        << name << ": " << error;
+    EXPECT_FALSE(f.accumulate(0, rt::kPosition, weights.data(), out.data(), scratch.data(), f.scratchBytes() - 4, &error))
+        << name;
+  }
+}

@@ -1814,6 +1814,7 @@ class TargetFile {
   std::vector<Graph> graphs_;
   std::vector<int32_t> base_graph_;  ///< per base: index into graphs_, or -1
   size_t dense_offset_ = 0;          ///< words from the start of the scratch to the dense arrays
+  size_t table_words_ = 0;           ///< the rANS table area at the start of the scratch (none when unused)
   std::vector<BaseInfo> bases_;
   std::vector<TargetInfo> targets_;
   std::vector<ChannelInfo> channels_;
@@ -2134,8 +2135,10 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
   }
   slot_count_ = slot_owner.size();
   slot_words_ = max_entries_ * 5;
-  // tables | slots | indices (max entries) | values (4 * max entries) | channel flags
-  scratch_words_ = kTableScratchWords + slot_count_ * slot_words_ + max_entries_ * 5 +
+  // tables | slots | indices (max entries) | values (4 * max entries) | channel flags. Only the
+  // rANS payloads take tables: a plain file and a 3.0 file have no table area.
+  table_words_ = packed_ && !version3_ ? kTableScratchWords : 0;
+  scratch_words_ = table_words_ + slot_count_ * slot_words_ + max_entries_ * 5 +
                    (channels_.size() + 3) / 4 + 2;
   // Graph predictors: three dense vertex_count x 4 arrays (the channel's, its references') and
   // the graph contexts' tokens, kept zero between decodes.
@@ -2235,7 +2238,7 @@ inline bool TargetFile::decodeChannel(size_t ordinal, uint32_t* indices, float* 
   if (ordinal >= channels_.size()) return fail(error, "no such channel");
   if (scratch_size < scratchBytes() || !scratch) return fail(error, "scratch is too small");
   uint32_t* tables = static_cast<uint32_t*>(scratch);
-  uint32_t* slots = tables + kTableScratchWords;
+  uint32_t* slots = tables + table_words_;
   uint32_t* tmp = slots + slot_count_ * slot_words_;
   clearDense(tables);
   const ChannelInfo& ch = channels_[ordinal];
@@ -2255,7 +2258,7 @@ inline bool TargetFile::accumulate(uint32_t base, uint8_t semantic, const float*
   if (base >= bases_.size()) return fail(error, "no such base");
   if (scratch_size < scratchBytes() || !scratch) return fail(error, "scratch is too small");
   uint32_t* tables = static_cast<uint32_t*>(scratch);
-  uint32_t* slots = tables + kTableScratchWords;
+  uint32_t* slots = tables + table_words_;
   uint32_t* tmp_idx = slots + slot_count_ * slot_words_;
   uint32_t* tmp_val = tmp_idx + max_entries_;
   uint8_t* needed = reinterpret_cast<uint8_t*>(tmp_val + max_entries_ * 4);
@@ -2299,7 +2302,7 @@ inline bool TargetFile::decodeTargets(uint32_t base, uint8_t semantic, SparseTar
   if (base >= bases_.size()) return fail(error, "no such base");
   if (scratch_size < scratchBytes() || !scratch) return fail(error, "scratch is too small");
   uint32_t* tables = static_cast<uint32_t*>(scratch);
-  uint32_t* slots = tables + kTableScratchWords;
+  uint32_t* slots = tables + table_words_;
   uint8_t* needed = reinterpret_cast<uint8_t*>(slots + slot_count_ * slot_words_ + max_entries_ * 5);
   std::memset(needed, 0, channels_.size());
   clearDense(tables);
