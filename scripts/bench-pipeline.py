@@ -82,7 +82,39 @@ def has_threads(tool):
     return has_flag(tool, "--threads")
 
 
-def pipeline(bin_dir, base, targets, work, tag, repeat, threads=None, stages_on=True, build_on=True):
+def same_tree(a, b):
+    """True when folders a and b hold the same file names with the same bytes."""
+    names = sorted(os.listdir(a))
+    if names != sorted(os.listdir(b)):
+        return False
+    for n in names:
+        with open(os.path.join(a, n), "rb") as x, open(os.path.join(b, n), "rb") as y:
+            if x.read() != y.read():
+                return False
+    return True
+
+
+def pictures(bin_dir, packed, base, work, tag, repeat):
+    """morph-stats --heatmap on the packed file with --threads 1, then with every core, side by
+    side: (wall, MiB, CPU) of each and whether the pictures are the same bytes."""
+    stats = os.path.join(bin_dir, "morph-stats")
+    out = {}
+    for key, extra in (("pictures1", ["--threads", "1"]), ("pictures", [])):
+        folder = os.path.join(work, tag + "." + key)
+        shutil.rmtree(folder, ignore_errors=True)
+        out[key] = best([stats, packed, "--base", base, "--heatmap", folder, "-o", folder + ".txt"] + extra, repeat)
+        print("  %s morph-stats --heatmap %s: %.3f s wall, %.3f CPU s, %.0f MiB" % (
+            tag, " ".join(extra) or "(all cores)", out[key][0], out[key][2], out[key][1]), file=sys.stderr, flush=True)
+    a, b = (os.path.join(work, tag + "." + k) for k in ("pictures1", "pictures"))
+    out["pictures_same"] = "same" if same_tree(a, b) else "DIFFERENT"
+    for f in (a, b):
+        shutil.rmtree(f)
+        os.remove(f + ".txt")
+    return out
+
+
+def pipeline(bin_dir, base, targets, work, tag, repeat, threads=None, stages_on=True, build_on=True,
+             pictures_on=False):
     os.makedirs(work, exist_ok=True)
     rsp = os.path.join(work, tag + ".rsp")
     with open(rsp, "w") as f:
@@ -124,6 +156,8 @@ def pipeline(bin_dir, base, targets, work, tag, repeat, threads=None, stages_on=
     if stages_on and build_on:
         with open(p, "rb") as a, open(fused, "rb") as c:
             row["same"] = "same" if a.read() == c.read() else "DIFFERENT"
+    if pictures_on:
+        row.update(pictures(bin_dir, out, base, work, tag, repeat))
     for f in (p, fused):
         if os.path.exists(f):
             os.remove(f)
@@ -142,8 +176,10 @@ def main():
     ap.add_argument("--delete-rigs", action="store_true")
     ap.add_argument("--no-stages", action="store_true", help="run morph-build alone")
     ap.add_argument("--no-build", action="store_true", help="run the stage tools alone")
+    ap.add_argument("--pictures", action="store_true",
+                    help="also time morph-stats --heatmap on the packed file, --threads 1 against all cores")
     a = ap.parse_args()
-    on = dict(stages_on=not a.no_stages, build_on=not a.no_build)
+    on = dict(stages_on=not a.no_stages, build_on=not a.no_build, pictures_on=a.pictures)
     print("machine: " + machine())
     print("load before: " + load())
     bin_dir = os.path.join(a.build, "bin")

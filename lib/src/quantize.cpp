@@ -775,11 +775,12 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
 
 namespace {
 /// The step a pass of the rate choice with graphs shows to QuantizeOptions::progress: the aim
-/// ("graph", "previous entry"), with the step rule and lattice of `options`.
+/// ("graph", "previous"), with the step rule and lattice of `options` (short enough for one
+/// terminal row with the tool's name and the counts).
 std::string passName(const QuantizeOptions& options, const char* aim) {
   const char* steps = options.step_rule == StepRule::kGuaranteed ? "guaranteed" : "largest";
   const char* lattice = options.lattice == Lattice::kCubic ? "cubic" : options.lattice == Lattice::kAuto ? "auto" : "bcc";
-  return std::string("quantizing (aim: ") + aim + ", steps: " + steps + ", lattice: " + lattice + ")";
+  return std::string("quantizing (") + aim + " aim, " + steps + " steps, " + lattice + ")";
 }
 
 /// quantizeDeltas without the options check and without the final choice between the graph
@@ -866,6 +867,10 @@ Result<uint64_t> packedBytesWith(const TargetSet& set, unsigned threads, const Q
     for (const std::vector<uint8_t>& p : payloads) n += p.size();
     return n;
   };
+  // The packings that decide show as one step each.
+  Progress progress;
+  if (options.progress)
+    progress = [&options](const char*, size_t done, size_t total) { options.progress("packing to compare", done, total); };
   uint64_t total = 0;
   bool any = false;
   size_t records = 0;
@@ -878,14 +883,15 @@ Result<uint64_t> packedBytesWith(const TargetSet& set, unsigned threads, const Q
   if (!any) {
     // The writer's file without graphs (target_file.cpp): format 9.0 may share tables.
     if (!options.plain_payloads || !options.shared_tables) {
-      MORPHPACK_ASSIGN_OR_RETURN(std::vector<std::vector<uint8_t>> payloads, encodePackedChannels(set, threads));
+      MORPHPACK_ASSIGN_OR_RETURN(std::vector<std::vector<uint8_t>> payloads,
+                                 encodePackedChannels(set, threads, {}, nullptr, false, nullptr, false, nullptr, progress));
       if (options.plain_payloads) usePlainPayloadsWhereSmaller(set, payloads);
       return payloadBytes(payloads);
     }
     std::vector<std::vector<uint8_t>> own;
     std::vector<uint8_t> tables;
     MORPHPACK_ASSIGN_OR_RETURN(std::vector<std::vector<uint8_t>> shared,
-                               encodePackedChannels(set, threads, {}, nullptr, false, &tables, false, &own));
+                               encodePackedChannels(set, threads, {}, nullptr, false, &tables, false, &own, progress));
     usePlainPayloadsWhereSmaller(set, own);
     if (tables.empty()) return payloadBytes(own);
     usePlainPayloadsWhereSmaller(set, shared);
@@ -896,7 +902,8 @@ Result<uint64_t> packedBytesWith(const TargetSet& set, unsigned threads, const Q
   std::vector<uint8_t> tables;
   MORPHPACK_ASSIGN_OR_RETURN(std::vector<std::vector<uint8_t>> payloads,
                              encodePackedChannels(set, threads, used, &estimate, options.graph_contexts,
-                                                  options.shared_tables ? &tables : nullptr, options.two_references));
+                                                  options.shared_tables ? &tables : nullptr, options.two_references,
+                                                  nullptr, progress));
   size_t plain = options.plain_payloads ? usePlainPayloadsWhereSmaller(set, payloads, &estimate) : 0;
   // The record count, and from format 5.0 a kind byte each record.
   const bool kinds = options.derived_graphs || !tables.empty() || plain > 0 ||
@@ -959,7 +966,7 @@ Result<TargetSet> chooseAim(const TargetSet& in, const QuantizeOptions& options,
   }
   QuantizeOptions plain = options;
   plain.graphs.clear();
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain, passName(options, "previous entry"), counts));
+  MORPHPACK_ASSIGN_OR_RETURN(TargetSet previous, quantizeSet(in, plain, passName(options, "previous"), counts));
   MORPHPACK_ASSIGN_OR_RETURN(uint64_t previous_bytes, packedBytes(previous, threads, options, {}));
   if (report) {
     report->graph_aimed = aimed_bytes <= previous_bytes;

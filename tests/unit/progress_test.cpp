@@ -2,6 +2,8 @@
 // the results do not depend on them.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdint>
 #include <map>
 #include <string>
 #include <thread>
@@ -21,7 +23,7 @@ using testing_data::faceMesh;
 using testing_data::readSet;
 using testing_data::testdata;
 
-/// Records every call of a Progress; checks that each step's counts run 1, 2, ... total.
+/// Records every call of a Progress; checks that each step's counts run 0, 1, ... total.
 struct Recorder {
   std::vector<std::string> steps;  // in order, each once per run of the step
   std::map<std::string, size_t> last;
@@ -35,10 +37,13 @@ struct Recorder {
       overlapped = overlapped || in_call;
       in_call = true;
       const std::string w = what;
-      const size_t before = last.count(w) && last[w] != 0 ? last[w] : 0;
-      if (before == 0) steps.push_back(w);
-      ordered = ordered && done == before + 1 && done <= total;
-      last[w] = done == total ? 0 : done;
+      if (done == 0) {  // a step starts
+        steps.push_back(w);
+        ordered = ordered && (!last.count(w) || last[w] == SIZE_MAX);
+      } else {
+        ordered = ordered && last.count(w) && last[w] + 1 == done && done <= total;
+      }
+      last[w] = done == total ? SIZE_MAX : done;
       in_call = false;
     };
   }
@@ -77,8 +82,13 @@ TEST(Progress, QuantizeDeltasTellsEachTargetOfEachPassAndGivesTheSameSet) {
     ASSERT_TRUE(r2.isOk());
     testing_data::expectSameChannels(*r1, *r2);
     ASSERT_GE(rate.steps.size(), 2u);
-    EXPECT_EQ(rate.steps.front(), "quantizing (aim: graph, steps: largest, lattice: cubic)");
-    EXPECT_EQ(rate.steps.back(), "quantizing (nearest)");
+    EXPECT_EQ(rate.steps.front(), "quantizing (graph aim, largest steps, cubic)");
+    EXPECT_EQ(rate.steps[1], "packing to compare");
+    EXPECT_EQ(rate.steps.back(), "packing to compare");
+    // The nearest candidate, then only its packings.
+    const auto nearest = std::find(rate.steps.begin(), rate.steps.end(), "quantizing (nearest)");
+    ASSERT_NE(nearest, rate.steps.end());
+    EXPECT_TRUE(std::all_of(nearest + 1, rate.steps.end(), [](const std::string& s) { return s == "packing to compare"; }));
     EXPECT_TRUE(rate.ordered);
     EXPECT_FALSE(rate.overlapped);
   }

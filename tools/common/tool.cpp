@@ -1,5 +1,6 @@
 #include "tool.h"
 
+#include <sys/ioctl.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -526,8 +527,20 @@ Status Tool::flushStdout() {
 }
 
 void Tool::progress(const char* what, size_t done, size_t total) const {
-  if (!progress_enabled_) return;
-  std::fprintf(stderr, "\r%s: %s %zu/%zu", name_.c_str(), what, done, total);
+  // A step of one unit says nothing a user waits for.
+  if (!progress_enabled_ || total <= 1) return;
+  // One terminal row redrawn in place: cut to the terminal's width (the count kept) and padded
+  // with spaces to it, so that a shorter line, or another tool's on the same terminal (make -j),
+  // leaves no tail behind.
+  struct winsize ws {};
+  const size_t columns = ::ioctl(STDERR_FILENO, TIOCGWINSZ, &ws) == 0 && ws.ws_col > 0 ? ws.ws_col : 80;
+  const size_t width = columns > 20 ? columns - 1 : 19;  // the last column would wrap on some terminals
+  const std::string count = " " + std::to_string(done) + "/" + std::to_string(total);
+  std::string line = name_ + ": " + what;
+  if (line.size() + count.size() > width) line = line.substr(0, width > count.size() + 3 ? width - count.size() - 3 : 0) + "...";
+  line += count;
+  if (line.size() < width) line.append(width - line.size(), ' ');
+  std::fprintf(stderr, "\r%s", line.c_str());
   progress_open_ = done != total;
   if (!progress_open_) std::fputc('\n', stderr);
   std::fflush(stderr);

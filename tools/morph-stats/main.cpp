@@ -164,19 +164,36 @@ int main(int argc, char** argv) {
   view.gate_requested = gate.max_error || gate.max_angle || gate.blend_max_error || gate.check_bounds;
   view.failures = checkGates(*set, view.errors, gate);
 
-  Result<PictureSet> pics = drawPictures(*set, ref ? &*ref : nullptr, mesh ? &*mesh : nullptr, view_name, ro, threads,
-                                               tool.progressFn());
+  // Pictures only when asked for: --base alone (normal angles) draws none.
+  Result<PictureSet> pics = drawPictures(*set, ref ? &*ref : nullptr, pictures && mesh ? &*mesh : nullptr, view_name,
+                                         ro, threads, tool.progressFn());
   if (!pics) return tool.fail(base_path, pics.status());
   if (pics->skipped && !heatmap_dir.empty()) tool.warn("'" + base_path + "': " + pics->note);
   std::string text = json ? renderJson(view) : csv ? renderCsv(view) : renderText(view);
   // The report, the pictures, the page and the depfile are put in place together, only when
   // every one of them could be written.
   std::vector<Tool::ExtraOutput> extras;
-  std::error_code exists_error;
-  const bool new_folder = !heatmap_dir.empty() && !std::filesystem::exists(heatmap_dir, exists_error);
+  // The folders this run makes (the heatmap folder and any missing parents, deepest first) go
+  // again when it fails; they hold nothing then.
+  std::vector<std::filesystem::path> made;
+  if (!heatmap_dir.empty()) {
+    std::error_code ec;
+    for (std::filesystem::path p = std::filesystem::path(heatmap_dir).lexically_normal();
+         !p.empty() && p != p.root_path() && !std::filesystem::exists(p, ec) && !ec; p = p.parent_path()) {
+      made.push_back(p);
+      if (p.parent_path() == p) break;
+    }
+  }
+  auto removeMade = [&made] {
+    std::error_code ec;
+    for (const std::filesystem::path& p : made) std::filesystem::remove(p, ec);
+  };
   if (!heatmap_dir.empty()) {
     std::string failed;
-    if (Status s = makePictureFolder(heatmap_dir, &failed); !s) return tool.fail(failed, s);
+    if (Status s = makePictureFolder(heatmap_dir, &failed); !s) {
+      removeMade();
+      return tool.fail(failed, s);
+    }
     for (const Picture& p : pics->pictures)
       extras.push_back({(std::filesystem::path(heatmap_dir) / p.file).string(), p.png.data(), p.png.size(), true});
   }
@@ -194,8 +211,7 @@ int main(int argc, char** argv) {
   if (Status s = tool.writeFiles(to_stdout ? "-" : output, text.data(), text.size(), false, extras,
                                  to_stdout ? std::function<Status()>(print) : std::function<Status()>());
       !s) {
-    std::error_code ec;  // a heatmap folder made for this run goes again (it is empty)
-    if (new_folder) std::filesystem::remove(heatmap_dir, ec);
+    removeMade();
     return tool.fail(to_stdout ? "" : output, s);
   }
   for (const GateFailure& f : view.failures) tool.fail(input, Status(ErrorCode::kCheckFailed, f.message));

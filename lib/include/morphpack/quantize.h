@@ -126,8 +126,9 @@ struct QuantizeOptions {
   bool plain_payloads = true;
   QuantizeReport* report = nullptr;  ///< when set, quantizeDeltas fills it (not quantizeTarget)
   /// When set, quantizeDeltas tells it each target quantized: step "quantizing" without graphs;
-  /// with graphs one step per pass of the rate choice, "quantizing (aim: graph, steps: largest,
-  /// lattice: auto)" and the like, then "quantizing (nearest)" for the nearest candidate.
+  /// with graphs one step per pass of the rate choice, "quantizing (graph aim, largest steps,
+  /// auto)" and the like, then "quantizing (nearest)" for the nearest candidate, and each
+  /// packing that compares them (step "packing to compare", one unit per channel).
   Progress progress = {};
   /// When set and quantizeDeltas fails on a target (deltas too large for the integer range at
   /// the step), receives that target's index, so that the caller can name the file it came from.
