@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -1088,14 +1089,27 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   // rigs, by a few bytes). They are a candidate too, packed with and without the graphs, so that
   // with graphs --rounding rate is never larger than --rounding nearest; a tie keeps the rate
   // choice.
+  // With Lattice::kAuto the nearest integers on the cubic lattice (what --rounding nearest gives
+  // by default) are a candidate as well: the per-channel lattice estimate can miss there too.
   QuantizeOptions nearest = options;
   nearest.rounding = Rounding::kNearest;
   nearest.graphs.clear();
   nearest.report = nullptr;
-  MORPHPACK_ASSIGN_OR_RETURN(TargetSet near, quantizeSet(in, nearest, "quantizing (nearest)"));
-  MORPHPACK_ASSIGN_OR_RETURN(uint64_t near_bytes, packedBytes(near, threads, options, {}));
-  MORPHPACK_ASSIGN_OR_RETURN(uint64_t with_graphs, packedBytes(near, threads, options, options.graphs));
-  near_bytes = std::min(near_bytes, with_graphs);
+  TargetSet near;
+  uint64_t near_bytes = UINT64_MAX;
+  for (int pass = 0; pass < (options.lattice == Lattice::kAuto ? 2 : 1); ++pass) {
+    const Lattice lattice = pass == 0 ? options.lattice : Lattice::kCubic;
+    nearest.lattice = lattice;
+    MORPHPACK_ASSIGN_OR_RETURN(TargetSet candidate,
+                               quantizeSet(in, nearest, lattice == Lattice::kAuto ? "quantizing (nearest, auto)"
+                                                                                  : "quantizing (nearest)"));
+    MORPHPACK_ASSIGN_OR_RETURN(uint64_t without, packedBytes(candidate, threads, options, {}));
+    MORPHPACK_ASSIGN_OR_RETURN(uint64_t with_graphs, packedBytes(candidate, threads, options, options.graphs));
+    if (std::min(without, with_graphs) < near_bytes) {  // a tie keeps the first
+      near_bytes = std::min(without, with_graphs);
+      near = std::move(candidate);
+    }
+  }
   if (options.report) {
     options.report->rate_bytes = bytes;
     options.report->nearest_bytes = near_bytes;
