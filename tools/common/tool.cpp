@@ -149,6 +149,11 @@ int Tool::parse(int argc, char** argv) {
         return usage(opt->get_positional() ? std::string("an empty input path names no file")
                                            : "--" + names.front() + ": an empty path names no file");
   }
+  // A binary output to a terminal is refused before any work, not after it (as the write would).
+  if (binary_output_)
+    if (const CLI::Option* out = app_.get_option_no_throw("--output"); out && out->count() &&
+        out->results().back() == "-" && isatty(STDOUT_FILENO))
+      return usage("refusing to write binary output to a terminal");
   return -1;
 }
 

@@ -159,6 +159,9 @@ class Tool {
   /// morph-unpack): the output may replace a target file that readTargets reads (`-o IN`, as
   /// `sed -i` does; every input is read whole before the output is written).
   void allowOutputOverTargets() { output_over_targets_ = true; }
+  /// Before parse: `-o -` writes binary data (a target file), so parse refuses it when stdout is
+  /// a terminal, before any file is read.
+  void outputIsBinary() { binary_output_ = true; }
   /// Why the --depfile cannot be written for the output `target` ("-" = stdout): stdout without
   /// --depfile-target, or a depfile that is the output or one of the inputs read so far (kUsage;
   /// the next fail() names the depfile). Ok without --depfile. Tools whose primary output goes
@@ -213,6 +216,7 @@ class Tool {
   mutable std::vector<std::string> inputs_;
   mutable bool stdin_read_ = false;  ///< readFile read '-' once already
   bool output_over_targets_ = false;
+  bool binary_output_ = false;  // outputIsBinary
   mutable std::vector<std::string> replaceable_inputs_;  // target files, with output_over_targets_
   std::vector<std::string> base_mesh_paths_;     // --base-mesh
   mutable bool base_meshes_read_ = false;         // base_mesh_paths_ read into base_mesh_files_

@@ -108,6 +108,7 @@ int main(int argc, char** argv) {
                  "same for any value)")
       ->capture_default_str()
       ->check(CLI::Range(0u, 1024u));
+  tool.outputIsBinary();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
   // The options are checked before any file is read, by the library's own checks.

@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
                  "any value)")
       ->capture_default_str()
       ->check(CLI::Range(0u, 1024u));
+  tool.outputIsBinary();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
   TargetSet set;

@@ -48,6 +48,7 @@ int main(int argc, char** argv) {
                  "Channels encoded in parallel (0 = all cores; output is the same for any value)")
       ->capture_default_str()
       ->check(CLI::Range(0u, 1024u));
+  tool.outputIsBinary();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   tool.allowOutputOverTargets();  // `-o IN` rewrites the target file in place
   if (std::count(inputs.begin(), inputs.end(), "-") > 1) return tool.usage("'-' (stdin) can be given only once");

@@ -85,6 +85,7 @@ int main(int argc, char** argv) {
                  "packing; 0 = all cores; output is the same for any value)")
       ->capture_default_str()
       ->check(CLI::Range(0u, 1024u));
+  tool.outputIsBinary();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   tool.allowOutputOverTargets();  // `-o IN` rewrites the target file in place
   opt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;

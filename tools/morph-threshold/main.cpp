@@ -35,6 +35,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0u, 1024u));
   tool.addBaseMeshOption();
+  tool.outputIsBinary();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   tool.allowOutputOverTargets();  // `-o IN` rewrites the target file in place
   for (auto [flag, v] : {std::pair<const char*, double>{"--position", opt.position},

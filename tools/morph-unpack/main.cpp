@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   app.add_option("input", input, "Packed target file ('-' = stdin)")->required();
   app.add_option("-o,--output", output, "Plain output file ('-' = stdout)")->required();
   tool.addBaseMeshOption();
+  tool.outputIsBinary();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   tool.allowOutputOverTargets();  // `-o IN` rewrites the target file in place
   Result<TargetSet> set = tool.readTargets(input);
