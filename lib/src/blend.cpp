@@ -170,6 +170,23 @@ Result<uint32_t> selectBase(const Mesh& mesh, const TargetSet& set, int64_t requ
   return usageError("the mesh matches more than one base of " + file_label + " (" + list + ")");
 }
 
+Status checkTargetName(const TargetSet& set, uint32_t base_index, const std::string& name) {
+  std::vector<std::string> names;
+  for (const Target& t : set.targets)
+    if (t.base == base_index) {
+      if (t.name == name) return Status::ok();
+      names.push_back(t.name);
+    }
+  std::string m = "no target " + quotedName(name);
+  std::vector<std::string> close = suggestNames(name, names);
+  if (!close.empty()) {
+    m += " (did you mean ";
+    for (size_t i = 0; i < close.size(); ++i) m += (i ? ", '" : "'") + close[i] + "'";
+    m += "?)";
+  }
+  return usageError(m);
+}
+
 Result<BlendResult> blendTargets(const Mesh& base, const TargetSet& set, uint32_t base_index,
                                  const std::vector<std::pair<std::string, float>>& weights,
                                  const BlendOptions& options) {
@@ -194,16 +211,7 @@ Result<BlendResult> blendTargets(const Mesh& base, const TargetSet& set, uint32_
   double sum = 0.0;
   for (const auto& [name, w] : weights) {
     auto it = std::find(names.begin(), names.end(), name);
-    if (it == names.end()) {
-      std::string m = "no target " + quotedName(name);
-      std::vector<std::string> close = suggestNames(name, names);
-      if (!close.empty()) {
-        m += " (did you mean ";
-        for (size_t i = 0; i < close.size(); ++i) m += (i ? ", '" : "'") + close[i] + "'";
-        m += "?)";
-      }
-      return usageError(m);
-    }
+    if (it == names.end()) return checkTargetName(set, base_index, name);
     size_t t = candidates[static_cast<size_t>(it - names.begin())];
     if (given[t]) return usageError("weight of " + quotedName(name) + " given twice");
     if (!std::isfinite(w))

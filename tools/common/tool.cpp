@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cerrno>
 #include <clocale>
 #include <cstdlib>
@@ -275,7 +276,11 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
   if (!set) return fail(targets_path, set.status());
   out->set = std::move(*set);
   Result<uint32_t> base = selectBase(out->mesh, out->set, base_index, "'" + targets_path + "'");
-  if (!base) return fail(base_path, base.status());
+  // A --base out of range is about the command line (the message names the target file); a
+  // mesh that matches no base, or several without --base, is the mesh's.
+  if (!base)
+    return base_index >= 0 && base.status().code() == ErrorCode::kUsage ? usage(base.status().message())
+                                                                         : fail(base_path, base.status());
   out->base = *base;
   return -1;
 }
@@ -560,6 +565,14 @@ void Tool::endProgressLine() const {
   if (!progress_open_) return;
   std::fputc('\n', stderr);  // a message starts on a line of its own
   progress_open_ = false;
+}
+
+int checkThresholdFlags(const Tool& tool, const ThresholdOptions& options) {
+  for (auto [flag, v] : {std::pair<const char*, double>{"--position", options.position},
+                         {"--normal", options.normal}, {"--tangent", options.tangent}, {"--other", options.other}})
+    if (!(v >= 0) || !std::isfinite(v))
+      return tool.usage(std::string(flag) + (v >= 0 ? " must be finite" : " must be >= 0") + ", got " + formatFloat(v));
+  return -1;
 }
 
 std::string formatFloat(double v) {

@@ -17,6 +17,7 @@
 #include "morphpack/progress.h"
 #include "morphpack/status.h"
 #include "morphpack/target_set.h"
+#include "morphpack/threshold.h"
 
 namespace morphpack {
 
@@ -231,5 +232,9 @@ class Tool {
 
 /// Formats a number as printf("%.9g") in the C locale (round-trips float32 exactly).
 std::string formatFloat(double v);
+
+/// The usage error (exit code, after printing it) of a threshold flag (--position, --normal,
+/// --tangent, --other) that is negative or not finite, named as given; -1 when all are fine.
+int checkThresholdFlags(const Tool& tool, const ThresholdOptions& options);
 
 }  // namespace morphpack

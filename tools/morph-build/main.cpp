@@ -111,7 +111,9 @@ int main(int argc, char** argv) {
   tool.outputIsBinary();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
 
-  // The options are checked before any file is read, by the library's own checks.
+  // The options are checked before any file is read: the threshold flags as morph-threshold
+  // words it, then by the library's own checks.
+  if (int rc = checkThresholdFlags(tool, topt); rc >= 0) return rc;
   if (Status s = checkThresholdOptions(topt); !s) return tool.fail("", s);
   // Without threshold flags there is no threshold stage (as in the staged pipeline, where it
   // would turn dense channels of extracted glTF targets into sparse ones).

@@ -38,11 +38,7 @@ int main(int argc, char** argv) {
   tool.outputIsBinary();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
   tool.allowOutputOverTargets();  // `-o IN` rewrites the target file in place
-  for (auto [flag, v] : {std::pair<const char*, double>{"--position", opt.position},
-                         {"--normal", opt.normal}, {"--tangent", opt.tangent}, {"--other", opt.other}})
-    if (!(v >= 0) || !std::isfinite(v))
-      return tool.usage(std::string(flag) + (v >= 0 ? " must be finite" : " must be >= 0") +
-                        ", got " + formatFloat(v));
+  if (int rc = checkThresholdFlags(tool, opt); rc >= 0) return rc;
 
   // One copy of the deltas: the set is thresholded where it is (the file's bytes are gone once
   // it is read), then written.

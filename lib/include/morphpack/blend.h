@@ -74,6 +74,11 @@ Result<BlendResult> blendTargets(const Mesh& base, const TargetSet& set, uint32_
 Result<uint32_t> selectBase(const Mesh& mesh, const TargetSet& set, int64_t requested = -1,
                             const std::string& file_label = "the target file");
 
+/// Ok when `set` has a target `name` on base `base_index`; otherwise kUsage "no target 'name'",
+/// with the names of that base close to it ("no target 'smle' (did you mean 'smile_L'?)"), as
+/// blendTargets says it.
+Status checkTargetName(const TargetSet& set, uint32_t base_index, const std::string& name);
+
 /// Parses a weight written as a decimal or exponent number ("0.5", "-1e-3", "2"); false for
 /// an empty string or trailing text. The value is rounded to float.
 bool parseWeightValue(const std::string& text, float* weight);
