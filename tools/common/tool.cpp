@@ -127,6 +127,20 @@ int Tool::parse(int argc, char** argv) {
     return app_.exit(e);
   } catch (const CLI::CallForVersion& e) {
     return app_.exit(e);
+  } catch (const CLI::RequiredError& e) {
+    // A missing positional argument is named by what it is ("missing the input file: Target
+    // file ('-' = stdin)"), not by CLI11's internal name ("input is required").
+    std::string message = lowerFirst(e.what());
+    for (const CLI::Option* opt : app_.get_options())
+      if (opt->get_positional() && opt->get_required() && opt->count() == 0) {
+        std::string what = opt->get_description();
+        if (what.size() > 1 && !std::isupper(static_cast<unsigned char>(what[1]))) what = lowerFirst(what);
+        message = "missing " + opt->get_name() + ": " + what;
+        break;
+      }
+    std::fprintf(stderr, "%s: error: %s\n", name_.c_str(), message.c_str());
+    std::fprintf(stderr, "Run '%s --help' for usage.\n", name_.c_str());
+    return static_cast<int>(ErrorCode::kUsage);
   } catch (const CLI::ParseError& e) {
     std::fprintf(stderr, "%s: error: %s\n", name_.c_str(), lowerFirst(e.what()).c_str());
     std::fprintf(stderr, "Run '%s --help' for usage.\n", name_.c_str());
