@@ -3,7 +3,7 @@
 
 Usage: scripts/bench-pipeline.py [--build DIR] [--work DIR] [--sizes 10000x100,50000x300,...]
                                  [--no-ict] [--repeat N] [--threads N] [--delete-rigs]
-                                 [--no-stages] [--no-build]
+                                 [--no-stages] [--no-build] [--pictures]
 
 Rows: ICT-FaceKit (57 expressions from ../shared/corpus, unpacked into the work dir) and the
 synthetic rigs made by bench/make_synthetic_rig (built with -DMORPHPACK_BUILD_BENCH=ON).
@@ -18,6 +18,9 @@ Next to the staged total, each row has the fused morph-build (the same flags, on
 intermediate files): wall, CPU and peak RSS, and whether its output is byte-identical to the
 staged pipeline's ("same"; morph-pack gets --base BASE, as morph-build packs with the base's
 prediction graph). --no-stages runs morph-build alone, --no-build the stages alone.
+--pictures also times morph-stats --heatmap (every target's picture of the packed file on the
+base) with --threads 1 and with every core, side by side, in a second table, and checks that
+both give the same pictures.
 """
 import argparse
 import os
@@ -241,6 +244,16 @@ def main():
         else:
             fused = dash(4)
         print("| %s | %.1f | %s | %.1f | %s |" % (name, r["obj_mb"], staged, r["packed_kb"], fused))
+    if any("pictures" in r for _, r in rows):
+        print()
+        print("| input | pictures, --threads 1: s / CPU s / MiB | all cores: s / CPU s / MiB | speed-up | pictures |")
+        print("|---|---|---|---|---|")
+        for name, r in rows:
+            if "pictures" in r:
+                one, all_ = r["pictures1"], r["pictures"]
+                print("| %s | %.3f / %.3f / %.0f | %.3f / %.3f / %.0f | %.2fx | %s |" % (
+                    name, one[0], one[2], one[1], all_[0], all_[2], all_[1], one[0] / max(all_[0], 1e-3),
+                    r["pictures_same"]))
     print()
     print("CPU seconds per stage (user + sys):")
     for name, r in rows:
