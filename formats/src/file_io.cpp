@@ -159,13 +159,14 @@ Result<StagedOutput> StagedOutput::stage(const std::string& path, const void* da
     base = out.real_.substr(slash + 1);
   }
   // ".NAME.tmp.XXXXXX" in the same folder; a name near the 255-byte limit of a file name, or a
-  // path near the 4095-byte limit of a path, keeps only the start of NAME, so that every path
-  // the system can open can be written.
+  // path near the 4095-byte limit of a path, keeps only the start of NAME, or none of it
+  // (".XXXXXX"), so that any output path of up to 4095 bytes whose folder's path is at most
+  // 4087 bytes can be written.
   constexpr size_t kNameMax = 255, kPathMax = 4095, kAround = 12;  // "." and ".tmp.XXXXXX"
   if (base.size() > kNameMax - kAround) base.resize(kNameMax - kAround);
   const size_t fixed = dir.size() + 1 + kAround;  // "DIR/" + "." + ".tmp.XXXXXX"
   if (fixed + base.size() > kPathMax && fixed < kPathMax) base.resize(kPathMax - fixed);
-  std::string tmpl = dir + "/." + base + ".tmp.XXXXXX";
+  std::string tmpl = fixed < kPathMax ? dir + "/." + base + ".tmp.XXXXXX" : dir + "/.XXXXXX";
   std::vector<char> name(tmpl.begin(), tmpl.end());
   name.push_back('\0');
   int fd = mkstemp(name.data());

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdint>
 #include <map>
 #include <string>
@@ -28,14 +29,13 @@ struct Recorder {
   std::vector<std::string> steps;  // in order, each once per run of the step
   std::map<std::string, size_t> last;
   std::thread::id caller;
-  bool in_call = false;
+  std::atomic<bool> in_call{false};  // set during a call: a second call meanwhile overlaps
   bool ordered = true;
   bool overlapped = false;
 
   Progress fn() {
     return [this](const char* what, size_t done, size_t total) {
-      overlapped = overlapped || in_call;
-      in_call = true;
+      if (in_call.exchange(true)) overlapped = true;
       const std::string w = what;
       if (done == 0) {  // a step starts
         steps.push_back(w);

@@ -59,9 +59,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"auto", "+x", "-x", "+y", "-y", "+z", "-z"}))->capture_default_str();
   RasterOptions ro;
   app.add_option("--heatmap-size", ro.size, "Pixels along the longer side of a picture (16..4096)")->capture_default_str();
-  unsigned threads = std::max(1u, std::thread::hardware_concurrency());
-  app.add_option("--threads", threads, "Pictures drawn in parallel (0 = all cores; output is the same for any value)")
-      ->capture_default_str()
+  unsigned threads = 0;
+  app.add_option("--threads", threads,
+                 "Pictures drawn in parallel (default: all cores, as many as 1 GiB of picture buffers allows; "
+                 "0 = all cores; output is the same for any value)")
       ->check(CLI::Range(0u, 1024u));
   tool.addBaseMeshOption();
   if (int rc = tool.parse(argc, argv); rc >= 0) return rc;
@@ -80,6 +81,14 @@ int main(int argc, char** argv) {
   if ((app.count("--view") || app.count("--heatmap-size")) && base_path.empty())
     return tool.usage("--view and --heatmap-size need --base");
   if (ro.size < 16 || ro.size > 4096) return tool.usage("--heatmap-size must be in 16..4096, got " + std::to_string(ro.size));
+  // Each thread holds one picture's buffers, about 20 bytes per sample (depth, colour, coverage):
+  // by default as many threads as cores and 1 GiB of them allow (512 pixels: 21 MB each; 4096
+  // pixels: 1.3 GB, one thread).
+  if (!app.count("--threads")) {
+    const uint64_t samples = uint64_t(ro.size) * ro.supersample * ro.size * ro.supersample;
+    const uint64_t fit = std::max<uint64_t>(1, (uint64_t(1) << 30) / std::max<uint64_t>(1, samples * 20));
+    threads = unsigned(std::min<uint64_t>(std::max(1u, std::thread::hardware_concurrency()), fit));
+  }
   if (app.count("--max-angle") && base_path.empty()) return tool.usage("--max-angle needs --reference and --base");
   if (app.count("--blend-max-error") && reference.empty()) return tool.usage("--blend-max-error needs --reference");
   if ((app.count("--samples") || app.count("--seed")) && reference.empty())
@@ -175,14 +184,20 @@ int main(int argc, char** argv) {
   std::vector<Tool::ExtraOutput> extras;
   // The folders this run makes (the heatmap folder and any missing parents, deepest first) go
   // again when it fails; they hold nothing then.
+  // Each prefix of the path as written ("x/../y/pics": x, x/../y, x/../y/pics; a '.' or '..'
+  // names no new folder) that does not exist yet is a folder create_directories makes.
   std::vector<std::filesystem::path> made;
   if (!heatmap_dir.empty()) {
-    std::error_code ec;
-    for (std::filesystem::path p = std::filesystem::path(heatmap_dir).lexically_normal();
-         !p.empty() && p != p.root_path() && !std::filesystem::exists(p, ec) && !ec; p = p.parent_path()) {
-      made.push_back(p);
-      if (p.parent_path() == p) break;
+    std::filesystem::path prefix;
+    for (const std::filesystem::path& part : std::filesystem::path(heatmap_dir)) {
+      prefix /= part;
+      std::error_code ec;
+      if (part.empty() || part == "." || part == ".." || part == prefix.root_path() ||
+          std::filesystem::exists(prefix, ec) || ec)
+        continue;
+      made.push_back(prefix);
     }
+    std::reverse(made.begin(), made.end());  // deepest first
   }
   auto removeMade = [&made] {
     std::error_code ec;

@@ -8,6 +8,7 @@
 namespace morphpack {
 
 /// Told that `done` of `total` units of the step `what` ("quantizing", "encoding") are finished.
+/// `what` is valid during the call only (copy it to keep it).
 /// The library calls it one call at a time (from the calling thread or a worker), with `done`
 /// growing from 0 (the step starts) to `total` within a step; a step may start again (a second
 /// pass). An empty
