@@ -84,9 +84,10 @@ void setWeight(std::vector<std::pair<std::string, float>>& weights, const std::s
   weights.emplace_back(name, weight);
 }
 
-Result<std::vector<std::pair<std::string, float>>> parseWeightsText(const std::string& text) {
+Result<std::vector<std::pair<std::string, float>>> parseWeightsText(const std::string& text,
+                                                                   std::vector<size_t>* lines) {
   std::vector<std::pair<std::string, float>> out;
-  std::vector<int> first_line;
+  std::vector<size_t> first_line;
   size_t pos = 0;
   for (int line = 1; pos < text.size(); ++line) {
     size_t eol = text.find('\n', pos);
@@ -110,8 +111,9 @@ Result<std::vector<std::pair<std::string, float>>> parseWeightsText(const std::s
         return usageError("line " + std::to_string(line) + ": weight of " + quotedName(words[0]) +
                           " given twice (first on line " + std::to_string(first_line[i]) + ")");
     out.emplace_back(words[0], w);
-    first_line.push_back(line);
+    first_line.push_back(size_t(line));
   }
+  if (lines) *lines = std::move(first_line);
   return out;
 }
 

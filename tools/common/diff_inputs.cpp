@@ -253,7 +253,7 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
         joinAll();
         return tool.fail(shownPath(targets[i]), s);
       }
-    if (n > 1) tool.progress("diffing", i + 1, n);
+    tool.progress("diffing", i + 1, n);  // (not shown for one target)
   }
   joinAll();
   if (base_mesh) *base_mesh = std::move(*base);

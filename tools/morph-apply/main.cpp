@@ -1,7 +1,5 @@
 // morph-apply: evaluate a blend of targets over their base mesh and write the result.
-#include <algorithm>
 #include <map>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -57,22 +55,13 @@ int main(int argc, char** argv) {
   if (!weights_file.empty()) {
     Result<std::vector<uint8_t>> bytes = tool.readFile(weights_file);
     if (!bytes) return tool.fail(weights_file, bytes.status());
-    const std::string text(bytes->begin(), bytes->end());
-    Result<Weights> from_file = parseWeightsText(text);
+    std::vector<size_t> lines;
+    Result<Weights> from_file = parseWeightsText(std::string(bytes->begin(), bytes->end()), &lines);
     if (!from_file) return tool.fail(weights_file, from_file.status());
     // A name the targets do not have is the file's mistake: named with its line.
-    for (const auto& [name, w] : *from_file)
-      if (Status s = checkTargetName(in.set, in.base, name); !s) {
-        size_t line = 0, at = 0;
-        for (size_t n = 1; at <= text.size() && line == 0; ++n) {
-          const size_t end = std::min(text.find('\n', at), text.size());
-          std::istringstream words(text.substr(at, end - at).substr(0, text.substr(at, end - at).find('#')));
-          std::string first;
-          if (words >> first && first == name) line = n;
-          at = end + 1;
-        }
-        return tool.fail(weights_file, Status(s.code(), (line ? "line " + std::to_string(line) + ": " : "") + s.message()));
-      }
+    for (size_t i = 0; i < from_file->size(); ++i)
+      if (Status s = checkTargetName(in.set, in.base, (*from_file)[i].first); !s)
+        return tool.fail(weights_file, Status(s.code(), "line " + std::to_string(lines[i]) + ": " + s.message()));
     for (const auto& [name, w] : *from_file) setWeight(weights, name, w);
   }
   std::map<std::string, bool> flagged;

@@ -86,8 +86,9 @@ bool parseWeightValue(const std::string& text, float* weight);
 /// Parses the text of a weights file: one `name weight` pair a line, separated by spaces or
 /// tabs; `#` starts a comment; blank lines and CR line ends are fine. Pairs in file order.
 /// Errors: kInvalidInput "line 3: expected 'name weight'", kUsage "line 5: weight of 'a' given
-/// twice (first on line 1)".
-Result<std::vector<std::pair<std::string, float>>> parseWeightsText(const std::string& text);
+/// twice (first on line 1)". `lines`, when given, receives the line (from 1) of each pair.
+Result<std::vector<std::pair<std::string, float>>> parseWeightsText(const std::string& text,
+                                                                   std::vector<size_t>* lines = nullptr);
 
 /// Sets the weight of `name` in `weights` (replacing an earlier value, else appending).
 void setWeight(std::vector<std::pair<std::string, float>>& weights, const std::string& name, float weight);
