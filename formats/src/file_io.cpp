@@ -63,6 +63,70 @@ Status readAll(int fd, std::vector<uint8_t>& out) {
   return Status::ok();
 }
 
+// A mkstemp template for a temporary file beside `real`, in its folder: ".NAME.<tag>.XXXXXX"
+// (`tag` has 3 letters). A name near the 255-byte limit of a file name, or a path near the
+// 4095-byte limit of a path, keeps only the start of NAME, or none of it (".XXXXXX"), so that
+// any output path of up to 4095 bytes whose folder's path is at most 4087 bytes can be written.
+std::vector<char> siblingTemplate(const std::string& real, const char* tag) {
+  std::string dir = ".";
+  std::string base = real;
+  size_t slash = real.find_last_of('/');
+  if (slash != std::string::npos) {
+    dir = slash == 0 ? "/" : real.substr(0, slash);
+    base = real.substr(slash + 1);
+  }
+  constexpr size_t kNameMax = 255, kPathMax = 4095, kAround = 12;  // "." and ".tmp.XXXXXX"
+  if (base.size() > kNameMax - kAround) base.resize(kNameMax - kAround);
+  const size_t fixed = dir.size() + 1 + kAround;  // "DIR/" + "." + ".tmp.XXXXXX"
+  if (fixed + base.size() > kPathMax && fixed < kPathMax) base.resize(kPathMax - fixed);
+  std::string tmpl = fixed < kPathMax ? dir + "/." + base + "." + tag + ".XXXXXX" : dir + "/.XXXXXX";
+  std::vector<char> name(tmpl.begin(), tmpl.end());
+  name.push_back('\0');
+  return name;
+}
+
+// What a group commit can do to take back the rename of one output (commitAll).
+enum class Undo {
+  kNone,    // nothing to take back: renamed last, or not renamed at all
+  kRemove,  // the destination was new: remove it
+  kPutBack,  // the old destination is kept under `kept`: rename it back
+  kCannot,  // the old destination could not be kept (no hard links there)
+};
+
+// Keeps the file (or symbolic link) now at `real` under a new name in its folder, as a hard link
+// (no copy): `*kept` is that name and `*undo` kPutBack. A destination that does not exist gives
+// kRemove. Where link() is not supported (a file system without hard links, or one that refuses
+// this file: too many links, or, as for an immutable file, not permitted) `*undo` is kCannot and
+// the caller falls back to a plain rename, as a single commit does. Other errors fail.
+Status keepOld(const std::string& real, std::string* kept, Undo* undo) {
+  struct stat st;
+  if (::lstat(real.c_str(), &st) != 0) {
+    // Not there: the rename creates it. Any other reason (not searchable, ...) is the rename's to
+    // report; then there is nothing known to undo.
+    *undo = errno == ENOENT ? Undo::kRemove : Undo::kCannot;
+    return Status::ok();
+  }
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    std::vector<char> name = siblingTemplate(real, "old");
+    int fd = mkstemp(name.data());  // a fresh name; link() needs it free, so it goes again
+    if (fd < 0) return ioError(lowerFirst(osReason(errno)));
+    ::close(fd);
+    ::unlink(name.data());
+    if (::link(real.c_str(), name.data()) == 0) {
+      *kept = name.data();
+      *undo = Undo::kPutBack;
+      return Status::ok();
+    }
+    if (errno == EEXIST) continue;  // taken in between by another process: another name
+    if (errno == EPERM || errno == ENOTSUP || errno == EOPNOTSUPP || errno == EMLINK || errno == ENOSYS) {
+      *undo = Undo::kCannot;
+      return Status::ok();
+    }
+    return ioError(lowerFirst(osReason(errno)));
+  }
+  return ioError("no free temporary name");
+}
+
 Status writeAll(int fd, const void* data, size_t size) {
   const auto* p = static_cast<const uint8_t*>(data);
   while (size > 0) {
@@ -151,24 +215,7 @@ Result<StagedOutput> StagedOutput::stage(const std::string& path, const void* da
       std::free(resolved);
     }
   }
-  std::string dir = ".";
-  std::string base = out.real_;
-  size_t slash = out.real_.find_last_of('/');
-  if (slash != std::string::npos) {
-    dir = slash == 0 ? "/" : out.real_.substr(0, slash);
-    base = out.real_.substr(slash + 1);
-  }
-  // ".NAME.tmp.XXXXXX" in the same folder; a name near the 255-byte limit of a file name, or a
-  // path near the 4095-byte limit of a path, keeps only the start of NAME, or none of it
-  // (".XXXXXX"), so that any output path of up to 4095 bytes whose folder's path is at most
-  // 4087 bytes can be written.
-  constexpr size_t kNameMax = 255, kPathMax = 4095, kAround = 12;  // "." and ".tmp.XXXXXX"
-  if (base.size() > kNameMax - kAround) base.resize(kNameMax - kAround);
-  const size_t fixed = dir.size() + 1 + kAround;  // "DIR/" + "." + ".tmp.XXXXXX"
-  if (fixed + base.size() > kPathMax && fixed < kPathMax) base.resize(kPathMax - fixed);
-  std::string tmpl = fixed < kPathMax ? dir + "/." + base + ".tmp.XXXXXX" : dir + "/.XXXXXX";
-  std::vector<char> name(tmpl.begin(), tmpl.end());
-  name.push_back('\0');
+  std::vector<char> name = siblingTemplate(out.real_, "tmp");
   int fd = mkstemp(name.data());
   if (fd < 0) return ioError(lowerFirst(osReason(errno)));
   out.temp_ = name.data();  // from here on, failing removes it
@@ -189,28 +236,99 @@ Result<StagedOutput> StagedOutput::stage(const std::string& path, const void* da
   return out;
 }
 
+Status StagedOutput::writeDirect() const {
+  if (path_ == "-") return writeAll(STDOUT_FILENO, data_, size_);
+  int fd = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) return ioError(lowerFirst(osReason(errno)));
+  if (binary_ && isatty(fd)) {
+    ::close(fd);
+    return usageError("refusing to write binary output to a terminal");
+  }
+  Status s = writeAll(fd, data_, size_);
+  if (::close(fd) != 0 && s) s = ioError(lowerFirst(osReason(errno)));
+  return s;
+}
+
 Status StagedOutput::commit() {
   if (path_.empty()) return internalError("output: commit() of nothing staged");
   Status s = Status::ok();
   if (!temp_.empty()) {
     if (::rename(temp_.c_str(), real_.c_str()) != 0) s = ioError(lowerFirst(osReason(errno)));
     else temp_.clear();
-  } else if (path_ == "-") {
-    s = writeAll(STDOUT_FILENO, data_, size_);
   } else {
-    int fd = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
-    if (fd < 0) {
-      s = ioError(lowerFirst(osReason(errno)));
-    } else if (binary_ && isatty(fd)) {
-      ::close(fd);
-      s = usageError("refusing to write binary output to a terminal");
-    } else {
-      s = writeAll(fd, data_, size_);
-      if (::close(fd) != 0 && s) s = ioError(lowerFirst(osReason(errno)));
-    }
+    s = writeDirect();
   }
   discard();
   return s;
+}
+
+Status StagedOutput::commitAll(std::vector<StagedOutput>& outputs, size_t* failed) {
+  struct Step {
+    size_t index;
+    Undo undo = Undo::kNone;
+    std::string kept;  // with kPutBack: the old destination's other name
+  };
+  std::vector<Step> steps;  // the renames, in the order they are done
+  auto removeKept = [&steps] {
+    for (const Step& st : steps)
+      if (st.undo == Undo::kPutBack) ::unlink(st.kept.c_str());
+  };
+  auto fail = [&](size_t i, Status s) {
+    if (failed) *failed = i;
+    for (StagedOutput& o : outputs) o.discard();  // removes the temporary files not renamed
+    return s;
+  };
+  for (size_t i = 0; i < outputs.size(); ++i)
+    if (outputs[i].path_.empty()) return fail(i, internalError("output: commit() of nothing staged"));
+  // (a) What cannot be staged is written first: when it fails, no file has been replaced yet.
+  for (size_t i = 0; i < outputs.size(); ++i)
+    if (outputs[i].temp_.empty()) {
+      if (Status s = outputs[i].writeDirect(); !s) return fail(i, s);
+    } else {
+      steps.push_back({i, Undo::kNone, {}});
+    }
+  // (b) Keep every destination a rename may have to take back. The last rename never has to be
+  // taken back (nothing fails after it), so it needs no kept copy; one that cannot be taken
+  // back goes last instead, and then the one it displaces needs its copy.
+  for (size_t k = 0; k + 1 < steps.size(); ++k)
+    if (Status s = keepOld(outputs[steps[k].index].real_, &steps[k].kept, &steps[k].undo); !s) {
+      removeKept();
+      return fail(steps[k].index, s);
+    }
+  auto cannot = [](const Step& st) { return st.undo == Undo::kCannot; };
+  if (!steps.empty() && std::any_of(steps.begin(), steps.end() - 1, cannot)) {
+    Step& last = steps.back();
+    if (Status s = keepOld(outputs[last.index].real_, &last.kept, &last.undo); !s) {
+      removeKept();
+      return fail(last.index, s);
+    }
+    std::stable_partition(steps.begin(), steps.end(), [&](const Step& st) { return !cannot(st); });
+  }
+  // (c) The renames; when one fails, the ones done before it are taken back, latest first.
+  for (size_t k = 0; k < steps.size(); ++k) {
+    StagedOutput& o = outputs[steps[k].index];
+    if (::rename(o.temp_.c_str(), o.real_.c_str()) == 0) {
+      o.temp_.clear();
+      continue;
+    }
+    Status s = ioError(lowerFirst(osReason(errno)));
+    for (size_t j = k; j-- > 0;) {
+      Step& st = steps[j];
+      const std::string& real = outputs[st.index].real_;
+      if (st.undo == Undo::kRemove) {
+        ::unlink(real.c_str());
+      } else if (st.undo == Undo::kPutBack && ::rename(st.kept.c_str(), real.c_str()) != 0) {
+        st.undo = Undo::kNone;  // could not be put back: the old file stays under its kept name
+      } else if (st.undo == Undo::kPutBack) {
+        st.undo = Undo::kNone;  // renamed back: nothing left to remove
+      }
+    }
+    removeKept();
+    return fail(steps[k].index, s);
+  }
+  removeKept();
+  for (StagedOutput& o : outputs) o.discard();
+  return Status::ok();
 }
 
 Status writeOutput(const std::string& path, const void* data, size_t size,

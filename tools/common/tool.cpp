@@ -447,7 +447,6 @@ Status Tool::writeFiles(const std::string& path, const void* data, size_t size, 
     }
     staged.push_back(std::move(*st));
   }
-  StagedOutput dep;
   std::string text;
   if (!depfile_.empty()) {
     text = depfileText(path);
@@ -458,22 +457,20 @@ Status Tool::writeFiles(const std::string& path, const void* data, size_t size, 
       failed_path_ = depfile_;
       return d.status();
     }
-    dep = std::move(*d);
+    staged.push_back(std::move(*d));
+    all.push_back({depfile_, text.data(), text.size(), false});  // names it when it fails
   }
+  // Printing to stdout cannot be taken back either: it comes before any file is replaced.
   if (print) {
     if (Status s = print(); !s) {
       failed_path_ = "-";
       return s;
     }
   }
-  for (size_t i = 0; i < staged.size(); ++i)
-    if (Status s = staged[i].commit(); !s) {
-      failed_path_ = all[i].path;
-      return s;
-    }
-  if (depfile_.empty()) return Status::ok();
-  Status s = dep.commit();
-  if (!s) failed_path_ = depfile_;
+  // All or nothing: a failure puts back every file already replaced (commitAll).
+  size_t failed = 0;
+  Status s = StagedOutput::commitAll(staged, &failed);
+  if (!s) failed_path_ = all[failed].path;
   return s;
 }
 

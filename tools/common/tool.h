@@ -133,10 +133,10 @@ class Tool {
   /// threads with readInput). Not thread-safe: call it from the main thread.
   void recordInput(const std::string& path) const;
   /// Writes an output atomically (see writeOutput) together with the --depfile, if one was asked
-  /// for: both are written to temporary files first and put in place only when both could be
-  /// written, so a failure leaves both files as they were. Refused where checkNotInput and
-  /// checkDepfile refuse. A failure about the depfile
-  /// makes the next fail() name the depfile.
+  /// for: both are written to temporary files first and put in place together
+  /// (StagedOutput::commitAll), so a failure, of either, leaves both files as they were. Refused
+  /// where checkNotInput and checkDepfile refuse. A failure about the depfile makes the next
+  /// fail() name the depfile.
   Status writeFile(const std::string& path, const void* data, size_t size, bool binary) const;
   /// A further output of a tool that writes several (morph-stats' pictures and page).
   struct ExtraOutput {
@@ -147,7 +147,9 @@ class Tool {
   };
   /// writeFile with further outputs: the output (`path`; "-" = stdout, printed by `print`, which
   /// returns what printing failed with), its --depfile and every extra are staged first and
-  /// put in place only when all could be, so a failure leaves every file as it was. Two of them
+  /// put in place all or nothing (StagedOutput::commitAll: stdout and devices are written first,
+  /// and a failed rename puts back every file already replaced), so a failure leaves every file
+  /// as it was. Two of them
   /// naming one file is kUsage ("is given for two outputs"). The failing file is named by the
   /// next fail() (failed_path_).
   Status writeFiles(const std::string& path, const void* data, size_t size, bool binary,

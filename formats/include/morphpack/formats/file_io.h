@@ -28,10 +28,10 @@ Status writeOutput(const std::string& path, const void* data, size_t size,
 
 /// writeOutput in two steps, so that several outputs replace their files only when every one
 /// of them could be written: stage() writes the data to a temporary file in the destination's
-/// folder, commit() renames it over the destination. "-" and a destination that is a device,
-/// FIFO or socket cannot be staged: stage() only checks them and keeps `data`, which must then
-/// stay valid until commit() writes it. An output destroyed before commit() removes its
-/// temporary file, so nothing is left behind.
+/// folder, commit() renames it over the destination, and commitAll() puts a group in place all
+/// or nothing. "-" and a destination that is a device, FIFO or socket cannot be staged: stage()
+/// only checks them and keeps `data`, which must then stay valid until the commit writes it. An
+/// output destroyed before its commit removes its temporary file, so nothing is left behind.
 class StagedOutput {
  public:
   StagedOutput() = default;
@@ -45,9 +45,21 @@ class StagedOutput {
                                     const OutputOptions& options = {});
   /// Puts the staged data in place; a second call is an internal error.
   Status commit();
+  /// Puts every output of `outputs` in place, or, when one fails, none of the files it would
+  /// rename: first the outputs written directly ("-", devices, FIFOs, sockets; these cannot be
+  /// taken back, so a failure among them comes before any file is touched), then the renames.
+  /// Before a staged file is renamed over an existing destination, that destination is kept
+  /// under a temporary name in its folder (a hard link); when a later rename fails, every
+  /// destination already replaced is put back, every one that was new is removed, and the kept
+  /// names go again, so every file is as it was and nothing is left behind. Where the folder's
+  /// file system has no hard links, such an output is renamed last and cannot be taken back.
+  /// On failure `*failed` (if given) is the index of the output the status is about. Every
+  /// output is committed or discarded afterwards; one committed before is an internal error.
+  static Status commitAll(std::vector<StagedOutput>& outputs, size_t* failed = nullptr);
 
  private:
   void discard();
+  Status writeDirect() const;  ///< the commit of an output that is not staged (temp_ empty)
   std::string path_;  ///< as given; empty once committed or discarded
   std::string temp_;  ///< the temporary file, empty when the data goes straight to path_
   std::string real_;  ///< what temp_ is renamed to (a symbolic link's file)
