@@ -22,7 +22,7 @@ OUT = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file_
 FLOAT, BYTE, UBYTE, SHORT, USHORT, UINT = 5126, 5120, 5121, 5122, 5123, 5125
 FMT = {FLOAT: "f", BYTE: "b", UBYTE: "B", SHORT: "h", USHORT: "H", UINT: "I"}
 SIZE = {FLOAT: 4, BYTE: 1, UBYTE: 1, SHORT: 2, USHORT: 2, UINT: 4}
-NCOMP = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4}
+NCOMP = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
 
 
 class Builder:
@@ -32,6 +32,7 @@ class Builder:
         self.bin = bytearray()
         self.views = []
         self.accessors = []
+        self.values = {}  # accessor index -> its values, for the POSITION bounds glTF requires
 
     def align(self, n=4):
         while len(self.bin) % n:
@@ -71,13 +72,29 @@ class Builder:
             a["min"] = [min(values[k::n]) for k in range(n)]
             a["max"] = [max(values[k::n]) for k in range(n)]
         self.accessors.append(a)
+        self.values[len(self.accessors) - 1] = values
         return len(self.accessors) - 1
 
     def raw_accessor(self, a):
         self.accessors.append(a)
         return len(self.accessors) - 1
 
+    def position_bounds(self, meshes):
+        """glTF requires min and max on every POSITION accessor, the targets' too: adds them
+        where the accessor came from accessor() without them."""
+        for mesh in meshes:
+            for p in mesh["primitives"]:
+                for attributes in [p["attributes"]] + p.get("targets", []):
+                    i = attributes.get("POSITION")
+                    a = self.accessors[i] if i is not None and i < len(self.accessors) else None
+                    if a is None or "min" in a or i not in self.values or a["type"] != "VEC3":
+                        continue
+                    values = self.values[i]
+                    a["min"] = [min(values[k::3]) for k in range(3)]
+                    a["max"] = [max(values[k::3]) for k in range(3)]
+
     def gltf(self, meshes, extra=None, uri="data"):
+        self.position_bounds(meshes)
         doc = {"asset": {"version": "2.0", "generator": "morphpack make-gltf-testdata.py"},
                "scene": 0, "scenes": [{"nodes": list(range(len(meshes)))}],
                "nodes": [{"mesh": i} for i in range(len(meshes))], "meshes": meshes,
@@ -167,7 +184,7 @@ def make_sparse():
     # Target 0: no bufferView, 2 sparse values with u8 indices.
     i0 = b.view(bytes([1, 3]))
     v0 = b.view(Builder.pack([0.25, 0, 0, 0, -0.5, 0], FLOAT, "VEC3"))
-    t0 = b.raw_accessor({"componentType": FLOAT, "count": 4, "type": "VEC3",
+    t0 = b.raw_accessor({"componentType": FLOAT, "count": 4, "type": "VEC3", "min": [0, -0.5, 0], "max": [0.25, 0, 0],
                          "sparse": {"count": 2, "indices": {"bufferView": i0, "componentType": UBYTE},
                                     "values": {"bufferView": v0}}})
     # Target 1: a bufferView giving every vertex (0.5, 0, 0); sparse (u16 indices) sets vertex 0
@@ -176,12 +193,13 @@ def make_sparse():
     i1 = b.view(Builder.pack([0, 2], USHORT, "SCALAR"))
     v1 = b.view(Builder.pack([0, 0, 0, 0, 2, 0], FLOAT, "VEC3"))
     t1 = b.raw_accessor({"bufferView": dense, "componentType": FLOAT, "count": 4, "type": "VEC3",
+                         "min": [0, 0, 0], "max": [0.5, 2, 0],
                          "sparse": {"count": 2, "indices": {"bufferView": i1, "componentType": USHORT},
                                     "values": {"bufferView": v1}}})
     # Target 2: u32 sparse indices with a byteOffset into their view.
     i2 = b.view(Builder.pack([99, 2], UINT, "SCALAR"))
     v2 = b.view(Builder.pack([0, 0, 1], FLOAT, "VEC3"))
-    t2 = b.raw_accessor({"componentType": FLOAT, "count": 4, "type": "VEC3",
+    t2 = b.raw_accessor({"componentType": FLOAT, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 1],
                          "sparse": {"count": 1, "indices": {"bufferView": i2, "byteOffset": 4, "componentType": UINT},
                                     "values": {"bufferView": v2}}})
     mesh = {"name": "sparse", "primitives": [prim({"POSITION": pos}, idx, [{"POSITION": t0}, {"POSITION": t1}, {"POSITION": t2}])],
@@ -202,7 +220,8 @@ def make_interleaved():
     nrm = b.raw_accessor({"bufferView": view, "byteOffset": 12, "componentType": FLOAT, "count": 4, "type": "VEC3"})
     tinter = [0, 0, 0, 0, 0, 0,  0, 0, 0.125, 0, 0, 0,  0, 0, 0, 0.5, 0, -0.5,  0, 0, 0.75, 0.25, 0, 0]
     tview = b.view(Builder.pack(tinter, FLOAT, "VEC3"), stride=24, target=34962)
-    tpos = b.raw_accessor({"bufferView": tview, "byteOffset": 0, "componentType": FLOAT, "count": 4, "type": "VEC3"})
+    tpos = b.raw_accessor({"bufferView": tview, "byteOffset": 0, "componentType": FLOAT, "count": 4, "type": "VEC3",
+                           "min": [0, 0, 0], "max": [0, 0, 0.75]})
     tnrm = b.raw_accessor({"bufferView": tview, "byteOffset": 12, "componentType": FLOAT, "count": 4, "type": "VEC3"})
     idx = b.accessor(QUAD_IDX, UINT, "SCALAR", target=34963)
     mesh = {"name": "interleaved", "primitives": [prim({"POSITION": pos, "NORMAL": nrm}, idx, [{"POSITION": tpos, "NORMAL": tnrm}])],
@@ -211,9 +230,12 @@ def make_interleaved():
 
 
 def make_custom():
-    """COLOR_0, TEXCOORD_1, TANGENT and a custom _PRESSURE in base and targets; repeated names."""
+    """COLOR_0, TEXCOORD_1, TANGENT and a custom _PRESSURE in base and targets; repeated names.
+    The base has TEXCOORD_0 too (glTF numbers a primitive's texture coordinate sets from 0), which
+    no target moves."""
     b, pos, idx = quad_builder()
     col = b.accessor([1, 1, 1, 1] * 4, FLOAT, "VEC4")
+    uv0 = b.accessor([0, 1, 1, 1, 1, 0, 0, 0], FLOAT, "VEC2")
     uv1 = b.accessor([0, 0, 1, 0, 1, 1, 0, 1], FLOAT, "VEC2")
     tan = b.accessor([1, 0, 0, 1] * 4, FLOAT, "VEC4")
     prs = b.accessor([0.5, 0.5, 0.5, 0.5], FLOAT, "SCALAR")
@@ -228,7 +250,7 @@ def make_custom():
                         "TANGENT": b.accessor([0] * 9 + [0, 0.5, 0]),
                         "_PRESSURE": b.accessor([0, 0, 0.125 * s, 0], FLOAT, "SCALAR")})
     mesh = {"name": "custom",
-            "primitives": [prim({"POSITION": pos, "COLOR_0": col, "TEXCOORD_1": uv1, "TANGENT": tan,
+            "primitives": [prim({"POSITION": pos, "COLOR_0": col, "TEXCOORD_0": uv0, "TEXCOORD_1": uv1, "TANGENT": tan,
                                  "_PRESSURE": prs, "JOINTS_0": joints, "WEIGHTS_0": weights}, idx, targets)],
             "extras": {"targetNames": ["smile", "smile", "blink"]}}
     write_json("custom.gltf", b.gltf([mesh]))
@@ -260,6 +282,33 @@ def make_multi():
               {"primitives": [prim({"POSITION": tri}, None, [{"POSITION": t_tri_a}, {"POSITION": t_tri_b}])]}]
     doc = b.gltf(meshes, uri=None)
     write_glb("multi.glb", doc, b.bin)
+
+
+def make_nodes():
+    """A named mesh placed by a hierarchy of nodes (TRS, a matrix, a scale), instanced a second
+    time elsewhere, and a skinned instance of another mesh: what the glTF writers keep."""
+    b, pos, idx = quad_builder()
+    t = b.accessor([0, 0, 0, 0, 0, 0, 0, 0, 0.5, 0, 0, 0])
+    pos2 = b.accessor([2 * c for c in QUAD], minmax=True)
+    t2 = b.accessor([0, 0, 0.25] + [0] * 9)
+    joints = b.accessor([0, 0, 0, 0] * 4, UBYTE, "VEC4")
+    weights = b.accessor([1, 0, 0, 0] * 4, FLOAT, "VEC4")
+    ibm = b.accessor([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1], FLOAT, "MAT4")
+    meshes = [{"name": "Face", "primitives": [prim({"POSITION": pos}, idx, [{"POSITION": t}])],
+               "extras": {"targetNames": ["puff"]}},
+              {"name": "Skinned", "primitives": [prim({"POSITION": pos2, "JOINTS_0": joints, "WEIGHTS_0": weights}, idx,
+                                                      [{"POSITION": t2}])],
+               "extras": {"targetNames": ["dent"]}}]
+    doc = b.gltf(meshes)
+    doc["nodes"] = [{"name": "Rig", "translation": [0, 1, 0], "rotation": [0, 0, 0.70710678, 0.70710678], "children": [1]},
+                    {"name": "Head", "matrix": [2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 0.5, 1], "children": [2]},
+                    {"scale": [0.5, 0.5, 0.5], "mesh": 0},
+                    {"name": "Copy", "translation": [5, 0, 0], "mesh": 0},
+                    {"name": "Joint"},
+                    {"name": "Body", "translation": [0, 0, 3], "mesh": 1, "skin": 0}]
+    doc["skins"] = [{"joints": [4], "inverseBindMatrices": ibm}]
+    doc["scenes"] = [{"nodes": [0, 3, 4, 5]}]
+    write_json("nodes.gltf", doc)
 
 
 def make_plain_pair():
@@ -469,6 +518,7 @@ def main():
     make_custom()
     make_quoted_attribute()
     make_multi()
+    make_nodes()
     make_plain_pair()
     make_external()
     make_errors_and_extensions()

@@ -953,6 +953,62 @@ std::vector<std::string> targetNames(const Gltf& g, size_t m) {
   return names;
 }
 
+/// The nodes from a root of the scene down to the first node (depth first, children in order)
+/// that instances mesh `m`: the default scene's roots (scene 0 when none is named), then the
+/// nodes that are no node's child. Empty when no node instances it or that node is skinned.
+/// Guards against the cycles an invalid file may hold (a node is visited once).
+std::vector<SceneNode> scenePath(const tinygltf::Model& model, size_t m) {
+  const auto& nodes = model.nodes;
+  std::vector<int> roots;
+  if (!model.scenes.empty()) {
+    size_t sc = model.defaultScene >= 0 && size_t(model.defaultScene) < model.scenes.size() ? size_t(model.defaultScene) : 0;
+    roots = model.scenes[sc].nodes;
+  }
+  std::vector<bool> is_child(nodes.size(), false);
+  for (const auto& n : nodes)
+    for (int c : n.children)
+      if (c >= 0 && size_t(c) < nodes.size()) is_child[size_t(c)] = true;
+  for (size_t i = 0; i < nodes.size(); ++i)
+    if (!is_child[i]) roots.push_back(int(i));
+  std::vector<bool> seen(nodes.size(), false);
+  // Iterative depth-first search: each frame is (node, index of its next child).
+  std::vector<std::pair<int, size_t>> stack;
+  for (int root : roots) {
+    if (root < 0 || size_t(root) >= nodes.size() || seen[size_t(root)]) continue;
+    stack.assign(1, {root, 0});
+    seen[size_t(root)] = true;
+    while (!stack.empty()) {
+      auto& [node, next] = stack.back();
+      const tinygltf::Node& n = nodes[size_t(node)];
+      if (next == 0 && n.mesh >= 0 && size_t(n.mesh) == m) {
+        if (n.skin >= 0) return {};
+        std::vector<SceneNode> out;
+        for (const auto& frame : stack) {
+          const tinygltf::Node& x = nodes[size_t(frame.first)];
+          SceneNode sn;
+          sn.name = x.name;
+          if (x.matrix.size() == 16) sn.matrix = x.matrix;
+          if (x.translation.size() == 3) sn.translation = x.translation;
+          if (x.rotation.size() == 4) sn.rotation = x.rotation;
+          if (x.scale.size() == 3) sn.scale = x.scale;
+          out.push_back(std::move(sn));
+        }
+        return out;
+      }
+      if (next < n.children.size()) {
+        int c = n.children[next++];
+        if (c >= 0 && size_t(c) < nodes.size() && !seen[size_t(c)]) {
+          seen[size_t(c)] = true;
+          stack.push_back({c, 0});
+        }
+      } else {
+        stack.pop_back();
+      }
+    }
+  }
+  return {};
+}
+
 }  // namespace
 
 namespace {
@@ -982,7 +1038,10 @@ Result<Mesh> readSelectedPrimitive(const Gltf& g, const MeshReadOptions& options
         break;
       }
   }
-  return readPrimitive(g, m, p, true);
+  MORPHPACK_ASSIGN_OR_RETURN(Mesh mesh, readPrimitive(g, m, p, true));
+  mesh.name = meshes[m].name;
+  mesh.nodes = scenePath(g.model, m);
+  return mesh;
 }
 }  // namespace
 
@@ -1040,6 +1099,11 @@ Result<TargetSet> readGltfTargets(const std::string& path, const std::vector<uin
         Target target;
         target.base = base_index;
         std::string name = t < names.size() && !names[t].empty() ? names[t] : "target_" + std::to_string(t);
+        // A file that names its targets but not this one (a short list, an empty or non-string
+        // name): say which name it gets. A file without targetNames is the common case.
+        if (!names.empty() && (t >= names.size() || names[t].empty()) && options.warnings)
+          options.warnings->push_back(label + ": target " + std::to_string(t) + " has no name in extras.targetNames; named " +
+                                      quotedName(name));
         target.name = name;
         for (int k = 2; used.count(target.name); ++k) target.name = name + "_" + std::to_string(k);
         if (target.name != name && options.warnings)

@@ -2,6 +2,7 @@
 // fully determined by the mesh and the targets (fixed key order, %.9g floats, no generator
 // version), and float data is copied bit for bit.
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -292,13 +293,47 @@ std::string writePrimitive(Builder& b, const Mesh& mesh, const PrimitiveLayout& 
   return s + ",\"indices\":" + std::to_string(acc) + ",\"mode\":4";
 }
 
+/// A number of a node's transform: the shortest text that reads back as the same double.
+std::string jsonDouble(double v) {
+  char buf[32];
+  auto [end, ec] = std::to_chars(buf, buf + sizeof buf, v);
+  return ec == std::errc() ? std::string(buf, end) : "0";
+}
+
+std::string jsonNumbers(const std::vector<double>& values) {
+  std::string out = "[";
+  for (size_t i = 0; i < values.size(); ++i) out += (i ? "," : "") + jsonDouble(values[i]);
+  return out + "]";
+}
+
+/// The "nodes" array: the mesh's scene path as read (each node the parent of the next, the
+/// last one instancing mesh 0), or one node with the mesh.
+std::string nodesJson(const Mesh& mesh) {
+  if (mesh.nodes.empty()) return "[{\"mesh\":0}]";
+  std::string out = "[";
+  for (size_t i = 0; i < mesh.nodes.size(); ++i) {
+    const SceneNode& n = mesh.nodes[i];
+    std::string fields;
+    auto add = [&](const std::string& f) { fields += (fields.empty() ? "" : ",") + f; };
+    if (i + 1 < mesh.nodes.size()) add("\"children\":[" + std::to_string(i + 1) + "]");
+    if (!n.matrix.empty()) add("\"matrix\":" + jsonNumbers(n.matrix));
+    if (i + 1 == mesh.nodes.size()) add("\"mesh\":0");
+    if (!n.name.empty()) add("\"name\":" + jsonString(n.name));
+    if (!n.rotation.empty()) add("\"rotation\":" + jsonNumbers(n.rotation));
+    if (!n.scale.empty()) add("\"scale\":" + jsonNumbers(n.scale));
+    if (!n.translation.empty()) add("\"translation\":" + jsonNumbers(n.translation));
+    out += (i ? ",{" : "{") + fields + "}";
+  }
+  return out + "]";
+}
+
 Result<MeshWriteResult> finishAsset(Builder& b, const std::string& extensions, const std::string& mesh_json,
-                                    bool binary, std::vector<std::string> dropped,
+                                    const std::string& nodes_json, bool binary, std::vector<std::string> dropped,
                                     std::vector<std::string> changed = {}) {
   std::vector<uint8_t>& bin = b.bin();
   while (bin.size() % 4) bin.push_back(0);
   std::string json = "{\"asset\":{\"generator\":\"morphpack\",\"version\":\"2.0\"}" + extensions +
-                     ",\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":[{\"mesh\":0}],\"meshes\":[" +
+                     ",\"scene\":0,\"scenes\":[{\"nodes\":[0]}],\"nodes\":" + nodes_json + ",\"meshes\":[" +
                      mesh_json + "]," + b.json() + ",\"buffers\":[{\"byteLength\":" +
                      std::to_string(bin.size());
   if (!binary) json += ",\"uri\":\"data:application/octet-stream;base64," + encodeBase64(bin) + "\"";
@@ -499,7 +534,10 @@ Result<MeshWriteResult> writeGltfMesh(const Mesh& mesh, bool binary) {
   MORPHPACK_ASSIGN_OR_RETURN(PrimitiveLayout layout, layoutPrimitive(mesh, dropped));
   Builder b;
   std::string prim = writePrimitive(b, mesh, layout);
-  return finishAsset(b, "", "{\"primitives\":[{" + prim + "}]}", binary, std::move(dropped), std::move(layout.changed));
+  std::string mesh_json = "{";
+  if (mesh.name && !mesh.name->empty()) mesh_json += "\"name\":" + jsonString(*mesh.name) + ",";
+  mesh_json += "\"primitives\":[{" + prim + "}]}";
+  return finishAsset(b, "", mesh_json, nodesJson(mesh), binary, std::move(dropped), std::move(layout.changed));
 }
 
 Result<MeshWriteResult> writeGltfWithTargets(const Mesh& mesh, const TargetSet& set, uint32_t base_index,
@@ -526,7 +564,7 @@ Result<MeshWriteResult> writeGltfWithTargets(const Mesh& mesh, const TargetSet& 
   for (const Target& t : set.targets)
     if (t.base == base_index) targets.push_back(&t);
   std::vector<TargetAttribute> attrs;
-  std::set<std::string> dropped_channels;
+  std::set<std::string> dropped_channels, missing_channels;
   auto morphable = [&](const Channel& c, TargetAttribute* out) {
     if (c.semantic == Semantic::kPosition) {
       if (c.components != 3) return false;
@@ -547,14 +585,15 @@ Result<MeshWriteResult> writeGltfWithTargets(const Mesh& mesh, const TargetSet& 
     for (const Channel& c : t->channels) {
       TargetAttribute ta;
       if (!morphable(c, &ta)) {
-        dropped_channels.insert("target channel " + c.label());
+        bool in_mesh = c.semantic == Semantic::kPosition || mesh.findAttribute(c.semantic, c.set, c.name);
+        (in_mesh ? dropped_channels : missing_channels).insert(c.label());
         continue;
       }
       bool known = false;
       for (const TargetAttribute& x : attrs) known = known || x.name == ta.name;
       if (!known) attrs.push_back(ta);
     }
-  for (const std::string& d : dropped_channels) dropped.push_back(d);
+  for (const std::string& d : dropped_channels) dropped.push_back("target channel " + d);
   std::stable_sort(attrs.begin(), attrs.end(), [](const TargetAttribute& x, const TargetAttribute& y) {
     int rx = rank(x.semantic), ry = rank(y.semantic);
     return rx != ry ? rx < ry : x.name < y.name;
@@ -582,7 +621,8 @@ Result<MeshWriteResult> writeGltfWithTargets(const Mesh& mesh, const TargetSet& 
     report.targets = static_cast<uint32_t>(targets.size());
   }
   std::string mesh_json = "{";
-  const std::string& name = set.bases[base_index].name;
+  // The mesh's own name where it came from a glTF file (none when it had none), else the base's.
+  const std::string& name = mesh.name ? *mesh.name : set.bases[base_index].name;
   if (!name.empty()) mesh_json += "\"name\":" + jsonString(name) + ",";
   mesh_json += "\"primitives\":[{" + prim + "}]";
   if (report.targets) {
@@ -596,7 +636,10 @@ Result<MeshWriteResult> writeGltfWithTargets(const Mesh& mesh, const TargetSet& 
   std::string ext = used_ints ? ",\"extensionsUsed\":[\"KHR_mesh_quantization\"],\"extensionsRequired\":[\"KHR_mesh_quantization\"]"
                               : "";
   if (report_out) *report_out = report;
-  return finishAsset(b, ext, mesh_json, binary, std::move(dropped), std::move(layout.changed));
+  Result<MeshWriteResult> out =
+      finishAsset(b, ext, mesh_json, nodesJson(mesh), binary, std::move(dropped), std::move(layout.changed));
+  if (out) out->missing_attributes.assign(missing_channels.begin(), missing_channels.end());
+  return out;
 }
 
 }  // namespace morphpack

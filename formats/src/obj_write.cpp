@@ -30,6 +30,7 @@ Result<MeshWriteResult> writeObj(const Mesh& mesh) {
     else if (a.semantic == Semantic::kTexCoord && a.set == 0 && a.components == 2 && !uv) uv = &a;
     else result.dropped.push_back(channelLabel(a.semantic, a.set, a.name));
   }
+  if (hasNodeTransform(mesh)) result.dropped.push_back("node transforms");
   std::sort(result.dropped.begin(), result.dropped.end());
 
   const uint32_t vc = mesh.vertexCount();

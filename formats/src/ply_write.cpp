@@ -61,6 +61,7 @@ Result<MeshWriteResult> writePly(const Mesh& mesh, bool binary) {
     if (ok) attrs.push_back(&a);
     else result.dropped.push_back(channelLabel(a.semantic, a.set, a.name));
   }
+  if (hasNodeTransform(mesh)) result.dropped.push_back("node transforms");
   std::sort(result.dropped.begin(), result.dropped.end());
   uint32_t largest_face = 0;
   for (uint32_t s : mesh.face_sizes) largest_face = std::max(largest_face, s);

@@ -93,19 +93,35 @@ Result<std::vector<std::pair<std::string, float>>> parseWeightsText(const std::s
     size_t eol = text.find('\n', pos);
     std::string l = text.substr(pos, eol == std::string::npos ? std::string::npos : eol - pos);
     pos = eol == std::string::npos ? text.size() : eol + 1;
-    if (size_t hash = l.find('#'); hash != std::string::npos) l.erase(hash);
+    // Words: runs of bytes up to a space, tab, CR or '#', or a name in double quotes (\" and \\
+    // inside stand for " and \), which may hold any of them. '#' outside quotes starts a comment.
     std::vector<std::string> words;
     for (size_t i = 0; i < l.size();) {
       size_t b = l.find_first_not_of(" \t\r", i);
-      if (b == std::string::npos) break;
-      size_t e = l.find_first_of(" \t\r", b);
+      if (b == std::string::npos || l[b] == '#') break;
+      if (l[b] == '"') {
+        std::string word;
+        size_t k = b + 1;
+        for (; k < l.size() && l[k] != '"'; ++k) {
+          if (l[k] == '\\' && k + 1 < l.size() && (l[k + 1] == '"' || l[k + 1] == '\\')) ++k;
+          word += l[k];
+        }
+        if (k >= l.size()) return invalidInput("line " + std::to_string(line) + ": a quoted name has no closing quote");
+        words.push_back(std::move(word));
+        i = k + 1;
+        if (i < l.size() && l.find_first_of(" \t\r#", i) != i)
+          return invalidInput("line " + std::to_string(line) + ": expected a space after the quoted name");
+        continue;
+      }
+      size_t e = l.find_first_of(" \t\r#", b);
       words.push_back(l.substr(b, e == std::string::npos ? std::string::npos : e - b));
       i = e == std::string::npos ? l.size() : e;
     }
     if (words.empty()) continue;
     float w = 0;
     if (words.size() != 2 || !parseWeightValue(words[1], &w))
-      return invalidInput("line " + std::to_string(line) + ": expected 'name weight'");
+      return invalidInput("line " + std::to_string(line) + ": expected 'name weight'" +
+                          (words.size() > 2 ? " (a name that holds spaces or '#' goes in double quotes: \"Key 1\" 0.5)" : ""));
     for (size_t i = 0; i < out.size(); ++i)
       if (out[i].first == words[0])
         return usageError("line " + std::to_string(line) + ": weight of " + quotedName(words[0]) +

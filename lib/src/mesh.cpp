@@ -116,4 +116,10 @@ BaseFingerprint fingerprintMesh(const Mesh& mesh) {
   return fp;
 }
 
+bool hasNodeTransform(const Mesh& mesh) {
+  for (const SceneNode& n : mesh.nodes)
+    if (!n.matrix.empty() || !n.translation.empty() || !n.rotation.empty() || !n.scale.empty()) return true;
+  return false;
+}
+
 }  // namespace morphpack

@@ -443,6 +443,21 @@ TEST(WriteGltf, TargetsShareTheUnionOfAttributes) {
   EXPECT_EQ(writeGltfWithTargets(other, set, 0, false).status().code(), ErrorCode::kInvalidInput);
 }
 
+TEST(Weights, QuotedNamesHoldSpacesHashesAndQuotes) {
+  Result<std::vector<std::pair<std::string, float>>> r =
+      parseWeightsText("\"Key 1\" 0.5\n\"c#d\"\t1 # a comment\n\"say \\\"hi\\\" \\\\\" 2\n\"\" 3\nplain 4\n");
+  ASSERT_TRUE(r.isOk()) << r.status().message();
+  EXPECT_EQ(*r, (std::vector<std::pair<std::string, float>>{
+                    {"Key 1", 0.5f}, {"c#d", 1.0f}, {"say \"hi\" \\", 2.0f}, {"", 3.0f}, {"plain", 4.0f}}));
+  EXPECT_EQ(parseWeightsText("\"Key 1 0.5\n").status().message(), "line 1: a quoted name has no closing quote");
+  EXPECT_EQ(parseWeightsText("\"Key\"1 0.5\n").status().message(), "line 1: expected a space after the quoted name");
+  // Three words: the hint says how to write such a name.
+  EXPECT_EQ(parseWeightsText("a 1\nKey 1 1\n").status().message(),
+            "line 2: expected 'name weight' (a name that holds spaces or '#' goes in double quotes: \"Key 1\" 0.5)");
+  EXPECT_EQ(parseWeightsText("\"a b\" 1\n\"a b\" 2\n").status().message(),
+            "line 2: weight of 'a b' given twice (first on line 1)");
+}
+
 TEST(Weights, ParsesTextAndValues) {
   float w = 0;
   EXPECT_TRUE(parseWeightValue("-1e-3", &w));

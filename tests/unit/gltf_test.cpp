@@ -17,6 +17,7 @@
 #include "morphpack/formats/file_io.h"
 #include "morphpack/formats/gltf.h"
 #include "morphpack/formats/mesh_io.h"
+#include "morphpack/formats/mesh_write.h"
 #include "morphpack/formats/target_file.h"
 
 using namespace morphpack;
@@ -430,12 +431,15 @@ TEST(GltfMesh, SimpleMorphIsNonIndexed) {
 TEST(GltfMesh, BaseAttributesOfTheSyntheticFiles) {
   auto mesh = meshOf(kData + "/custom.gltf");
   ASSERT_TRUE(mesh.isOk()) << mesh.status().message();
-  ASSERT_EQ(mesh->attributes.size(), 4u);  // COLOR_0, TANGENT, TEXCOORD_1, _PRESSURE (no JOINTS/WEIGHTS)
+  // COLOR_0, TANGENT, TEXCOORD_0, TEXCOORD_1, _PRESSURE (no JOINTS/WEIGHTS)
+  ASSERT_EQ(mesh->attributes.size(), 5u);
   const VertexAttribute* colour = mesh->findAttribute(Semantic::kColor, 0);
   const VertexAttribute* tangent = mesh->findAttribute(Semantic::kTangent);
+  const VertexAttribute* uv0 = mesh->findAttribute(Semantic::kTexCoord, 0);
   const VertexAttribute* uv1 = mesh->findAttribute(Semantic::kTexCoord, 1);
   const VertexAttribute* pressure = mesh->findAttribute(Semantic::kCustom, 0, "_PRESSURE");
-  ASSERT_TRUE(colour && tangent && uv1 && pressure);
+  ASSERT_TRUE(colour && tangent && uv0 && uv1 && pressure);
+  EXPECT_EQ(uv0->values, (std::vector<float>{0, 1, 1, 1, 1, 0, 0, 0}));
   EXPECT_EQ(colour->components, 4u);
   EXPECT_EQ(tangent->components, 3u);  // xyz of the VEC4 tangent
   EXPECT_EQ(tangent->values, (std::vector<float>{1, 0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0}));
@@ -643,3 +647,65 @@ TEST(GltfJson, WriteJsonReadsBackTheSameDocument) {
 }
 
 }  // namespace
+
+TEST(GltfMesh, KeepsTheNodesThatPlaceTheMeshAndItsName) {
+  // nodes.gltf: Rig (translation, rotation) > Head (matrix) > unnamed (scale, mesh 0); a second
+  // instance of mesh 0 comes later; mesh 1 is instanced by a skinned node.
+  auto face = meshOf(kData + "/nodes.gltf");
+  ASSERT_TRUE(face.isOk()) << face.status().message();
+  ASSERT_TRUE(face->name.has_value());
+  EXPECT_EQ(*face->name, "Face");
+  ASSERT_EQ(face->nodes.size(), 3u);
+  EXPECT_EQ(face->nodes[0].name, "Rig");
+  EXPECT_EQ(face->nodes[0].translation, (std::vector<double>{0, 1, 0}));
+  EXPECT_EQ(face->nodes[0].rotation, (std::vector<double>{0, 0, 0.70710678, 0.70710678}));
+  EXPECT_TRUE(face->nodes[0].matrix.empty() && face->nodes[0].scale.empty());
+  EXPECT_EQ(face->nodes[1].name, "Head");
+  EXPECT_EQ(face->nodes[1].matrix, (std::vector<double>{2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 0.5, 1}));
+  EXPECT_EQ(face->nodes[2].name, "");
+  EXPECT_EQ(face->nodes[2].scale, (std::vector<double>{0.5, 0.5, 0.5}));
+  EXPECT_TRUE(hasNodeTransform(*face));
+  // The positions stay in mesh space.
+  EXPECT_EQ(face->positions, (std::vector<float>{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}));
+
+  MeshReadOptions o;
+  o.mesh_index = 1;
+  auto skinned = meshOf(kData + "/nodes.gltf", o);
+  ASSERT_TRUE(skinned.isOk()) << skinned.status().message();
+  EXPECT_EQ(skinned->name.value_or("unset"), "Skinned");
+  EXPECT_TRUE(skinned->nodes.empty());  // glTF ignores a skinned node's transform
+  EXPECT_FALSE(hasNodeTransform(*skinned));
+
+  // A mesh without a name and without nodes (custom.gltf's node has only the mesh).
+  auto plain = meshOf(kData + "/custom.gltf");
+  ASSERT_TRUE(plain.isOk());
+  EXPECT_EQ(plain->name.value_or("unset"), "custom");
+  ASSERT_EQ(plain->nodes.size(), 1u);
+  EXPECT_FALSE(hasNodeTransform(*plain));
+}
+
+TEST(GltfMesh, TheWrittenNodesReadBackTheSame) {
+  auto face = meshOf(kData + "/nodes.gltf");
+  ASSERT_TRUE(face.isOk()) << face.status().message();
+  Result<MeshWriteResult> written = writeGltfMesh(*face, true);
+  ASSERT_TRUE(written.isOk()) << written.status().message();
+  EXPECT_TRUE(written->dropped.empty());
+  auto back = readMesh("face.glb", written->bytes, "", {});
+  ASSERT_TRUE(back.isOk()) << back.status().message();
+  EXPECT_EQ(back->name, face->name);
+  ASSERT_EQ(back->nodes.size(), face->nodes.size());
+  for (size_t i = 0; i < face->nodes.size(); ++i) {
+    EXPECT_EQ(back->nodes[i].name, face->nodes[i].name) << i;
+    EXPECT_EQ(back->nodes[i].matrix, face->nodes[i].matrix) << i;
+    EXPECT_EQ(back->nodes[i].translation, face->nodes[i].translation) << i;
+    EXPECT_EQ(back->nodes[i].rotation, face->nodes[i].rotation) << i;
+    EXPECT_EQ(back->nodes[i].scale, face->nodes[i].scale) << i;
+  }
+  // OBJ and PLY cannot hold them and say so.
+  Result<MeshWriteResult> obj = writeObj(*face);
+  ASSERT_TRUE(obj.isOk());
+  EXPECT_EQ(obj->dropped, (std::vector<std::string>{"node transforms"}));
+  Result<MeshWriteResult> ply = writePly(*face, false);
+  ASSERT_TRUE(ply.isOk());
+  EXPECT_EQ(ply->dropped, (std::vector<std::string>{"node transforms"}));
+}

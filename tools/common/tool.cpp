@@ -281,7 +281,21 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
                              BaseAndTargets* out) {
   if (sameFile(out_path, base_path) || sameFile(out_path, targets_path))
     return usage("the output '" + out_path + "' is also an input");
-  Result<Mesh> mesh = readMeshFile(base_path, options);
+  MeshReadOptions read = options;
+  if (isGltfPath(base_path)) {
+    // --base N names a base, which records its glTF mesh and primitive: read that one (a plain
+    // read gives the first primitive with targets, which may be another base's).
+    if (base_index >= 0 && options.mesh_index < 0 && options.primitive_index < 0 && targets_path != "-") {
+      rt::TargetFile file;
+      Result<std::vector<uint8_t>> bytes = readInput(targets_path);
+      if (bytes && file.open(bytes->data(), bytes->size(), nullptr) && uint64_t(base_index) < file.baseCount()) {
+        read.mesh_index = int(std::min<uint32_t>(file.base(uint32_t(base_index)).mesh_index, INT32_MAX));
+        read.primitive_index = int(std::min<uint32_t>(file.base(uint32_t(base_index)).primitive_index, INT32_MAX));
+      }
+    }
+    gltf_base_paths_.push_back(base_path);
+  }
+  Result<Mesh> mesh = readMeshFile(base_path, read);
   if (!mesh) return fail(base_path, mesh.status());
   out->mesh = std::move(*mesh);
   if (base_normals_ == "recompute") recomputeNormalsOf(out->mesh, base_path);
@@ -292,9 +306,12 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
   Result<uint32_t> base = selectBase(out->mesh, out->set, base_index, "'" + targets_path + "'");
   // A --base out of range is about the command line (the message names the target file); a
   // mesh that matches no base, or several without --base, is the mesh's.
-  if (!base)
-    return base_index >= 0 && base.status().code() == ErrorCode::kUsage ? usage(base.status().message())
-                                                                         : fail(base_path, base.status());
+  if (!base) {
+    if (base_index >= 0 && base.status().code() == ErrorCode::kUsage) return usage(base.status().message());
+    if (base.status().code() == ErrorCode::kUsage)  // several bases have this geometry
+      return fail(base_path, Status(ErrorCode::kUsage, base.status().message() + "; give --base with one of them"));
+    return fail(base_path, base.status());
+  }
   out->base = *base;
   return -1;
 }
@@ -319,6 +336,8 @@ Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* inf
   std::vector<std::string> gltf_paths;
   for (const std::string& p : base_mesh_paths_)
     if (isGltfPath(p)) gltf_paths.push_back(p);
+  for (const std::string& p : gltf_base_paths_)
+    if (std::find(gltf_paths.begin(), gltf_paths.end(), p) == gltf_paths.end()) gltf_paths.push_back(p);
   rt::TargetFile file;  // its BASE and GRPH say which bases need a mesh
   if (!gltf_paths.empty() && file.open(bytes.data(), bytes.size(), nullptr)) {
     for (const std::string& p : gltf_paths) {

@@ -70,7 +70,10 @@ class Tool {
   /// --normals recompute, replaces its normals as morph-diff does) and hands it over with addBaseMesh (it also gives the graphs of a file packed with --graph faces),
   /// reads the targets `targets_path` and selects the base of the set that the mesh is
   /// (selectBase with `base_index`). `*out` must stay where it is while the tool reads target
-  /// files. Returns -1 to go on, or the exit code to return.
+  /// files. A glTF/GLB base mesh read with --base N but without --mesh/--primitive is read at
+  /// the mesh and primitive that base N records (when the target file is not stdin), and the
+  /// file also serves the other bases of a file packed with --graph faces, as --base-mesh
+  /// would. Returns -1 to go on, or the exit code to return.
   int readBaseAndTargets(const std::string& base_path, const MeshReadOptions& options,
                          const std::string& targets_path, int64_t base_index, const std::string& out_path,
                          BaseAndTargets* out);
@@ -222,6 +225,7 @@ class Tool {
   bool binary_output_ = false;  // outputIsBinary
   mutable std::vector<std::string> replaceable_inputs_;  // target files, with output_over_targets_
   std::vector<std::string> base_mesh_paths_;     // --base-mesh
+  std::vector<std::string> gltf_base_paths_;     // readBaseAndTargets' glTF mesh, for derived graphs
   mutable bool base_meshes_read_ = false;         // base_mesh_paths_ read into base_mesh_files_
   mutable std::vector<Mesh> base_mesh_files_;     // the --base-mesh meshes
   // (path, mesh, primitive) of the glTF primitives readTargets has tried for derived graphs.

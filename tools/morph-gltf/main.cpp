@@ -42,6 +42,9 @@ int main(int argc, char** argv) {
   if (!written) return tool.fail(out_path, written.status());
   for (const std::string& d : written->dropped)
     tool.warn("'" + out_path + "': " + d + " not written (glTF cannot hold it here)");
+  for (const std::string& m : written->missing_attributes)
+    tool.warn("'" + out_path + "': target channel " + m + " not written: the base mesh has no " + m + " attribute" +
+              (m == "normal" ? " (--normals recompute gives it the normals of its faces)" : ""));
   for (const std::string& c : written->changed) tool.warn("'" + out_path + "': " + c);
   tool.note(std::to_string(report.targets) + " targets: " + std::to_string(report.sparse_accessors) + " sparse, " +
             std::to_string(report.dense_accessors) + " dense, " + std::to_string(report.zero_accessors) +

@@ -84,7 +84,9 @@ Status checkTargetName(const TargetSet& set, uint32_t base_index, const std::str
 bool parseWeightValue(const std::string& text, float* weight);
 
 /// Parses the text of a weights file: one `name weight` pair a line, separated by spaces or
-/// tabs; `#` starts a comment; blank lines and CR line ends are fine. Pairs in file order.
+/// tabs; `#` starts a comment; blank lines and CR line ends are fine. A name that holds spaces,
+/// tabs, `#` or starts with `"` is written in double quotes, with `\"` and `\\` for `"` and `\`
+/// ("\"Key 1\" 0.5"). Pairs in file order.
 /// Errors: kInvalidInput "line 3: expected 'name weight'", kUsage "line 5: weight of 'a' given
 /// twice (first on line 1)". `lines`, when given, receives the line (from 1) of each pair.
 Result<std::vector<std::pair<std::string, float>>> parseWeightsText(const std::string& text,

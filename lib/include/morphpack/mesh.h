@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,12 +43,31 @@ struct VertexAttribute {
   std::vector<float> values;    ///< vertexCount() * components
 };
 
+/// A node of the scene a glTF mesh was read from, as the file gives it: what places the mesh in
+/// the scene. A node has either a matrix or any of translation, rotation and scale (each empty
+/// when the file leaves it out).
+struct SceneNode {
+  std::string name;
+  std::vector<double> matrix;       ///< 16 values, column-major
+  std::vector<double> translation;  ///< x, y, z
+  std::vector<double> rotation;     ///< unit quaternion x, y, z, w
+  std::vector<double> scale;        ///< x, y, z
+};
+
 /// A polygon mesh. A vertex is a position index; attributes are per vertex.
 struct Mesh {
   std::vector<float> positions;         ///< 3 floats per vertex
   std::vector<uint32_t> face_sizes;     ///< vertices per face (3 = triangle, 4 = quad, ...)
   std::vector<uint32_t> face_indices;   ///< position indices of all faces, concatenated
   std::vector<VertexAttribute> attributes;
+  /// glTF: the name of the mesh in the file ("" when it has none). Unset for other formats.
+  std::optional<std::string> name;
+  /// glTF: the nodes from a root of the scene down to the first node that instances the mesh,
+  /// which may carry the dequantization of KHR_mesh_quantization positions. Never applied to the
+  /// geometry (it stays in mesh space, where morph targets are defined); the glTF writers write
+  /// it back. Empty for other formats, when no node instances the mesh, or when that node is
+  /// skinned (glTF ignores a skinned node's transform).
+  std::vector<SceneNode> nodes;
 
   uint32_t vertexCount() const { return static_cast<uint32_t>(positions.size() / 3); }
   uint32_t faceCount() const { return static_cast<uint32_t>(face_sizes.size()); }
@@ -55,6 +75,10 @@ struct Mesh {
   const VertexAttribute* findAttribute(Semantic semantic, uint32_t set = 0,
                                        const std::string& name = {}) const;
 };
+
+/// True when some node of mesh.nodes gives a matrix, translation, rotation or scale (the mesh
+/// sits in its scene otherwise than in mesh space; a format without nodes loses that).
+bool hasNodeTransform(const Mesh& mesh);
 
 /// Identity of a base mesh, stored in every target file so that tools refuse a mismatched base.
 /// Hashes are FNV-1a 64 as specified in docs/format.md.

@@ -2,7 +2,8 @@
 //
 // Geometry is read in mesh space: node transforms are NOT applied (morph target deltas are
 // defined in mesh space, and the KHR_mesh_quantization dequantization a node transform may carry
-// is not undone either: quantized integer positions are read as their integer values).
+// is not undone either: quantized integer positions are read as their integer values). A mesh
+// read keeps its name and the nodes that place it (Mesh::name, Mesh::nodes) for the writers.
 // Accessors may be float or, with KHR_mesh_quantization, (u)int8/(u)int16, normalized or not;
 // sparse accessors (with or without a bufferView), interleaved views (byteStride) and
 // EXT_meshopt_compression / KHR_meshopt_compression buffer views are decoded, and so are

@@ -25,12 +25,17 @@ struct MeshWriteResult {
   /// What was written otherwise than the mesh has it, one warning each (glTF: "2 normals not of
   /// unit length, written normalized"; NORMAL must be unit length).
   std::vector<std::string> changed;
+  /// writeGltfWithTargets: labels of the target channels left out because the mesh has no such
+  /// attribute (glTF morphs only attributes the primitive has), sorted: "normal" for normal
+  /// deltas over an OBJ base without `vn`.
+  std::vector<std::string> missing_attributes;
 };
 
 /// Wavefront OBJ text. `v x y z` per vertex (%.9g), `vt u v` per vertex when the mesh has
 /// texcoord0, `vn x y z` per vertex when it has a normal, then one `f` line per face of the base
 /// with 1-based indices (`f a/a/a`, `f a//a`, `f a/a` or `f a`); the same index addresses v, vt
-/// and vn because the mesh model is per vertex. Deterministic; other attributes are dropped.
+/// and vn because the mesh model is per vertex. Deterministic; other attributes are dropped, and
+/// so are node transforms ("node transforms" in `dropped`, where hasNodeTransform).
 Result<MeshWriteResult> writeObj(const Mesh& mesh);
 
 /// PLY (ascii with %.9g, or binary little endian). Vertex properties, all float: x y z; nx ny nz
@@ -40,7 +45,8 @@ Result<MeshWriteResult> writeObj(const Mesh& mesh);
 /// vertex_indices` (`list uint uint` when a face has more than 255 vertices).
 Result<MeshWriteResult> writePly(const Mesh& mesh, bool binary);
 
-/// A glTF 2.0 asset with one node, one mesh, one primitive: float POSITION (with min/max),
+/// A glTF 2.0 asset with one mesh, one primitive, placed by mesh.nodes as read (one node
+/// without a transform when there are none) and named mesh.name: float POSITION (with min/max),
 /// NORMAL (unit length as glTF requires: a normal that is not is written normalized, a zero one
 /// as the normal from the faces; listed in `changed`), TANGENT (4 components only), TEXCOORD_n, COLOR_n (3 or 4 components) and custom
 /// attributes (named `_NAME`), faces fan-triangulated into UNSIGNED_SHORT or UNSIGNED_INT
@@ -73,7 +79,8 @@ struct GltfExportReport {
 };
 
 /// The base mesh with every target of base `base_index` of `set` as standard glTF morph targets
-/// (same primitive layout as writeGltfMesh). mesh.extras.targetNames lists the names in file
+/// (same primitive layout, nodes and name as writeGltfMesh; a mesh without mesh.name, not read
+/// from glTF, takes the base's name). mesh.extras.targetNames lists the names in file
 /// order and mesh.weights is all zeros. Every target carries the same attributes (the union of
 /// its base's channels; a channel a target lacks is a zero accessor). Float deltas are written
 /// bit-exact; quantized deltas become integers only when exact (see GltfExportOptions), else
