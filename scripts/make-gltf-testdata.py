@@ -285,8 +285,9 @@ def make_multi():
 
 
 def make_nodes():
-    """A named mesh placed by a hierarchy of nodes (TRS, a matrix, a scale), instanced a second
-    time elsewhere, and a skinned instance of another mesh: what the glTF writers keep."""
+    """A named mesh with default weights placed by a hierarchy of nodes (TRS, a matrix, a scale),
+    instanced a second time elsewhere, and a skinned instance of another mesh: what the glTF
+    writers keep."""
     b, pos, idx = quad_builder()
     t = b.accessor([0, 0, 0, 0, 0, 0, 0, 0, 0.5, 0, 0, 0])
     pos2 = b.accessor([2 * c for c in QUAD], minmax=True)
@@ -295,7 +296,7 @@ def make_nodes():
     weights = b.accessor([1, 0, 0, 0] * 4, FLOAT, "VEC4")
     ibm = b.accessor([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1], FLOAT, "MAT4")
     meshes = [{"name": "Face", "primitives": [prim({"POSITION": pos}, idx, [{"POSITION": t}])],
-               "extras": {"targetNames": ["puff"]}},
+               "weights": [0.25], "extras": {"targetNames": ["puff"]}},
               {"name": "Skinned", "primitives": [prim({"POSITION": pos2, "JOINTS_0": joints, "WEIGHTS_0": weights}, idx,
                                                       [{"POSITION": t2}])],
                "extras": {"targetNames": ["dent"]}}]

@@ -953,6 +953,21 @@ std::vector<std::string> targetNames(const Gltf& g, size_t m) {
   return names;
 }
 
+/// The names readGltfTargets gives the `count` targets of a primitive: `names` (the mesh's
+/// targetNames), "target_<i>" where it names none, and "_2", "_3", ... after a name that repeats.
+std::vector<std::string> uniqueTargetNames(const std::vector<std::string>& names, size_t count) {
+  std::vector<std::string> out;
+  std::set<std::string> used;
+  for (size_t t = 0; t < count; ++t) {
+    std::string name = t < names.size() && !names[t].empty() ? names[t] : "target_" + std::to_string(t);
+    std::string unique = name;
+    for (int k = 2; used.count(unique); ++k) unique = name + "_" + std::to_string(k);
+    used.insert(unique);
+    out.push_back(std::move(unique));
+  }
+  return out;
+}
+
 /// The nodes from a root of the scene down to the first node (depth first, children in order)
 /// that instances mesh `m`: the default scene's roots (scene 0 when none is named), then the
 /// nodes that are no node's child. Empty when no node instances it or that node is skinned.
@@ -1041,6 +1056,12 @@ Result<Mesh> readSelectedPrimitive(const Gltf& g, const MeshReadOptions& options
   MORPHPACK_ASSIGN_OR_RETURN(Mesh mesh, readPrimitive(g, m, p, true));
   mesh.name = meshes[m].name;
   mesh.nodes = scenePath(g.model, m);
+  // The weights the mesh shows at rest, by the names readGltfTargets gives its targets.
+  const size_t targets = meshes[m].primitives[p].targets.size();
+  if (targets && meshes[m].weights.size() == targets) {
+    std::vector<std::string> names = uniqueTargetNames(targetNames(g, m), targets);
+    for (size_t t = 0; t < targets; ++t) mesh.target_weights.emplace_back(names[t], meshes[m].weights[t]);
+  }
   return mesh;
 }
 }  // namespace
@@ -1094,7 +1115,7 @@ Result<TargetSet> readGltfTargets(const std::string& path, const std::vector<uin
       const uint32_t vc = base.vertexCount();
       const uint32_t base_index = static_cast<uint32_t>(set.bases.size());
       set.bases.push_back(fp);
-      std::set<std::string> used;
+      const std::vector<std::string> unique = uniqueTargetNames(names, prim.targets.size());
       for (size_t t = 0; t < prim.targets.size(); ++t) {
         Target target;
         target.base = base_index;
@@ -1104,11 +1125,9 @@ Result<TargetSet> readGltfTargets(const std::string& path, const std::vector<uin
         if (!names.empty() && (t >= names.size() || names[t].empty()) && options.warnings)
           options.warnings->push_back(label + ": target " + std::to_string(t) + " has no name in extras.targetNames; named " +
                                       quotedName(name));
-        target.name = name;
-        for (int k = 2; used.count(target.name); ++k) target.name = name + "_" + std::to_string(k);
+        target.name = unique[t];
         if (target.name != name && options.warnings)
           options.warnings->push_back(label + ": target " + std::to_string(t) + " " + quotedName(name) + " repeats a name; renamed to " + quotedName(target.name));
-        used.insert(target.name);
         const std::string tlabel = label + " target " + std::to_string(t);
         for (const auto& kv : prim.targets[t]) {
           AttributeKind kind;

@@ -626,8 +626,14 @@ Result<MeshWriteResult> writeGltfWithTargets(const Mesh& mesh, const TargetSet& 
   if (!name.empty()) mesh_json += "\"name\":" + jsonString(name) + ",";
   mesh_json += "\"primitives\":[{" + prim + "}]";
   if (report.targets) {
+    // The mesh's default weights where it came from a glTF file that gives them, by target name.
     mesh_json += ",\"weights\":[";
-    for (size_t i = 0; i < targets.size(); ++i) mesh_json += i ? ",0" : "0";
+    for (size_t i = 0; i < targets.size(); ++i) {
+      double w = 0;
+      for (const auto& [name, weight] : mesh.target_weights)
+        if (name == targets[i]->name) w = weight;
+      mesh_json += (i ? "," : "") + jsonDouble(w);
+    }
     mesh_json += "],\"extras\":{\"targetNames\":[";
     for (size_t i = 0; i < targets.size(); ++i) mesh_json += (i ? "," : "") + jsonString(targets[i]->name);
     mesh_json += "]}";

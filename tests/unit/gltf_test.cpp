@@ -665,6 +665,7 @@ TEST(GltfMesh, KeepsTheNodesThatPlaceTheMeshAndItsName) {
   EXPECT_EQ(face->nodes[2].name, "");
   EXPECT_EQ(face->nodes[2].scale, (std::vector<double>{0.5, 0.5, 0.5}));
   EXPECT_TRUE(hasNodeTransform(*face));
+  EXPECT_EQ(face->target_weights, (std::vector<std::pair<std::string, double>>{{"puff", 0.25}}));
   // The positions stay in mesh space.
   EXPECT_EQ(face->positions, (std::vector<float>{0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}));
 

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace morphpack {
@@ -68,6 +69,10 @@ struct Mesh {
   /// it back. Empty for other formats, when no node instances the mesh, or when that node is
   /// skinned (glTF ignores a skinned node's transform).
   std::vector<SceneNode> nodes;
+  /// glTF: the mesh's default morph weights (mesh.weights), each with the name its target gets
+  /// when the targets are read from the same file; empty when the file gives none. The glTF
+  /// export of targets of this mesh writes them for the targets of those names.
+  std::vector<std::pair<std::string, double>> target_weights;
 
   uint32_t vertexCount() const { return static_cast<uint32_t>(positions.size() / 3); }
   uint32_t faceCount() const { return static_cast<uint32_t>(face_sizes.size()); }

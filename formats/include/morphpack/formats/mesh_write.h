@@ -81,7 +81,8 @@ struct GltfExportReport {
 /// The base mesh with every target of base `base_index` of `set` as standard glTF morph targets
 /// (same primitive layout, nodes and name as writeGltfMesh; a mesh without mesh.name, not read
 /// from glTF, takes the base's name). mesh.extras.targetNames lists the names in file
-/// order and mesh.weights is all zeros. Every target carries the same attributes (the union of
+/// order and mesh.weights gives each target its weight in mesh.target_weights (by name; 0
+/// where there is none). Every target carries the same attributes (the union of
 /// its base's channels; a channel a target lacks is a zero accessor). Float deltas are written
 /// bit-exact; quantized deltas become integers only when exact (see GltfExportOptions), else
 /// float32 of float(q) * step. Channels whose attribute the mesh lacks, or that glTF cannot
