@@ -41,6 +41,12 @@ constexpr int32_t kMaxScale = 1 << 16;              ///< |reference scale| <= 16
 constexpr size_t kTableScratchWords = size_t(kMaxContexts) << kProbBits;
 constexpr size_t kMaxValuesPerPackedByte = 64;      ///< entries * components <= 64 * bytes
 constexpr size_t kGraphScratchWordsPerVertex = 13;  ///< decodePayload's dense_scratch: 3 x 4 words + 4 bytes
+constexpr size_t kScratchAlignment = 8;             ///< TargetFile's scratch: the alignment its pointer needs
+/// TargetFile::open refuses a file whose scratchBytes() would exceed kTableScratchWords * 4 +
+/// kMaxScratchBytesPerFileByte * (file size): the scratch is the tables, the reference slots and
+/// one channel's buffers (each at most 2 x 64 words per payload byte) and the graph arrays (52
+/// bytes per vertex, at most 16 vertices per graph record byte), so no valid file comes near it.
+constexpr size_t kMaxScratchBytesPerFileByte = 1024;
 
 /// Storage codes of the container (same numbers as morphpack::Storage).
 enum StorageCode : uint8_t { kDenseFloat = 0, kSparseFloat = 1, kSparseQuantized = 2 };
@@ -1738,29 +1744,58 @@ class TargetFile {
   bool setBaseMesh(uint32_t base, const float* positions, uint32_t vertex_count, const uint32_t* face_sizes,
                    size_t face_count, const uint32_t* indices, size_t index_count, std::string* error);
 
-  /// Bytes of scratch memory that decodeChannel and accumulate need (8-byte aligned pointer).
+  /// Bytes of scratch memory that decodeChannel, accumulate and decodeTargets need, at a pointer
+  /// aligned to kScratchAlignment (8) bytes; at most kTableScratchWords * 4 +
+  /// kMaxScratchBytesPerFileByte * (file size) (open refuses a file that would need more).
   size_t scratchBytes() const { return scratch_words_ * 4; }
 
   /// Decodes one channel: `indices` receives entries vertex indices (may be null for dense
-  /// channels), `deltas` entries * components floats (quantized: float(q) * step).
+  /// channels), `deltas` entries * components floats (quantized: float(q) * step). On failure
+  /// both hold unspecified values.
   bool decodeChannel(size_t ordinal, uint32_t* indices, float* deltas, void* scratch,
                      size_t scratch_size, std::string* error) const;
 
   /// out[v * components + k] += sum over targets t of base `base` of weights[t] * delta_t(v, k)
   /// for the channel (semantic, set 0) of each target; targets with weight 0 are skipped
-  /// (except as references). `out` holds vertex_count * components floats, where components
-  /// is that of the first such channel (all must agree).
+  /// (except as references). `weights` holds one weight per target of the file (targetCount(),
+  /// indexed by target, whatever its base); `out` holds base(base).vertex_count * components
+  /// floats, where components is that of the first such channel (all must agree). kCustom
+  /// channels and sets other than 0 are never blended. Fails before it writes to `out` when an
+  /// argument is wrong (base, scratch, disagreeing components, a base mesh that setBaseMesh has
+  /// not given yet); a payload found corrupt while decoding fails after the channels before it
+  /// were added: `out` then holds a partial sum and must be discarded.
   bool accumulate(uint32_t base, uint8_t semantic, const float* weights, float* out,
                   void* scratch, size_t scratch_size, std::string* error) const;
 
   /// Decodes the channel (semantic, set 0) of every target of base `base` into `out`, each once
   /// and in file order, to blend them with SparseTargets::accumulate. Reuses the memory of
-  /// `out`: it allocates only when the data grows. Fails as `accumulate` does.
+  /// `out`: it allocates only when the data grows (4 * (1 + components) bytes per entry of all
+  /// those channels together; more than 2^32 - 1 entries together fail). Fails as `accumulate`
+  /// does; a failure leaves `out` empty (no channel, components and vertex_count 0; its memory
+  /// kept), so that a later out->accumulate adds nothing.
   bool decodeTargets(uint32_t base, uint8_t semantic, SparseTargets* out, void* scratch,
                      size_t scratch_size, std::string* error) const;
 
  private:
   bool fail(std::string* error, const std::string& m) const { if (error) *error = m; return false; }
+  /// Why `scratch` cannot be used (too small, null or misaligned), or nullptr.
+  const char* scratchProblem(const void* scratch, size_t scratch_size) const {
+    if (scratch_size < scratchBytes() || !scratch) return "scratch is too small";
+    if (reinterpret_cast<uintptr_t>(scratch) % kScratchAlignment != 0) return "scratch is not 8-byte aligned";
+    return nullptr;
+  }
+  /// Why the channels flagged (bit 0 or 1) in `needed` cannot be decoded before any is (a graph
+  /// that waits for setBaseMesh), or nullptr.
+  const char* decodeProblem(const uint8_t* needed) const {
+    for (size_t c = 0; c < channels_.size(); ++c)
+      if (needed[c] && channels_[c].uses_graph && needsBaseMesh(targets_[channels_[c].target].base))
+        return kNeedsBaseMeshMessage;
+    return nullptr;
+  }
+  static constexpr const char* kNeedsBaseMeshMessage =
+      "its base's prediction graph is derived from the base mesh's faces (format 5.0 and later): give the mesh first (setBaseMesh)";
+  bool decodeTargetsInto(uint32_t base, uint8_t semantic, SparseTargets* out, uint32_t* scratch,
+                         std::string* error) const;
   // Decodes channel `c` into indices + values words. Its reference comes from `ref_indices` /
   // `ref_values` when given, else from its slot, which must be ready; so does predictor 8's
   // second reference (`ref2_indices` / `ref2_values`).
@@ -1768,7 +1803,15 @@ class TargetFile {
                         uint32_t* slots, const uint32_t* ref_indices = nullptr,
                         const int32_t* ref_values = nullptr, const uint32_t* ref2_indices = nullptr,
                         const int32_t* ref2_values = nullptr) const;
-  uint32_t* slotIndices(uint32_t* slots, int32_t s) const { return slots + size_t(s) * slot_words_; }
+  // The scratch after the tables: the slots (slot s at slot_offset_[s] words, a channel's values
+  // right after its indices), one channel's indices (max_entries_ words) and values
+  // (max_values_), the channel flags (a byte per channel), then the dense arrays.
+  uint32_t* slotIndices(uint32_t* slots, int32_t s) const { return slots + slot_offset_[size_t(s)]; }
+  uint32_t* tmpIndices(uint32_t* slots) const { return slots + slots_words_; }
+  uint32_t* tmpValues(uint32_t* slots) const { return slots + slots_words_ + max_entries_; }
+  uint8_t* channelFlags(uint32_t* slots) const {
+    return reinterpret_cast<uint8_t*>(slots + slots_words_ + max_entries_ + max_values_);
+  }
   /// Zeroes the dense arrays of the graph predictors (decodePayload keeps them zero after).
   void clearDense(uint32_t* scratch) const {
     if (scratch_words_ > dense_offset_) std::memset(scratch + dense_offset_, 0, (scratch_words_ - dense_offset_) * 4);
@@ -1818,8 +1861,10 @@ class TargetFile {
   std::vector<BaseInfo> bases_;
   std::vector<TargetInfo> targets_;
   std::vector<ChannelInfo> channels_;
-  size_t max_entries_ = 0;
-  size_t slot_words_ = 0;
+  size_t max_entries_ = 0;           ///< the most entries of a channel
+  size_t max_values_ = 0;            ///< the most entries * components of a channel
+  std::vector<size_t> slot_offset_;  ///< per slot: words from the first slot
+  size_t slots_words_ = 0;           ///< words of all the slots
   size_t slot_count_ = 0;
   size_t scratch_words_ = 0;
 };
@@ -2048,6 +2093,8 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
       uint32_t cn = r.u32();
       if (r.bad || uint64_t(cn) * 32 > r.n - r.pos) return fail(error, "'TGTS' section is truncated");
       if (t.base >= bases_.size()) return fail(error, "target '" + t.name + "' refers to a missing base");
+      // Ordinals are 32-bit (first_channel) and references and slots 31-bit.
+      if (uint64_t(channels_.size()) + cn > uint64_t(INT32_MAX)) return fail(error, "'TGTS' section has more than 2^31 - 1 channels");
       t.first_channel = uint32_t(channels_.size());
       t.channel_count = cn;
       uint32_t vc = bases_[t.base].vertex_count;
@@ -2110,6 +2157,7 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
           if (c.payload_size != want) return fail(error, where + ": payload size does not match its entry count");
         }
         if (c.entries > max_entries_) max_entries_ = c.entries;
+        if (words > max_values_) max_values_ = size_t(words);
         channels_.push_back(std::move(c));
       }
     }
@@ -2123,27 +2171,49 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
   for (uint32_t c = 0; c < channels_.size(); ++c)
     for (int32_t r : {channels_[c].ref, channels_[c].ref2})
       if (r >= 0) last_use[size_t(r)] = c;
+  // Each slot is as large as the largest channel it holds (its indices, then its values), so
+  // the slots together take at most the words of the channels held in them.
   std::vector<int64_t> slot_owner;  // ordinal occupying each slot
+  std::vector<uint64_t> slot_size;  // words of each slot
   for (uint32_t c = 0; c < channels_.size(); ++c) {
     if (last_use[c] <= c) continue;
     int32_t s = -1;
     for (size_t k = 0; k < slot_owner.size() && s < 0; ++k)
       if (last_use[size_t(slot_owner[k])] < c) s = int32_t(k);
-    if (s < 0) { s = int32_t(slot_owner.size()); slot_owner.push_back(c); }
+    if (s < 0) {
+      s = int32_t(slot_owner.size());
+      slot_owner.push_back(c);
+      slot_size.push_back(0);
+    }
     slot_owner[size_t(s)] = c;
+    slot_size[size_t(s)] = std::max(slot_size[size_t(s)], uint64_t(channels_[c].entries) * (1 + channels_[c].components));
     channels_[c].slot = s;
   }
   slot_count_ = slot_owner.size();
-  slot_words_ = max_entries_ * 5;
-  // tables | slots | indices (max entries) | values (4 * max entries) | channel flags. Only the
-  // rANS payloads take tables: a plain file and a 3.0 file have no table area.
+  uint64_t slots_words = 0;
+  slot_offset_.resize(slot_count_);
+  for (size_t k = 0; k < slot_count_; ++k) {
+    slot_offset_[k] = size_t(slots_words);  // checked below, with the total
+    slots_words += slot_size[k];
+  }
+  // tables | slots | indices (max entries) | values (max entries * components) | channel flags
+  // | dense arrays. Only the rANS payloads take tables: a plain file and a 3.0 file have no
+  // table area. Graph predictors: three dense vertex_count x 4 arrays (the channel's, its
+  // references') and the graph contexts' tokens, kept zero between decodes.
   table_words_ = packed_ && !version3_ ? kTableScratchWords : 0;
-  scratch_words_ = table_words_ + slot_count_ * slot_words_ + max_entries_ * 5 +
-                   (channels_.size() + 3) / 4 + 2;
-  // Graph predictors: three dense vertex_count x 4 arrays (the channel's, its references') and
-  // the graph contexts' tokens, kept zero between decodes.
-  dense_offset_ = scratch_words_;
-  scratch_words_ += max_graph_vertices * kGraphScratchWordsPerVertex;
+  const uint64_t dense_offset = uint64_t(table_words_) + slots_words + max_entries_ + max_values_ +
+                                (channels_.size() + 3) / 4 + 2;
+  const uint64_t words = dense_offset + uint64_t(max_graph_vertices) * kGraphScratchWordsPerVertex;
+  // Every count above is checked against the bytes that hold it, so that a file can make a
+  // reader allocate only a fixed multiple of its size (docs/format.md); check the total too,
+  // in 64 bits, against that multiple and what a size_t holds.
+  const uint64_t limit = uint64_t(kTableScratchWords) * 4 + uint64_t(kMaxScratchBytesPerFileByte) * size;
+  if (words * 4 > limit || words * 4 > uint64_t(SIZE_MAX))
+    return fail(error, "the file would need " + std::to_string(words * 4) +
+                           " bytes of scratch, more than the runtime allows for its size (311296 + 1024 per byte)");
+  slots_words_ = size_t(slots_words);
+  dense_offset_ = size_t(dense_offset);
+  scratch_words_ = size_t(words);
   return true;
 }
 
@@ -2153,7 +2223,7 @@ inline bool TargetFile::setBaseMesh(uint32_t base, const float* positions, uint3
   if (base >= bases_.size()) return fail(error, "base " + std::to_string(base) + " is not in the file");
   if (!needsBaseMesh(base)) return true;
   const BaseInfo& b = bases_[base];
-  size_t expected = 0;
+  uint64_t expected = 0;  // 64 bits: a 32-bit size_t could wrap round to index_count
   for (size_t f = 0; f < face_count; ++f) expected += face_sizes ? face_sizes[f] : 3;
   if (vertex_count != b.vertex_count || expected != index_count ||
       positionHash(positions, vertex_count) != b.position_hash ||
@@ -2177,8 +2247,7 @@ inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t
                                          const uint32_t* ref2_indices, const int32_t* ref2_values) const {
   const ChannelInfo& ch = channels_[c];
   uint32_t vc = bases_[targets_[ch.target].base].vertex_count;
-  if (ch.uses_graph && needsBaseMesh(targets_[ch.target].base))
-    return "its base's prediction graph is derived from the base mesh's faces (format 5.0 and later): give the mesh first (setBaseMesh)";
+  if (ch.uses_graph && needsBaseMesh(targets_[ch.target].base)) return kNeedsBaseMeshMessage;
   if (version3_ && ch.storage == kSparseQuantized)
     return decodeBlockPayload(ch.payload, ch.payload_size, ch.components, ch.entries, vc, indices, values);
   if (!packed_ || version3_) {  // plain payloads (format 3.0 stores float channels plain)
@@ -2198,7 +2267,7 @@ inline const char* TargetFile::decodeRaw(uint32_t c, uint32_t* indices, uint32_t
     if (r < 0) return;
     const ChannelInfo& rc = channels_[size_t(r)];
     *ri = given_indices ? given_indices : slotIndices(slots, rc.slot);
-    *rv = given_values ? given_values : reinterpret_cast<const int32_t*>(*ri + max_entries_);
+    *rv = given_values ? given_values : reinterpret_cast<const int32_t*>(*ri + rc.entries);
     *rn = rc.entries;
   };
   const uint32_t *ri = nullptr, *qi = nullptr;
@@ -2217,7 +2286,7 @@ inline const char* TargetFile::decodeChain(uint32_t c, uint32_t* tables, uint32_
   // Decode the channels that `c` reads, directly or through others (its references, theirs, ...),
   // oldest first into their slots. Every such channel has a slot (a later channel reads it), and
   // in file order none of them is overwritten before its last reader among them is decoded.
-  uint8_t* needed = reinterpret_cast<uint8_t*>(slots + slot_count_ * slot_words_ + max_entries_ * 5);
+  uint8_t* needed = channelFlags(slots);
   std::memset(needed, 0, size_t(c) + 1);
   needed[c] = 1;
   for (size_t o = size_t(c) + 1; o-- > 0;) {
@@ -2228,7 +2297,7 @@ inline const char* TargetFile::decodeChain(uint32_t c, uint32_t* tables, uint32_
   for (uint32_t o = 0; o < c; ++o) {
     if (!needed[o]) continue;
     uint32_t* si = slotIndices(slots, channels_[o].slot);
-    if (const char* err = decodeRaw(o, si, si + max_entries_, tables, slots)) return err;
+    if (const char* err = decodeRaw(o, si, si + channels_[o].entries, tables, slots)) return err;
   }
   return nullptr;
 }
@@ -2236,10 +2305,10 @@ inline const char* TargetFile::decodeChain(uint32_t c, uint32_t* tables, uint32_
 inline bool TargetFile::decodeChannel(size_t ordinal, uint32_t* indices, float* deltas,
                                       void* scratch, size_t scratch_size, std::string* error) const {
   if (ordinal >= channels_.size()) return fail(error, "no such channel");
-  if (scratch_size < scratchBytes() || !scratch) return fail(error, "scratch is too small");
+  if (const char* err = scratchProblem(scratch, scratch_size)) return fail(error, err);
   uint32_t* tables = static_cast<uint32_t*>(scratch);
   uint32_t* slots = tables + table_words_;
-  uint32_t* tmp = slots + slot_count_ * slot_words_;
+  uint32_t* tmp = tmpIndices(slots);
   clearDense(tables);
   const ChannelInfo& ch = channels_[ordinal];
   if (const char* err = decodeChain(uint32_t(ordinal), tables, slots)) return fail(error, err);
@@ -2256,12 +2325,12 @@ inline bool TargetFile::decodeChannel(size_t ordinal, uint32_t* indices, float* 
 inline bool TargetFile::accumulate(uint32_t base, uint8_t semantic, const float* weights, float* out,
                                    void* scratch, size_t scratch_size, std::string* error) const {
   if (base >= bases_.size()) return fail(error, "no such base");
-  if (scratch_size < scratchBytes() || !scratch) return fail(error, "scratch is too small");
+  if (const char* err = scratchProblem(scratch, scratch_size)) return fail(error, err);
   uint32_t* tables = static_cast<uint32_t*>(scratch);
   uint32_t* slots = tables + table_words_;
-  uint32_t* tmp_idx = slots + slot_count_ * slot_words_;
-  uint32_t* tmp_val = tmp_idx + max_entries_;
-  uint8_t* needed = reinterpret_cast<uint8_t*>(tmp_val + max_entries_ * 4);
+  uint32_t* tmp_idx = tmpIndices(slots);
+  uint32_t* tmp_val = tmpValues(slots);
+  uint8_t* needed = channelFlags(slots);
   std::memset(needed, 0, channels_.size());
   clearDense(tables);
   int components = -1;
@@ -2277,6 +2346,8 @@ inline bool TargetFile::accumulate(uint32_t base, uint8_t semantic, const float*
     if (needed[c])
       for (int32_t r : {channels_[c].ref, channels_[c].ref2})
         if (r >= 0) needed[size_t(r)] |= 2;
+  // Whatever can be found wrong without decoding fails before `out` changes.
+  if (const char* err = decodeProblem(needed)) return fail(error, err);
   for (uint32_t c = 0; c < channels_.size(); ++c) {
     if (!needed[c]) continue;
     const ChannelInfo& ch = channels_[c];
@@ -2288,7 +2359,7 @@ inline bool TargetFile::accumulate(uint32_t base, uint8_t semantic, const float*
     }
     uint32_t* idx = tmp_idx;
     uint32_t* val = tmp_val;
-    if (ch.slot >= 0) { idx = slotIndices(slots, ch.slot); val = idx + max_entries_; }
+    if (ch.slot >= 0) { idx = slotIndices(slots, ch.slot); val = idx + ch.entries; }
     if (const char* err = decodeRaw(c, idx, val, tables, slots)) return fail(error, err);
     if (needed[c] & 1)
       detail::accumulateChannel(ch.storage, ch.components, ch.entries, idx, val, weights[ch.target],
@@ -2299,17 +2370,32 @@ inline bool TargetFile::accumulate(uint32_t base, uint8_t semantic, const float*
 
 inline bool TargetFile::decodeTargets(uint32_t base, uint8_t semantic, SparseTargets* out,
                                       void* scratch, size_t scratch_size, std::string* error) const {
-  if (base >= bases_.size()) return fail(error, "no such base");
-  if (scratch_size < scratchBytes() || !scratch) return fail(error, "scratch is too small");
-  uint32_t* tables = static_cast<uint32_t*>(scratch);
+  if (!out) return fail(error, "no SparseTargets to decode into");
+  bool ok = false;
+  if (base >= bases_.size()) ok = fail(error, "no such base");
+  else if (const char* err = scratchProblem(scratch, scratch_size)) ok = fail(error, err);
+  else ok = decodeTargetsInto(base, semantic, out, static_cast<uint32_t*>(scratch), error);
+  if (!ok) {  // nothing half decoded stays: an empty SparseTargets accumulates nothing
+    out->components = 0;
+    out->vertex_count = 0;
+    out->channels.clear();
+    out->indices.clear();
+    out->values.clear();
+  }
+  return ok;
+}
+
+inline bool TargetFile::decodeTargetsInto(uint32_t base, uint8_t semantic, SparseTargets* out,
+                                          uint32_t* scratch, std::string* error) const {
+  uint32_t* tables = scratch;
   uint32_t* slots = tables + table_words_;
-  uint8_t* needed = reinterpret_cast<uint8_t*>(slots + slot_count_ * slot_words_ + max_entries_ * 5);
+  uint8_t* needed = channelFlags(slots);
   std::memset(needed, 0, channels_.size());
   clearDense(tables);
   out->channels.clear();
   out->vertex_count = bases_[base].vertex_count;
   int components = -1;
-  uint32_t total = 0;
+  uint64_t total = 0;  // 64 bits: 65 channels of 2^26 entries pass 2^32
   for (size_t t = 0; t < targets_.size(); ++t) {
     if (targets_[t].base != base) continue;
     int32_t c = findChannel(t, semantic);
@@ -2321,19 +2407,24 @@ inline bool TargetFile::decodeTargets(uint32_t base, uint8_t semantic, SparseTar
     SparseTargets::Channel sc;
     sc.target = uint32_t(t);
     sc.storage = ch.storage;
-    sc.first = total;
+    sc.first = uint32_t(total);  // checked below
     sc.entries = ch.entries;
     sc.step = ch.step;
     out->channels.push_back(sc);
     total += ch.entries;
   }
   out->components = components < 0 ? 0 : uint32_t(components);
-  out->indices.resize(total);
-  out->values.resize(size_t(total) * out->components);
+  // Channel::first is 32 bits, and both arrays must fit in memory a size_t can count.
+  if (total > 0xffffffffu || total * out->components > out->values.max_size() || total > out->indices.max_size())
+    return fail(error, "the channels hold " + std::to_string(total) +
+                           " entries together, more than a SparseTargets can hold (2^32 - 1)");
   for (size_t c = channels_.size(); c-- > 0;)
     if (needed[c])
       for (int32_t r : {channels_[c].ref, channels_[c].ref2})
         if (r >= 0) needed[size_t(r)] |= 2;
+  if (const char* err = decodeProblem(needed)) return fail(error, err);
+  out->indices.resize(size_t(total));
+  out->values.resize(size_t(total) * out->components);
   // Channels of `out` decode into it (and are read there as references); the others, needed
   // only as references, into their slots.
   auto place = [&](uint32_t c, uint32_t** idx, uint32_t** val) {
@@ -2355,7 +2446,7 @@ inline bool TargetFile::decodeTargets(uint32_t base, uint8_t semantic, SparseTar
       place(c, &idx, &val);
     } else {
       idx = slotIndices(slots, ch.slot);
-      val = idx + max_entries_;
+      val = idx + ch.entries;
     }
     uint32_t* ri = nullptr;
     uint32_t* rv = nullptr;
