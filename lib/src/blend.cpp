@@ -93,8 +93,9 @@ Result<std::vector<std::pair<std::string, float>>> parseWeightsText(const std::s
     size_t eol = text.find('\n', pos);
     std::string l = text.substr(pos, eol == std::string::npos ? std::string::npos : eol - pos);
     pos = eol == std::string::npos ? text.size() : eol + 1;
-    // Words: runs of bytes up to a space, tab, CR or '#', or a name in double quotes (\" and \\
-    // inside stand for " and \), which may hold any of them. '#' outside quotes starts a comment.
+    // Words: runs of bytes up to a space, tab, CR or '#', or a name in double quotes, which may
+    // hold any of them (a backslash before a quote or a backslash inside stands for that
+    // character). '#' outside quotes starts a comment.
     std::vector<std::string> words;
     for (size_t i = 0; i < l.size();) {
       size_t b = l.find_first_not_of(" \t\r", i);
