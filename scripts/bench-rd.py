@@ -374,8 +374,12 @@ class Bench:
                             self.run([self.transform, "quantize", glb, mid, gt_flag, str(bits)])
                             self.run([self.transform, "meshopt", mid, out, gt_flag, str(bits)])
                         total += self.target_bytes(out, {"NORMAL"} if normal else None)
+                        # The peer's world matrix carries its dequantization on top of the
+                        # input's own node transforms (morph-gltf writes the nodes that place
+                        # the mesh), so the peer's mesh space is mapped back to the input's.
+                        j_in, _ = self.read_glb(glb)
                         j, _ = self.read_glb(out)
-                        m = self.world_matrix(j)
+                        m = matmul(affine_inverse(self.world_matrix(j_in)), self.world_matrix(j))
                         e = self.json([self.rd, "peer-error", glb, out] + ["%.17g" % m[r][c] for r in range(3) for c in range(4)] +
                                       (["normal"] if normal else []))
                         worst = max(worst, e["max"])

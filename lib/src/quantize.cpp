@@ -172,6 +172,48 @@ Result<float> stepForBound(const std::vector<float>& v, uint32_t k, double bound
   return good;
 }
 
+/// The deltas' own grid, when it is coarser than `above`: the largest step g > `above` such
+/// that every component of `v` lies within float32 noise of a multiple of g, or 0 when there is
+/// none. Deltas of positions written with a fixed number of decimals lie on such a grid (all of
+/// Flamingo's are multiples of 0.1 model units); quantized at g they are kept exactly (up to
+/// float32), on fewer integers than the bound's own step needs. A delta is the difference of two
+/// float32 positions, so a component d may be off its multiple by 2^-22 (|d| + scale), `scale`
+/// being the largest absolute coordinate of the base. The candidates are m / n (n = 1..64, m the
+/// smallest component magnitude above that noise), each refined by least squares over every
+/// component, the largest that fits kept.
+float dataGridStep(const std::vector<float>& v, double scale, float above) {
+  auto noise = [scale](double d) { return std::ldexp(d + scale, -22); };
+  double m = kInf, largest = 0;
+  for (float x : v) {
+    const double d = std::fabs(static_cast<double>(x));
+    largest = std::fmax(largest, d);
+    if (d > noise(d)) m = std::fmin(m, d);
+  }
+  if (!std::isfinite(m) || !(largest <= kMaxQuantized * m)) return 0;
+  for (int n = 1; n <= 64; ++n) {
+    const double g0 = m / n;
+    if (!(g0 > static_cast<double>(above)) || !(g0 > 8 * noise(largest))) return 0;
+    // Least squares for g over the integers g0 gives (sums in the order of the values).
+    double qd = 0, qq = 0;
+    for (float x : v) {
+      const double d = std::fabs(static_cast<double>(x));
+      const double q = std::nearbyint(d / g0);
+      qd += q * d;
+      qq += q * q;
+    }
+    const float g = static_cast<float>(qd / qq);
+    if (!(g > above)) continue;
+    bool fits = true;
+    for (size_t i = 0; i < v.size() && fits; ++i) {
+      const double d = std::fabs(static_cast<double>(v[i]));
+      const double rec = static_cast<double>(static_cast<float>(std::nearbyint(d / g)) * g);
+      fits = std::fabs(d - rec) <= noise(d);
+    }
+    if (fits) return g;
+  }
+  return 0;
+}
+
 /// Estimated bits of a residual r (a smooth stand-in for the packed token cost: 0 for r = 0,
 /// growing with log2 |r|).
 double residualCost(int64_t r) {
@@ -585,6 +627,7 @@ double estimatedBits(const Channel& n, bool coupled, bool values) {
 struct QuantizeCounts {
   std::atomic<size_t> coupled{0};       ///< channels for which Lattice::kAuto kept the coupled lattice
   std::atomic<size_t> larger_steps{0};  ///< step searches that found more than the guaranteed step
+  std::atomic<size_t> grid_steps{0};    ///< channels quantized at their deltas' own grid (dataGridStep)
 };
 
 /// quantizeTarget with, for the graph rate choice, the already quantized left/right twin (or
@@ -698,6 +741,20 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
       MORPHPACK_ASSIGN_OR_RETURN(step,
                                  stepForBound(v, c.components, bound, rate, coupled, where, options.step_rule, &step0));
       if (counts && step0 != step) ++counts->larger_steps;
+      if (options.data_grid && c.semantic == Semantic::kPosition) {
+        // Deltas on a grid coarser than the bound's step: that grid, which keeps them exactly,
+        // on the cubic lattice (its points are the grid's).
+        double scale = 0;
+        for (int j = 0; j < 3; ++j)
+          scale = std::fmax(scale, std::fmax(std::fabs(double(base.bbox_min[j])), std::fabs(double(base.bbox_max[j]))));
+        const float grid = dataGridStep(v, scale, step);
+        if (grid > 0 && std::isfinite(measure(v, c.components, grid, bound, rate, false))) {
+          step = grid;
+          coupled = false;
+          auto_lattice = false;
+          if (counts) ++counts->grid_steps;
+        }
+      }
     }
     // The channel quantized on one lattice, its squared error and its estimated coded bits.
     auto quantizeOn = [&](bool coupled, float step, Channel& n, double& err2, double& bits) {

@@ -15,6 +15,12 @@ void addStepRuleOption(CLI::App& app, std::string* rule) {
       ->capture_default_str();
 }
 
+void addDataGridOption(CLI::App& app, bool* no_data_grid) {
+  app.add_flag("--no-data-grid", *no_data_grid,
+               "Keep each --max-error position channel at the bound's step even where its deltas all "
+               "lie on a coarser grid (by default such a channel takes that grid's step: exact, and smaller)");
+}
+
 StepRule stepRuleNamed(const std::string& rule) {
   return rule == "largest" ? StepRule::kLargest : rule == "guaranteed" ? StepRule::kGuaranteed : StepRule::kAuto;
 }

@@ -1,4 +1,4 @@
-// morphpack: what morph-quantize and morph-build share of the quantizer: the --step-rule flag,
+// morphpack: what morph-quantize and morph-build share of the quantizer: the --step-rule and --no-data-grid flags,
 // and what the graph rate choice of quantizeDeltas decided (QuantizeReport) as --verbose notes.
 #pragma once
 
@@ -11,6 +11,8 @@ namespace morphpack {
 
 /// Adds --step-rule (auto, the default; largest; guaranteed) to `app`; `rule` receives the name.
 void addStepRuleOption(CLI::App& app, std::string* rule);
+/// Adds --no-data-grid (QuantizeOptions::data_grid cleared) to `app`.
+void addDataGridOption(CLI::App& app, bool* no_data_grid);
 /// The StepRule of a name that addStepRuleOption accepts.
 StepRule stepRuleNamed(const std::string& rule);
 

@@ -84,6 +84,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   std::string step_rule;
   addStepRuleOption(app, &step_rule);
+  bool no_data_grid = false;
+  addDataGridOption(app, &no_data_grid);
 
   std::string layout = "entropy";
   app.add_option("--layout", layout,
@@ -123,6 +125,7 @@ int main(int argc, char** argv) {
   qopt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;
   qopt.lattice = lattice == "bcc" ? Lattice::kBcc : lattice == "auto" ? Lattice::kAuto : Lattice::kCubic;
   qopt.step_rule = stepRuleNamed(step_rule);
+  qopt.data_grid = !no_data_grid;
   const bool quantize = app.count("--max-error") + app.count("--bits") + app.count("--step") > 0;
   for (const char* f : {"--relative", "--normal-max-error", "--normal-step", "--tangent-max-error",
                         "--other-max-error", "--rounding", "--lattice", "--step-rule"})
@@ -139,6 +142,8 @@ int main(int argc, char** argv) {
   if (app.count("--step-rule") && !app.count("--max-error") && !(qopt.normal_max_error > 0) &&
       !(qopt.tangent_max_error > 0) && !(qopt.other_max_error > 0))
     return tool.usage("--step-rule applies to --max-error bounds only (--bits and --step give the step)");
+  if (no_data_grid && !app.count("--max-error"))
+    return tool.usage("--no-data-grid applies to --max-error only (--bits and --step give the step)");
   if (quantize)
     if (Status s = checkQuantizeOptions(qopt); !s) return tool.fail("", s);
   const bool block = layout == "block";

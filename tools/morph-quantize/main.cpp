@@ -59,6 +59,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   std::string step_rule;
   addStepRuleOption(app, &step_rule);
+  bool no_data_grid = false;
+  addDataGridOption(app, &no_data_grid);
   std::vector<std::string> base_paths;
   app.add_option("--base", base_paths,
                  "Base mesh (repeatable, one per base; matched by fingerprint) whose prediction graph "
@@ -91,6 +93,7 @@ int main(int argc, char** argv) {
   opt.rounding = rounding == "nearest" ? Rounding::kNearest : Rounding::kRate;
   opt.lattice = lattice == "bcc" ? Lattice::kBcc : lattice == "auto" ? Lattice::kAuto : Lattice::kCubic;
   opt.step_rule = stepRuleNamed(step_rule);
+  opt.data_grid = !no_data_grid;
   bool by_error = app.count("--max-error") > 0;
   bool by_step = app.count("--step") > 0;
   if (!by_error && !by_step && !app.count("--bits")) return tool.usage("give --max-error E, --bits N or --step S");
@@ -118,6 +121,8 @@ int main(int argc, char** argv) {
   if (app.count("--step-rule") && !by_error && !(opt.normal_max_error > 0) && !(opt.tangent_max_error > 0) &&
       !(opt.other_max_error > 0))
     return tool.usage("--step-rule applies to --max-error bounds only (--bits and --step give the step)");
+  if (no_data_grid && !by_error)
+    return tool.usage("--no-data-grid applies to --max-error only (--bits and --step give the step)");
   if (!by_error && !by_step && (opt.bits < 2 || opt.bits > 24))
     return tool.usage("--bits must be in 2..24, got " + std::to_string(opt.bits));
   for (auto [flag, v] : {std::pair<const char*, double>{"--normal-max-error", opt.normal_max_error},
