@@ -619,7 +619,7 @@ def facecap_rows(bench, args):
         bench.run(["morph-quantize", ref, "--max-error", bound, "-o", q])
         bench.run(["morph-pack", q, "-o", p])
         r = bench.json(["morph-stats", p, "--reference", ref, "--samples", "0", "--json"])
-        rows.append("| morphpack morph-quantize --max-error %s (grid units; not lossless) + morph-pack | %d | %.3g |" % (
+        rows.append("| morphpack morph-quantize --max-error %s (grid units) + morph-pack | %d | %.3g |" % (
             bound, sum(c["payload_bytes"] for t in r["targets"] for c in t["channels"] if c["channel"] == "position"),
             max(c["errors"]["max"] for t in r["targets"] for c in t["channels"] if c["channel"] == "position")))
     return rows
