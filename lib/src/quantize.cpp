@@ -741,11 +741,13 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
       MORPHPACK_ASSIGN_OR_RETURN(step,
                                  stepForBound(v, c.components, bound, rate, coupled, where, options.step_rule, &step0));
       if (counts && step0 != step) ++counts->larger_steps;
-      if (options.data_grid && c.semantic == Semantic::kPosition) {
+      if (options.data_grid) {
         // Deltas on a grid coarser than the bound's step: that grid, which keeps them exactly,
-        // on the cubic lattice (its points are the grid's).
-        double scale = 0;
-        for (int j = 0; j < 3; ++j)
+        // on the cubic lattice (its points are the grid's). The values a delta is the difference
+        // of: positions within the base's box; unit vectors, colours and (mostly) texcoords
+        // within 1.
+        double scale = c.semantic == Semantic::kPosition ? 0.0 : 1.0;
+        for (int j = 0; j < 3 && c.semantic == Semantic::kPosition; ++j)
           scale = std::fmax(scale, std::fmax(std::fabs(double(base.bbox_min[j])), std::fabs(double(base.bbox_max[j]))));
         const float grid = dataGridStep(v, scale, step);
         if (grid > 0 && std::isfinite(measure(v, c.components, grid, bound, rate, false))) {

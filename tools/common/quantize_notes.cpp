@@ -17,8 +17,8 @@ void addStepRuleOption(CLI::App& app, std::string* rule) {
 
 void addDataGridOption(CLI::App& app, bool* no_data_grid) {
   app.add_flag("--no-data-grid", *no_data_grid,
-               "Keep each --max-error position channel at the bound's step even where its deltas all "
-               "lie on a coarser grid (by default such a channel takes that grid's step: exact, and smaller)");
+               "Keep each bounded channel at its bound's step even where its deltas all lie on a coarser "
+               "grid (by default such a channel takes that grid's step: exact, and smaller)");
 }
 
 StepRule stepRuleNamed(const std::string& rule) {

@@ -142,8 +142,9 @@ int main(int argc, char** argv) {
   if (app.count("--step-rule") && !app.count("--max-error") && !(qopt.normal_max_error > 0) &&
       !(qopt.tangent_max_error > 0) && !(qopt.other_max_error > 0))
     return tool.usage("--step-rule applies to --max-error bounds only (--bits and --step give the step)");
-  if (no_data_grid && !app.count("--max-error"))
-    return tool.usage("--no-data-grid applies to --max-error only (--bits and --step give the step)");
+  if (no_data_grid && !app.count("--max-error") && !(qopt.normal_max_error > 0) && !(qopt.tangent_max_error > 0) &&
+      !(qopt.other_max_error > 0))
+    return tool.usage("--no-data-grid applies to --max-error bounds only (--bits and --step give the step)");
   if (quantize)
     if (Status s = checkQuantizeOptions(qopt); !s) return tool.fail("", s);
   const bool block = layout == "block";

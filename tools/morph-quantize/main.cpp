@@ -121,8 +121,9 @@ int main(int argc, char** argv) {
   if (app.count("--step-rule") && !by_error && !(opt.normal_max_error > 0) && !(opt.tangent_max_error > 0) &&
       !(opt.other_max_error > 0))
     return tool.usage("--step-rule applies to --max-error bounds only (--bits and --step give the step)");
-  if (no_data_grid && !by_error)
-    return tool.usage("--no-data-grid applies to --max-error only (--bits and --step give the step)");
+  if (no_data_grid && !by_error && !(opt.normal_max_error > 0) && !(opt.tangent_max_error > 0) &&
+      !(opt.other_max_error > 0))
+    return tool.usage("--no-data-grid applies to --max-error bounds only (--bits and --step give the step)");
   if (!by_error && !by_step && (opt.bits < 2 || opt.bits > 24))
     return tool.usage("--bits must be in 2..24, got " + std::to_string(opt.bits));
   for (auto [flag, v] : {std::pair<const char*, double>{"--normal-max-error", opt.normal_max_error},

@@ -103,11 +103,11 @@ struct QuantizeOptions {
                                            ///< `bits` always rounds to nearest
   Lattice lattice = Lattice::kCubic;       ///< the lattice of bounded channels of >= 3 components
   StepRule step_rule = StepRule::kAuto;    ///< how bounded channels choose their step
-  /// With `max_error`: a position channel whose deltas all lie on a grid coarser than the step
-  /// chosen for the bound (to float32 noise; e.g. positions written with one decimal, whose
-  /// deltas are multiples of 0.1) is quantized at that grid's step instead, on the cubic
-  /// lattice: its deltas are then kept exactly, on fewer integers. `morph-quantize
-  /// --no-data-grid` clears it.
+  /// A bounded channel (`max_error` and the other bounds) whose deltas all lie on a grid coarser
+  /// than the step chosen for its bound (to float32 noise; e.g. positions written with one
+  /// decimal, whose deltas are multiples of 0.1, or byte normals, multiples of 1/127) is
+  /// quantized at that grid's step instead, on the cubic lattice: its deltas are then kept
+  /// exactly, on fewer integers. `morph-quantize --no-data-grid` clears it.
   bool data_grid = true;
   /// With Rounding::kRate only: per base of the set (indexed like TargetSet::bases, i.e. by
   /// Target::base; a missing or null entry means none), the prediction graph that packed
@@ -172,7 +172,7 @@ struct QuantizeOptions {
 /// never packs larger than kNearest; see QuantizeReport. With kNearest (and with `bits`, whose
 /// step follows from the largest component) q = nearest integer to delta/step and entries
 /// whose integers are all 0 are dropped.
-/// With `data_grid`, a position channel whose deltas lie on a grid coarser than that step takes
+/// With `data_grid`, a bounded channel whose deltas lie on a grid coarser than that step takes
 /// the grid's step (and the cubic lattice) instead, when measured within the bound.
 /// With `step` every position channel uses that step and nearest rounding.
 /// The channel error bound grows by the measured quantization error (rounded up), so it stays
