@@ -334,6 +334,80 @@ TEST(Quantize, OtherChannelsStayFloatUnlessAskedFor) {
   EXPECT_GT(ch[2].step, 2 * 1e-3 / std::sqrt(2.0) * 0.999);  // 2 components: 2E/sqrt(2)
 }
 
+// A channel whose deltas are all multiples of `grid` (integers in -range..range), stored at
+// every vertex.
+Channel gridChannel(uint32_t vertices, double grid, int range, unsigned seed,
+                    Semantic semantic = Semantic::kPosition, uint32_t components = 3) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> q(-range, range);
+  Channel c;
+  c.semantic = semantic;
+  c.components = components;
+  for (uint32_t v = 0; v < vertices; ++v) {
+    c.indices.push_back(v);
+    for (uint32_t k = 0; k < components; ++k) c.values.push_back(static_cast<float>(q(rng) * grid));
+  }
+  return c;
+}
+
+TEST(Quantize, DeltasOnACoarserGridKeepThatGridExactly) {
+  const uint32_t vc = 200;
+  // Positions on 0.1 (the bound's step is about 0.0012), a texcoord channel on 1/255 under
+  // --other-max-error 1e-3 (bound's step 0.0014).
+  Channel pos = gridChannel(vc, 0.1, 30, 1);
+  Channel uv = gridChannel(vc, 1.0 / 255, 255, 2, Semantic::kTexCoord, 2);
+  TargetSet in = oneTarget({pos, uv}, vc);
+  QuantizeOptions o = maxError(1e-3);
+  o.other_max_error = 1e-3;
+  for (Rounding r : {Rounding::kNearest, Rounding::kRate}) {
+    o.rounding = r;
+    Result<TargetSet> out = quantizeDeltas(in, o);
+    ASSERT_TRUE(out.isOk()) << out.status().message();
+    const auto& ch = out->targets[0].channels;
+    EXPECT_NEAR(ch[0].step, 0.1, 1e-8);
+    EXPECT_NEAR(ch[1].step, 1.0 / 255, 1e-9);  // float32 of it, give or take an ulp
+    EXPECT_LE(measuredError(pos, ch[0], vc), 1e-6);
+    EXPECT_LE(measuredError(uv, ch[1], vc), 1e-7);
+    EXPECT_LE(ch[0].error_bound, 1e-6);
+    for (size_t i = 0; i < ch[0].quantized.size(); ++i)
+      EXPECT_FLOAT_EQ(static_cast<float>(ch[0].quantized[i]) * ch[0].step,
+                      pos.values[size_t(ch[0].indices[i / 3]) * 3 + i % 3]);
+  }
+  // Without the data grid: the bound's steps, errors up to the bound.
+  o.rounding = Rounding::kNearest;
+  o.data_grid = false;
+  Result<TargetSet> off = quantizeDeltas(in, o);
+  ASSERT_TRUE(off.isOk());
+  EXPECT_LT(off->targets[0].channels[0].step, 0.01);
+  EXPECT_LT(off->targets[0].channels[1].step, 0.003);
+  EXPECT_LE(measuredError(pos, off->targets[0].channels[0], vc), 1e-3);
+}
+
+TEST(Quantize, DeltasOffTheGridOrABoundCoarserThanItKeepTheBoundsStep) {
+  const uint32_t vc = 200;
+  Channel pos = gridChannel(vc, 0.1, 30, 3);
+  // One component off its multiple by 1e-4: far above float32 noise, so no grid.
+  Channel off = pos;
+  off.values[7] += 1e-4f;
+  Result<TargetSet> out = quantizeDeltas(oneTarget({off}, vc), maxError(1e-3));
+  ASSERT_TRUE(out.isOk());
+  EXPECT_LT(out->targets[0].channels[0].step, 0.01);
+  EXPECT_LE(measuredError(off, out->targets[0].channels[0], vc), 1e-3);
+  // A bound whose step (at least 2E / sqrt(3) = 0.115) is coarser than the grid.
+  out = quantizeDeltas(oneTarget({pos}, vc), maxError(0.1));
+  ASSERT_TRUE(out.isOk());
+  EXPECT_GT(out->targets[0].channels[0].step, 0.115);
+  EXPECT_LE(measuredError(pos, out->targets[0].channels[0], vc), 0.1);
+  // Float32 noise stays on the grid: each value written as the float32 difference of two
+  // positions near 3 units (base box up to 4).
+  Channel noisy = pos;
+  for (float& x : noisy.values) x = (2.9f + x) - 2.9f;
+  out = quantizeDeltas(oneTarget({noisy}, vc), maxError(1e-3));
+  ASSERT_TRUE(out.isOk());
+  EXPECT_NEAR(out->targets[0].channels[0].step, 0.1, 1e-8);
+  EXPECT_LE(measuredError(noisy, out->targets[0].channels[0], vc), 1e-6);
+}
+
 TEST(Quantize, AlreadyQuantizedChannelsAreLeftAlone) {
   Channel q;
   q.storage = Storage::kSparseQuantized;
