@@ -169,9 +169,15 @@ int main(int argc, char** argv) {
       const Channel& c = out->targets[ti].channels[ci];
       if (in->targets[ti].channels[ci].storage == Storage::kSparseQuantized)
         tool.note("target '" + out->targets[ti].name + "' " + c.label() + ": already quantized");
-      else if (c.storage == Storage::kSparseQuantized)
-        tool.note("target '" + out->targets[ti].name + "' " + c.label() + ": step " +
-                  formatFloat(c.step) + ", bound " + formatFloat(c.error_bound));
+      else if (c.storage == Storage::kSparseQuantized) {
+        // Rounding that added (next to) nothing: the deltas were on this step's grid already
+        // (the data grid of --max-error, or a --step that matches the data).
+        const bool exact = !c.indices.empty() &&
+                           c.error_bound - in->targets[ti].channels[ci].error_bound <= 1e-5 * double(c.step);
+        tool.note("target '" + out->targets[ti].name + "' " + c.label() + ": step " + formatFloat(c.step) +
+                  ", bound " + formatFloat(c.error_bound) +
+                  (exact ? " (the deltas lie on this step's grid: kept to float32)" : ""));
+      }
     }
   if (Status s = tool.writeTargets(output, *out); !s) return tool.fail(output, s);
   return 0;
