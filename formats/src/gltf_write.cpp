@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <memory>
 #include <set>
 
@@ -627,12 +628,13 @@ Result<MeshWriteResult> writeGltfWithTargets(const Mesh& mesh, const TargetSet& 
   mesh_json += "\"primitives\":[{" + prim + "}]";
   if (report.targets) {
     // The mesh's default weights where it came from a glTF file that gives them, by target name.
+    // (A name given twice takes its last weight.)
+    std::map<std::string, double> weights;
+    for (const auto& [name, weight] : mesh.target_weights) weights[name] = weight;
     mesh_json += ",\"weights\":[";
     for (size_t i = 0; i < targets.size(); ++i) {
-      double w = 0;
-      for (const auto& [name, weight] : mesh.target_weights)
-        if (name == targets[i]->name) w = weight;
-      mesh_json += (i ? "," : "") + jsonDouble(w);
+      auto w = weights.find(targets[i]->name);
+      mesh_json += (i ? "," : "") + jsonDouble(w == weights.end() ? 0.0 : w->second);
     }
     mesh_json += "],\"extras\":{\"targetNames\":[";
     for (size_t i = 0; i < targets.size(); ++i) mesh_json += (i ? "," : "") + jsonString(targets[i]->name);
