@@ -282,12 +282,14 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
   if (sameFile(out_path, base_path) || sameFile(out_path, targets_path))
     return usage("the output '" + out_path + "' is also an input");
   MeshReadOptions read = options;
+  std::optional<Result<std::vector<uint8_t>>> target_bytes;  // read once, for both uses
   if (isGltfPath(base_path)) {
     // --base N names a base, which records its glTF mesh and primitive: read that one (a plain
     // read gives the first primitive with targets, which may be another base's).
     if (base_index >= 0 && options.mesh_index < 0 && options.primitive_index < 0 && targets_path != "-") {
       rt::TargetFile file;
-      Result<std::vector<uint8_t>> bytes = readInput(targets_path);
+      target_bytes = readInput(targets_path);  // a failure is reported below, after the mesh's
+      const Result<std::vector<uint8_t>>& bytes = *target_bytes;
       if (bytes && file.open(bytes->data(), bytes->size(), nullptr) && uint64_t(base_index) < file.baseCount()) {
         read.mesh_index = int(std::min<uint32_t>(file.base(uint32_t(base_index)).mesh_index, INT32_MAX));
         read.primitive_index = int(std::min<uint32_t>(file.base(uint32_t(base_index)).primitive_index, INT32_MAX));
@@ -300,7 +302,7 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
   out->mesh = std::move(*mesh);
   if (base_normals_ == "recompute") recomputeNormalsOf(out->mesh, base_path);
   addBaseMesh(out->mesh);
-  Result<TargetSet> set = readTargets(targets_path);
+  Result<TargetSet> set = readTargets(targets_path, nullptr, target_bytes ? &*target_bytes : nullptr);
   if (!set) return fail(targets_path, set.status());
   out->set = std::move(*set);
   Result<uint32_t> base = selectBase(out->mesh, out->set, base_index, "'" + targets_path + "'");
@@ -316,7 +318,8 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
   return -1;
 }
 
-Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* info) const {
+Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* info,
+                                    Result<std::vector<uint8_t>>* preread) const {
   if (!base_meshes_read_) {
     base_meshes_read_ = true;
     for (const std::string& p : base_mesh_paths_) {
@@ -328,7 +331,8 @@ Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* inf
       base_mesh_files_.push_back(std::move(mesh).value());
     }
   }
-  MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, readFile(path));
+  if (preread && path != "-") inputs_.push_back(path);  // as readFile records it
+  MORPHPACK_ASSIGN_OR_RETURN(std::vector<uint8_t> bytes, preread ? std::move(*preread) : readFile(path));
   if (output_over_targets_ && path != "-") replaceable_inputs_.push_back(path);
   // A glTF/GLB --base-mesh holds one base per primitive, and a plain read gives one: for each
   // base of this file whose derived graph still needs its mesh, the primitive the base names

@@ -109,7 +109,10 @@ class Tool {
   /// graph derived from a base that none of them matches fails with kUsage). The first call
   /// reads the --base-mesh files; when one of them fails, the status is that mesh's and the
   /// next fail() names the mesh file instead of the path it is given.
-  Result<TargetSet> readTargets(const std::string& path, TargetFileInfo* info = nullptr) const;
+  /// `preread`: the file's bytes (or the failure) as an earlier readInput(path) returned them
+  /// (not for "-"), so that the file is not read again.
+  Result<TargetSet> readTargets(const std::string& path, TargetFileInfo* info = nullptr,
+                                Result<std::vector<uint8_t>>* preread = nullptr) const;
   /// Writes a target file atomically ("-" = stdout, never to a terminal).
   Status writeTargets(const std::string& path, const TargetSet& set,
                       const WriteOptions& options = {}) const;
