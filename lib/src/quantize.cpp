@@ -172,16 +172,25 @@ Result<float> stepForBound(const std::vector<float>& v, uint32_t k, double bound
   return good;
 }
 
+/// A grid the deltas lie on (dataGridStep): its float32 step, and the largest distance of a
+/// component from its multiple (float32 noise).
+struct DataGrid {
+  float step = 0;
+  double offgrid = 0;
+};
+
 /// The deltas' own grid, when it is coarser than `above`: the largest step g > `above` such
-/// that every component of `v` lies within float32 noise of a multiple of g, or 0 when there is
-/// none. Deltas of positions written with a fixed number of decimals lie on such a grid (all of
-/// Flamingo's are multiples of 0.1 model units); quantized at g they are kept exactly (up to
-/// float32), on fewer integers than the bound's own step needs. A delta is the difference of two
-/// float32 positions, so a component d may be off its multiple by 2^-22 (|d| + scale), `scale`
-/// being the largest absolute coordinate of the base. The candidates are m / n (n = 1..64, m the
-/// smallest component magnitude above that noise), each refined by least squares over every
-/// component, the largest that fits kept.
-float dataGridStep(const std::vector<float>& v, double scale, float above) {
+/// that every component of `v` lies within float32 noise of a multiple of g, or step 0 when
+/// there is none. Deltas of positions written with a fixed number of decimals lie on such a
+/// grid (all of Flamingo's are multiples of 0.1 model units); quantized at g they are kept
+/// exactly (up to float32), often on fewer integers than the bound's own step needs. A delta is
+/// the difference of two float32 values, so a component d may be off its multiple by
+/// 2^-22 (|d| + scale), `scale` being the largest magnitude of those values (for positions the
+/// base's largest absolute coordinate). The candidates are m / n (n = 1..64, m the smallest
+/// component magnitude above that noise); each is refined by least squares, first over the
+/// components within 64 of its steps (whose multiples m / n cannot mistake), then over all, and
+/// the largest that fits is kept.
+DataGrid dataGridStep(const std::vector<float>& v, double scale, double above) {
   auto noise = [scale](double d) { return std::ldexp(d + scale, -22); };
   double m = kInf, largest = 0;
   for (float x : v) {
@@ -189,30 +198,64 @@ float dataGridStep(const std::vector<float>& v, double scale, float above) {
     largest = std::fmax(largest, d);
     if (d > noise(d)) m = std::fmin(m, d);
   }
-  if (!std::isfinite(m) || !(largest <= kMaxQuantized * m)) return 0;
-  for (int n = 1; n <= 64; ++n) {
-    const double g0 = m / n;
-    if (!(g0 > static_cast<double>(above)) || !(g0 > 8 * noise(largest))) return 0;
-    // Least squares for g over the integers g0 gives (sums in the order of the values).
+  if (!std::isfinite(m) || !(largest <= kMaxQuantized * m)) return {};
+  // The least-squares step over the components whose multiple of g is at most `limit` (all
+  // when 0), their multiples taken at g.
+  auto fit = [&v](double g, double limit) {
     double qd = 0, qq = 0;
     for (float x : v) {
       const double d = std::fabs(static_cast<double>(x));
-      const double q = std::nearbyint(d / g0);
+      const double q = std::nearbyint(d / g);
+      if (limit > 0 && q > limit) continue;
       qd += q * d;
       qq += q * q;
     }
-    const float g = static_cast<float>(qd / qq);
+    return qq > 0 ? qd / qq : 0.0;
+  };
+  for (int n = 1; n <= 64; ++n) {
+    const double g0 = m / n;
+    if (!(g0 > above) || !(g0 > 8 * noise(largest))) return {};
+    // A quick look at the first components first: most candidates that fail, fail there.
+    bool near = true;
+    for (size_t i = 0, seen = 0; i < v.size() && seen < 64 && near; ++i) {
+      const double r = std::fabs(static_cast<double>(v[i])) / g0;
+      if (r > 64) continue;
+      ++seen;
+      near = std::fabs(r - std::nearbyint(r)) <= 0.01;
+    }
+    if (!near) continue;
+    const double g1 = fit(g0, 64);
+    const float g = static_cast<float>(g1 > 0 ? fit(g1, 0) : 0.0);
     if (!(g > above)) continue;
+    double worst = 0;
     bool fits = true;
     for (size_t i = 0; i < v.size() && fits; ++i) {
       const double d = std::fabs(static_cast<double>(v[i]));
-      const double rec = static_cast<double>(static_cast<float>(std::nearbyint(d / g)) * g);
-      fits = std::fabs(d - rec) <= noise(d);
+      const double off = std::fabs(d - static_cast<double>(static_cast<float>(std::nearbyint(d / g)) * g));
+      fits = off <= noise(d);
+      worst = std::fmax(worst, off);
     }
-    if (fits) return g;
+    if (fits) return {g, worst};
   }
-  return 0;
+  return {};
 }
+
+/// The data grid of a bounded channel (QuantizeOptions::data_grid), a candidate beside the
+/// bound's step: step 0 unless its deltas lie on a grid whose step exceeds `bound` by more than
+/// their distance from it, so that no other multiple lies within the bound and every rounding
+/// keeps them exactly. `base`: for the scale of positions (the values of other channels are
+/// taken to lie within 1: unit vectors, colours, most texcoords).
+DataGrid dataGridFor(const Channel& c, const BaseFingerprint& base, double bound) {
+  double scale = c.semantic == Semantic::kPosition ? 0.0 : 1.0;
+  for (int j = 0; j < 3 && c.semantic == Semantic::kPosition; ++j)
+    scale = std::fmax(scale, std::fmax(std::fabs(double(base.bbox_min[j])), std::fabs(double(base.bbox_max[j]))));
+  DataGrid g = dataGridStep(c.values, scale, bound);
+  if (g.step > 0 && !(double(g.step) - 2 * g.offgrid > bound * (1 + 1e-9))) return {};
+  return g;
+}
+
+/// Whether some bounded channel of `in` has a data grid (dataGridFor) under `options`.
+bool anyDataGrid(const TargetSet& in, const QuantizeOptions& options);
 
 /// Estimated bits of a residual r (a smooth stand-in for the packed token cost: 0 for r = 0,
 /// growing with log2 |r|).
@@ -717,6 +760,7 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
     std::string where = "target " + quotedName(t.name) + " channel " + printableText(c.label());
     const std::vector<float>& v = c.values;
     float step = 0;
+    float grid = 0;  // the data grid: a candidate on the cubic lattice, costed against the rest
     bool rate = false, coupled = false, auto_lattice = false;
     double bound = 0;
     if (c.semantic == Semantic::kPosition && options.step > 0) {
@@ -741,22 +785,7 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
       MORPHPACK_ASSIGN_OR_RETURN(step,
                                  stepForBound(v, c.components, bound, rate, coupled, where, options.step_rule, &step0));
       if (counts && step0 != step) ++counts->larger_steps;
-      if (options.data_grid) {
-        // Deltas on a grid coarser than the bound's step: that grid, which keeps them exactly,
-        // on the cubic lattice (its points are the grid's). The values a delta is the difference
-        // of: positions within the base's box; unit vectors, colours and (mostly) texcoords
-        // within 1.
-        double scale = c.semantic == Semantic::kPosition ? 0.0 : 1.0;
-        for (int j = 0; j < 3 && c.semantic == Semantic::kPosition; ++j)
-          scale = std::fmax(scale, std::fmax(std::fabs(double(base.bbox_min[j])), std::fabs(double(base.bbox_max[j]))));
-        const float grid = dataGridStep(v, scale, step);
-        if (grid > 0 && std::isfinite(measure(v, c.components, grid, bound, rate, false))) {
-          step = grid;
-          coupled = false;
-          auto_lattice = false;
-          if (counts) ++counts->grid_steps;
-        }
-      }
+      if (options.data_grid) grid = dataGridFor(c, base, bound).step;
     }
     // The channel quantized on one lattice, its squared error and its estimated coded bits.
     auto quantizeOn = [&](bool coupled, float step, Channel& n, double& err2, double& bits) {
@@ -803,7 +832,7 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
           n.quantized.insert(n.quantized.end(), qe, qe + c.components);
         }
       }
-      if (std::isfinite(err2) && auto_lattice) bits = estimatedBits(n, coupled, true);
+      if (std::isfinite(err2) && (auto_lattice || grid > 0)) bits = estimatedBits(n, coupled, true);
     };
     Channel n;
     double err2 = 0, bits = 0;
@@ -821,6 +850,18 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
         n = std::move(nb);
         err2 = err2b;
         if (counts) ++counts->coupled;
+      }
+    }
+    if (grid > 0 && std::isfinite(err2)) {
+      // The data grid, kept where its estimate is no larger (a tie keeps it: it is exact).
+      Channel ng;
+      double err2g = 0, bitsg = 0;
+      quantizeOn(false, grid, ng, err2g, bitsg);
+      if (std::isfinite(err2g) && err2g <= bound * bound && bitsg <= bits) {
+        n = std::move(ng);
+        err2 = err2g;
+        step = grid;
+        if (counts) ++counts->grid_steps;
       }
     }
     if (!std::isfinite(err2))
@@ -1132,6 +1173,20 @@ Result<TargetSet> chooseWithGraphs(const TargetSet& in, const QuantizeOptions& o
 
 }  // namespace
 
+namespace {
+bool anyDataGrid(const TargetSet& in, const QuantizeOptions& options) {
+  for (const Target& t : in.targets)
+    for (const Channel& c : t.channels) {
+      if (c.storage == Storage::kSparseQuantized || t.base >= in.bases.size()) continue;
+      if (c.semantic == Semantic::kPosition && (options.step > 0 || options.bits > 0)) continue;
+      if (c.semantic == Semantic::kNormal && options.normal_step > 0) continue;
+      const double bound = boundFor(c, options, in.bases[t.base].diagonal());
+      if (bound > 0 && dataGridFor(c, in.bases[t.base], bound).step > 0) return true;
+    }
+  return false;
+}
+}  // namespace
+
 Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options) {
   MORPHPACK_RETURN_IF_ERROR(checkQuantizeOptions(options));
   bool graphs = false;
@@ -1143,6 +1198,28 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   const unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
   uint64_t bytes = 0;
   MORPHPACK_ASSIGN_OR_RETURN(TargetSet chosen, chooseWithGraphs(in, options, threads, &bytes));
+  // Each channel weighs its data grid by an order-0 estimate, which does not see the graph
+  // predictions across channels (a channel on the grid's step among channels on the bound's
+  // step is aimed at through scales): where some channel has a grid, the whole choice is made
+  // again without it, and the smaller kept (a tie keeps the grids).
+  if (options.data_grid && anyDataGrid(in, options)) {
+    QuantizeOptions off = options;
+    off.data_grid = false;
+    QuantizeReport off_report;
+    off.report = options.report ? &off_report : nullptr;
+    uint64_t off_bytes = 0;
+    MORPHPACK_ASSIGN_OR_RETURN(TargetSet other, chooseWithGraphs(in, off, threads, &off_bytes));
+    if (options.report) {
+      if (off_bytes < bytes) *options.report = off_report;
+      options.report->grid_bytes = bytes;
+      options.report->no_grid_bytes = off_bytes;
+      options.report->grid_kept = off_bytes >= bytes;
+    }
+    if (off_bytes < bytes) {
+      chosen = std::move(other);
+      bytes = off_bytes;
+    }
+  }
   // The rate choice picks each entry by estimates of the bits it costs; where the packed file
   // (its tables, contexts, plain payloads) disagrees, the nearest integers can pack smaller (tiny
   // rigs, by a few bytes). They are a candidate too, packed with and without the graphs, so that

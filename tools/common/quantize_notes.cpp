@@ -17,8 +17,9 @@ void addStepRuleOption(CLI::App& app, std::string* rule) {
 
 void addDataGridOption(CLI::App& app, bool* no_data_grid) {
   app.add_flag("--no-data-grid", *no_data_grid,
-               "Keep each bounded channel at its bound's step even where its deltas all lie on a coarser "
-               "grid (by default such a channel takes that grid's step: exact, and smaller)");
+               "Keep each bounded channel at its bound's step even where its deltas all lie on a grid "
+               "coarser than the bound (by default such a channel takes that grid's step, exact, where "
+               "it packs smaller)");
 }
 
 StepRule stepRuleNamed(const std::string& rule) {
@@ -54,6 +55,12 @@ void noteQuantizeChoice(const Tool& tool, const QuantizeReport& report) {
                                      : "--step-rule auto: each channel's largest step, " +
                                            std::to_string(report.largest_bytes) + " packed bytes against " +
                                            std::to_string(report.guaranteed_bytes) + " at the guaranteed steps");
+  if (report.grid_bytes > 0)
+    tool.note(report.grid_kept ? "data grid: " + std::to_string(report.grid_bytes) + " packed bytes against " +
+                                     std::to_string(report.no_grid_bytes) + " without it (--no-data-grid)"
+                               : "data grid left out: " + std::to_string(report.no_grid_bytes) +
+                                     " packed bytes without it against " + std::to_string(report.grid_bytes) +
+                                     " with it");
   if (report.rate_bytes > 0)
     tool.note(report.nearest_kept ? "--rounding rate: the nearest integers, " + std::to_string(report.nearest_bytes) +
                                         " packed bytes against " + std::to_string(report.rate_bytes) +

@@ -171,9 +171,10 @@ int main(int argc, char** argv) {
         tool.note("target '" + out->targets[ti].name + "' " + c.label() + ": already quantized");
       else if (c.storage == Storage::kSparseQuantized) {
         // Rounding that added (next to) nothing: the deltas were on this step's grid already
-        // (the data grid of --max-error, or a --step that matches the data).
+        // (the data grid of --max-error, or a --step that matches the data; float32 noise of
+        // the positions they were taken from is up to about 2e-4 of a step).
         const bool exact = !c.indices.empty() &&
-                           c.error_bound - in->targets[ti].channels[ci].error_bound <= 1e-5 * double(c.step);
+                           c.error_bound - in->targets[ti].channels[ci].error_bound <= 1e-3 * double(c.step);
         tool.note("target '" + out->targets[ti].name + "' " + c.label() + ": step " + formatFloat(c.step) +
                   ", bound " + formatFloat(c.error_bound) +
                   (exact ? " (the deltas lie on this step's grid: kept to float32)" : ""));

@@ -78,6 +78,12 @@ struct QuantizeReport {
   uint64_t rate_bytes = 0;
   uint64_t nearest_bytes = 0;
   bool nearest_kept = false;
+  /// With graphs and QuantizeOptions::data_grid, where some channel's deltas lie on a data grid:
+  /// the packed bytes of the rate choice with the grids (grid_bytes) and without them
+  /// (no_grid_bytes); grid_kept when the first was no larger and kept. 0 otherwise.
+  uint64_t grid_bytes = 0;
+  uint64_t no_grid_bytes = 0;
+  bool grid_kept = false;
 };
 
 /// What to quantize and how finely. Exactly one of `max_error`, `bits` and `step` drives positions.
