@@ -782,10 +782,21 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
       coupled = options.lattice == Lattice::kBcc && c.components >= 3;
       auto_lattice = options.lattice == Lattice::kAuto && c.components >= 3;
       float step0 = 0;
-      MORPHPACK_ASSIGN_OR_RETURN(step,
-                                 stepForBound(v, c.components, bound, rate, coupled, where, options.step_rule, &step0));
-      if (counts && step0 != step) ++counts->larger_steps;
       if (options.data_grid) grid = dataGridFor(c, base, bound).step;
+      Result<float> found = stepForBound(v, c.components, bound, rate, coupled, where, options.step_rule, &step0);
+      if (found) {
+        step = *found;
+        if (counts && step0 != step) ++counts->larger_steps;
+      } else if (grid > 0 && std::isfinite(measure(v, c.components, grid, bound, rate, false))) {
+        // No step of the bound's lattice holds the deltas (too large for float32 steps and the
+        // integer range at the bound), but their grid does, exactly: that alone.
+        step = grid;
+        grid = 0;
+        coupled = false;
+        auto_lattice = false;
+      } else {
+        return found.status();
+      }
     }
     // The channel quantized on one lattice, its squared error and its estimated coded bits.
     auto quantizeOn = [&](bool coupled, float step, Channel& n, double& err2, double& bits) {

@@ -437,13 +437,32 @@ TEST(Quantize, DeterministicAcrossRuns) {
 TEST(Quantize, LargeDeltasAtTinyErrorsFailCleanly) {
   Channel in;
   in.indices = {0};
-  in.values = {1e6f, 0, 0};
+  in.values = {1e6f, 0.123457f, 0};  // on no grid that holds it within the bound
   Result<TargetSet> out = quantizeDeltas(oneTarget({in}, 1), maxError(1e-6));
   ASSERT_FALSE(out.isOk());
   EXPECT_EQ(out.status().code(), ErrorCode::kInvalidInput);
   EXPECT_EQ(out.status().message(),
             "quantize: target 'smile' channel position cannot be held within max error 1e-06 "
             "(deltas too large for float32 steps and the integer range)");
+}
+
+TEST(Quantize, LargeDeltasOnTheirGridAreHeldExactlyAtTinyErrors) {
+  // No step of the bound holds 1e6 within 1e-6 on 31-bit integers, but its own grid does.
+  Channel in;
+  in.indices = {0};
+  in.values = {1e6f, 0, -2e6f};
+  for (Rounding r : {Rounding::kNearest, Rounding::kRate}) {
+    QuantizeOptions o = maxError(1e-6);
+    o.rounding = r;
+    Result<TargetSet> out = quantizeDeltas(oneTarget({in}, 1), o);
+    ASSERT_TRUE(out.isOk()) << out.status().message();
+    const Channel& q = out->targets[0].channels[0];
+    EXPECT_EQ(q.step, 1e6f);
+    EXPECT_EQ(q.quantized, (std::vector<int32_t>{1, 0, -2}));
+    EXPECT_EQ(q.error_bound, 0.0);
+    o.data_grid = false;
+    EXPECT_EQ(quantizeDeltas(oneTarget({in}, 1), o).status().code(), ErrorCode::kInvalidInput);
+  }
 }
 
 // --step: exactly that grid, nearest rounding; deltas on the grid come back exactly, with
