@@ -188,8 +188,8 @@ struct DataGrid {
 /// 2^-22 (|d| + scale), `scale` being the largest magnitude of those values (for positions the
 /// base's largest absolute coordinate). The candidates are m / n (n = 1..64, m the smallest
 /// component magnitude above that noise); each is refined by least squares, first over the
-/// components within 64 of its steps (whose multiples m / n cannot mistake), then over all, and
-/// the largest that fits is kept.
+/// components within 64 of its steps (whose multiples m / n gives right despite its noise),
+/// then over all, and the largest that fits is kept.
 DataGrid dataGridStep(const std::vector<float>& v, double scale, double above) {
   auto noise = [scale](double d) { return std::ldexp(d + scale, -22); };
   double m = kInf, largest = 0;
@@ -670,7 +670,6 @@ double estimatedBits(const Channel& n, bool coupled, bool values) {
 struct QuantizeCounts {
   std::atomic<size_t> coupled{0};       ///< channels for which Lattice::kAuto kept the coupled lattice
   std::atomic<size_t> larger_steps{0};  ///< step searches that found more than the guaranteed step
-  std::atomic<size_t> grid_steps{0};    ///< channels quantized at their deltas' own grid (dataGridStep)
 };
 
 /// quantizeTarget with, for the graph rate choice, the already quantized left/right twin (or
@@ -872,7 +871,6 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
         n = std::move(ng);
         err2 = err2g;
         step = grid;
-        if (counts) ++counts->grid_steps;
       }
     }
     if (!std::isfinite(err2))

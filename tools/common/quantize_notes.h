@@ -1,5 +1,6 @@
-// morphpack: what morph-quantize and morph-build share of the quantizer: the --step-rule and --no-data-grid flags,
-// and what the graph rate choice of quantizeDeltas decided (QuantizeReport) as --verbose notes.
+// morphpack: what morph-quantize and morph-build share of the quantizer: the --step-rule and
+// --no-data-grid flags, and what the graph rate choice of quantizeDeltas decided
+// (QuantizeReport) as --verbose notes.
 #pragma once
 
 #include <string>

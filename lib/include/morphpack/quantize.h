@@ -109,11 +109,11 @@ struct QuantizeOptions {
                                            ///< `bits` always rounds to nearest
   Lattice lattice = Lattice::kCubic;       ///< the lattice of bounded channels of >= 3 components
   StepRule step_rule = StepRule::kAuto;    ///< how bounded channels choose their step
-  /// A bounded channel (`max_error` and the other bounds) whose deltas all lie on a grid coarser
-  /// than the step chosen for its bound (to float32 noise; e.g. positions written with one
-  /// decimal, whose deltas are multiples of 0.1, or byte normals, multiples of 1/127) is
-  /// quantized at that grid's step instead, on the cubic lattice: its deltas are then kept
-  /// exactly, on fewer integers. `morph-quantize --no-data-grid` clears it.
+  /// The data grid: a bounded channel (`max_error` and the other bounds) whose deltas all lie,
+  /// to float32 noise, on a grid whose step exceeds the bound (e.g. positions written with one
+  /// decimal, whose deltas are multiples of 0.1, or byte normals, multiples of 1/127) may take
+  /// that grid's step, on the cubic lattice, which keeps its deltas exactly (see quantizeDeltas).
+  /// `morph-quantize --no-data-grid` clears it.
   bool data_grid = true;
   /// With Rounding::kRate only: per base of the set (indexed like TargetSet::bases, i.e. by
   /// Target::base; a missing or null entry means none), the prediction graph that packed
@@ -178,8 +178,11 @@ struct QuantizeOptions {
 /// never packs larger than kNearest; see QuantizeReport. With kNearest (and with `bits`, whose
 /// step follows from the largest component) q = nearest integer to delta/step and entries
 /// whose integers are all 0 are dropped.
-/// With `data_grid`, a bounded channel whose deltas lie on a grid coarser than that step takes
-/// the grid's step (and the cubic lattice) instead, when measured within the bound.
+/// With `data_grid`, a bounded channel whose deltas lie on a grid whose step exceeds the bound by
+/// twice their distance from it (so that every rounding keeps them exactly) also tries that
+/// step on the cubic lattice, kept where its order-0 estimate is no larger than the lattice
+/// chosen otherwise, or where no step of the bound holds the deltas at all; with graphs the
+/// whole choice is also made without grids and the set that packs smaller kept (QuantizeReport).
 /// With `step` every position channel uses that step and nearest rounding.
 /// The channel error bound grows by the measured quantization error (rounded up), so it stays
 /// sound. Channels already quantized are left as they are, and so are channels whose bound is
