@@ -782,19 +782,28 @@ Result<Target> quantizeTargetWithReferences(const Target& t, const BaseFingerpri
       auto_lattice = options.lattice == Lattice::kAuto && c.components >= 3;
       float step0 = 0;
       if (options.data_grid) grid = dataGridFor(c, base, bound).step;
-      Result<float> found = stepForBound(v, c.components, bound, rate, coupled, where, options.step_rule, &step0);
-      if (found) {
-        step = *found;
-        if (counts && step0 != step) ++counts->larger_steps;
-      } else if (grid > 0 && std::isfinite(measure(v, c.components, grid, bound, rate, false))) {
-        // No step of the bound's lattice holds the deltas (too large for float32 steps and the
-        // integer range at the bound), but their grid does, exactly: that alone.
+      const bool on_grid = grid > 0 && std::isfinite(measure(v, c.components, grid, bound, rate, false));
+      // data_grid_everywhere: the grid alone. Otherwise the bound's step, with the grid costed
+      // against it below; where no step of the bound's lattice holds the deltas (too large for
+      // float32 steps and the integer range at the bound) but their grid does, exactly, the grid
+      // alone too.
+      bool grid_alone = on_grid && options.data_grid_everywhere;
+      if (!grid_alone) {
+        Result<float> found = stepForBound(v, c.components, bound, rate, coupled, where, options.step_rule, &step0);
+        if (found) {
+          step = *found;
+          if (counts && step0 != step) ++counts->larger_steps;
+        } else if (on_grid) {
+          grid_alone = true;
+        } else {
+          return found.status();
+        }
+      }
+      if (grid_alone) {
         step = grid;
         grid = 0;
         coupled = false;
         auto_lattice = false;
-      } else {
-        return found.status();
       }
     }
     // The channel quantized on one lattice, its squared error and its estimated coded bits.
@@ -1194,6 +1203,24 @@ bool anyDataGrid(const TargetSet& in, const QuantizeOptions& options) {
     }
   return false;
 }
+/// Whether some bounded channel of `in` whose deltas lie on a data grid has another step in
+/// `chosen` (quantizeDeltas' result for it: the same targets, channels in the same order).
+bool gridLeftOut(const TargetSet& in, const TargetSet& chosen, const QuantizeOptions& options) {
+  for (size_t i = 0; i < in.targets.size() && i < chosen.targets.size(); ++i) {
+    const Target& t = in.targets[i];
+    for (size_t j = 0; j < t.channels.size() && j < chosen.targets[i].channels.size(); ++j) {
+      const Channel& c = t.channels[j];
+      if (c.storage == Storage::kSparseQuantized || t.base >= in.bases.size()) continue;
+      if (c.semantic == Semantic::kPosition && (options.step > 0 || options.bits > 0)) continue;
+      if (c.semantic == Semantic::kNormal && options.normal_step > 0) continue;
+      const double bound = boundFor(c, options, in.bases[t.base].diagonal());
+      if (!(bound > 0)) continue;
+      const float grid = dataGridFor(c, in.bases[t.base], bound).step;
+      if (grid > 0 && chosen.targets[i].channels[j].step != grid) return true;
+    }
+  }
+  return false;
+}
 }  // namespace
 
 Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& options) {
@@ -1211,7 +1238,8 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   // predictions across channels (a channel on the grid's step among channels on the bound's
   // step is aimed at through scales): where some channel has a grid, the whole choice is made
   // again without it, and the smaller kept (a tie keeps the grids).
-  if (options.data_grid && anyDataGrid(in, options)) {
+  const bool some_grid = options.data_grid && anyDataGrid(in, options);
+  if (some_grid) {
     QuantizeOptions off = options;
     off.data_grid = false;
     QuantizeReport off_report;
@@ -1227,6 +1255,33 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
     if (off_bytes < bytes) {
       chosen = std::move(other);
       bytes = off_bytes;
+    }
+  }
+  // Where the set kept leaves some channel's grid out (its estimate against the bound's lattice
+  // lost), the set with every grid taken is made too, and kept where it packs smaller (a tie keeps
+  // the first): the estimate of one channel does not see what its step does to the predictions of
+  // the others (Horse at gltfpack's 13-bit error, 0.0737 units: 15,660 bytes against 15,744).
+  if (some_grid && gridLeftOut(in, chosen, options)) {
+    QuantizeOptions every = options;
+    every.data_grid_everywhere = true;
+    QuantizeReport every_report;
+    every.report = options.report ? &every_report : nullptr;
+    uint64_t every_bytes = 0;
+    MORPHPACK_ASSIGN_OR_RETURN(TargetSet other, chooseWithGraphs(in, every, threads, &every_bytes));
+    if (options.report) {
+      if (every_bytes < bytes) {
+        every_report.grid_bytes = options.report->grid_bytes;
+        every_report.no_grid_bytes = options.report->no_grid_bytes;
+        every_report.grid_kept = options.report->grid_kept;
+        *options.report = every_report;
+      }
+      options.report->weighed_grid_bytes = bytes;
+      options.report->every_grid_bytes = every_bytes;
+      options.report->every_grid_kept = every_bytes < bytes;
+    }
+    if (every_bytes < bytes) {
+      chosen = std::move(other);
+      bytes = every_bytes;
     }
   }
   // The rate choice picks each entry by estimates of the bits it costs; where the packed file

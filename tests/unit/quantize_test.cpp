@@ -408,6 +408,34 @@ TEST(Quantize, DeltasOffTheGridOrABoundCoarserThanItKeepTheBoundsStep) {
   EXPECT_LE(measuredError(noisy, out->targets[0].channels[0], vc), 1e-6);
 }
 
+TEST(Quantize, EveryGridTakenWhereTheEstimateWouldLeaveItOut) {
+  const uint32_t vc = 200;
+  // Deltas on 0.1 under a bound of 0.09: the grid holds them exactly (0.1 > 0.09), but the
+  // bound's steps are coarser (at least 2E / sqrt(3) = 0.104) and their estimate smaller, so the
+  // channel weighed on its own leaves the grid out; data_grid_everywhere takes it.
+  Channel pos = gridChannel(vc, 0.1, 30, 4);
+  TargetSet in = oneTarget({pos}, vc);
+  for (Rounding r : {Rounding::kNearest, Rounding::kRate}) {
+    QuantizeOptions o = maxError(0.09);
+    o.rounding = r;
+    Result<TargetSet> weighed = quantizeDeltas(in, o);
+    ASSERT_TRUE(weighed.isOk()) << weighed.status().message();
+    EXPECT_GT(weighed->targets[0].channels[0].step, 0.103);
+    o.data_grid_everywhere = true;
+    Result<TargetSet> every = quantizeDeltas(in, o);
+    ASSERT_TRUE(every.isOk()) << every.status().message();
+    const Channel& q = every->targets[0].channels[0];
+    EXPECT_EQ(q.step, 0.1f);
+    EXPECT_LE(measuredError(pos, q, vc), 1e-6);
+    EXPECT_LE(q.error_bound, 1e-6);
+    // Without the data grid, the flag changes nothing.
+    o.data_grid = false;
+    Result<TargetSet> off = quantizeDeltas(in, o);
+    ASSERT_TRUE(off.isOk());
+    EXPECT_EQ(off->targets[0].channels[0].step, weighed->targets[0].channels[0].step);
+  }
+}
+
 TEST(Quantize, AlreadyQuantizedChannelsAreLeftAlone) {
   Channel q;
   q.storage = Storage::kSparseQuantized;

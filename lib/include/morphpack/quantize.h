@@ -84,6 +84,14 @@ struct QuantizeReport {
   uint64_t grid_bytes = 0;
   uint64_t no_grid_bytes = 0;
   bool grid_kept = false;
+  /// With graphs and QuantizeOptions::data_grid, where the set kept above left some channel's
+  /// data grid out: the packed bytes of that set (weighed_grid_bytes) and of the set made with
+  /// every such channel on its grid (every_grid_bytes; see QuantizeOptions::data_grid_everywhere);
+  /// every_grid_kept when the second was smaller and kept (the fields above but the grid ones
+  /// are then its). 0 otherwise.
+  uint64_t weighed_grid_bytes = 0;
+  uint64_t every_grid_bytes = 0;
+  bool every_grid_kept = false;
 };
 
 /// What to quantize and how finely. Exactly one of `max_error`, `bits` and `step` drives positions.
@@ -115,6 +123,11 @@ struct QuantizeOptions {
   /// that grid's step, on the cubic lattice, which keeps its deltas exactly (see quantizeDeltas).
   /// `morph-quantize --no-data-grid` clears it.
   bool data_grid = true;
+  /// With `data_grid`: every channel whose deltas lie on a data grid takes that grid's step,
+  /// without weighing it against the bound's lattices. quantizeDeltas with graphs makes this set
+  /// too where the per-channel estimates left some grid out, and keeps it where it packs smaller
+  /// (the estimates do not see the graph predictions across channels of different steps).
+  bool data_grid_everywhere = false;
   /// With Rounding::kRate only: per base of the set (indexed like TargetSet::bases, i.e. by
   /// Target::base; a missing or null entry means none), the prediction graph that packed
   /// encoding 2.0 will predict that base's channels from (buildPredictionGraph of the base
