@@ -224,8 +224,19 @@ void Tool::addBaseInputOptions(MeshReadOptions* options, int64_t* base_index) {
                   "glTF base: the primitive of that mesh (-1 = the first with targets, else 0)")
       ->capture_default_str()
       ->check(CLI::Range(-1, 1 << 30));
+  // CLI11's NonNegativeNumber names a range up to DBL_MAX; say what the option wants instead, and
+  // where a mesh goes (--base takes a mesh file in morph-quantize, morph-pack and morph-build).
+  const CLI::Validator base_index_check(
+      [](std::string& value) -> std::string {
+        const bool digits = !value.empty() && value.size() <= 10 &&
+                            value.find_first_not_of("0123456789") == std::string::npos;
+        if (digits) return {};
+        return "expected a base index of the target file (0, 1, ...), got '" + value +
+               "' (the base mesh is the first positional argument)";
+      },
+      "INDEX");
   app_.add_option("--base", *base_index, "Base index in the target file (default: the base the mesh matches)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(base_index_check);
   app_.add_option("--normals", base_normals_,
                   "Base normals the normal deltas apply to: 'file' (as BASE carries them) or 'recompute' "
                   "(area-weighted face normals, as morph-diff --normals recompute measured the deltas against)")
