@@ -322,6 +322,22 @@ def make_plain_pair():
         write_json(name, b.gltf([{"name": "face", "primitives": [prim({"POSITION": pos, "NORMAL": nrm}, idx)]}]))
 
 
+def make_two_part_pair():
+    """A base of one mesh with two primitives (a face quad and a second quad beside it, as a
+    head and its eyes) and a shape exported whole from the same scene, one file per shape, that
+    moves a vertex of each primitive: morph-diff diffs the first and warns about the second."""
+    second = [c + (2 if i % 3 == 0 else 0) for i, c in enumerate(QUAD)]
+    moved_first = QUAD[:6] + [1, 1.25, 0] + QUAD[9:]
+    moved_second = second[:3] + [3, 0, 0.5] + second[6:]
+    for name, first, other in (("two-part-base.gltf", QUAD, second), ("two-part-smile.gltf", moved_first, moved_second)):
+        b = Builder()
+        pos = b.accessor(first, minmax=True)
+        idx = b.accessor(QUAD_IDX, USHORT, "SCALAR")
+        pos2 = b.accessor(other, minmax=True)
+        write_json(name, b.gltf([{"name": "head", "primitives": [prim({"POSITION": pos}, idx),
+                                                                 prim({"POSITION": pos2}, idx)]}]))
+
+
 def make_external():
     """An external .bin beside the .gltf (allowed) and the same buffer named in forbidden ways."""
     b, pos, idx = quad_builder()
@@ -521,6 +537,7 @@ def main():
     make_multi()
     make_nodes()
     make_plain_pair()
+    make_two_part_pair()
     make_external()
     make_errors_and_extensions()
     make_draco()

@@ -857,6 +857,8 @@ Result<Mesh> readPrimitive(const Gltf& g, size_t m, size_t p, bool attributes) {
   if (pos.components != 3 || (pos.component_type == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT))
     return invalidInput(label + ": POSITION must be VEC3 of float or (u)int8/16");
   Mesh mesh;
+  mesh.mesh_index = uint32_t(m);
+  mesh.primitive_index = uint32_t(p);
   mesh.positions = toFloats(pos, 3);
   const uint32_t vc = pos.count;
   if (draco.mesh) {
@@ -1054,6 +1056,22 @@ Result<Mesh> readSelectedPrimitive(const Gltf& g, const MeshReadOptions& options
       }
   }
   MORPHPACK_ASSIGN_OR_RETURN(Mesh mesh, readPrimitive(g, m, p, true));
+  if (options.primitives) {
+    options.primitives->clear();
+    for (size_t i = 0; i < meshes.size(); ++i)
+      for (size_t j = 0; j < meshes[i].primitives.size(); ++j) {
+        const bool read = i == m && j == p;
+        Result<Mesh> other = read ? Result<Mesh>(Mesh()) : readPrimitive(g, i, j, false);
+        if (!other) continue;
+        PrimitivePositions o;
+        o.mesh_index = uint32_t(i);
+        o.primitive_index = uint32_t(j);
+        o.vertex_count = (read ? mesh : *other).vertexCount();
+        o.position_hash = fingerprintMesh(read ? mesh : *other).position_hash;
+        o.read = read;
+        options.primitives->push_back(o);
+      }
+  }
   mesh.name = meshes[m].name;
   mesh.nodes = scenePath(g.model, m);
   // The weights the mesh shows at rest, by the names readGltfTargets gives its targets.

@@ -98,6 +98,8 @@ uint64_t fnv1a64(const void* data, size_t size, uint64_t seed) {
 
 BaseFingerprint fingerprintMesh(const Mesh& mesh) {
   BaseFingerprint fp;
+  fp.mesh_index = mesh.mesh_index;
+  fp.primitive_index = mesh.primitive_index;
   fp.vertex_count = mesh.vertexCount();
   fp.position_hash = rt::positionHash(mesh.positions.data(), fp.vertex_count);
   fp.topology_hash = rt::topologyHash(mesh.face_sizes.data(), mesh.face_sizes.size(), mesh.face_indices.data());

@@ -1234,6 +1234,25 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   const unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
   uint64_t bytes = 0;
   MORPHPACK_ASSIGN_OR_RETURN(TargetSet chosen, chooseWithGraphs(in, options, threads, &bytes));
+  // The whole choice made again with `alt`, kept where it packs smaller (a tie keeps the set
+  // chosen); `*alt_bytes` receives its packed bytes. A kept set brings its report, but for the
+  // data grid's fields, which say what was compared.
+  auto alternative = [&](QuantizeOptions alt, uint64_t* alt_bytes) -> Status {
+    QuantizeReport alt_report;
+    alt.report = options.report ? &alt_report : nullptr;
+    MORPHPACK_ASSIGN_OR_RETURN(TargetSet other, chooseWithGraphs(in, alt, threads, alt_bytes));
+    if (*alt_bytes >= bytes) return Status::ok();
+    if (options.report) {
+      QuantizeReport& r = *options.report;
+      alt_report.grid_bytes = r.grid_bytes;
+      alt_report.no_grid_bytes = r.no_grid_bytes;
+      alt_report.grid_kept = r.grid_kept;
+      r = alt_report;
+    }
+    chosen = std::move(other);
+    bytes = *alt_bytes;
+    return Status::ok();
+  };
   // Each channel weighs its data grid by an order-0 estimate, which does not see the graph
   // predictions across channels (a channel on the grid's step among channels on the bound's
   // step is aimed at through scales): where some channel has a grid, the whole choice is made
@@ -1242,46 +1261,29 @@ Result<TargetSet> quantizeDeltas(const TargetSet& in, const QuantizeOptions& opt
   if (some_grid) {
     QuantizeOptions off = options;
     off.data_grid = false;
-    QuantizeReport off_report;
-    off.report = options.report ? &off_report : nullptr;
+    const uint64_t with_grids = bytes;
     uint64_t off_bytes = 0;
-    MORPHPACK_ASSIGN_OR_RETURN(TargetSet other, chooseWithGraphs(in, off, threads, &off_bytes));
+    MORPHPACK_RETURN_IF_ERROR(alternative(off, &off_bytes));
     if (options.report) {
-      if (off_bytes < bytes) *options.report = off_report;
-      options.report->grid_bytes = bytes;
+      options.report->grid_bytes = with_grids;
       options.report->no_grid_bytes = off_bytes;
-      options.report->grid_kept = off_bytes >= bytes;
-    }
-    if (off_bytes < bytes) {
-      chosen = std::move(other);
-      bytes = off_bytes;
+      options.report->grid_kept = off_bytes >= with_grids;
     }
   }
-  // Where the set kept leaves some channel's grid out (its estimate against the bound's lattice
-  // lost), the set with every grid taken is made too, and kept where it packs smaller (a tie keeps
-  // the first): the estimate of one channel does not see what its step does to the predictions of
-  // the others (Horse at gltfpack's 13-bit error, 0.0737 units: 15,660 bytes against 15,744).
+  // For the same reason, where the set kept leaves some channel's grid out (its estimate against
+  // the bound's lattice lost), the set with every grid taken is made too, and kept where it packs
+  // smaller (Horse at gltfpack's 13-bit error, 0.0737 units: 15,693 bytes, every frame exact,
+  // against 15,744 with five frames' grids left out).
   if (some_grid && gridLeftOut(in, chosen, options)) {
     QuantizeOptions every = options;
     every.data_grid_everywhere = true;
-    QuantizeReport every_report;
-    every.report = options.report ? &every_report : nullptr;
+    const uint64_t weighed = bytes;
     uint64_t every_bytes = 0;
-    MORPHPACK_ASSIGN_OR_RETURN(TargetSet other, chooseWithGraphs(in, every, threads, &every_bytes));
+    MORPHPACK_RETURN_IF_ERROR(alternative(every, &every_bytes));
     if (options.report) {
-      if (every_bytes < bytes) {
-        every_report.grid_bytes = options.report->grid_bytes;
-        every_report.no_grid_bytes = options.report->no_grid_bytes;
-        every_report.grid_kept = options.report->grid_kept;
-        *options.report = every_report;
-      }
-      options.report->weighed_grid_bytes = bytes;
+      options.report->weighed_grid_bytes = weighed;
       options.report->every_grid_bytes = every_bytes;
-      options.report->every_grid_kept = every_bytes < bytes;
-    }
-    if (every_bytes < bytes) {
-      chosen = std::move(other);
-      bytes = every_bytes;
+      options.report->every_grid_kept = every_bytes < weighed;
     }
   }
   // The rate choice picks each entry by estimates of the bits it costs; where the packed file

@@ -34,7 +34,21 @@ struct Slot {
   std::vector<size_t> differing;  // per channel: vertices that differ, before `step`
   std::vector<std::string> warnings;
   std::vector<std::string> files_read;  // by the reader itself (a .gltf's external buffers)
+  std::vector<PrimitivePositions> primitives;  // a glTF target's primitives
 };
+
+// The primitives of a glTF target file that differ from the same primitives of the base, as
+// "mesh M primitive P" (one file per shape exported whole: only one primitive is diffed).
+std::vector<std::string> otherPrimitivesEdited(const std::vector<PrimitivePositions>& base,
+                                               const std::vector<PrimitivePositions>& target) {
+  std::vector<std::string> out;
+  for (const PrimitivePositions& t : target)
+    for (const PrimitivePositions& b : base)
+      if (!b.read && b.mesh_index == t.mesh_index && b.primitive_index == t.primitive_index &&
+          (b.vertex_count != t.vertex_count || b.position_hash != t.position_hash))
+        out.push_back("mesh " + std::to_string(t.mesh_index) + " primitive " + std::to_string(t.primitive_index));
+  return out;
+}
 }  // namespace
 
 void DiffFlags::addTo(CLI::App& app, std::string& output, const char* output_help) {
@@ -141,7 +155,12 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
   const std::string& base_path = inputs[0];
   Result<std::vector<uint8_t>> base_bytes = tool.readFile(base_path);
   if (!base_bytes) return tool.fail(shownPath(base_path), base_bytes.status());
-  Result<Mesh> base = readMesh(base_path, *base_bytes, format, read_options);
+  // A glTF base read by the default choice (no --mesh, --primitive): its other primitives, so
+  // that shape files whose other primitives differ are warned about (they are not diffed).
+  std::vector<PrimitivePositions> base_primitives;
+  MeshReadOptions base_options = read_options;
+  if (read_options.mesh_index < 0 && read_options.primitive_index < 0) base_options.primitives = &base_primitives;
+  Result<Mesh> base = readMesh(base_path, *base_bytes, format, base_options);
   flushWarnings(base_path);
   if (!base) return tool.fail(shownPath(base_path), base.status());
   const bool recompute = flags.normals == "recompute";
@@ -186,6 +205,7 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
       MeshReadOptions ro = target_options;
       ro.warnings = &local.warnings;
       ro.files_read = &local.files_read;
+      if (base_primitives.size() > 1) ro.primitives = &local.primitives;
       if (Status s = readInputInto(targets[i], bytes); !s) {
         local.status = s;
       } else {
@@ -241,6 +261,17 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
     if (!slot.status) {
       joinAll();
       return tool.fail(shownPath(targets[i]), slot.status);
+    }
+    if (std::vector<std::string> edited = otherPrimitivesEdited(base_primitives, slot.primitives); !edited.empty()) {
+      const PrimitivePositions* read = nullptr;
+      for (const PrimitivePositions& b : base_primitives)
+        if (b.read) read = &b;
+      std::string list;
+      for (size_t k = 0; k < edited.size() && k < 3; ++k) list += (k ? ", " : "") + edited[k];
+      if (edited.size() > 3) list += " and " + std::to_string(edited.size() - 3) + " more";
+      tool.warn("'" + shownPath(targets[i]) + "': " + list + (edited.size() == 1 ? " differs" : " differ") +
+                " from the base's too, but only mesh " + std::to_string(read ? read->mesh_index : 0) + " primitive " +
+                std::to_string(read ? read->primitive_index : 0) + " is diffed (run morph-diff once per primitive with --mesh and --primitive)");
     }
     const Target& t = *slot.target;
     for (size_t c = 0; c < t.channels.size(); ++c)

@@ -317,6 +317,26 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
   if (!set) return fail(targets_path, set.status());
   out->set = std::move(*set);
   Result<uint32_t> base = selectBase(out->mesh, out->set, base_index, "'" + targets_path + "'");
+  // A glTF base read by the default choice (the first primitive with targets, else mesh 0
+  // primitive 0) that is not the file's only base: that base records the primitive it was made
+  // from (morph-diff --primitive 1 of shapes exported whole), so that primitive is read instead
+  // where it is the base.
+  if (!base && base.status().code() != ErrorCode::kUsage && isGltfPath(base_path) && read.mesh_index < 0 &&
+      read.primitive_index < 0 && out->set.bases.size() == 1) {
+    const BaseFingerprint& only = out->set.bases[0];
+    if (only.mesh_index != out->mesh.mesh_index || only.primitive_index != out->mesh.primitive_index) {
+      MeshReadOptions again = read;
+      again.mesh_index = int(std::min<uint32_t>(only.mesh_index, INT32_MAX));
+      again.primitive_index = int(std::min<uint32_t>(only.primitive_index, INT32_MAX));
+      if (Result<Mesh> other = readMeshFile(base_path, again)) {
+        if (base_normals_ == "recompute") recomputeNormalsOf(*other, base_path);
+        if (Result<uint32_t> b = selectBase(*other, out->set, base_index, "'" + targets_path + "'")) {
+          out->mesh = std::move(*other);
+          base = b;
+        }
+      }
+    }
+  }
   // A --base out of range is about the command line (the message names the target file); a
   // mesh that matches no base, or several without --base, is the mesh's.
   if (!base) {

@@ -73,6 +73,10 @@ struct Mesh {
   /// when the targets are read from the same file; empty when the file gives none. The glTF
   /// export of targets of this mesh writes them for the targets of those names.
   std::vector<std::pair<std::string, double>> target_weights;
+  /// glTF: the mesh and primitive read (0 for other formats); fingerprintMesh records them, so
+  /// that a tool given the same file as a base mesh reads that primitive again.
+  uint32_t mesh_index = 0;
+  uint32_t primitive_index = 0;
 
   uint32_t vertexCount() const { return static_cast<uint32_t>(positions.size() / 3); }
   uint32_t faceCount() const { return static_cast<uint32_t>(face_sizes.size()); }

@@ -12,6 +12,15 @@
 namespace morphpack {
 
 /// Options for reading meshes.
+/// One primitive of a glTF file, as MeshReadOptions::other_primitives lists it.
+struct PrimitivePositions {
+  uint32_t mesh_index = 0;
+  uint32_t primitive_index = 0;
+  uint32_t vertex_count = 0;
+  uint64_t position_hash = 0;  ///< BaseFingerprint::position_hash of its POSITION values
+  bool read = false;           ///< the primitive readMesh returned
+};
+
 struct MeshReadOptions {
   bool allow_external = false;  ///< glTF: allow buffers outside the file's own folder
   /// glTF readMesh: the mesh to read (-1 = the first mesh with a primitive that has targets,
@@ -36,6 +45,11 @@ struct MeshReadOptions {
   /// readObjLike, which gives the same result and parses only the lines that can differ.
   const std::vector<uint8_t>* like_obj_text = nullptr;
   const Mesh* like_obj_mesh = nullptr;
+  /// glTF readMesh: when set, receives every triangle primitive of the file (in mesh and
+  /// primitive order, the one read marked `read`) with its vertex count and position hash;
+  /// other primitives that cannot be read as triangles are left out and fail nothing. So that a
+  /// caller diffing shape files whole can tell edits to the primitives it does not read.
+  std::vector<PrimitivePositions>* primitives = nullptr;
 };
 
 /// Reads one mesh from `bytes` (the content of `path`; "-" = stdin, then `format_hint` names the
