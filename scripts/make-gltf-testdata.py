@@ -338,6 +338,30 @@ def make_two_part_pair():
                                                                  prim({"POSITION": pos2}, idx)]}]))
 
 
+def make_primitive_choice():
+    """Files whose default primitive is not the one a shape's base records: a base whose morph
+    targets are on mesh 1 with a shape exported without targets (each file's own default choice
+    would be another mesh), and a base whose primitive 0 is lines (the default choice cannot be
+    read) with a shape that moves its triangle primitive 1."""
+    second = [c + (2 if i % 3 == 0 else 0) for i, c in enumerate(QUAD)]
+    moved = second[:3] + [3, 0, 0.5] + second[6:]
+    for name, other, targets in (("mesh1-targets-base.gltf", second, True), ("mesh1-targets-shape.gltf", moved, False)):
+        b = Builder()
+        pos = b.accessor(QUAD, minmax=True)
+        idx = b.accessor(QUAD_IDX, USHORT, "SCALAR")
+        pos2 = b.accessor(other, minmax=True)
+        t = [{"POSITION": b.accessor([0, 0, 0, 0, 0, 0.25] + [0] * 6)}] if targets else None
+        write_json(name, b.gltf([{"name": "face", "primitives": [prim({"POSITION": pos}, idx)]},
+                                 {"name": "eyes", "primitives": [prim({"POSITION": pos2}, idx, t)]}]))
+    for name, tri in (("lines-first-base.gltf", second), ("lines-first-shape.gltf", moved)):
+        b = Builder()
+        line = b.accessor(QUAD, minmax=True)
+        pos = b.accessor(tri, minmax=True)
+        idx = b.accessor(QUAD_IDX, USHORT, "SCALAR")
+        write_json(name, b.gltf([{"name": "rig", "primitives": [prim({"POSITION": line}, None, None, 1),
+                                                                prim({"POSITION": pos}, idx)]}]))
+
+
 def make_external():
     """An external .bin beside the .gltf (allowed) and the same buffer named in forbidden ways."""
     b, pos, idx = quad_builder()
@@ -538,6 +562,7 @@ def main():
     make_nodes()
     make_plain_pair()
     make_two_part_pair()
+    make_primitive_choice()
     make_external()
     make_errors_and_extensions()
     make_draco()

@@ -1066,10 +1066,9 @@ Result<Mesh> readSelectedPrimitive(const Gltf& g, const MeshReadOptions& options
         PrimitivePositions o;
         o.mesh_index = uint32_t(i);
         o.primitive_index = uint32_t(j);
-        o.vertex_count = (read ? mesh : *other).vertexCount();
-        o.position_hash = fingerprintMesh(read ? mesh : *other).position_hash;
         o.read = read;
-        options.primitives->push_back(o);
+        o.positions = std::move(other->positions);
+        options.primitives->push_back(std::move(o));
       }
   }
   mesh.name = meshes[m].name;

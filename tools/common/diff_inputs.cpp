@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <atomic>
+#include <climits>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <condition_variable>
 #include <mutex>
 #include <optional>
@@ -37,16 +41,37 @@ struct Slot {
   std::vector<PrimitivePositions> primitives;  // a glTF target's primitives
 };
 
-// The primitives of a glTF target file that differ from the same primitives of the base, as
-// "mesh M primitive P" (one file per shape exported whole: only one primitive is diffed).
+// The primitives of a glTF target file that move against the same primitives of the base by
+// more than `tolerance` (one file per shape exported whole: only one primitive is diffed), as
+// "mesh M primitive P (moves up to D)" or "... (N vertices, the base's has V)".
 std::vector<std::string> otherPrimitivesEdited(const std::vector<PrimitivePositions>& base,
-                                               const std::vector<PrimitivePositions>& target) {
+                                               const std::vector<PrimitivePositions>& target, double tolerance) {
   std::vector<std::string> out;
   for (const PrimitivePositions& t : target)
-    for (const PrimitivePositions& b : base)
-      if (!b.read && b.mesh_index == t.mesh_index && b.primitive_index == t.primitive_index &&
-          (b.vertex_count != t.vertex_count || b.position_hash != t.position_hash))
-        out.push_back("mesh " + std::to_string(t.mesh_index) + " primitive " + std::to_string(t.primitive_index));
+    for (const PrimitivePositions& b : base) {
+      if (b.read || t.read || b.mesh_index != t.mesh_index || b.primitive_index != t.primitive_index) continue;
+      const std::string label = "mesh " + std::to_string(t.mesh_index) + " primitive " + std::to_string(t.primitive_index);
+      if (b.positions.size() != t.positions.size()) {
+        out.push_back(label + " (" + std::to_string(t.positions.size() / 3) + " vertices, the base's has " +
+                      std::to_string(b.positions.size() / 3) + ")");
+        continue;
+      }
+      double worst2 = 0;
+      for (size_t v = 0; v + 2 < t.positions.size(); v += 3) {
+        double d2 = 0;
+        for (size_t k = 0; k < 3; ++k) {
+          const double d = double(t.positions[v + k]) - double(b.positions[v + k]);
+          d2 += d * d;
+        }
+        worst2 = std::max(worst2, d2);
+      }
+      const double worst = std::sqrt(worst2);
+      if (worst > tolerance) {
+        char text[32];
+        std::snprintf(text, sizeof text, "%.6g", worst);
+        out.push_back(label + " (moves up to " + text + ")");
+      }
+    }
   return out;
 }
 }  // namespace
@@ -155,20 +180,37 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
   const std::string& base_path = inputs[0];
   Result<std::vector<uint8_t>> base_bytes = tool.readFile(base_path);
   if (!base_bytes) return tool.fail(shownPath(base_path), base_bytes.status());
-  // A glTF base read by the default choice (no --mesh, --primitive): its other primitives, so
-  // that shape files whose other primitives differ are warned about (they are not diffed).
+  // A glTF base read without --primitive: its other primitives (with --mesh, those of that
+  // mesh), so that shape files whose other primitives move are warned about (they are not
+  // diffed). A --primitive chosen diffs one primitive on purpose.
   std::vector<PrimitivePositions> base_primitives;
   MeshReadOptions base_options = read_options;
-  if (read_options.mesh_index < 0 && read_options.primitive_index < 0) base_options.primitives = &base_primitives;
+  if (read_options.primitive_index < 0) base_options.primitives = &base_primitives;
   Result<Mesh> base = readMesh(base_path, *base_bytes, format, base_options);
   flushWarnings(base_path);
   if (!base) return tool.fail(shownPath(base_path), base.status());
+  const std::string base_format = format.empty() ? pathExtension(base_path) : format;
+  const bool gltf_base = base_format == "gltf" || base_format == "glb";
+  for (PrimitivePositions& p : base_primitives)
+    if (p.read) p.positions.clear();
+  base_primitives.erase(std::remove_if(base_primitives.begin(), base_primitives.end(),
+                                       [&](const PrimitivePositions& p) {
+                                         return !p.read && read_options.mesh_index >= 0 &&
+                                                p.mesh_index != uint32_t(read_options.mesh_index);
+                                       }),
+                        base_primitives.end());
   const bool recompute = flags.normals == "recompute";
   // OBJ targets exported with their base mostly repeat its text but for the `v` lines: they are
   // read against the base's text and mesh as read (readObjLike; the same result, less parsing).
   // Not with --normals recompute, which changes the base below.
   MeshReadOptions target_options = read_options;
-  const bool obj_base = (format.empty() ? pathExtension(base_path) : format) == "obj";
+  // glTF shapes are read at the base's primitive (each file's own default choice could differ:
+  // a base with targets and shapes exported without them).
+  if (gltf_base) {
+    target_options.mesh_index = int(std::min<uint32_t>(base->mesh_index, INT32_MAX));
+    target_options.primitive_index = int(std::min<uint32_t>(base->primitive_index, INT32_MAX));
+  }
+  const bool obj_base = base_format == "obj";
   if (obj_base && !recompute) {
     target_options.like_obj_text = &*base_bytes;
     target_options.like_obj_mesh = &*base;
@@ -205,7 +247,7 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
       MeshReadOptions ro = target_options;
       ro.warnings = &local.warnings;
       ro.files_read = &local.files_read;
-      if (base_primitives.size() > 1) ro.primitives = &local.primitives;
+      if (base_primitives.size() > 1) ro.primitives = &local.primitives;  // (for glTF targets)
       if (Status s = readInputInto(targets[i], bytes); !s) {
         local.status = s;
       } else {
@@ -262,16 +304,15 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
       joinAll();
       return tool.fail(shownPath(targets[i]), slot.status);
     }
-    if (std::vector<std::string> edited = otherPrimitivesEdited(base_primitives, slot.primitives); !edited.empty()) {
-      const PrimitivePositions* read = nullptr;
-      for (const PrimitivePositions& b : base_primitives)
-        if (b.read) read = &b;
+    const double tolerance = flags.other_primitive_tolerance ? flags.other_primitive_tolerance(fingerprint) : 0.0;
+    if (std::vector<std::string> edited = otherPrimitivesEdited(base_primitives, slot.primitives, tolerance);
+        !edited.empty()) {
       std::string list;
       for (size_t k = 0; k < edited.size() && k < 3; ++k) list += (k ? ", " : "") + edited[k];
       if (edited.size() > 3) list += " and " + std::to_string(edited.size() - 3) + " more";
       tool.warn("'" + shownPath(targets[i]) + "': " + list + (edited.size() == 1 ? " differs" : " differ") +
-                " from the base's too, but only mesh " + std::to_string(read ? read->mesh_index : 0) + " primitive " +
-                std::to_string(read ? read->primitive_index : 0) + " is diffed (run morph-diff once per primitive with --mesh and --primitive)");
+                " from the base's too, but only mesh " + std::to_string(base->mesh_index) + " primitive " +
+                std::to_string(base->primitive_index) + " is diffed (run morph-diff once per primitive with --mesh and --primitive)");
     }
     const Target& t = *slot.target;
     for (size_t c = 0; c < t.channels.size(); ++c)

@@ -21,6 +21,10 @@ struct DiffFlags {
   std::string format;               ///< --format (default: each file's extension)
   std::string normals = "file";     ///< --normals: "file" or "recompute"
   MeshReadOptions read_options;     ///< --allow-external, --mesh, --primitive
+  /// glTF shapes read whole: another primitive of a shape file that moves against the base's by
+  /// no more than this (model units; given the base read) is not warned about (morph-build: what
+  /// its threshold and error bound drop). None: any move is.
+  std::function<double(const BaseFingerprint& base)> other_primitive_tolerance;
 
   /// Adds the positional inputs, -o/--output (bound to `output`, described by `output_help`),
   /// --name, --channels, --normals, --format, --allow-external, --mesh and --primitive to

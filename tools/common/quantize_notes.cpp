@@ -65,11 +65,10 @@ void noteQuantizeChoice(const Tool& tool, const QuantizeReport& report) {
     tool.note(report.every_grid_kept
                   ? "data grid: every channel on its grid, " + std::to_string(report.every_grid_bytes) +
                         " packed bytes against " + std::to_string(report.weighed_grid_bytes) +
-                        " with each channel's grid weighed on its own"
-                  : "data grid: each channel's grid weighed on its own, " +
-                        std::to_string(report.weighed_grid_bytes) +
-                        " packed bytes against " + std::to_string(report.every_grid_bytes) +
-                        " with every channel on its grid");
+                        " for the set chosen above (some grids left out)"
+                  : "data grid: the set chosen above (some grids left out), " +
+                        std::to_string(report.weighed_grid_bytes) + " packed bytes against " +
+                        std::to_string(report.every_grid_bytes) + " with every channel on its grid");
   if (report.rate_bytes > 0)
     tool.note(report.nearest_kept ? "--rounding rate: the nearest integers, " + std::to_string(report.nearest_bytes) +
                                         " packed bytes against " + std::to_string(report.rate_bytes) +

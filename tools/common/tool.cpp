@@ -228,7 +228,7 @@ void Tool::addBaseInputOptions(MeshReadOptions* options, int64_t* base_index) {
   // where a mesh goes (--base takes a mesh file in morph-quantize, morph-pack and morph-build).
   const CLI::Validator base_index_check(
       [](std::string& value) -> std::string {
-        const bool digits = !value.empty() && value.size() <= 10 &&
+        const bool digits = !value.empty() && value.size() <= 18 &&
                             value.find_first_not_of("0123456789") == std::string::npos;
         if (digits) return {};
         return "expected a base index of the target file (0, 1, ...), got '" + value +
@@ -292,51 +292,74 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
                              BaseAndTargets* out) {
   if (sameFile(out_path, base_path) || sameFile(out_path, targets_path))
     return usage("the output '" + out_path + "' is also an input");
-  MeshReadOptions read = options;
+  const bool gltf = isGltfPath(base_path);
+  // Without --mesh and --primitive a glTF base is read at the primitive its base records where
+  // that is needed (the default choice, the first primitive with targets, may be another base's
+  // or another file's layout): first the one --base N names, else the default choice; and where
+  // the mesh read is not the base (or cannot be read) but the base the target file means (--base
+  // N, or its only base) records another primitive, that one. A recorded primitive that is not
+  // in the file, or not the base, changes nothing: the file may be another export of the same
+  // geometry (morph-gltf's own, of one mesh).
+  const bool chosen = options.mesh_index >= 0 || options.primitive_index >= 0;
+  auto atPrimitive = [&](uint32_t mesh, uint32_t primitive) {
+    MeshReadOptions o = options;
+    o.mesh_index = int(std::min<uint32_t>(mesh, INT32_MAX));
+    o.primitive_index = int(std::min<uint32_t>(primitive, INT32_MAX));
+    return o;
+  };
   std::optional<Result<std::vector<uint8_t>>> target_bytes;  // read once, for both uses
-  if (isGltfPath(base_path)) {
-    // --base N names a base, which records its glTF mesh and primitive: read that one (a plain
-    // read gives the first primitive with targets, which may be another base's).
-    if (base_index >= 0 && options.mesh_index < 0 && options.primitive_index < 0 && targets_path != "-") {
+  std::optional<MeshReadOptions> recorded;
+  if (gltf) {
+    if (base_index >= 0 && !chosen && targets_path != "-") {
       rt::TargetFile file;
       target_bytes = readInput(targets_path);  // a failure is reported below, after the mesh's
       const Result<std::vector<uint8_t>>& bytes = *target_bytes;
-      if (bytes && file.open(bytes->data(), bytes->size(), nullptr) && uint64_t(base_index) < file.baseCount()) {
-        read.mesh_index = int(std::min<uint32_t>(file.base(uint32_t(base_index)).mesh_index, INT32_MAX));
-        read.primitive_index = int(std::min<uint32_t>(file.base(uint32_t(base_index)).primitive_index, INT32_MAX));
-      }
+      if (bytes && file.open(bytes->data(), bytes->size(), nullptr) && uint64_t(base_index) < file.baseCount())
+        recorded = atPrimitive(file.base(uint32_t(base_index)).mesh_index, file.base(uint32_t(base_index)).primitive_index);
     }
     gltf_base_paths_.push_back(base_path);
   }
-  Result<Mesh> mesh = readMeshFile(base_path, read);
-  if (!mesh) return fail(base_path, mesh.status());
-  out->mesh = std::move(*mesh);
-  if (base_normals_ == "recompute") recomputeNormalsOf(out->mesh, base_path);
+  auto readBase = [&](const MeshReadOptions& o) -> Result<Mesh> {
+    MORPHPACK_ASSIGN_OR_RETURN(Mesh m, readMeshFile(base_path, o));
+    if (base_normals_ == "recompute") recomputeNormalsOf(m, base_path);
+    return m;
+  };
+  Result<Mesh> mesh = recorded ? readBase(*recorded) : readBase(options);
+  bool read_recorded = recorded && mesh;
+  if (!mesh && recorded) mesh = readBase(options);
+  // A glTF mesh that cannot be read by the default choice may still be read at the primitive
+  // the target file records: the failure is reported only if that does not give the base.
+  if (!mesh && (!gltf || chosen)) return fail(base_path, mesh.status());
+  const Status mesh_status = mesh ? Status::ok() : mesh.status();
+  if (mesh) out->mesh = std::move(*mesh);
   addBaseMesh(out->mesh);
   Result<TargetSet> set = readTargets(targets_path, nullptr, target_bytes ? &*target_bytes : nullptr);
-  if (!set) return fail(targets_path, set.status());
+  if (!set) return fail(mesh_status ? targets_path : base_path, mesh_status ? set.status() : mesh_status);
   out->set = std::move(*set);
-  Result<uint32_t> base = selectBase(out->mesh, out->set, base_index, "'" + targets_path + "'");
-  // A glTF base read by the default choice (the first primitive with targets, else mesh 0
-  // primitive 0) that is not the file's only base: that base records the primitive it was made
-  // from (morph-diff --primitive 1 of shapes exported whole), so that primitive is read instead
-  // where it is the base.
-  if (!base && base.status().code() != ErrorCode::kUsage && isGltfPath(base_path) && read.mesh_index < 0 &&
-      read.primitive_index < 0 && out->set.bases.size() == 1) {
-    const BaseFingerprint& only = out->set.bases[0];
-    if (only.mesh_index != out->mesh.mesh_index || only.primitive_index != out->mesh.primitive_index) {
-      MeshReadOptions again = read;
-      again.mesh_index = int(std::min<uint32_t>(only.mesh_index, INT32_MAX));
-      again.primitive_index = int(std::min<uint32_t>(only.primitive_index, INT32_MAX));
-      if (Result<Mesh> other = readMeshFile(base_path, again)) {
-        if (base_normals_ == "recompute") recomputeNormalsOf(*other, base_path);
-        if (Result<uint32_t> b = selectBase(*other, out->set, base_index, "'" + targets_path + "'")) {
-          out->mesh = std::move(*other);
-          base = b;
-        }
+  Result<uint32_t> base = mesh_status ? selectBase(out->mesh, out->set, base_index, "'" + targets_path + "'")
+                                      : Result<uint32_t>(mesh_status);
+  if (!base && base.status().code() != ErrorCode::kUsage && gltf && !chosen) {
+    const BaseFingerprint* wanted = nullptr;
+    if (base_index >= 0 && uint64_t(base_index) < out->set.bases.size())
+      wanted = &out->set.bases[size_t(base_index)];
+    else if (base_index < 0 && out->set.bases.size() == 1)
+      wanted = &out->set.bases[0];
+    std::vector<MeshReadOptions> retry;
+    if (read_recorded) retry.push_back(options);  // the recorded primitive is not the base here
+    if (wanted && (!mesh_status || wanted->mesh_index != out->mesh.mesh_index ||
+                   wanted->primitive_index != out->mesh.primitive_index))
+      retry.push_back(atPrimitive(wanted->mesh_index, wanted->primitive_index));
+    for (const MeshReadOptions& o : retry) {
+      Result<Mesh> other = readBase(o);
+      if (!other) continue;
+      if (Result<uint32_t> b = selectBase(*other, out->set, base_index, "'" + targets_path + "'")) {
+        out->mesh = std::move(*other);
+        base = b;
+        break;
       }
     }
   }
+  if (!base && !mesh_status) return fail(base_path, mesh_status);
   // A --base out of range is about the command line (the message names the target file); a
   // mesh that matches no base, or several without --base, is the mesh's.
   if (!base) {

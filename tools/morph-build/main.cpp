@@ -207,6 +207,14 @@ int main(int argc, char** argv) {
       return e && e->encodeWaiting();
     };
   }
+  // Another primitive of a glTF shape file that moves no more than the threshold or the error
+  // bound drops is not warned about.
+  flags.other_primitive_tolerance = [&](const BaseFingerprint& fp) {
+    const double d = fp.diagonal();
+    double t = threshold ? (topt.relative ? topt.position * d : topt.position) : 0.0;
+    if (qopt.max_error > 0) t = std::max(t, qopt.relative ? qopt.max_error * d : qopt.max_error);
+    return t;
+  };
   if (int rc = diffInputs(tool, flags, output, threads, step, set, &base, &observer); rc >= 0) return rc;
   if (aim_graph) {
     Result<PredictionGraph> g = buildPredictionGraph(base);

@@ -12,13 +12,12 @@
 namespace morphpack {
 
 /// Options for reading meshes.
-/// One primitive of a glTF file, as MeshReadOptions::other_primitives lists it.
+/// One primitive of a glTF file, as MeshReadOptions::primitives lists it.
 struct PrimitivePositions {
   uint32_t mesh_index = 0;
   uint32_t primitive_index = 0;
-  uint32_t vertex_count = 0;
-  uint64_t position_hash = 0;  ///< BaseFingerprint::position_hash of its POSITION values
-  bool read = false;           ///< the primitive readMesh returned
+  bool read = false;             ///< the primitive readMesh returned (its positions not copied)
+  std::vector<float> positions;  ///< 3 floats a vertex, as read (empty for the one read)
 };
 
 struct MeshReadOptions {
@@ -46,9 +45,9 @@ struct MeshReadOptions {
   const std::vector<uint8_t>* like_obj_text = nullptr;
   const Mesh* like_obj_mesh = nullptr;
   /// glTF readMesh: when set, receives every triangle primitive of the file (in mesh and
-  /// primitive order, the one read marked `read`) with its vertex count and position hash;
-  /// other primitives that cannot be read as triangles are left out and fail nothing. So that a
-  /// caller diffing shape files whole can tell edits to the primitives it does not read.
+  /// primitive order, the one read marked `read`) with the positions of the others; primitives
+  /// that cannot be read as triangles are left out and fail nothing. So that a caller diffing
+  /// shape files whole can tell edits to the primitives it does not read.
   std::vector<PrimitivePositions>* primitives = nullptr;
 };
 
