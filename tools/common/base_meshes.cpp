@@ -2,17 +2,28 @@
 
 namespace morphpack {
 
-int readMeshFiles(const Tool& tool, const std::vector<std::string>& paths, std::vector<Mesh>& out) {
+int readMeshFiles(const Tool& tool, const std::vector<std::string>& paths, std::vector<Mesh>& out,
+                  std::vector<Status>* deferred) {
   for (const std::string& path : paths) {
     Result<Mesh> mesh = tool.readMeshFile(path, MeshReadOptions{});
+    // A glTF whose default primitive cannot be read may still hold the primitives its bases
+    // name: readBaseMeshes reports the failure where none of them is there.
+    if (!mesh && deferred && Tool::isGltfPath(path) && mesh.status().code() != ErrorCode::kIo) {
+      deferred->resize(out.size(), Status::ok());
+      deferred->push_back(mesh.status());
+      out.emplace_back();
+      continue;
+    }
     if (!mesh) return tool.fail(path, mesh.status());
     out.push_back(std::move(mesh).value());
   }
+  if (deferred) deferred->resize(out.size(), Status::ok());
   return -1;
 }
 
 int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths, const std::vector<Mesh>& plain,
-                   const std::vector<BaseFingerprint>& bases, std::vector<Mesh>& out) {
+                   const std::vector<BaseFingerprint>& bases, std::vector<Mesh>& out,
+                   const std::vector<Status>* deferred) {
   auto matches = [&](const Mesh& m) {
     const BaseFingerprint fp = fingerprintMesh(m);
     for (const BaseFingerprint& b : bases)
@@ -28,7 +39,8 @@ int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths, cons
   for (size_t i = 0; i < paths.size(); ++i) {
     const std::string& path = paths[i];
     const Mesh& mesh = plain[i];
-    bool found = matches(mesh);
+    const bool unread = deferred && i < deferred->size() && !(*deferred)[i];
+    bool found = !unread && matches(mesh);
     if (found && !taken(mesh)) out.push_back(mesh);
     if (Tool::isGltfPath(path) && !bases.empty()) {
       std::vector<std::pair<uint32_t, uint32_t>> primitives;
@@ -41,6 +53,7 @@ int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths, cons
         if (!taken(*primitive)) out.push_back(std::move(primitive).value());
       }
     }
+    if (!found && unread) return tool.fail(path, (*deferred)[i]);
     if (!found)
       return tool.fail(path, invalidInput("base mesh (" + std::to_string(fingerprintMesh(mesh).vertex_count) +
                                           " vertices) matches no base of the targets (vertex count, "

@@ -15,7 +15,11 @@ namespace morphpack {
 /// one each, in order, into `out`. Returns -1 on success, else the exit code after printing the
 /// error. (morph-pack and morph-quantize read their --base meshes first and hand them to
 /// Tool::addBaseMesh, for inputs whose prediction graphs are derived from those meshes.)
-int readMeshFiles(const Tool& tool, const std::vector<std::string>& paths, std::vector<Mesh>& out);
+/// With `deferred`, a glTF/GLB whose plain read fails (a default primitive of lines) is no
+/// error yet: it gets an empty mesh in `out` and its failure in (*deferred)[i] (ok for the
+/// others), for readBaseMeshes, which reads the primitives the bases name.
+int readMeshFiles(const Tool& tool, const std::vector<std::string>& paths, std::vector<Mesh>& out,
+                  std::vector<Status>* deferred = nullptr);
 
 /// Of the meshes of `paths`, `plain[i]` being the plain read of `paths[i]` (readMeshFiles),
 /// keeps those that match a base of `bases` (vertex count, position and topology hash), each
@@ -23,8 +27,11 @@ int readMeshFiles(const Tool& tool, const std::vector<std::string>& paths, std::
 /// plain read gives, every primitive named by a base of `bases` (its source mesh and primitive
 /// index) that matches that base is taken (read through Tool::readMeshFile, so --depfile
 /// records them), so one path covers a multi-primitive file. Returns -1 on success, else the
-/// exit code after printing the error (a file that matches no base: kInvalidInput naming it).
+/// exit code after printing the error (a file that matches no base: kInvalidInput naming it; one
+/// whose plain read failed, `deferred` of readMeshFiles, and none of whose primitives named is a
+/// base: that failure).
 int readBaseMeshes(const Tool& tool, const std::vector<std::string>& paths, const std::vector<Mesh>& plain,
-                   const std::vector<BaseFingerprint>& bases, std::vector<Mesh>& out);
+                   const std::vector<BaseFingerprint>& bases, std::vector<Mesh>& out,
+                   const std::vector<Status>* deferred = nullptr);
 
 }  // namespace morphpack

@@ -38,7 +38,8 @@ struct Slot {
   std::vector<size_t> differing;  // per channel: vertices that differ, before `step`
   std::vector<std::string> warnings;
   std::vector<std::string> files_read;  // by the reader itself (a .gltf's external buffers)
-  std::vector<PrimitivePositions> primitives;  // a glTF target's primitives
+  std::vector<PrimitivePositions> primitives;  // a glTF target's primitives, while it is diffed
+  std::vector<std::string> edited;             // the other primitives that move (otherPrimitivesEdited)
 };
 
 // The primitives of a glTF target file that move against the same primitives of the base by
@@ -251,7 +252,19 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
       if (Status s = readInputInto(targets[i], bytes); !s) {
         local.status = s;
       } else {
+        const size_t warnings = local.warnings.size();
         Result<Mesh> mesh = readMesh(targets[i], bytes, format, ro);
+        // A shape file without the base's mesh or primitive (a one-mesh export of the shape):
+        // its own default choice, as the base's selection does not apply to it.
+        if (!mesh && gltf_base && mesh.status().code() == ErrorCode::kUsage &&
+            (ro.mesh_index != read_options.mesh_index || ro.primitive_index != read_options.primitive_index)) {
+          MeshReadOptions own = ro;
+          own.mesh_index = read_options.mesh_index;
+          own.primitive_index = read_options.primitive_index;
+          local.warnings.resize(warnings);
+          Result<Mesh> again = readMesh(targets[i], bytes, format, own);
+          if (again) mesh = std::move(again);
+        }
         if (mesh && recompute) recomputeNormals(*mesh);
         if (!mesh) {
           local.status = mesh.status();
@@ -262,6 +275,10 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
             local.status = t.status();
           } else {
             for (const Channel& c : t->channels) local.differing.push_back(c.indices.size());
+            const double tolerance =
+                flags.other_primitive_tolerance ? flags.other_primitive_tolerance(fingerprint) : 0.0;
+            local.edited = otherPrimitivesEdited(base_primitives, local.primitives, tolerance);
+            local.primitives = {};  // only the sparse result and the names are kept
             if (step) local.status = step(*t, fingerprint);
             if (local.status) local.target = std::move(*t);
           }
@@ -304,9 +321,7 @@ int diffInputs(const Tool& tool, DiffFlags& flags, const std::string& output, un
       joinAll();
       return tool.fail(shownPath(targets[i]), slot.status);
     }
-    const double tolerance = flags.other_primitive_tolerance ? flags.other_primitive_tolerance(fingerprint) : 0.0;
-    if (std::vector<std::string> edited = otherPrimitivesEdited(base_primitives, slot.primitives, tolerance);
-        !edited.empty()) {
+    if (const std::vector<std::string>& edited = slot.edited; !edited.empty()) {
       std::string list;
       for (size_t k = 0; k < edited.size() && k < 3; ++k) list += (k ? ", " : "") + edited[k];
       if (edited.size() > 3) list += " and " + std::to_string(edited.size() - 3) + " more";

@@ -319,11 +319,9 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
     }
     gltf_base_paths_.push_back(base_path);
   }
-  auto readBase = [&](const MeshReadOptions& o) -> Result<Mesh> {
-    MORPHPACK_ASSIGN_OR_RETURN(Mesh m, readMeshFile(base_path, o));
-    if (base_normals_ == "recompute") recomputeNormalsOf(m, base_path);
-    return m;
-  };
+  // (--normals recompute changes no fingerprint: the normals are recomputed once the mesh is
+  // chosen, so that a primitive tried and left warns about nothing.)
+  auto readBase = [&](const MeshReadOptions& o) { return readMeshFile(base_path, o); };
   Result<Mesh> mesh = recorded ? readBase(*recorded) : readBase(options);
   bool read_recorded = recorded && mesh;
   if (!mesh && recorded) mesh = readBase(options);
@@ -359,7 +357,14 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
       }
     }
   }
-  if (!base && !mesh_status) return fail(base_path, mesh_status);
+  if (!base && !mesh_status) {
+    // A --base out of range is still said first, as when the mesh can be read.
+    if (base_index >= 0) {
+      Result<uint32_t> range = selectBase(out->mesh, out->set, base_index, "'" + targets_path + "'");
+      if (!range && range.status().code() == ErrorCode::kUsage) return usage(range.status().message());
+    }
+    return fail(base_path, mesh_status);
+  }
   // A --base out of range is about the command line (the message names the target file); a
   // mesh that matches no base, or several without --base, is the mesh's.
   if (!base) {
@@ -369,6 +374,7 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
     return fail(base_path, base.status());
   }
   out->base = *base;
+  if (base_normals_ == "recompute") recomputeNormalsOf(out->mesh, base_path);
   return -1;
 }
 
@@ -378,6 +384,12 @@ Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* inf
     base_meshes_read_ = true;
     for (const std::string& p : base_mesh_paths_) {
       Result<Mesh> mesh = readMeshFile(p, MeshReadOptions{});
+      // A glTF whose default primitive cannot be read (lines first) may still hold the
+      // primitives the bases name (below): its failure stands only where none of them is there.
+      if (!mesh && isGltfPath(p) && mesh.status().code() != ErrorCode::kIo) {
+        unread_base_meshes_.emplace_back(p, mesh.status());
+        continue;
+      }
       if (!mesh) {
         failed_path_ = p;
         return mesh.status();
@@ -416,10 +428,18 @@ Result<TargetSet> Tool::readTargets(const std::string& path, TargetFileInfo* inf
         if (!mesh) continue;  // not in this file: the reader names the base that lacks its mesh
         const BaseFingerprint fp = fingerprintMesh(*mesh);
         if (fp.vertex_count == base.vertex_count && fp.position_hash == base.position_hash &&
-            fp.topology_hash == base.topology_hash)
+            fp.topology_hash == base.topology_hash) {
           base_mesh_files_.push_back(std::move(mesh).value());
+          unread_base_meshes_.erase(std::remove_if(unread_base_meshes_.begin(), unread_base_meshes_.end(),
+                                                   [&](const auto& u) { return u.first == p; }),
+                                    unread_base_meshes_.end());
+        }
       }
     }
+  }
+  if (!unread_base_meshes_.empty()) {
+    failed_path_ = unread_base_meshes_.front().first;
+    return unread_base_meshes_.front().second;
   }
   ReadOptions options;
   options.base_meshes = base_meshes_given_;

@@ -229,6 +229,9 @@ class Tool {
   mutable std::vector<std::string> replaceable_inputs_;  // target files, with output_over_targets_
   std::vector<std::string> base_mesh_paths_;     // --base-mesh
   std::vector<std::string> gltf_base_paths_;     // readBaseAndTargets' glTF mesh, for derived graphs
+  // --base-mesh glTF files whose plain read failed, with the failure, until a primitive a base
+  // names is read from them (readTargets)
+  mutable std::vector<std::pair<std::string, Status>> unread_base_meshes_;
   mutable bool base_meshes_read_ = false;         // base_mesh_paths_ read into base_mesh_files_
   mutable std::vector<Mesh> base_mesh_files_;     // the --base-mesh meshes
   // (path, mesh, primitive) of the glTF primitives readTargets has tried for derived graphs.

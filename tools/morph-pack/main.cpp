@@ -65,8 +65,10 @@ int main(int argc, char** argv) {
 
   // The --base meshes also give the graphs of inputs packed with --graph faces.
   std::vector<Mesh> base_files;
-  if (int rc = readMeshFiles(tool, base_paths, base_files); rc >= 0) return rc;
-  for (const Mesh& m : base_files) tool.addBaseMesh(m);
+  std::vector<Status> unread;  // glTF files whose default primitive cannot be read
+  if (int rc = readMeshFiles(tool, base_paths, base_files, &unread); rc >= 0) return rc;
+  for (size_t i = 0; i < base_files.size(); ++i)
+    if (unread[i]) tool.addBaseMesh(base_files[i]);
   std::vector<TargetSet> sets;
   for (size_t i = 0; i < inputs.size(); ++i) {
     tool.progress("reading", i, inputs.size());
@@ -84,7 +86,7 @@ int main(int argc, char** argv) {
   }
   // Each --base file gives the meshes (for a glTF, the primitives) that match a base.
   std::vector<Mesh> bases;
-  if (int rc = readBaseMeshes(tool, base_paths, base_files, merged->bases, bases); rc >= 0) return rc;
+  if (int rc = readBaseMeshes(tool, base_paths, base_files, merged->bases, bases, &unread); rc >= 0) return rc;
   for (const Mesh& m : bases) wo.prediction_bases.push_back(&m);
   WriteReport report;
   wo.report = &report;

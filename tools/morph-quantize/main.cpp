@@ -141,13 +141,15 @@ int main(int argc, char** argv) {
 
   // The --base meshes also give the graphs of an input packed with --graph faces.
   std::vector<Mesh> base_files;
-  if (int rc = readMeshFiles(tool, base_paths, base_files); rc >= 0) return rc;
-  for (const Mesh& m : base_files) tool.addBaseMesh(m);
+  std::vector<Status> unread;  // glTF files whose default primitive cannot be read
+  if (int rc = readMeshFiles(tool, base_paths, base_files, &unread); rc >= 0) return rc;
+  for (size_t i = 0; i < base_files.size(); ++i)
+    if (unread[i]) tool.addBaseMesh(base_files[i]);
   Result<TargetSet> in = tool.readTargets(input);
   if (!in) return tool.fail(input, in.status());
   // Each base takes the graph of the first --base mesh that matches it, as morph-pack does.
   std::vector<Mesh> meshes;
-  if (int rc = readBaseMeshes(tool, base_paths, base_files, in->bases, meshes); rc >= 0) return rc;
+  if (int rc = readBaseMeshes(tool, base_paths, base_files, in->bases, meshes, &unread); rc >= 0) return rc;
   std::vector<PredictionGraph> graphs;
   for (const Mesh& m : meshes) {
     Result<PredictionGraph> g = buildPredictionGraph(m);
