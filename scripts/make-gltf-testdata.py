@@ -131,6 +131,9 @@ def write_glb(name, doc, binary):
 # A unit quad in the xy plane: 4 vertices, 2 triangles.
 QUAD = [0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0]
 QUAD_IDX = [0, 1, 2, 0, 2, 3]
+# The same quad 2 units along x (a second part of a mesh), and that quad with vertex 1 raised.
+SECOND_QUAD = [c + (2 if i % 3 == 0 else 0) for i, c in enumerate(QUAD)]
+SECOND_QUAD_MOVED = SECOND_QUAD[:3] + [3, 0, 0.5] + SECOND_QUAD[6:]
 
 
 def prim(attributes, indices=None, targets=None, mode=None):
@@ -326,10 +329,9 @@ def make_two_part_pair():
     """A base of one mesh with two primitives (a face quad and a second quad beside it, as a
     head and its eyes) and a shape exported whole from the same scene, one file per shape, that
     moves a vertex of each primitive: morph-diff diffs the first and warns about the second."""
-    second = [c + (2 if i % 3 == 0 else 0) for i, c in enumerate(QUAD)]
     moved_first = QUAD[:6] + [1, 1.25, 0] + QUAD[9:]
-    moved_second = second[:3] + [3, 0, 0.5] + second[6:]
-    for name, first, other in (("two-part-base.gltf", QUAD, second), ("two-part-smile.gltf", moved_first, moved_second)):
+    for name, first, other in (("two-part-base.gltf", QUAD, SECOND_QUAD),
+                               ("two-part-smile.gltf", moved_first, SECOND_QUAD_MOVED)):
         b = Builder()
         pos = b.accessor(first, minmax=True)
         idx = b.accessor(QUAD_IDX, USHORT, "SCALAR")
@@ -343,9 +345,8 @@ def make_primitive_choice():
     targets are on mesh 1 with a shape exported without targets (each file's own default choice
     would be another mesh), and a base whose primitive 0 is lines (the default choice cannot be
     read) with a shape that moves its triangle primitive 1."""
-    second = [c + (2 if i % 3 == 0 else 0) for i, c in enumerate(QUAD)]
-    moved = second[:3] + [3, 0, 0.5] + second[6:]
-    for name, other, targets in (("mesh1-targets-base.gltf", second, True), ("mesh1-targets-shape.gltf", moved, False)):
+    for name, other, targets in (("mesh1-targets-base.gltf", SECOND_QUAD, True),
+                                 ("mesh1-targets-shape.gltf", SECOND_QUAD_MOVED, False)):
         b = Builder()
         pos = b.accessor(QUAD, minmax=True)
         idx = b.accessor(QUAD_IDX, USHORT, "SCALAR")
@@ -353,7 +354,7 @@ def make_primitive_choice():
         t = [{"POSITION": b.accessor([0, 0, 0, 0, 0, 0.25] + [0] * 6)}] if targets else None
         write_json(name, b.gltf([{"name": "face", "primitives": [prim({"POSITION": pos}, idx)]},
                                  {"name": "eyes", "primitives": [prim({"POSITION": pos2}, idx, t)]}]))
-    for name, tri in (("lines-first-base.gltf", second), ("lines-first-shape.gltf", moved)):
+    for name, tri in (("lines-first-base.gltf", SECOND_QUAD), ("lines-first-shape.gltf", SECOND_QUAD_MOVED)):
         b = Builder()
         line = b.accessor(QUAD, minmax=True)
         pos = b.accessor(tri, minmax=True)
