@@ -325,6 +325,15 @@ def make_plain_pair():
         write_json(name, b.gltf([{"name": "face", "primitives": [prim({"POSITION": pos, "NORMAL": nrm}, idx)]}]))
 
 
+def two_quads(first, other):
+    """A Builder holding two quads' positions (accessors 0 and 2) and their shared indices (1)."""
+    b = Builder()
+    pos = b.accessor(first, minmax=True)
+    idx = b.accessor(QUAD_IDX, USHORT, "SCALAR")
+    pos2 = b.accessor(other, minmax=True)
+    return b, pos, idx, pos2
+
+
 def make_two_part_pair():
     """A base of one mesh with two primitives (a face quad and a second quad beside it, as a
     head and its eyes) and a shape exported whole from the same scene, one file per shape, that
@@ -332,10 +341,7 @@ def make_two_part_pair():
     moved_first = QUAD[:6] + [1, 1.25, 0] + QUAD[9:]
     for name, first, other in (("two-part-base.gltf", QUAD, SECOND_QUAD),
                                ("two-part-smile.gltf", moved_first, SECOND_QUAD_MOVED)):
-        b = Builder()
-        pos = b.accessor(first, minmax=True)
-        idx = b.accessor(QUAD_IDX, USHORT, "SCALAR")
-        pos2 = b.accessor(other, minmax=True)
+        b, pos, idx, pos2 = two_quads(first, other)
         write_json(name, b.gltf([{"name": "head", "primitives": [prim({"POSITION": pos}, idx),
                                                                  prim({"POSITION": pos2}, idx)]}]))
 
@@ -347,10 +353,7 @@ def make_primitive_choice():
     read) with a shape that moves its triangle primitive 1."""
     for name, other, targets in (("mesh1-targets-base.gltf", SECOND_QUAD, True),
                                  ("mesh1-targets-shape.gltf", SECOND_QUAD_MOVED, False)):
-        b = Builder()
-        pos = b.accessor(QUAD, minmax=True)
-        idx = b.accessor(QUAD_IDX, USHORT, "SCALAR")
-        pos2 = b.accessor(other, minmax=True)
+        b, pos, idx, pos2 = two_quads(QUAD, other)
         t = [{"POSITION": b.accessor([0, 0, 0, 0, 0, 0.25] + [0] * 6)}] if targets else None
         write_json(name, b.gltf([{"name": "face", "primitives": [prim({"POSITION": pos}, idx)]},
                                  {"name": "eyes", "primitives": [prim({"POSITION": pos2}, idx, t)]}]))
