@@ -344,8 +344,13 @@ int Tool::readBaseAndTargets(const std::string& base_path, const MeshReadOptions
       wanted = &out->set.bases[0];
     std::vector<MeshReadOptions> retry;
     if (read_recorded) retry.push_back(options);  // the recorded primitive is not the base here
-    if (wanted && (!mesh_status || wanted->mesh_index != out->mesh.mesh_index ||
-                   wanted->primitive_index != out->mesh.primitive_index))
+    // (not the recorded primitive again where reading it failed above)
+    const bool failed_before = recorded && !read_recorded && wanted &&
+                               recorded->mesh_index == int(std::min<uint32_t>(wanted->mesh_index, INT32_MAX)) &&
+                               recorded->primitive_index == int(std::min<uint32_t>(wanted->primitive_index, INT32_MAX));
+    if (wanted && !failed_before &&
+        (!mesh_status || wanted->mesh_index != out->mesh.mesh_index ||
+         wanted->primitive_index != out->mesh.primitive_index))
       retry.push_back(atPrimitive(wanted->mesh_index, wanted->primitive_index));
     for (const MeshReadOptions& o : retry) {
       Result<Mesh> other = readBase(o);
