@@ -46,6 +46,7 @@ constexpr uint16_t kVersion6Major = rt::kFormatMajor6;
 constexpr uint16_t kVersion7Major = rt::kFormatMajor7;
 constexpr uint16_t kVersion8Major = rt::kFormatMajor8;
 constexpr uint16_t kVersion9Major = rt::kFormatMajor9;
+constexpr uint16_t kVersion10Major = rt::kFormatMajor10;
 
 // ---- little-endian writer ----
 struct Writer {
@@ -338,6 +339,33 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   bool shared = false;    // a payload uses the shared-table bit: format 7.0
   bool two = false;       // a payload uses predictor 8: format 8.0
   size_t plain = 0;       // payloads with the plain-coding bit: format 9.0 when not 0
+  bool compact = false;   // the entropy-coded payloads in the compact framing: format 10.0
+  std::vector<const PredictionGraph*> by_base(set.bases.size(), nullptr);
+  // Format 10.0: the entropy-coded payloads (and TABS) in the compact framing, where that makes
+  // them smaller (it almost always does; a float channel's tables of many symbols can take a
+  // few bits more). `v9_bytes` receives the payloads' and TABS's bytes before, and
+  // `v9_payload_bytes` the payloads', which the writer's other choices go by, as in 9.0.
+  uint64_t v9_bytes = 0, v9_payload_bytes = 0;
+  auto compactWhereSmaller = [&]() -> Status {
+    v9_payload_bytes = 0;
+    for (const std::vector<uint8_t>& p : payloads) v9_payload_bytes += p.size();
+    v9_bytes = v9_payload_bytes + tabs.size();
+    compact = false;
+    if (!options.compact_framing ||
+        std::all_of(payloads.begin(), payloads.end(), [](const std::vector<uint8_t>& p) { return payloadUsesPlainCoding(p); }))
+      return Status::ok();
+    std::vector<std::vector<uint8_t>> framed = payloads;
+    std::vector<uint8_t> framed_tabs = tabs;
+    MORPHPACK_ASSIGN_OR_RETURN(size_t rewritten, compactPayloads(set, by_base, framed_tabs, framed, options.threads));
+    (void)rewritten;
+    uint64_t bytes = framed_tabs.size();
+    for (const std::vector<uint8_t>& p : framed) bytes += p.size();
+    if (bytes >= v9_bytes) return Status::ok();
+    payloads = std::move(framed);
+    tabs = std::move(framed_tabs);
+    compact = true;
+    return Status::ok();
+  };
   // Format 9.0: a channel whose plain payload is smaller than its entropy-coded one (tiny
   // channels: no tables, no rANS states) takes the plain payload. It reads no other channel,
   // and the channels that read it see the same integers.
@@ -345,12 +373,12 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     if (options.plain_payloads) plain = usePlainPayloadsWhereSmaller(set, payloads, without_graph);
   };
   auto plainName = [&](const std::string& name) {
-    return plain ? "format 9.0 (" + std::to_string(plain) + " plain payload" + (plain == 1 ? "" : "s") +
-                       "; otherwise " + name + ")"
-                 : name;
+    const std::string n = plain ? "format 9.0 (" + std::to_string(plain) + " plain payload" + (plain == 1 ? "" : "s") +
+                                      "; otherwise " + name + ")"
+                                : name;
+    return compact ? "format 10.0 (" + n + " in the compact framing)" : n;
   };
   if (with_graph) {
-    std::vector<const PredictionGraph*> by_base(set.bases.size(), nullptr);
     for (size_t g = 0; g < graphs.size(); ++g) by_base[graph_bases[g]] = &graphs[g];
     std::vector<uint64_t> without_graph;
     if (options.encoded) {
@@ -379,8 +407,9 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     two = std::any_of(payloads.begin(), payloads.end(),
                       [](const std::vector<uint8_t>& p) { return payloadUsesTwoReferences(p); });
     plainWhereSmaller(&without_graph);
-    // Formats 5.0 to 9.0: every graph record starts with its kind byte.
-    const bool kinds = derive || contexts || shared || two || plain;
+    MORPHPACK_RETURN_IF_ERROR(compactWhereSmaller());
+    // Formats 5.0 to 10.0: every graph record starts with its kind byte.
+    const bool kinds = derive || contexts || shared || two || plain || compact;
     grph.u32(uint32_t(graphs.size()));
     for (size_t g = 0; g < graphs.size(); ++g) {
       std::vector<uint8_t> record = encodePredictionGraph(graphs[g], derive);
@@ -393,16 +422,15 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     // parity bit exactly when this one does, so the choice is 4.0 with or without graphs then.
     parity = anyParity();
     const std::string with_name = plainName(versionWithGraph(two, shared, contexts, derive, parity));
-    const uint16_t with_major = plain ? kVersion9Major : two ? kVersion8Major : shared ? kVersion7Major : contexts ? kVersion6Major : derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
+    const uint16_t with_major = compact ? kVersion10Major : plain ? kVersion9Major : two ? kVersion8Major : shared ? kVersion7Major : contexts ? kVersion6Major : derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
     // The 2.0 file costs the graph (section, table entry, alignment) and saves on the channels
     // that use a graph predictor, against the encoder's estimate of their best without one.
-    uint64_t estimate = 0, v2_payloads = 0;
-    for (size_t k = 0; k < payloads.size(); ++k) {
-      estimate += without_graph[k];
-      v2_payloads += payloads[k].size();
-    }
-    const uint64_t v2_cost = v2_payloads + grph.b.size() + kSectionEntrySize + 8 +
-                             (shared ? tabs.size() + kSectionEntrySize + 8 : 0);
+    // (By the payloads' and TABS's bytes in 9.0's framing: the estimates are of that.)
+    uint64_t estimate = 0;
+    for (size_t k = 0; k < payloads.size(); ++k) estimate += without_graph[k];
+    const uint64_t v2_payloads = v9_payload_bytes;
+    const uint64_t v2_cost = v9_bytes + grph.b.size() + kSectionEntrySize + 8 +
+                             (shared ? kSectionEntrySize + 8 : 0);
     if (options.force_version2) {
       if (options.report) {
         options.report->version_major = with_major;
@@ -485,6 +513,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       }
     }
     parity = anyParity();
+    MORPHPACK_RETURN_IF_ERROR(compactWhereSmaller());
   } else {
     for (size_t ti = 0; ti < set.targets.size(); ++ti)
       for (size_t ci = 0; ci < set.targets[ti].channels.size(); ++ci) {
@@ -522,6 +551,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   out.b.insert(out.b.end(), kMagic, kMagic + 4);
   const bool tabs_without_graph = shared && !with_graph;  // only 9.0 has TABS without GRPH
   const uint16_t major = version3 ? kFormatVersion3Major
+                         : compact ? kVersion10Major
                          : plain || tabs_without_graph ? kVersion9Major
                          : two      ? kVersion8Major
                          : shared   ? kVersion7Major
@@ -557,10 +587,11 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       // The file without graphs chose its own version (4.0 with the parity bit, 9.0 with plain payloads).
       const uint16_t v1_major = uint16_t(v1_file[4] | v1_file[5] << 8);
       options.report->version_major = !keep2 ? v1_major : major;
-      const std::string v1_name = v1_major == kVersion9Major   ? "format 9.0 without a prediction graph"
+      const std::string v1_name = v1_major == kVersion10Major  ? "format 10.0 without a prediction graph"
+                                  : v1_major == kVersion9Major ? "format 9.0 without a prediction graph"
                                   : v1_major == kVersion4Major ? "format 4.0 without a prediction graph"
                                                                : "format 1.0";
-      if (contexts || shared || two || plain)
+      if (contexts || shared || two || plain || compact)
         options.report->reason = (keep2 ? plainName(versionWithGraph(two, shared, contexts, derive, parity)) : v1_name) +
                                  ": the file with the " + (derive ? "derived " : "") + "graph (" + std::to_string(out.b.size()) + " bytes, graph included) is " +
                                  (keep2 ? "smaller than" : "not smaller than") + " the file without (" +
@@ -585,7 +616,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   }
   if (options.report && options.report->version_major == 0) {
     options.report->version_major = major;
-    if ((plain || tabs_without_graph) && options.report->reason.empty()) {
+    if ((plain || tabs_without_graph || compact) && options.report->reason.empty()) {
       std::string what;
       if (plain)
         what = std::to_string(plain) + " channel" + (plain == 1 ? "" : "s") +
@@ -593,7 +624,9 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       if (tabs_without_graph)
         what += (plain ? "; " : "") + std::to_string(shared_payloads) + " channel" +
                 (shared_payloads == 1 ? "" : "s") + " taking shared tables without a prediction graph";
-      options.report->reason = "format 9.0: " + what;
+      if (compact)
+        what += std::string(plain || tabs_without_graph ? "; " : "") + "the entropy-coded channels in the compact framing";
+      options.report->reason = std::string(compact ? "format 10.0: " : "format 9.0: ") + what;
     }
   }
   return std::move(out.b);
@@ -678,11 +711,12 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
       info.version_major != kFormatVersion3Major && info.version_major != kVersion4Major &&
       info.version_major != kVersion5Major && info.version_major != kVersion6Major &&
       info.version_major != kVersion7Major && info.version_major != kVersion8Major &&
-      info.version_major != kVersion9Major)
+      info.version_major != kVersion9Major && info.version_major != kVersion10Major)
     return unsupported("format version " + std::to_string(info.version_major) + "." +
                        std::to_string(info.version_minor) + " is not supported (this reader reads " +
-                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0 and 9.0 files)");
-  const bool version9 = info.version_major == kVersion9Major;  // 8.0 with GRPH optional and plain payloads
+                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0 and 10.0 files)");
+  const bool version10 = info.version_major == kVersion10Major;  // 9.0 in the compact framing
+  const bool version9 = info.version_major == kVersion9Major || version10;  // 8.0 with GRPH optional and plain payloads
   const bool version8 = info.version_major == kVersion8Major || version9;  // 7.0 with TABS optional and predictor 8
   const bool version7 = info.version_major == kVersion7Major || version8;  // 6.0 with the TABS section and the shared-table bit
   const bool version6 = info.version_major == kVersion6Major || version7;  // 5.0 with the graph-context bit
@@ -746,7 +780,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   const uint32_t tabs_at = with_graph ? 3 : 2;
   const bool tabs = version7 && (!version8 || (section_count > tabs_at && types[tabs_at] == kTabs));
   const uint32_t first_chan = tabs_at + (tabs ? 1 : 0);
-  const std::string vname = version9 ? "9.0" : version8 ? "8.0" : version7 ? "7.0" : version6 ? "6.0" : version5 ? "5.0" : "2.0";
+  const std::string vname = version10 ? "10.0" : version9 ? "9.0" : version8 ? "8.0" : version7 ? "7.0" : version6 ? "6.0" : version5 ? "5.0" : "2.0";
   if (version2 && (section_count < 3 || types[2] != kGrph))
     return invalidInput("a format " + vname + " file must have section 2 'GRPH'");
   if (tabs && (section_count <= tabs_at || types[tabs_at] != kTabs))
@@ -754,7 +788,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   if (version2 && !info.packed()) return invalidInput("a format " + vname + " file must be packed");
   if (version3 && !info.packed()) return invalidInput("a format 3.0 file must be packed");
   if (version4 && !info.packed())
-    return invalidInput(std::string("a format ") + (version9 ? "9.0" : "4.0") + " file must be packed");
+    return invalidInput(std::string("a format ") + (version10 ? "10.0" : version9 ? "9.0" : "4.0") + " file must be packed");
   for (uint32_t i = first_chan; i < section_count; ++i) {
     bool ancillary = (types[i] & 0xff) >= 'a' && (types[i] & 0xff) <= 'z';
     if (types[i] != kChan && !ancillary)
@@ -907,7 +941,8 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   if (info.packed() && !version3)
     MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(
         set, payloads, entry_counts, graph_of,
-        version9   ? PackedVersion::k9
+        version10   ? PackedVersion::k10
+        : version9 ? PackedVersion::k9
         : version8 ? PackedVersion::k8
         : version7 ? PackedVersion::k7
         : version6 ? PackedVersion::k6

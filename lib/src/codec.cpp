@@ -33,7 +33,7 @@ static_assert(rt::kMaxValuesPerPackedByte == kMaxValuesPerPackedByte, "rule shar
 static_assert(uint8_t(PackedVersion::k1) == rt::kPayloadV1 && uint8_t(PackedVersion::k2) == rt::kPayloadV2 &&
                   uint8_t(PackedVersion::k4) == rt::kPayloadV4 && uint8_t(PackedVersion::k6) == rt::kPayloadV6 &&
                   uint8_t(PackedVersion::k7) == rt::kPayloadV7 && uint8_t(PackedVersion::k8) == rt::kPayloadV8 &&
-                  uint8_t(PackedVersion::k9) == rt::kPayloadV9,
+                  uint8_t(PackedVersion::k9) == rt::kPayloadV9 && uint8_t(PackedVersion::k10) == rt::kPayloadV10,
               "the same version numbers");
 
 // Context ids of the encoder: 0..2 gap contexts, 3 + k * 12 + class value contexts; with graph
@@ -377,12 +377,23 @@ Table chooseTable(const uint32_t* hist) {
   return best;
 }
 
-void writeTable(BitWriter& w, const Table& t) {
+// `compact`: format 10.0's coding (a gamma code of the symbol count less 1, and of the implied
+// symbol after a flag that it is not 0).
+void writeTable(BitWriter& w, const Table& t, bool compact = false) {
   w.put(t.nsym != 0, 1);
   if (t.nsym == 0) return;
-  w.put(t.nsym, 7);
+  if (compact) {
+    putGamma(w, t.nsym - 1);
+  } else {
+    w.put(t.nsym, 7);
+  }
   w.put(t.pb, 4);
-  w.put(t.imax, 7);
+  if (!compact) {
+    w.put(t.imax, 7);
+  } else {
+    w.put(t.imax != 0, 1);
+    if (t.imax != 0) putGamma(w, t.imax);
+  }
   for (uint32_t s = 0; s < t.nsym; ++s)
     if (s != t.imax) putGamma(w, t.freq[s] + 1);
 }
@@ -399,16 +410,18 @@ void putVarint(std::vector<uint8_t>& out, uint32_t v) {
   out.push_back(uint8_t(v));
 }
 
-// Appends the two zero stream sizes of an empty payload.
-void appendEmptyStreams(std::vector<uint8_t>& out) {
+// Appends the two zero stream sizes of an empty payload (the one of rans_size when `compact`).
+void appendEmptyStreams(std::vector<uint8_t>& out, bool compact = false) {
   putVarint(out, 0);
-  putVarint(out, 0);
+  if (!compact) putVarint(out, 0);
 }
 
 // Appends rans_size, raw_size and the two streams of the symbols in `s`: the raw stream starts
 // with `raw` (the tables, already written), then the extra bits of the tokens; the tokens are
-// coded with `tables`.
-void appendCodedStreams(const Symbols& s, const Table* tables, BitWriter& raw, std::vector<uint8_t>& out) {
+// coded with `tables`. `compact`: format 10.0's framing (no raw_size), with `one_state` a single
+// rANS state that starts from 0.
+void appendCodedStreams(const Symbols& s, const Table* tables, BitWriter& raw, std::vector<uint8_t>& out,
+                        bool compact = false, bool one_state = false) {
   const uint8_t* ctx = s.ctx.data();
   const uint8_t* tok = s.tok.data();
   const size_t n = s.tok.size();
@@ -416,7 +429,9 @@ void appendCodedStreams(const Symbols& s, const Table* tables, BitWriter& raw, s
   raw.flush();
   // rANS, two interleaved states, symbols encoded last to first.
   std::vector<uint8_t> rans;
-  uint32_t x[2] = {kRansLow, kRansLow};
+  const bool one = compact && one_state;
+  // One state (format 10.0) starts from 0: its final state carries no 23 bits of nothing.
+  uint32_t x[2] = {one ? 0u : kRansLow, kRansLow};
   std::vector<uint8_t> rev;
   for (size_t i = n; i-- > 0;) {
     const Table& t = tables[ctx[i]];
@@ -424,7 +439,7 @@ void appendCodedStreams(const Symbols& s, const Table* tables, BitWriter& raw, s
     uint32_t f = t.nsym == 0 ? 1 : t.freq[sym];
     uint32_t cum = t.nsym == 0 ? 0 : t.cum[sym];
     uint32_t pb = t.nsym == 0 ? 0 : t.pb;
-    uint32_t& st = x[i & 1];
+    uint32_t& st = x[one ? 0 : i & 1];
     uint32_t x_max = ((kRansLow >> pb) << 8) * f;
     while (st >= x_max) {
       rev.push_back(uint8_t(st));
@@ -432,21 +447,22 @@ void appendCodedStreams(const Symbols& s, const Table* tables, BitWriter& raw, s
     }
     st = ((st / f) << pb) + (st % f) + cum;
   }
-  for (int k = 0; k < 2; ++k)
+  for (int k = 0; k < (one ? 1 : 2); ++k)
     for (int b = 0; b < 4; ++b) rans.push_back(uint8_t(x[k] >> (8 * b)));
   rans.insert(rans.end(), rev.rbegin(), rev.rend());
   putVarint(out, uint32_t(rans.size()));
-  putVarint(out, uint32_t(raw.bytes.size()));
+  if (!compact) putVarint(out, uint32_t(raw.bytes.size()));
   out.insert(out.end(), rans.begin(), rans.end());
   out.insert(out.end(), raw.bytes.begin(), raw.bytes.end());
 }
 
 // Appends rans_size, raw_size and the two streams of the symbols in `s` (tables of contexts
 // first_ctx..ctx_count-1); nothing but the two zero sizes when there are no symbols and `empty`.
-// Gives the bits of the tables written.
-uint64_t appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count, bool empty, std::vector<uint8_t>& out) {
+// Gives the bits of the tables written. `compact`, `one_state`: as for appendCodedStreams.
+uint64_t appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count, bool empty, std::vector<uint8_t>& out,
+                       bool compact = false, bool one_state = false) {
   if (empty) {
-    appendEmptyStreams(out);
+    appendEmptyStreams(out, compact);
     return 0;
   }
   Table tables[kMaxContexts];
@@ -456,7 +472,7 @@ uint64_t appendStreams(const Symbols& s, uint32_t first_ctx, uint32_t ctx_count,
     writeTable(raw, tables[x]);
   }
   const uint64_t table_bits = uint64_t(raw.bytes.size()) * 8 + raw.count;
-  appendCodedStreams(s, tables, raw, out);
+  appendCodedStreams(s, tables, raw, out, compact, one_state);
   return table_bits;
 }
 
@@ -2083,6 +2099,292 @@ bool payloadUsesTwoReferences(const std::vector<uint8_t>& payload) {
          (payload[0] & ~(rt::kParityBit | rt::kGraphContextBit | rt::kSharedTableBit)) == rt::kPredictTwoResiduals;
 }
 
+namespace {
+
+// A codec table from frequencies read by the runtime (an unused table reads as f[0] = 1, pb = 0).
+// The implied symbol is the most frequent (the first of them), as chooseTable takes it. An
+// unused table is written as unused.
+Table tableOf(const uint16_t* freq, uint32_t nsym, uint32_t pb) {
+  Table t;
+  t.nsym = nsym;
+  t.pb = pb;
+  uint32_t cum = 0;
+  for (uint32_t s = 0; s < nsym; ++s) {
+    t.freq[s] = freq[s];
+    t.cum[s] = cum;
+    cum += freq[s];
+    if (freq[s] > t.freq[t.imax]) t.imax = s;
+  }
+  if (nsym == 1 && pb == 0) t.nsym = 0;
+  return t;
+}
+
+// One channel of compactPayloads: `payload` (format 9.0, entropy-coded) in the compact framing.
+Status compactPayload(const Channel& c, uint32_t vc, const rt::GraphView* view, const std::vector<const Channel*>& flat,
+                      size_t k, const std::vector<rt::TableGroup>& groups, RetokenScratch& w,
+                      std::vector<uint8_t>& payload) {
+  rt::PayloadHeader h;
+  if (const char* err = rt::readPayloadHeader(payload.data(), payload.size(), uint8_t(c.storage), c.components, &h,
+                                              rt::kPayloadV9))
+    return internalError(std::string("compact framing: ") + err);
+  const uint32_t predictor = h.predictor;
+  const uint32_t nc = c.components;
+  // The header in format 10.0: the reference field holds ref_distance * 8 + the scale shift, and
+  // the scales (multiples of 2^shift) are coded divided by it.
+  auto prefixFor = [&](uint32_t shift, const int32_t* scale, const int32_t* scale2) {
+    std::vector<uint8_t> out{payload[0]};
+    if (rt::hasRefDistance(predictor)) putVarint(out, h.ref_distance * 8 + shift);
+    if (rt::hasScales(predictor))
+      for (uint32_t j = 0; j < nc; ++j) putVarint(out, rt::zigzag(uint32_t(scale[j] >> shift)));
+    if (rt::hasSecondReference(predictor)) {
+      putVarint(out, h.ref_distance2);
+      for (uint32_t j = 0; j < nc; ++j) putVarint(out, rt::zigzag(uint32_t(scale2[j] >> shift)));
+    }
+    return out;
+  };
+  const size_t n = c.entryCount(vc);
+  if (n == 0) {  // the predictor's fields, then rans_size 0 and nothing else
+    std::vector<uint8_t> out = prefixFor(0, h.scale, h.scale2);
+    appendEmptyStreams(out, true);
+    payload = std::move(out);
+    return Status::ok();
+  }
+  // The channel's symbols once more, under the predictor its payload names.
+  PredictorChoice p;
+  p.predictor = predictor;
+  p.ref_distance = h.ref_distance;
+  std::copy(h.scale, h.scale + 4, p.scale);
+  p.graph_contexts = h.graph_contexts;
+  auto earlier = [&](uint32_t distance) -> const Channel* { return distance <= k ? flat[k - distance] : nullptr; };
+  if (rt::usesReferenceChannel(predictor, h.ref_distance) && !(p.ref = earlier(h.ref_distance)))
+    return internalError("compact framing: a reference before the first channel");
+  if (rt::usesGraph(predictor)) {
+    if (!view) return internalError("compact framing: a graph predictor without a graph");
+    p.graph = view;
+    scatter(c, vc, w.dense);
+    p.dense = w.dense.data();
+    if (p.ref) {
+      scatter(*p.ref, vc, w.ref_dense);
+      p.ref_dense = w.ref_dense.data();
+    }
+  }
+  if (rt::hasSecondReference(predictor)) {
+    if (!(p.ref2 = earlier(h.ref_distance2))) return internalError("compact framing: a second reference before the first channel");
+    p.ref_distance2 = h.ref_distance2;
+    std::copy(h.scale2, h.scale2 + 4, p.scale2);
+    scatter(*p.ref2, vc, w.ref2_dense);
+    p.ref2_dense = w.ref2_dense.data();
+  }
+  Symbols& s = w.s;
+  tokenize(c, vc, p, s);
+  // The tables the payload names: its own, or the file's.
+  const bool dense = c.storage == Storage::kDenseFloat;
+  const uint32_t first = dense ? (h.graph_contexts ? kGraphGapContexts : kGapContexts) : 0;
+  const uint32_t count = contextCount(c, h.graph_contexts);
+  const rt::TableGroup* group = nullptr;
+  if (h.shared_tables)
+    for (const rt::TableGroup& g : groups)
+      if (g.graph_contexts == h.graph_contexts && g.components == c.components) group = &g;
+  if (h.shared_tables && !group) return internalError("compact framing: a shared-table payload without its group");
+  auto sharedTable = [&](uint32_t x, uint32_t j) {
+    const rt::TableGroup::Frequencies& f = group->freqs[group->first[x] + j];
+    return tableOf(f.freq, f.nsym, f.pb);
+  };
+  Table tables[kMaxContexts];
+  int32_t index[kMaxContexts];  // the shared table a context takes, -1 for its own
+  rt::BitReader br;
+  br.init(h.raw, h.raw_size);
+  for (uint32_t x = first; x < count; ++x) {
+    const uint32_t nt = group ? group->tables[x] : 0;
+    index[x] = -1;
+    if (nt && br.read(1)) {
+      const uint32_t j = br.read(rt::tableIndexBits(nt));
+      if (j >= nt) return internalError("compact framing: a shared table the file does not have");
+      tables[x] = sharedTable(x, j);
+      index[x] = int32_t(j);
+      continue;
+    }
+    uint16_t freq[kTokenCount];
+    uint32_t nsym = 0, pb = 0;
+    if (const char* err = rt::readFrequencies(br, freq, &nsym, &pb)) return internalError(std::string("compact framing: ") + err);
+    tables[x] = tableOf(freq, nsym, pb);
+  }
+  const uint64_t table_bits = br.bitsRead();
+  if ((table_bits + s.extra_bits + 7) / 8 != h.raw_size)
+    return internalError("compact framing: the channel's symbols are not those of its payload");
+  for (size_t i = 0; i < s.tok.size(); ++i) {
+    const Table& t = tables[s.ctx[i]];
+    if (t.nsym == 0 ? s.tok[i] != 0 : s.tok[i] >= t.nsym || t.freq[s.tok[i]] == 0)
+      return internalError("compact framing: the channel's symbols are not those of its payload");
+  }
+  const size_t min_size = (n * nc + kMaxValuesPerPackedByte - 1) / kMaxValuesPerPackedByte;
+  const bool one_state = s.tok.size() < rt::kOneStateSymbols;
+  auto finish = [&](std::vector<uint8_t> out, const Table* t, BitWriter& raw) {
+    appendCodedStreams(s, t, raw, out, true, one_state);
+    padPayload(out, min_size);
+    return out;
+  };
+  // The tables as the payload names them: its flags and indices, its own tables in the compact
+  // coding.
+  BitWriter named_raw;
+  if (group) named_raw.put(0, 1);
+  for (uint32_t x = first; x < count; ++x) {
+    const uint32_t nt = group ? group->tables[x] : 0;
+    if (nt) {
+      named_raw.put(index[x] >= 0, 1);
+      if (index[x] >= 0) {
+        named_raw.put(uint32_t(index[x]), rt::tableIndexBits(nt));
+        continue;
+      }
+    }
+    writeTable(named_raw, tables[x], true);
+  }
+  std::vector<uint8_t> best = finish(prefixFor(0, h.scale, h.scale2), tables, named_raw);
+  // Then the tokens of `s` chosen afresh: at each context its own table or the group's cheapest
+  // (a flag each), and with the shared-table bit also the one flag, where it is possible: the
+  // group's cheapest table at every context (any, where the payload codes nothing there), and the
+  // unused table where the group has none (possible only where the payload codes nothing but
+  // zeros there).
+  auto chooseAfresh = [&](const std::vector<uint8_t>& prefix) {
+    Table own[kMaxContexts];
+    BitWriter raw;
+    if (group) raw.put(0, 1);
+    Table all[kMaxContexts];
+    BitWriter indices;
+    indices.put(1, 1);
+    bool possible = group != nullptr;
+    for (uint32_t x = first; x < count; ++x) {
+      const uint32_t nt = group ? group->tables[x] : 0;
+      own[x] = chooseTable(s.hist[x]);
+      double best_bits = 1e300;
+      uint32_t best_j = 0;
+      for (uint32_t j = 0; j < nt; ++j) {
+        const double bits = codedBits(s.hist[x], sharedTable(x, j));
+        if (bits < best_bits) {
+          best_bits = bits;
+          best_j = j;
+        }
+      }
+      if (nt == 0) {
+        for (uint32_t t = 1; t < kTokenCount && possible; ++t)
+          if (s.hist[x][t]) possible = false;
+      } else {
+        if (best_bits >= 1e300) possible = false;
+        indices.put(best_j, rt::tableIndexBits(nt));
+        all[x] = sharedTable(x, best_j);
+        const bool take = best_bits + rt::tableIndexBits(nt) < own[x].bits;
+        raw.put(take, 1);
+        if (take) {
+          raw.put(best_j, rt::tableIndexBits(nt));
+          own[x] = all[x];
+          continue;
+        }
+      }
+      writeTable(raw, own[x], true);
+    }
+    std::vector<uint8_t> out = finish(prefix, own, raw);
+    if (possible) {
+      std::vector<uint8_t> one = finish(prefix, all, indices);
+      if (one.size() < out.size()) out = std::move(one);
+    }
+    return out;
+  };
+  {
+    std::vector<uint8_t> fresh = chooseAfresh(prefixFor(0, h.scale, h.scale2));
+    if (fresh.size() < best.size()) best = std::move(fresh);
+  }
+  // Coarser scales where they shorten the header: for each header size below that of the exact
+  // scales, the smallest shift that gives it, the scales rounded to multiples of 2^shift.
+  if (rt::hasRefDistance(predictor) && rt::hasScales(predictor)) {
+    size_t header = prefixFor(0, h.scale, h.scale2).size();
+    for (uint32_t shift = 1; shift <= 7; ++shift) {
+      int32_t scale[4] = {0, 0, 0, 0}, scale2[4] = {0, 0, 0, 0};
+      auto round = [&](int32_t v) {
+        const int64_t r = int64_t(std::llround(double(v) / double(1 << shift))) << shift;
+        return int32_t(std::clamp<int64_t>(r, -rt::kMaxScale, rt::kMaxScale));
+      };
+      for (uint32_t j = 0; j < nc; ++j) {
+        scale[j] = round(h.scale[j]);
+        scale2[j] = round(h.scale2[j]);
+      }
+      const std::vector<uint8_t> prefix = prefixFor(shift, scale, scale2);
+      if (prefix.size() >= header) continue;
+      header = prefix.size();
+      std::copy(scale, scale + 4, p.scale);
+      std::copy(scale2, scale2 + 4, p.scale2);
+      tokenize(c, vc, p, s);
+      std::vector<uint8_t> coarse = chooseAfresh(prefix);
+      if (coarse.size() < best.size()) best = std::move(coarse);
+    }
+  }
+  payload = std::move(best);
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<size_t> compactPayloads(const TargetSet& set, const std::vector<const PredictionGraph*>& graphs,
+                               std::vector<uint8_t>& shared_tables, std::vector<std::vector<uint8_t>>& payloads,
+                               unsigned threads) {
+  std::vector<rt::TableGroup> groups;
+  if (!shared_tables.empty())
+    if (const char* err = rt::readTableGroups(shared_tables.data(), shared_tables.size(), groups))
+      return internalError(std::string("compact framing: ") + err);
+  if (graphs.size() > set.bases.size()) return internalError("compact framing: more prediction graphs than bases");
+  // TABS in format 10.0: a u8 group count; per group a u8 layout (bit 0 graph contexts, bits 1-2
+  // components - 1) and a varint size; per context a gamma code of its table count + 1, then
+  // its tables in the compact coding.
+  if (!shared_tables.empty()) {
+    std::vector<uint8_t> body;
+    body.push_back(uint8_t(groups.size()));
+    for (const rt::TableGroup& g : groups) {
+      BitWriter w;
+      for (uint32_t x = 0; x < g.count; ++x) {
+        putGamma(w, g.tables[x] + 1u);
+        for (uint32_t j = 0; j < g.tables[x]; ++j) {
+          const rt::TableGroup::Frequencies& f = g.freqs[g.first[x] + j];
+          writeTable(w, tableOf(f.freq, f.nsym, f.pb), true);
+        }
+      }
+      w.flush();
+      body.push_back(uint8_t((g.graph_contexts ? 1 : 0) | (g.components - 1) << 1));
+      putVarint(body, uint32_t(w.bytes.size()));
+      body.insert(body.end(), w.bytes.begin(), w.bytes.end());
+    }
+    shared_tables = std::move(body);
+  }
+  std::vector<rt::GraphView> views(set.bases.size());
+  for (size_t b = 0; b < graphs.size(); ++b)
+    if (graphs[b]) views[b] = viewOf(*graphs[b]);
+  std::vector<const Channel*> flat;
+  std::vector<uint32_t> base_of;
+  for (const Target& t : set.targets)
+    for (const Channel& c : t.channels) {
+      flat.push_back(&c);
+      base_of.push_back(t.base);
+    }
+  if (flat.size() != payloads.size()) return internalError("compact framing: payload and channel counts differ");
+  std::vector<Status> status(flat.size(), Status::ok());
+  std::atomic<size_t> next{0}, done{0};
+  auto work = [&] {
+    RetokenScratch w;
+    for (size_t k; (k = next.fetch_add(1)) < flat.size();) {
+      if (payloadUsesPlainCoding(payloads[k])) continue;
+      const uint32_t b = base_of[k];
+      status[k] = compactPayload(*flat[k], set.bases[b].vertex_count, views[b].first ? &views[b] : nullptr, flat, k,
+                                 groups, w, payloads[k]);
+      done.fetch_add(1);
+    }
+  };
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  std::vector<std::thread> pool;
+  for (unsigned t = 1; t < std::min<size_t>(threads, flat.size()); ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& th : pool) th.join();
+  for (const Status& st : status) MORPHPACK_RETURN_IF_ERROR(st);
+  return done.load();
+}
+
 Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payloads,
                             const std::vector<uint32_t>& entry_counts) {
   return decodePackedChannels(set, payloads, entry_counts, {}, PackedVersion::k1);
@@ -2096,7 +2398,8 @@ Status decodePackedChannels(TargetSet& set, const std::vector<ByteSpan>& payload
   // Format 7.0: the table sets of the TABS section (each at least 8 bytes of it).
   std::vector<rt::TableGroup> table_groups;
   if (shared_tables.data)
-    if (const char* err = rt::readTableGroups(shared_tables.data, shared_tables.size, table_groups))
+    if (const char* err = rt::readTableGroups(shared_tables.data, shared_tables.size, table_groups,
+                                              version >= PackedVersion::k10))
       return invalidInput(err);
   if (payloads.size() != entry_counts.size()) return internalError("payload and entry counts differ");
   if (graphs.size() > set.bases.size()) return internalError("more prediction graphs than bases");

@@ -1,5 +1,6 @@
-// Writes the sample target sets (sample_sets.h) as plain, packed (by default: format 9.0 where a
-// payload is plain, else 1.0), packed without plain payloads (1.0) and block-layout (format 3.0)
+// Writes the sample target sets (sample_sets.h) as plain, packed (by default: format 10.0 where a
+// payload is entropy-coded, else 9.0), packed without plain payloads or the compact framing (1.0)
+// and block-layout (format 3.0)
 // target files into a folder: the generated part of fuzz_target_file's seed corpus (scripts/fuzz.sh).
 #include <cstdio>
 #include <string>
@@ -20,7 +21,10 @@ int main(int argc, char** argv) {
       const bool packed = layout > 0;
       WriteOptions options{packed};
       if (layout == 2) options.layout = PackedLayout::kBlock;
-      if (layout == 3) options.plain_payloads = false;
+      if (layout == 3) {
+        options.plain_payloads = false;
+        options.compact_framing = false;
+      }
       Result<std::vector<uint8_t>> bytes = writeTargetFile(set, options);
       if (!bytes) {
         std::fprintf(stderr, "make_fuzz_seeds: error: %s: %s\n", name.c_str(), bytes.status().message().c_str());

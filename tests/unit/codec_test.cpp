@@ -378,6 +378,7 @@ TEST(Codec, GoldenPackedFilesDecodeExactly) {
     WriteOptions v1;  // format 1.0: no plain payloads (the v9 goldens have them)
     v1.packed = true;
     v1.plain_payloads = false;
+    v1.compact_framing = false;
     auto repacked = writeTargetFile(*from_plain, v1);
     ASSERT_TRUE(repacked.isOk());
     EXPECT_EQ(*repacked, packed) << name << ": packing the plain golden does not give the packed golden";
@@ -520,6 +521,7 @@ TEST(CodecV2, GoldenFilesDecodeExactlyAndRepackByteForByte) {
     wo.graph_contexts = false;
     wo.shared_tables = false;
     wo.plain_payloads = false;
+    wo.compact_framing = false;
     for (unsigned threads : {1u, 2u, 3u}) {
       wo.threads = threads;
       auto repacked = writeTargetFile(*from_plain, wo);
@@ -571,7 +573,8 @@ TEST(CodecV2, VersionAndGraphSectionMustAgree) {
     EXPECT_EQ(r.status().message(), "a format " + std::to_string(major) + ".0 file must have section 2 'GRPH'");
   }
   // Format 9.0 has GRPH optional (plain payloads, plain_payload_test.cpp): the 1.0 file relabelled
-  // 9.0 reads as the same targets. Version 10 is unsupported.
+  // 9.0 reads as the same targets. Relabelled 10.0 its payloads are read in the compact framing
+  // (compact_framing_test.cpp), which they are not in. Version 11 is unsupported.
   setMajor(v1, 9);
   r = readTargetFile(v1.data(), v1.size());
   ASSERT_TRUE(r.isOk()) << r.status().message();
@@ -581,8 +584,12 @@ TEST(CodecV2, VersionAndGraphSectionMustAgree) {
   setMajor(v1, 10);
   r = readTargetFile(v1.data(), v1.size());
   ASSERT_FALSE(r.isOk());
+  EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
+  setMajor(v1, 11);
+  r = readTargetFile(v1.data(), v1.size());
+  ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
-  EXPECT_EQ(r.status().message(), "format version 10.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0 and 9.0 files)");
+  EXPECT_EQ(r.status().message(), "format version 11.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0 and 10.0 files)");
   // The runtime agrees.
   rt::TargetFile f;
   std::string error;
@@ -719,6 +726,7 @@ TEST(CodecV2, GraphPredictorsRoundTripExactly) {
   WriteOptions v1_options;  // format 1.0
   v1_options.packed = true;
   v1_options.plain_payloads = false;
+  v1_options.compact_framing = false;
   auto v1 = writeTargetFile(s, v1_options);
   ASSERT_TRUE(v1.isOk());
   auto smoothBytes = [](const std::vector<uint8_t>& file) {  // payloads of the three smooth targets
@@ -780,6 +788,7 @@ TEST(CodecV2, NeighbourResidualPredictsFramesFromThePreviousFrame) {
   wo.packed = true;
   wo.prediction_bases = {&mesh};
   wo.shared_tables = false;  // the payloads as chosen (format 7.0's tables: shared_tables_test.cpp)
+  wo.compact_framing = false;  // and framed as in 6.0 (10.0: compact_framing_test.cpp)
   WriteReport report;
   wo.report = &report;
   auto bytes = writeTargetFile(s, wo);

@@ -61,6 +61,7 @@ Files faceFiles() {
   wo.graph_contexts = false;  // formats 2.0 and 5.0 (6.0: graph_context_test.cpp)
   wo.shared_tables = false;   // (7.0: shared_tables_test.cpp)
   wo.plain_payloads = false;
+  wo.compact_framing = false;
   Result<std::vector<uint8_t>> stored = writeTargetFile(f.set, wo);
   EXPECT_TRUE(stored.isOk());
   f.stored = *stored;
@@ -115,6 +116,7 @@ TEST(DerivedGraph, SameChannelsAsTheStoredGraphWithOnlyTheMirrorMapInTheFile) {
   wo.graph_contexts = false;
   wo.shared_tables = false;
   wo.plain_payloads = false;
+  wo.compact_framing = false;
   Result<std::vector<uint8_t>> again = writeTargetFile(*read, wo);
   ASSERT_TRUE(again.isOk());
   EXPECT_EQ(*again, f.derived);
@@ -315,6 +317,7 @@ TEST(DerivedGraph, WriterDropsTheMirrorMapWhereItCostsMoreThanItSaves) {
     wo.graph_contexts = false;  // formats 2.0 and 5.0
     wo.shared_tables = false;
     wo.plain_payloads = false;
+    wo.compact_framing = false;
     wo.two_references = false;
     WriteReport report;
     wo.report = &report;
@@ -346,6 +349,7 @@ TEST(DerivedGraph, WriterDropsTheMirrorMapWhereItCostsMoreThanItSaves) {
     plain_options.packed = true;
     plain_options.shared_tables = false;  // as the file without graphs of `wo`
     plain_options.plain_payloads = false;
+    plain_options.compact_framing = false;
     Result<std::vector<uint8_t>> plain = writeTargetFile(set, plain_options);
     ASSERT_TRUE(plain.isOk());
     const size_t with_it = std::min(with_mirror->size(), plain->size());

@@ -83,6 +83,7 @@ TEST(GraphContexts, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   wo.force_version2 = true;
   wo.shared_tables = false;
   wo.plain_payloads = false;
+  wo.compact_framing = false;
   for (unsigned threads : {1u, 2u, 3u}) {
     wo.threads = threads;
     WriteReport report;
@@ -112,6 +113,7 @@ TEST(GraphContexts, DerivedGraphsTakeThemTooWithTheSamePayloadsAsTheStoredGraph)
   wo.force_version2 = true;
   wo.shared_tables = false;
   wo.plain_payloads = false;
+  wo.compact_framing = false;
   wo.derive_graphs = true;
   WriteReport report;
   wo.report = &report;
@@ -247,6 +249,7 @@ TEST(GraphContexts, WithoutThemTheWriterGivesTheFilesOfFormats2To5) {
   wo.graph_contexts = false;
   wo.shared_tables = false;
   wo.plain_payloads = false;
+  wo.compact_framing = false;
   auto v2 = writeTargetFile(set, wo);
   ASSERT_TRUE(v2.isOk());
   EXPECT_EQ(*v2, testdata("golden/face.quantize.v2.mtp"));
@@ -258,6 +261,7 @@ TEST(GraphContexts, WithoutThemTheWriterGivesTheFilesOfFormats2To5) {
   WriteOptions plain;
   plain.packed = true;
   plain.plain_payloads = false;
+  plain.compact_framing = false;
   auto v1 = writeTargetFile(set, plain);
   ASSERT_TRUE(v1.isOk());
   EXPECT_EQ(*v1, testdata("golden/face.quantize.v1.mtp"));

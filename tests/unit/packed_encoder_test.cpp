@@ -128,47 +128,50 @@ TEST(PackedChannelEncoder, TheWriterGivenItsPayloadsWritesTheSameFile) {
   ASSERT_TRUE(graph.isOk());
   for (bool force : {false, true})
     for (bool contexts : {false, true})
-      for (bool shared : {false, true}) {
-        WriteOptions wo;
-        wo.packed = true;
-        wo.prediction_bases = {&mesh};
-        wo.force_version2 = force;
-        wo.graph_contexts = contexts;
-        wo.shared_tables = shared;
-        auto plain = writeTargetFile(s, wo);
-        ASSERT_TRUE(plain.isOk()) << plain.status().message();
-        EncodedChannels encoded = encodeInTurn(s, {&*graph}, 2, contexts, shared);
-        wo.prediction_graphs = {&*graph};
-        wo.encoded = &encoded;
-        auto given = writeTargetFile(s, wo);
-        ASSERT_TRUE(given.isOk()) << given.status().message();
-        EXPECT_EQ(*given, *plain) << "force " << force << " contexts " << contexts << " shared " << shared;
-        EXPECT_EQ(encoded.shared_tables.empty(), !shared) << "the rig's 9 targets share tables";
-        if (force) {
-          EXPECT_EQ(given->at(4), shared ? 7 : contexts ? 6 : 2) << "the major version";
+      for (bool shared : {false, true})
+        for (bool compact : {false, true}) {
+          WriteOptions wo;
+          wo.packed = true;
+          wo.prediction_bases = {&mesh};
+          wo.force_version2 = force;
+          wo.graph_contexts = contexts;
+          wo.shared_tables = shared;
+          wo.compact_framing = compact;
+          auto plain = writeTargetFile(s, wo);
+          ASSERT_TRUE(plain.isOk()) << plain.status().message();
+          EncodedChannels encoded = encodeInTurn(s, {&*graph}, 2, contexts, shared);
+          wo.prediction_graphs = {&*graph};
+          wo.encoded = &encoded;
+          auto given = writeTargetFile(s, wo);
+          ASSERT_TRUE(given.isOk()) << given.status().message();
+          EXPECT_EQ(*given, *plain) << "force " << force << " contexts " << contexts << " shared " << shared
+                                    << " compact " << compact;
+          EXPECT_EQ(encoded.shared_tables.empty(), !shared) << "the rig's 9 targets share tables";
+          if (force) {
+            EXPECT_EQ(given->at(4), compact ? 10 : shared ? 7 : contexts ? 6 : 2) << "the major version";
+          }
+          // Payloads with shared tables need write options that allow them.
+          if (shared) {
+            wo.shared_tables = false;
+            auto refused = writeTargetFile(s, wo);
+            ASSERT_FALSE(refused.isOk());
+            EXPECT_EQ(refused.status().code(), ErrorCode::kUsage);
+            EXPECT_EQ(refused.status().message(), "pack: the encoded payloads use shared tables, the write options do not allow them");
+            wo.shared_tables = true;
+          }
+          // Payloads with graph contexts need write options that allow them. (With shared
+          // tables this rig's channels take the version 1 contexts.)
+          const bool any_contexts = std::any_of(encoded.payloads.begin(), encoded.payloads.end(),
+                                                [](const std::vector<uint8_t>& p) { return payloadUsesGraphContexts(p); });
+          EXPECT_EQ(any_contexts, contexts && !shared) << "force " << force << " shared " << shared;
+          if (any_contexts) {
+            wo.graph_contexts = false;
+            auto refused = writeTargetFile(s, wo);
+            ASSERT_FALSE(refused.isOk());
+            EXPECT_EQ(refused.status().code(), ErrorCode::kUsage);
+            EXPECT_EQ(refused.status().message(), "pack: the encoded payloads use graph contexts, the write options do not allow them");
+          }
         }
-        // Payloads with shared tables need write options that allow them.
-        if (shared) {
-          wo.shared_tables = false;
-          auto refused = writeTargetFile(s, wo);
-          ASSERT_FALSE(refused.isOk());
-          EXPECT_EQ(refused.status().code(), ErrorCode::kUsage);
-          EXPECT_EQ(refused.status().message(), "pack: the encoded payloads use shared tables, the write options do not allow them");
-          wo.shared_tables = true;
-        }
-        // Payloads with graph contexts need write options that allow them. (With shared
-        // tables this rig's channels take the version 1 contexts.)
-        const bool any_contexts = std::any_of(encoded.payloads.begin(), encoded.payloads.end(),
-                                              [](const std::vector<uint8_t>& p) { return payloadUsesGraphContexts(p); });
-        EXPECT_EQ(any_contexts, contexts && !shared) << "force " << force << " shared " << shared;
-        if (any_contexts) {
-          wo.graph_contexts = false;
-          auto refused = writeTargetFile(s, wo);
-          ASSERT_FALSE(refused.isOk());
-          EXPECT_EQ(refused.status().code(), ErrorCode::kUsage);
-          EXPECT_EQ(refused.status().message(), "pack: the encoded payloads use graph contexts, the write options do not allow them");
-        }
-      }
   // Format 1.0 payloads without prediction bases.
   auto v1 = writeTargetFile(s, WriteOptions{true});
   ASSERT_TRUE(v1.isOk());
@@ -195,6 +198,7 @@ TEST(PackedChannelEncoder, TheWriterGivenItsPayloadsWritesTheSameFile) {
     // Formats 1.0 to 8.0 have no TABS without GRPH.
     WriteOptions old = wo;
     old.plain_payloads = false;
+    old.compact_framing = false;
     auto refused = writeTargetFile(s, old);
     ASSERT_FALSE(refused.isOk());
     EXPECT_EQ(refused.status().code(), ErrorCode::kUsage);
@@ -204,7 +208,7 @@ TEST(PackedChannelEncoder, TheWriterGivenItsPayloadsWritesTheSameFile) {
   {
     TargetFileInfo info;
     ASSERT_TRUE(readTargetFile(v1->data(), v1->size(), &info).isOk());
-    EXPECT_EQ(info.version_major, 9u);
+    EXPECT_EQ(info.version_major, 10u);  // 9.0's TABS without GRPH, in the compact framing
     ASSERT_GE(info.sections.size(), 3u);
     EXPECT_EQ(info.sections[2].type, "TABS");
   }

@@ -33,6 +33,7 @@ WriteOptions packed4() {
   WriteOptions wo;
   wo.packed = true;
   wo.plain_payloads = false;
+  wo.compact_framing = false;
   return wo;
 }
 using testing_data::testdata;
@@ -336,6 +337,7 @@ TEST(Parity, FileVersionIs4ExactlyWhenAPayloadUsesTheBitAndGraphsAreOptional) {
   wo.graph_contexts = false;
   wo.shared_tables = false;
   wo.plain_payloads = false;
+  wo.compact_framing = false;
   WriteReport report;
   wo.report = &report;
   Result<std::vector<uint8_t>> chosen = writeTargetFile(s, wo);

@@ -48,10 +48,13 @@ TargetSet oneTargetSet(uint32_t vertex_count, std::vector<Channel> channels) {
   return set;
 }
 
+// The writer's defaults but the compact framing: the files of format 9.0 (10.0 frames the same
+// payloads anew: compact_framing_test.cpp).
 WriteOptions packPlain() {
   WriteOptions wo;
   wo.packed = true;
   EXPECT_TRUE(wo.plain_payloads);  // the default
+  wo.compact_framing = false;
   return wo;
 }
 
@@ -175,6 +178,7 @@ TEST(PlainPayloads, EveryStorageAndTheEndsOfTheRangesRoundTrip) {
   WriteOptions plain_off;
   plain_off.packed = true;
   plain_off.plain_payloads = false;
+  plain_off.compact_framing = false;
   auto old = writeTargetFile(set, plain_off);
   ASSERT_TRUE(old.isOk());
   EXPECT_EQ(readSet(*old, &info).targets.size(), 1u);
@@ -219,6 +223,7 @@ TEST(PlainPayloads, GoldenFilesDecodeExactlyAndRepackByteForByte) {
     WriteOptions wo;
     wo.packed = true;
     wo.plain_payloads = false;
+    wo.compact_framing = false;
     auto old = writeTargetFile(from_plain, wo);
     ASSERT_TRUE(old.isOk());
     EXPECT_EQ(*old, v1) << name;

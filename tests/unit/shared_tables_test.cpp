@@ -203,6 +203,7 @@ TEST(SharedTables, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   wo.packed = true;
   wo.prediction_bases = {&mesh};
   wo.plain_payloads = false;
+  wo.compact_framing = false;
   for (unsigned threads : {1u, 2u, 3u}) {
     wo.threads = threads;
     WriteReport report;
@@ -219,6 +220,7 @@ TEST(SharedTables, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   wo.report = nullptr;
   wo.shared_tables = false;
   wo.plain_payloads = false;
+  wo.compact_framing = false;
   auto without = writeTargetFile(from_plain, wo);
   ASSERT_TRUE(without.isOk());
   EXPECT_EQ(*without, v1);
@@ -227,11 +229,13 @@ TEST(SharedTables, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   std::string err;
   ASSERT_TRUE(f.open(v7.data(), v7.size(), &err)) << err;
   EXPECT_EQ(f.versionMajor(), 7u);
-  // By default (format 9.0) the file without graphs shares tables as well: 9.0 with TABS at
-  // section 2 and no GRPH, smaller than the 7.0 golden, which it decodes as.
+  // By default (format 9.0, but for the compact framing) the file without graphs shares tables
+  // as well: 9.0 with TABS at section 2 and no GRPH, smaller than the 7.0 golden, which it
+  // decodes as.
   wo = WriteOptions{};
   wo.packed = true;
   wo.prediction_bases = {&mesh};
+  wo.compact_framing = false;
   WriteReport report;
   wo.report = &report;
   auto v9 = writeTargetFile(from_plain, wo);
@@ -252,6 +256,7 @@ TEST(SharedTables, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   // tables the file without graphs is the 1.0 golden (no channel of it is smaller plain).
   WriteOptions no_base;
   no_base.packed = true;
+  no_base.compact_framing = false;
   auto alone = writeTargetFile(from_plain, no_base);
   ASSERT_TRUE(alone.isOk());
   EXPECT_EQ(*alone, *v9);
@@ -260,6 +265,14 @@ TEST(SharedTables, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   auto unshared = writeTargetFile(from_plain, no_base);
   ASSERT_TRUE(unshared.isOk());
   EXPECT_EQ(*unshared, v1);
+  // The defaults frame the same payloads compactly: the 10.0 golden, smaller, the same values.
+  auto v10 = writeTargetFile(from_plain, WriteOptions{true});
+  ASSERT_TRUE(v10.isOk()) << v10.status().message();
+  EXPECT_EQ(*v10, testdata("golden/face.diff.v10.mtp"));
+  EXPECT_LT(v10->size(), v9->size());
+  expectSameDecoding(*v10, *v9);
+  ASSERT_TRUE(f.open(v10->data(), v10->size(), &err)) << err;
+  EXPECT_EQ(f.versionMajor(), 10u);
 }
 
 TEST(SharedTables, GraphContextChannelsShareTablesOfTheirOwnLayout) {
@@ -329,12 +342,14 @@ TEST(SharedTables, GraphContextChannelsShareTablesOfTheirOwnLayout) {
   wo.packed = true;
   wo.prediction_bases = {&mesh};
   wo.force_version2 = true;
+  wo.compact_framing = false;  // 7.0 (10.0 frames the same payloads: compact_framing_test.cpp)
   auto file = writeTargetFile(s, wo);
   ASSERT_TRUE(file.isOk()) << file.status().message();
   EXPECT_EQ((*file)[4], 7);
   expectSameChannels(s, readSet(*file));
   wo.shared_tables = false;
   wo.plain_payloads = false;
+  wo.compact_framing = false;
   auto file6 = writeTargetFile(s, wo);
   ASSERT_TRUE(file6.isOk());
   EXPECT_EQ((*file6)[4], 6);
@@ -389,12 +404,14 @@ TEST(SharedTables, VersionOneContextsReplaceGraphContextsWhereSharingSavesMore) 
   wo.packed = true;
   wo.prediction_bases = {&mesh};
   wo.force_version2 = true;
+  wo.compact_framing = false;  // 7.0 (10.0 frames the same payloads: compact_framing_test.cpp)
   auto file = writeTargetFile(s, wo);
   ASSERT_TRUE(file.isOk()) << file.status().message();
   EXPECT_EQ((*file)[4], 7);
   expectSameChannels(s, readSet(*file));
   wo.shared_tables = false;
   wo.plain_payloads = false;
+  wo.compact_framing = false;
   auto file6 = writeTargetFile(s, wo);
   ASSERT_TRUE(file6.isOk());
   EXPECT_LT(file->size(), file6->size());

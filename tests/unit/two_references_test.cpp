@@ -39,10 +39,13 @@ std::vector<uint32_t> predictors(const std::vector<uint8_t>& file) {
   return p;
 }
 
+// The defaults with `mesh` as the prediction base, but for the compact framing (the files of
+// format 8.0; 10.0 frames the same payloads anew).
 WriteOptions packWithBase(const Mesh& mesh) {
   WriteOptions wo;
   wo.packed = true;
   wo.prediction_bases = {&mesh};
+  wo.compact_framing = false;
   return wo;
 }
 
@@ -84,6 +87,22 @@ TEST(TwoReferences, GoldenFileDecodesExactlyAndRepacksByteForByte) {
     EXPECT_EQ(*again, v8) << threads << " threads";
     EXPECT_EQ(report.version_major, 8u);
     EXPECT_EQ(report.reason.rfind("format 8.0 (two-reference predictor, shared tables)", 0), 0u) << report.reason;
+  }
+  // The defaults frame the same payloads compactly: the 10.0 golden, smaller, the same integers.
+  {
+    WriteOptions defaults = packWithBase(mesh);
+    defaults.compact_framing = true;
+    WriteReport report;
+    defaults.report = &report;
+    auto v10 = writeTargetFile(from_plain, defaults);
+    ASSERT_TRUE(v10.isOk()) << v10.status().message();
+    EXPECT_EQ(*v10, testdata("golden/flag.quantize.v10.mtp"));
+    EXPECT_LT(v10->size(), v8.size());
+    TargetFileInfo info10;
+    expectSameChannels(readSet(*v10, &info10), set);
+    EXPECT_EQ(info10.version_major, 10u);
+    EXPECT_EQ(report.reason.rfind("format 10.0 (format 8.0 (two-reference predictor, shared tables) in the compact framing)", 0), 0u)
+        << report.reason;
   }
   // Without predictor 8: the 7.0 file of the same targets, more than 1/64 larger.
   WriteOptions wo = packWithBase(mesh);

@@ -41,7 +41,7 @@ Tool::Tool(const char* name, const char* description) : name_(name), app_(descri
                             std::to_string(kFormatVersionMajor) + "." + std::to_string(kFormatVersionMinor) +
                             " (2.0 with a prediction graph, 3.0 with the block layout, 4.0 with parity-coupled"
                             " payloads, 5.0 with derived prediction graphs, 6.0 with graph contexts, 7.0 with shared tables,"
-                            " 8.0 with two references, 9.0 with plain payloads)",
+                            " 8.0 with two references, 9.0 with plain payloads, 10.0 with the compact payload framing)",
                         "Print the tool and format versions and exit");
   app_.add_option("--depfile", depfile_,
                   "Also write a Make dependency file listing the inputs this run read");
@@ -249,10 +249,12 @@ void Tool::PackFeatures::applyTo(WriteOptions& wo) const {
   wo.shared_tables = !no_shared_tables;
   wo.two_references = !no_two_references;
   wo.plain_payloads = !no_plain_payloads;
+  wo.compact_framing = !no_compact_framing;
 }
 
 std::string Tool::PackFeatures::conflict(bool block_layout, bool unpacked) const {
   if (plain_payloads && unpacked) return "--plain-payloads codes the payloads of a packed file: drop --plain";
+  if (no_compact_framing && unpacked) return "--no-compact-framing frames the payloads of a packed file: drop --plain";
   if (plain_payloads && block_layout)
     return "--plain-payloads codes payloads of the entropy layout: drop it or --layout block";
   return "";
@@ -267,20 +269,26 @@ void Tool::addPackFeatureOptions(PackFeatures* features, bool needs_base) {
   app_.add_flag("--no-graph-contexts", features->no_graph_contexts,
                 help("code the channels that predict from the graph with the contexts of formats 2.0 to 5.0 "
                      "instead of contexts from the graph neighbours (format 6.0): larger; with "
-                     "--no-shared-tables too, readable by readers of those formats"));
+                     "--no-shared-tables and --no-compact-framing too, readable by readers of those formats"));
   app_.add_flag("--no-shared-tables", features->no_shared_tables,
                 "Give every channel its own frequency tables instead of letting channels take tables shared by "
                 "the whole file (format 7.0, or 9.0 in a file without a prediction graph): larger, but "
-                "readable by readers of formats 1.0 to 6.0");
+                "with the other --no-* flags readable by readers of formats 1.0 to 6.0");
   app_.add_flag("--no-two-references", features->no_two_references,
                 help("never let a channel predict from two earlier targets (predictor 8, format 8.0, used "
                      "where it saves at least 1/64 of the payloads): larger where it would be used, but "
-                     "readable by readers of formats 2.0 to 7.0"));
+                     "with --no-plain-payloads and --no-compact-framing readable by readers of formats 2.0 to 7.0"));
   CLI::Option* no_plain = app_.add_flag(
       "--no-plain-payloads", features->no_plain_payloads,
       "Entropy-code every channel instead of storing a channel without entropy coding where that is "
       "smaller (format 9.0 plain payloads: channels of a few entries, whose tables and coder states "
-      "outweigh their values): larger tiny files, but readable by readers of formats 1.0 to 8.0");
+      "outweigh their values): larger tiny files, but with --no-compact-framing readable by readers of "
+      "formats 1.0 to 8.0");
+  app_.add_flag("--no-compact-framing", features->no_compact_framing,
+                "Frame the entropy-coded payloads and shared tables as formats 1.0 to 9.0 do (a raw "
+                "stream size, two rANS states in every payload, a flag per context for shared tables, "
+                "longer table headers, scales to 1/4096) instead of in format 10.0's compact framing: "
+                "10 to 20 bytes a small payload larger, but readable by readers of formats 1.0 to 9.0");
   app_.add_flag("--plain-payloads", features->plain_payloads,
                 "Store a channel without entropy coding where that is smaller (the default; kept for "
                 "scripts that ask for it)")

@@ -39,6 +39,7 @@ enum class PackedVersion : uint8_t {
   k7 = 7,  ///< format 7.0: as 6.0, plus the shared-table bit (tables from the file's TABS section)
   k8 = 8,  ///< format 8.0: as 7.0, plus predictor 8 (two references)
   k9 = 9,  ///< format 9.0: as 8.0, plus the plain-coding bit (no rANS stream, no tables)
+  k10 = 10,  ///< format 10.0: as 9.0, entropy-coded payloads in the compact framing
 };
 
 /// True when `payload` (one of encodePackedChannels' payloads) has the parity bit set: it can
@@ -186,6 +187,20 @@ class PackedChannelEncoder {
   struct State;
   std::unique_ptr<State> state_;
 };
+
+/// Format 10.0 (docs/format-packed.md, "Format 10.0: compact framing"): rewrites every
+/// entropy-coded payload of `payloads` (format 9.0 payloads, one per channel of `set` in target
+/// then channel order, as the encoder or usePlainPayloadsWhereSmaller left them) in the compact
+/// framing: the same predictor, tokens and tables, without raw_size, with rANS states that start
+/// from 0, and, where every context of a payload with the shared-table bit takes a table of
+/// `shared_tables` (the TABS body; empty: none) or codes nothing but zeros, one flag for all
+/// of them. Frequency tables are written in the compact coding of format 10.0, and
+/// `shared_tables` is rewritten as 10.0's TABS body. Plain payloads stay as they are. `graphs`
+/// as for encodePackedChannels. The payloads must then be stored in a format 10.0 file with
+/// that TABS body. Returns how many payloads were rewritten.
+Result<size_t> compactPayloads(const TargetSet& set, const std::vector<const PredictionGraph*>& graphs,
+                               std::vector<uint8_t>& shared_tables, std::vector<std::vector<uint8_t>>& payloads,
+                               unsigned threads = 1);
 
 /// Encodes a prediction graph as the graph record of the GRPH section (docs/format-packed.md,
 /// "Prediction graph"); padded so that vertex_count + neighbours <= 16 * size. `graph` must be valid.

@@ -90,8 +90,12 @@ enum PayloadVersion : uint8_t {
   kPayloadV7 = 7,  ///< format 7.0: as 6.0, plus the shared-table bit
   kPayloadV8 = 8,  ///< format 8.0: as 7.0, plus predictor 8
   kPayloadV9 = 9,  ///< format 9.0: as 8.0, plus the plain-coding bit
+  kPayloadV10 = 10,  ///< format 10.0: as 9.0 in the compact framing (no raw_size, states from 0, one shared-table flag)
 };
 constexpr size_t kMaxGraphItemsPerByte = 16;         ///< graph record: vertices + neighbours <= 16 * bytes
+/// Format 10.0: a payload of fewer symbols (entries * (components + 1), without the 1 for dense
+/// channels) codes them with one rANS state instead of two.
+constexpr uint64_t kOneStateSymbols = 4096;
 
 /// True for predictors that read another channel (ref_distance >= 1 in the header).
 inline bool usesReferenceChannel(uint32_t predictor, uint32_t ref_distance) {
@@ -320,10 +324,29 @@ struct BitReader {
   uint64_t bitsRead() const { return total; }
 };
 
+/// An Elias gamma code of at most `max_zeros` leading zeros (value >= 1); false when it has more.
+inline bool readGamma(BitReader& br, uint32_t max_zeros, uint32_t* v) {
+  uint32_t z = 0;
+  while (br.read(1) == 0)
+    if (++z > max_zeros) return false;
+  *v = (1u << z) | br.read(z);
+  return true;
+}
+
 /// Reads one frequency table (docs/format-packed.md, "Frequency tables"): `freq` receives the
-/// frequencies of symbols 0..*nsym-1, which sum to 2^*pb. Returns nullptr or an error message.
-inline const char* readFrequencies(BitReader& br, uint16_t* freq, uint32_t* nsym_out, uint32_t* pb_out) {
-  uint32_t nsym = br.read(1) ? br.read(7) : 0;
+/// frequencies of symbols 0..*nsym-1, which sum to 2^*pb. `compact`: format 10.0's coding of the
+/// symbol count and the implied symbol ("Format 10.0: compact framing"). Returns nullptr or an
+/// error message.
+inline const char* readFrequencies(BitReader& br, uint16_t* freq, uint32_t* nsym_out, uint32_t* pb_out,
+                                   bool compact = false) {
+  uint32_t nsym = 0;
+  if (br.read(1)) {
+    if (!compact) {
+      nsym = br.read(7);
+    } else if (!readGamma(br, 6, &nsym) || ++nsym > kTokenCount) {
+      return "frequency table symbol count is not in 2..72";
+    }
+  }
   uint32_t pb = 0;
   if (nsym == 0) {
     freq[0] = 1;
@@ -332,7 +355,12 @@ inline const char* readFrequencies(BitReader& br, uint16_t* freq, uint32_t* nsym
     if (nsym < 2 || nsym > kTokenCount) return "frequency table symbol count is not in 2..72";
     pb = br.read(4);
     if (pb > kProbBits) return "frequency table precision is above 10 bits";
-    uint32_t imax = br.read(7);
+    uint32_t imax = 0;
+    if (!compact) {
+      imax = br.read(7);
+    } else if (br.read(1) && !readGamma(br, 6, &imax)) {
+      return "frequency table names a symbol outside its range";
+    }
     if (imax >= nsym) return "frequency table names a symbol outside its range";
     uint32_t total = 1u << pb, sum = 0;
     for (uint32_t s = 0; s < nsym; ++s) {
@@ -379,24 +407,37 @@ struct TableGroup {
   std::vector<Frequencies> freqs;
 };
 
-/// Parses the body of a TABS section into `groups`. Returns nullptr or an error message.
-inline const char* readTableGroups(const uint8_t* data, size_t size, std::vector<TableGroup>& groups) {
+/// Parses the body of a TABS section into `groups`. `compact`: the section of a format 10.0 file
+/// (docs/format.md). Returns nullptr or an error message.
+inline const char* readTableGroups(const uint8_t* data, size_t size, std::vector<TableGroup>& groups,
+                                   bool compact = false) {
   const uint8_t* p = data;
   const uint8_t* end = data + size;
   auto u32 = [&p]() { uint32_t v = uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24; p += 4; return v; };
-  if (end - p < 4) return "'TABS' section is truncated";
-  const uint32_t n = u32();
+  if (end - p < (compact ? 1 : 4)) return "'TABS' section is truncated";
+  const uint32_t n = compact ? *p++ : u32();
   if (n == 0 || n > kMaxTableGroups) return "'TABS' section: group count is not in 1..8";
   groups.assign(n, TableGroup());
   for (uint32_t i = 0; i < n; ++i) {
-    if (end - p < 8) return "'TABS' section is truncated";
     TableGroup& g = groups[i];
-    const uint8_t flags = p[0], comps = p[1];
-    if (flags > 1) return "'TABS' section: a group has unknown flags";
-    if (comps < 1 || comps > 4) return "'TABS' section: a group's component count is not in 1..4";
-    if (p[2] || p[3]) return "'TABS' section: a group's reserved bytes are not zero";
-    p += 4;
-    const uint32_t len = u32();
+    uint32_t flags, comps, len;
+    if (compact) {  // u8: bit 0 graph contexts, bits 1-2 components - 1; then varint size
+      if (end - p < 1) return "'TABS' section is truncated";
+      const uint8_t layout = *p++;
+      if (layout > 7) return "'TABS' section: a group has unknown flags";
+      flags = layout & 1u;
+      comps = (layout >> 1) + 1;
+      if (!readVarint(p, end, &len)) return "'TABS' section is truncated";
+    } else {
+      if (end - p < 8) return "'TABS' section is truncated";
+      flags = p[0];
+      comps = p[1];
+      if (flags > 1) return "'TABS' section: a group has unknown flags";
+      if (comps < 1 || comps > 4) return "'TABS' section: a group's component count is not in 1..4";
+      if (p[2] || p[3]) return "'TABS' section: a group's reserved bytes are not zero";
+      p += 4;
+      len = u32();
+    }
     if (len > uint64_t(end - p)) return "'TABS' section is truncated";
     g.graph_contexts = flags == 1;
     g.components = comps;
@@ -407,14 +448,19 @@ inline const char* readTableGroups(const uint8_t* data, size_t size, std::vector
     BitReader br;
     br.init(p, len);
     for (uint32_t c = 0; c < g.count; ++c) {
-      const uint32_t t = br.read(4);
+      uint32_t t = 0;
+      if (!compact) {
+        t = br.read(4);
+      } else if (!readGamma(br, 3, &t) || --t > kMaxSharedTables) {  // format 10.0: gamma of t + 1
+        return "'TABS' section: a context has more than 8 tables";
+      }
       if (t > kMaxSharedTables) return "'TABS' section: a context has more than 8 tables";
       if (uint64_t(br.bitsRead()) > uint64_t(len) * 8) return "'TABS' section: a group's bit stream is truncated";
       g.tables[c] = uint8_t(t);
       g.first[c] = uint32_t(g.freqs.size());
       for (uint32_t k = 0; k < t; ++k) {
         TableGroup::Frequencies f;
-        if (const char* err = readFrequencies(br, f.freq, &f.nsym, &f.pb)) return err;
+        if (const char* err = readFrequencies(br, f.freq, &f.nsym, &f.pb, compact)) return err;
         if (uint64_t(br.bitsRead()) > uint64_t(len) * 8) return "'TABS' section: a group's bit stream is truncated";
         g.freqs.push_back(f);
       }
@@ -500,6 +546,7 @@ struct SymbolReader {
   const uint8_t* end = nullptr;
   uint32_t x0 = 0, x1 = 0;
   bool overrun = false;
+  uint32_t end_state = kRansLow;  ///< x0 once every symbol is decoded (0 with one state, format 10.0)
   const uint8_t* raw = nullptr;
   size_t raw_size = 0;
   size_t raw_pos = 0;  ///< bytes of the raw stream moved into `buf` (may pass raw_size)
@@ -507,6 +554,18 @@ struct SymbolReader {
   uint32_t count = 0;
   bool bad = false;    ///< plainValue read a malformed code
 
+  /// Format 10.0's compact framing, a payload of fewer than kOneStateSymbols symbols: one state
+  /// (4 bytes, below 2^31) that every symbol uses, and that ends at 0 (its encoder starts there,
+  /// so once the stream is read it is not renormalized); x1 stays at 2^23.
+  bool initOne(const uint8_t* data, size_t size) {
+    if (size < 4) return false;
+    x0 = uint32_t(data[0]) | uint32_t(data[1]) << 8 | uint32_t(data[2]) << 16 | uint32_t(data[3]) << 24;
+    x1 = kRansLow;
+    end_state = 0;
+    p = data + 4;
+    end = data + size;
+    return x0 < (kRansLow << 8);
+  }
   bool init(const uint8_t* data, size_t size) {
     if (size < 8) return false;
     x0 = uint32_t(data[0]) | uint32_t(data[1]) << 8 | uint32_t(data[2]) << 16 | uint32_t(data[3]) << 24;
@@ -539,13 +598,15 @@ struct SymbolReader {
   /// Bits of the raw stream consumed.
   uint64_t bitsRead() const { return uint64_t(raw_pos) * 8 - count; }
   /// Decodes a symbol with state 0 in `context` (a context word, its table in `tables`), swaps
-  /// the states (symbols alternate between them) and returns the symbol's slot. `safe`: the
-  /// stream may end within the next two bytes.
+  /// the states (symbols alternate between them; kOne: not, one state takes every symbol) and
+  /// returns the symbol's slot. `safe`: the stream may end within the next two bytes.
+  template <bool kOne = false>
   MORPHPACK_RT_HOT uint32_t decode(bool safe, const uint32_t* tables, uint32_t context) {
     uint32_t x = x0;
     const uint32_t e = tables[(context & 0xffff) + (x & ((context >> 16) & 0x3ff))];
     x = (e >> 17 & 0x7ff) * (x >> (context >> 26)) + ((e >> 7) & 0x3ff);
-    // x >= 2^23 before the step, so x >= 2^13 after it: at most two bytes renormalize it.
+    // x >= 2^23 before the step, so x >= 2^13 after it: at most two bytes renormalize it. (A
+    // single state started from 0 is below 2^23 only once at most one byte is left: safe.)
     if (!safe) {
       const uint32_t n = uint32_t(x < kRansLow) + uint32_t(x < (kRansLow >> 8));
       const uint64_t b = uint64_t(x) << 16 | uint32_t(p[0]) << 8 | p[1];
@@ -554,12 +615,22 @@ struct SymbolReader {
     } else {
       while (x < kRansLow) {
         uint32_t b = 0;
-        if (p < end) b = *p++; else overrun = true;
+        if (p < end) {
+          b = *p++;
+        } else {
+          // One state (format 10.0) started from 0: below 2^23 once its bytes are all read.
+          if (kOne) break;
+          overrun = true;
+        }
         x = (x << 8) | b;
       }
     }
-    x0 = x1;
-    x1 = x;
+    if (kOne) {
+      x0 = x;
+    } else {
+      x0 = x1;
+      x1 = x;
+    }
     return e;
   }
   /// The value of the token in slot `e`, with its extra bits.
@@ -594,8 +665,9 @@ struct SymbolReader {
     }
     return uint32_t(x - 1);
   }
-  /// True when the stream was consumed exactly and both states are back at their start.
-  bool finished() const { return !overrun && p == end && x0 == kRansLow && x1 == kRansLow; }
+  /// True when the stream was consumed exactly and both states are back at their start (2^23;
+  /// 0 for the one state of a small format 10.0 payload).
+  bool finished() const { return !overrun && p == end && x0 == end_state && x1 == kRansLow; }
 };
 
 /// The fixed part of a packed payload (docs/format-packed.md, "Payload header").
@@ -613,6 +685,13 @@ struct PayloadHeader {
   bool graph_contexts = false;  ///< format 6.0 mode bit 5: gap and value contexts from the graph
   bool shared_tables = false;   ///< format 7.0 mode bit 6: contexts may take the file's tables
   bool plain = false;           ///< format 9.0 mode bit 7: no sizes, tables or rANS stream; gamma codes
+  /// Format 10.0's compact framing (entropy-coded payloads): no raw_size (the raw stream runs
+  /// to the end of the payload, zero bytes after its last bit), rANS states that start from 0,
+  /// and with the shared-table bit a first raw bit that lets every context take a shared table.
+  bool compact = false;
+  /// The compact framing with fewer than kOneStateSymbols symbols (decodePayload sets it): one
+  /// rANS state of 4 bytes instead of two.
+  bool one_state = false;
 };
 
 /// Parses a payload's header and stream layout. Returns nullptr or an error message.
@@ -648,17 +727,25 @@ inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t 
   h->ref_distance2 = 0;
   if (h->predictor >= kPredictReference) {
     if (storage != kSparseQuantized) return "reference predictor on a float channel";
-    if (hasRefDistance(h->predictor) &&
-        (!readVarint(p, end, &h->ref_distance) ||
-         (h->ref_distance == 0 && h->predictor != kPredictMirrorResidual)))
-      return "packed payload has a malformed reference distance";
+    // Format 10.0: the field is ref_distance * 8 + the scale shift, and each scale is coded
+    // divided by 2^shift.
+    uint32_t shift = 0;
+    if (hasRefDistance(h->predictor)) {
+      if (!readVarint(p, end, &h->ref_distance)) return "packed payload has a malformed reference distance";
+      if (version >= kPayloadV10) {
+        shift = h->ref_distance & 7u;
+        h->ref_distance >>= 3;
+      }
+      if (h->ref_distance == 0 && h->predictor != kPredictMirrorResidual)
+        return "packed payload has a malformed reference distance";
+    }
     auto readScales = [&](int32_t* scale) -> const char* {
       for (uint32_t k = 0; k < components; ++k) {
         uint32_t z;
         if (!readVarint(p, end, &z)) return "packed payload has a malformed reference scale";
-        int32_t s = int32_t(unzigzag(z));
+        const int64_t s = int64_t(int32_t(unzigzag(z))) * (int64_t(1) << shift);
         if (s > kMaxScale || s < -kMaxScale) return "packed payload reference scale is out of range";
-        scale[k] = s;
+        scale[k] = int32_t(s);
       }
       return nullptr;
     };
@@ -675,6 +762,17 @@ inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t 
     h->rans_size = 0;
     h->raw = p;
     h->raw_size = size_t(end - p);
+    return nullptr;
+  }
+  if (version >= kPayloadV10) {  // format 10.0: rans_size, the rANS stream, the raw stream to the end
+    uint32_t rs;
+    if (!readVarint(p, end, &rs)) return "packed payload has malformed stream sizes";
+    if (rs > uint64_t(end - p)) return "packed payload streams run past its end";
+    h->compact = true;
+    h->rans = p;
+    h->rans_size = rs;
+    h->raw = p + rs;
+    h->raw_size = size_t(end - p - rs);
     return nullptr;
   }
   uint32_t rs, ws;
@@ -728,7 +826,8 @@ inline uint32_t neighbourTokens(const GraphView& g, const uint8_t* tokens, uint3
 /// kGraphCtx (format 6.0's mode bit 5, graph predictors only): the gap and value contexts come
 /// from the graph neighbours; `tokens` (vertex_count * components bytes, zero) receives each
 /// decoded entry's value tokens + 1 at its vertex.
-template <uint32_t kP, uint32_t kC, bool kSparse, bool kParity = false, bool kGraphCtx = false, bool kPlain = false>
+template <uint32_t kP, uint32_t kC, bool kSparse, bool kParity = false, bool kGraphCtx = false, bool kPlain = false,
+          bool kOne = false>
 inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tables, const PayloadHeader& h,
                                  uint32_t components, bool quantized, uint32_t entries,
                                  uint32_t vertex_count, const uint32_t* ref_indices,
@@ -780,7 +879,7 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
         (void)gctx;
         gv = sr.plainValue();
       } else {
-        const uint32_t g = sr.decode(safe, t.slots, t.context[gctx]);
+        const uint32_t g = sr.template decode<kOne>(safe, t.slots, t.context[gctx]);
         gap_aux = slotAux(g);
         gap_bit = gap_aux >> 2;
         gv = sr.value(g);
@@ -826,7 +925,7 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
         (void)ctx;
         z = sr.plainValue();
       } else {
-        const uint32_t s = sr.decode(safe, t.slots, t.context[ctx]);
+        const uint32_t s = sr.template decode<kOne>(safe, t.slots, t.context[ctx]);
         if (kGraphCtx) tokens[size_t(index) * nc + k] = uint8_t((s & 0x7f) + 1);
         left = aux_prev[k] = slotAux(s);
         z = sr.value(s);
@@ -899,6 +998,27 @@ MORPHPACK_RT_NOINLINE inline const char* decodePlainEntries(SymbolReader& sr, co
                                                         nullptr, nullptr, 0, indices, values, nullptr, nullptr, nullptr);
 }
 
+/// decodeEntries of a payload with one rANS state (format 10.0, fewer than kOneStateSymbols
+/// symbols), out of line and without the loops for three components: small payloads.
+template <uint32_t kP>
+MORPHPACK_RT_NOINLINE inline const char* decodeOneStateEntries(
+    SymbolReader& sr, const PayloadTables& t, const PayloadHeader& h, uint32_t components, bool quantized,
+    uint32_t entries, uint32_t vertex_count, const uint32_t* ref_indices, const int32_t* ref_values,
+    uint32_t ref_entries, uint32_t* indices, uint32_t* values, bool dense, bool parity, const GraphView* graph,
+    int32_t* dense_values, const int32_t* ref_dense, uint8_t* tokens) {
+  if (dense)
+    return decodeEntries<kP, 0, false, false, false, false, true>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
+  if constexpr (kP >= kPredictNeighbours) {
+    if (h.graph_contexts && parity)
+      return decodeEntries<kP, 0, true, true, true, false, true>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, graph, dense_values, ref_dense, tokens);
+    if (h.graph_contexts)
+      return decodeEntries<kP, 0, true, false, true, false, true>(sr, t, h, components, true, entries, vertex_count, nullptr, nullptr, 0, indices, values, graph, dense_values, ref_dense, tokens);
+  }
+  if (parity)
+    return decodeEntries<kP, 0, true, true, false, false, true>(sr, t, h, components, true, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
+  return decodeEntries<kP, 0, true, false, false, false, true>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values, ref_entries, indices, values, graph, dense_values, ref_dense);
+}
+
 template <uint32_t kP>
 inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, const PayloadHeader& h,
                                     uint32_t components, bool quantized, uint32_t entries,
@@ -907,6 +1027,9 @@ inline const char* decodeEntriesFor(SymbolReader& sr, const PayloadTables& t, co
                                     uint32_t* indices, uint32_t* values, bool dense, bool parity,
                                     const GraphView* graph = nullptr, int32_t* dense_values = nullptr,
                                     const int32_t* ref_dense = nullptr, uint8_t* tokens = nullptr) {
+  if (h.one_state)
+    return decodeOneStateEntries<kP>(sr, t, h, components, quantized, entries, vertex_count, ref_indices, ref_values,
+                                     ref_entries, indices, values, dense, parity, graph, dense_values, ref_dense, tokens);
   if (kP >= kPredictNeighbours && h.graph_contexts)
     return decodeGraphContextEntries<kP>(sr, t, h, components, entries, vertex_count, indices, values, graph,
                                          dense_values, ref_dense, tokens, parity);
@@ -957,7 +1080,9 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
   if (usesGraph(h.predictor) && (!graph || graph->vertex_count != vertex_count || !dense_scratch))
     return "graph predictor on a base without a prediction graph";
   if (entries == 0) {
-    if (h.rans_size || h.raw_size) return "packed payload of an empty channel has streams";
+    if (h.rans_size || (h.raw_size && !h.compact)) return "packed payload of an empty channel has streams";
+    for (size_t i = 0; i < h.raw_size; ++i)  // format 10.0: the rest is padding
+      if (h.raw[i]) return "packed payload padding is not zero";
     return nullptr;
   }
   if (h.plain) {  // format 9.0: the raw stream holds every value's gamma code, in symbol order
@@ -991,9 +1116,18 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
         shared = &table_groups[g];
     if (!shared) return "shared-table bit on a payload whose layout has no tables in the file";
   }
+  // Format 10.0: one bit set says every context takes a shared table (its index alone), or the
+  // unused table where the group has none.
+  const bool all_shared = shared && h.compact && br.read(1);
   for (uint32_t c = first; c < count; ++c) {
     const uint32_t n = shared ? shared->tables[c] : 0;
-    if (n && br.read(1)) {  // format 7.0: this context takes one of the file's tables
+    if (all_shared && n == 0) {
+      nsym[c] = 1;
+      pb[c] = 0;
+      freq[c][0] = 1;
+      continue;
+    }
+    if (n && (all_shared || br.read(1))) {  // format 7.0: this context takes one of the file's tables
       const uint32_t j = br.read(tableIndexBits(n));
       if (j >= n) return "packed payload names a shared table the file does not have";
       const TableGroup::Frequencies& f = shared->freqs[shared->first[c] + j];
@@ -1002,7 +1136,7 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
       std::memcpy(freq[c], f.freq, sizeof(uint16_t) * f.nsym);
       continue;
     }
-    if (const char* err = readFrequencies(br, freq[c], &nsym[c], &pb[c])) return err;
+    if (const char* err = readFrequencies(br, freq[c], &nsym[c], &pb[c], h.compact)) return err;
   }
   detail::PayloadTables t;
   t.slots = tables;
@@ -1013,7 +1147,9 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
     offset += 1u << pb[c];
   }
   SymbolReader sr;
-  if (!sr.init(h.rans, h.rans_size)) return "packed payload has a malformed entropy-coded stream";
+  h.one_state = h.compact && uint64_t(entries) * (components + (dense ? 0 : 1)) < kOneStateSymbols;
+  if (!(h.one_state ? sr.initOne(h.rans, h.rans_size) : sr.init(h.rans, h.rans_size)))
+    return "packed payload has a malformed entropy-coded stream";
   sr.initBits(h.raw, h.raw_size, br.bitsRead());
   const char* err;
   switch (h.predictor) {
@@ -1072,6 +1208,14 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
   if (err) return err;
   if (!sr.finished()) return "entropy-coded stream does not end where it should (corrupted)";
   const uint64_t bits = sr.bitsRead();
+  if (h.compact) {  // format 10.0: the raw stream, then zero bits and bytes to the end
+    const size_t used = size_t((bits + 7) / 8);
+    if (bits > uint64_t(h.raw_size) * 8) return "raw bit stream length does not match its contents";
+    if (bits % 8 && (h.raw[used - 1] >> (bits % 8)) != 0) return "raw bit stream padding is not zero";
+    for (size_t i = used; i < h.raw_size; ++i)
+      if (h.raw[i]) return "packed payload padding is not zero";
+    return nullptr;
+  }
   if ((bits + 7) / 8 != h.raw_size) return "raw bit stream length does not match its contents";
   if (bits % 8 && (h.raw[h.raw_size - 1] >> (bits % 8)) != 0) return "raw bit stream padding is not zero";
   return nullptr;
@@ -1230,6 +1374,7 @@ constexpr uint32_t kFormatMajor6 = 6;               ///< container version with 
 constexpr uint32_t kFormatMajor7 = 7;               ///< container version with shared tables (6.0 + TABS + mode bit 6)
 constexpr uint32_t kFormatMajor8 = 8;               ///< container version with predictor 8 (7.0, TABS optional)
 constexpr uint32_t kFormatMajor9 = 9;               ///< container version with plain payloads (8.0, GRPH optional)
+constexpr uint32_t kFormatMajor10 = 10;             ///< container version of 9.0 with the compact payload framing
 
 /// FNV-1a 64 of the u32 `v` as 4 little-endian bytes, continuing `h`.
 inline uint64_t fnvU32(uint64_t h, uint32_t v) {
@@ -1701,7 +1846,7 @@ class TargetFile {
   /// Validates header, section table, checksums, BASE and TGTS (and the reference structure of
   /// packed payloads); reads format 1.x, 2.0, 3.0 (block layout), 4.0 (parity-coupled
   /// payloads), 5.0 (derived prediction graphs), 6.0 (graph contexts), 7.0 (shared tables), 8.0
-  /// (two references) and 9.0 (plain payloads) and decodes the prediction graphs (GRPH; derived
+  /// (two references), 9.0 (plain payloads) and 10.0 (the compact payload framing) and decodes the prediction graphs (GRPH; derived
   /// graphs wait for setBaseMesh) into memory it owns. Payload contents are validated when they
   /// are decoded. Whatever the object held before is dropped; when open fails the object is
   /// empty (no base, target or channel), as a new one is. A copy of an open TargetFile is
@@ -1712,8 +1857,8 @@ class TargetFile {
   /// 1, 2 (format 2.0 holds prediction graphs), 3 (format 3.0: the block layout), 4 (format
   /// 4.0: payloads may couple the parity of their components; prediction graphs optional), 5
   /// (derived prediction graphs), 6 (payloads may take their contexts from the graph), 7
-  /// (shared tables), 8 (two references) or 9 (plain payloads).
-  uint32_t versionMajor() const { return version9_ ? 9 : version8_ ? 8 : version7_ ? 7 : version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
+  /// (shared tables), 8 (two references), 9 (plain payloads) or 10 (the compact payload framing).
+  uint32_t versionMajor() const { return version10_ ? 10 : version9_ ? 9 : version8_ ? 8 : version7_ ? 7 : version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
   size_t baseCount() const { return bases_.size(); }
   const BaseInfo& base(size_t i) const { return bases_[i]; }
   size_t targetCount() const { return targets_.size(); }
@@ -1851,6 +1996,7 @@ class TargetFile {
   bool version7_ = false;  ///< as 6.0, plus section 3 'TABS' and the shared-table bit
   bool version8_ = false;  ///< as 7.0 with 'TABS' optional, plus predictor 8
   bool version9_ = false;  ///< as 8.0 with 'GRPH' optional, plus the plain-coding bit
+  bool version10_ = false;  ///< as 9.0, entropy-coded payloads in the compact framing
   bool tabs_ = false;      ///< section 3 is 'TABS' (7.0, and 8.0 with shared tables)
   std::vector<TableGroup> table_groups_;  ///< format 7.0: the groups of TABS
   PayloadVersion payload_version_ = kPayloadV1;
@@ -1951,13 +2097,16 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
   uint32_t table_crc = h.u32();
   uint32_t reserved = h.u32();
   if (major != 1 && major != kFormatMajor2 && major != kFormatMajor3 && major != kFormatMajor4 &&
-      major != kFormatMajor5 && major != kFormatMajor6 && major != kFormatMajor7 && major != kFormatMajor8 && major != kFormatMajor9)
+      major != kFormatMajor5 && major != kFormatMajor6 && major != kFormatMajor7 && major != kFormatMajor8 && major != kFormatMajor9 &&
+      major != kFormatMajor10)
     return fail(error, "unsupported format version");
   // Format 5.0 reads as 2.0 (GRPH required) with 4.0's payloads, plus the graph kind bytes;
   // 6.0 as 5.0 with the graph-context bit in its payloads; 7.0 as 6.0 with section 3 'TABS'
   // and the shared-table bit; 8.0 as 7.0 with 'TABS' optional and predictor 8; 9.0 as 8.0 with
-  // 'GRPH' optional as well and the plain-coding bit.
-  version9_ = major == kFormatMajor9;
+  // 'GRPH' optional as well and the plain-coding bit; 10.0 as 9.0 with its entropy-coded payloads
+  // in the compact framing.
+  version10_ = major == kFormatMajor10;
+  version9_ = major == kFormatMajor9 || version10_;
   version8_ = major == kFormatMajor8 || version9_;
   version7_ = major == kFormatMajor7 || version8_;
   version6_ = major == kFormatMajor6 || version7_;
@@ -1965,7 +2114,7 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
   version2_ = major == kFormatMajor2 || (version5_ && !version9_);
   version3_ = major == kFormatMajor3;
   version4_ = major == kFormatMajor4 || version5_;
-  payload_version_ = version9_ ? kPayloadV9 : version8_ ? kPayloadV8 : version7_ ? kPayloadV7 : version6_ ? kPayloadV6 : version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
+  payload_version_ = version10_ ? kPayloadV10 : version9_ ? kPayloadV9 : version8_ ? kPayloadV8 : version7_ ? kPayloadV7 : version6_ ? kPayloadV6 : version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
   if (file_size != size) return fail(error, "file size does not match the header");
   if (flags & ~1u) return fail(error, "unknown header flags");
   if (reserved) return fail(error, "reserved header field is not zero");
@@ -2010,10 +2159,11 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
   if (tabs_) {
     if (section_count <= tabs_at || sec[tabs_at].type != detail::fourcc("TABS"))
       return fail(error, "a format 7.0 file must have section 3 'TABS'");
-    if (const char* err = readTableGroups(sec[tabs_at].p, sec[tabs_at].n, table_groups_)) return fail(error, err);
+    if (const char* err = readTableGroups(sec[tabs_at].p, sec[tabs_at].n, table_groups_, version10_))
+      return fail(error, err);
   }
   if (version3_ && !packed_) return fail(error, "a format 3.0 file must be packed");
-  if (version4_ && !packed_) return fail(error, version9_ ? "a format 9.0 file must be packed" : "a format 4.0 file must be packed");
+  if (version4_ && !packed_) return fail(error, version10_ ? "a format 10.0 file must be packed" : version9_ ? "a format 9.0 file must be packed" : "a format 4.0 file must be packed");
   for (uint32_t i = first_chan; i < section_count; ++i) {
     bool ancillary = (sec[i].type & 0xff) >= 'a' && (sec[i].type & 0xff) <= 'z';
     if (sec[i].type != kChan && !ancillary) return fail(error, "unknown required section");

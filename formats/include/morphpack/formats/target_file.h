@@ -90,6 +90,15 @@ struct WriteOptions {
   /// is. False: the files of formats 1.0 to 8.0, byte for byte as before (readers of those
   /// formats cannot read 9.0). The block layout ignores it.
   bool plain_payloads = true;
+  /// packed (entropy layout): write the entropy-coded payloads and TABS in the compact framing
+  /// of format 10.0 (docs/format-packed.md "Format 10.0: compact framing": no raw stream size,
+  /// one rANS state from 0 in a small payload, one flag where a payload takes every table from
+  /// TABS, shorter tables, coarser scales where they pay), which saves 10 to 20 bytes a small
+  /// payload; the file is 10.0 when a payload is entropy-coded and the payloads and TABS so
+  /// framed are smaller (else the file is what false gives). False:
+  /// the files of formats 1.0 to 9.0, byte for byte as before (readers of those formats cannot
+  /// read 10.0). The block layout ignores it.
+  bool compact_framing = true;
   /// With prediction bases: write 2.0 even when it is not smaller (test vectors of the format).
   bool force_version2 = false;
   /// packed: the payload layout. kBlock writes a format 3.0 file (no prediction graph: with
