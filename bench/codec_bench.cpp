@@ -150,7 +150,10 @@ std::string loadCorpus(const std::string& dir) {
   if (!q) return "quantize: " + q.status().message();
   Corpus& c = corpus;
   c.q = std::move(*q);
-  Result<std::vector<uint8_t>> file = writeTargetFile(c.q, WriteOptions{true});
+  // The files of formats 1.0 to 7.0 (format 10.0's framing is measured by file_decode_bench).
+  WriteOptions wo1{true};
+  wo1.compact_framing = false;
+  Result<std::vector<uint8_t>> file = writeTargetFile(c.q, wo1);
   if (!file) return "pack: " + file.status().message();
   c.file = std::move(*file);
   std::string error;
@@ -161,6 +164,7 @@ std::string loadCorpus(const std::string& dir) {
   wo2.prediction_bases = {&mesh};
   wo2.graph_contexts = false;
   wo2.shared_tables = false;
+  wo2.compact_framing = false;
   Result<std::vector<uint8_t>> file2 = writeTargetFile(c.q, wo2);
   if (!file2) return "pack (2.0): " + file2.status().message();
   c.file2 = std::move(*file2);
