@@ -2135,10 +2135,10 @@ Status compactPayload(const Channel& c, uint32_t vc, const rt::GraphView* view, 
     std::vector<uint8_t> out{payload[0]};
     if (rt::hasRefDistance(predictor)) putVarint(out, h.ref_distance * 8 + shift);
     if (rt::hasScales(predictor))
-      for (uint32_t j = 0; j < nc; ++j) putVarint(out, rt::zigzag(uint32_t(scale[j] >> shift)));
+      for (uint32_t j = 0; j < nc; ++j) putVarint(out, rt::zigzag(uint32_t(scale[j] / (int32_t(1) << shift))));
     if (rt::hasSecondReference(predictor)) {
       putVarint(out, h.ref_distance2);
-      for (uint32_t j = 0; j < nc; ++j) putVarint(out, rt::zigzag(uint32_t(scale2[j] >> shift)));
+      for (uint32_t j = 0; j < nc; ++j) putVarint(out, rt::zigzag(uint32_t(scale2[j] / (int32_t(1) << shift))));
     }
     return out;
   };
@@ -2300,7 +2300,7 @@ Status compactPayload(const Channel& c, uint32_t vc, const rt::GraphView* view, 
     for (uint32_t shift = 1; shift <= 7; ++shift) {
       int32_t scale[4] = {0, 0, 0, 0}, scale2[4] = {0, 0, 0, 0};
       auto round = [&](int32_t v) {
-        const int64_t r = int64_t(std::llround(double(v) / double(1 << shift))) << shift;
+        const int64_t r = int64_t(std::llround(double(v) / double(1 << shift))) * (int64_t(1) << shift);
         return int32_t(std::clamp<int64_t>(r, -rt::kMaxScale, rt::kMaxScale));
       };
       for (uint32_t j = 0; j < nc; ++j) {
