@@ -10,7 +10,9 @@
 # the format 8.0 flag.quantize.v8.mtp, packed with --base testdata/flag/base.obj, and the format
 # 9.0 face.quantize.v9.mtp, face.threshold.v9.mtp and face.diff.v9.mtp, packed with the defaults but
 # --no-compact-framing, and the format 10.0 face.diff.v10.mtp and flag.quantize.v10.mtp, packed with the
-# defaults (flag: --base testdata/flag/base.obj); every file of an earlier format is packed with
+# defaults but --no-short-plain (flag: --base testdata/flag/base.obj; neither has a plain payload,
+# so the defaults write the same), and the format 11.0 face.quantize.v11.mtp, packed with the
+# defaults; every file of an earlier format is packed with
 # --no-plain-payloads --no-compact-framing) from the plain goldens beside them (morph-pack of one file each) and prints their sizes. Review
 # `git diff --stat testdata/golden` before committing: a changed .mtp means the packed
 # encoding the tools write has changed (tests/lit/morph-pack/golden.test and the unit test
@@ -83,9 +85,15 @@ done
 # Format 10.0: the float rig as morph-pack writes it by default (TABS without GRPH, its payloads in
 # the compact framing: one rANS state, one shared-table flag) and the flag's frames as morph-pack
 # --base writes them by default (predictor 8, graph contexts, shared tables, compact framing).
-"$bin/morph-pack" face.diff.v1.mtf -o face.diff.v10.mtp
+"$bin/morph-pack" face.diff.v1.mtf --no-short-plain -o face.diff.v10.mtp
 printf '%-24s %7s -> %7s bytes (defaults)\n' face.diff.v10.mtp "$(wc -c < face.diff.v1.mtf | tr -d ' ')" \
   "$(wc -c < face.diff.v10.mtp | tr -d ' ')"
-"$bin/morph-pack" flag.quantize.v1.mtf --base ../flag/base.obj -o flag.quantize.v10.mtp
+"$bin/morph-pack" flag.quantize.v1.mtf --base ../flag/base.obj --no-short-plain -o flag.quantize.v10.mtp
 printf '%-24s %7s -> %7s bytes (--base, defaults)\n' flag.quantize.v10.mtp "$(wc -c < flag.quantize.v1.mtf | tr -d ' ')" \
   "$(wc -c < flag.quantize.v10.mtp | tr -d ' ')"
+# Format 11.0: the quantized rig as morph-pack writes it by default: its small channels are plain
+# payloads in the short form (the mode byte holds their first bits), the jaw entropy-coded in the
+# compact framing.
+"$bin/morph-pack" face.quantize.v1.mtf -o face.quantize.v11.mtp
+printf '%-24s %7s -> %7s bytes (defaults)\n' face.quantize.v11.mtp "$(wc -c < face.quantize.v1.mtf | tr -d ' ')" \
+  "$(wc -c < face.quantize.v11.mtp | tr -d ' ')"

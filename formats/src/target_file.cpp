@@ -47,6 +47,7 @@ constexpr uint16_t kVersion7Major = rt::kFormatMajor7;
 constexpr uint16_t kVersion8Major = rt::kFormatMajor8;
 constexpr uint16_t kVersion9Major = rt::kFormatMajor9;
 constexpr uint16_t kVersion10Major = rt::kFormatMajor10;
+constexpr uint16_t kVersion11Major = rt::kFormatMajor11;
 
 // ---- little-endian writer ----
 struct Writer {
@@ -340,6 +341,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   bool two = false;       // a payload uses predictor 8: format 8.0
   size_t plain = 0;       // payloads with the plain-coding bit: format 9.0 when not 0
   bool compact = false;   // the entropy-coded payloads in the compact framing: format 10.0
+  bool short_plain = false;  // and the plain payloads in the short form: format 11.0
   std::vector<const PredictionGraph*> by_base(set.bases.size(), nullptr);
   // Format 10.0: the entropy-coded payloads (and TABS) in the compact framing, where that makes
   // them smaller (it almost always does; a float channel's tables of many symbols can take a
@@ -350,17 +352,35 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     v9_payload_bytes = 0;
     for (const std::vector<uint8_t>& p : payloads) v9_payload_bytes += p.size();
     v9_bytes = v9_payload_bytes + tabs.size();
-    compact = false;
-    if (!options.compact_framing ||
-        std::all_of(payloads.begin(), payloads.end(), [](const std::vector<uint8_t>& p) { return payloadUsesPlainCoding(p); }))
-      return Status::ok();
+    compact = short_plain = false;
+    if (!options.compact_framing) return Status::ok();
+    const bool entropy_coded = !std::all_of(payloads.begin(), payloads.end(),
+                                            [](const std::vector<uint8_t>& p) { return payloadUsesPlainCoding(p); });
+    const bool shorten = options.short_plain && plain > 0;
+    if (!entropy_coded && !shorten) return Status::ok();
     std::vector<std::vector<uint8_t>> framed = payloads;
     std::vector<uint8_t> framed_tabs = tabs;
-    MORPHPACK_ASSIGN_OR_RETURN(size_t rewritten, compactPayloads(set, by_base, framed_tabs, framed, options.threads));
-    (void)rewritten;
-    uint64_t bytes = framed_tabs.size();
-    for (const std::vector<uint8_t>& p : framed) bytes += p.size();
-    if (bytes >= v9_bytes) return Status::ok();
+    if (entropy_coded) {
+      MORPHPACK_ASSIGN_OR_RETURN(size_t rewritten, compactPayloads(set, by_base, framed_tabs, framed, options.threads));
+      (void)rewritten;
+    }
+    auto bytesOf = [&] {
+      uint64_t n = framed_tabs.size();
+      for (const std::vector<uint8_t>& p : framed) n += p.size();
+      return n;
+    };
+    const uint64_t bytes10 = bytesOf();
+    // Format 11.0: the plain payloads in the short form as well, where one gets shorter (none
+    // gets longer). The entropy-coded ones are then in the compact framing, smaller or not.
+    if (shorten && shortenPlainPayloads(set, framed) > 0 && bytesOf() < v9_bytes) {
+      payloads = std::move(framed);
+      tabs = std::move(framed_tabs);
+      compact = short_plain = true;
+      return Status::ok();
+    }
+    if (!entropy_coded || bytes10 >= v9_bytes) return Status::ok();
+    for (size_t k = 0; k < framed.size(); ++k)  // plain payloads back in the 9.0 form
+      if (payloadUsesPlainCoding(framed[k])) framed[k] = payloads[k];
     payloads = std::move(framed);
     tabs = std::move(framed_tabs);
     compact = true;
@@ -376,7 +396,9 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     const std::string n = plain ? "format 9.0 (" + std::to_string(plain) + " plain payload" + (plain == 1 ? "" : "s") +
                                       "; otherwise " + name + ")"
                                 : name;
-    return compact ? "format 10.0 (" + n + " in the compact framing)" : n;
+    return short_plain ? "format 11.0 (" + n + " in the compact framing, plain payloads short)"
+           : compact   ? "format 10.0 (" + n + " in the compact framing)"
+                       : n;
   };
   if (with_graph) {
     for (size_t g = 0; g < graphs.size(); ++g) by_base[graph_bases[g]] = &graphs[g];
@@ -422,7 +444,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
     // parity bit exactly when this one does, so the choice is 4.0 with or without graphs then.
     parity = anyParity();
     const std::string with_name = plainName(versionWithGraph(two, shared, contexts, derive, parity));
-    const uint16_t with_major = compact ? kVersion10Major : plain ? kVersion9Major : two ? kVersion8Major : shared ? kVersion7Major : contexts ? kVersion6Major : derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
+    const uint16_t with_major = short_plain ? kVersion11Major : compact ? kVersion10Major : plain ? kVersion9Major : two ? kVersion8Major : shared ? kVersion7Major : contexts ? kVersion6Major : derive ? kVersion5Major : parity ? kVersion4Major : kVersion2Major;
     // The 2.0 file costs the graph (section, table entry, alignment) and saves on the channels
     // that use a graph predictor, against the encoder's estimate of their best without one.
     // (By the payloads' and TABS's bytes in 9.0's framing: the estimates are of that.)
@@ -534,6 +556,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   sections.emplace_back(kTgts, targetsSection((with_graph ? 3 : 2) + (shared ? 1 : 0)));
   if (with_graph) sections.emplace_back(kGrph, std::move(grph.b));
   if (shared) sections.emplace_back(kTabs, std::move(tabs));
+  const size_t payloads_written = payloads.size();
   for (auto& p : payloads) sections.emplace_back(kChan, std::move(p));
 
   // Lay out: header, table, then payloads at 8-byte aligned offsets with zero padding.
@@ -551,6 +574,7 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
   out.b.insert(out.b.end(), kMagic, kMagic + 4);
   const bool tabs_without_graph = shared && !with_graph;  // only 9.0 has TABS without GRPH
   const uint16_t major = version3 ? kFormatVersion3Major
+                         : short_plain ? kVersion11Major
                          : compact ? kVersion10Major
                          : plain || tabs_without_graph ? kVersion9Major
                          : two      ? kVersion8Major
@@ -587,7 +611,8 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       // The file without graphs chose its own version (4.0 with the parity bit, 9.0 with plain payloads).
       const uint16_t v1_major = uint16_t(v1_file[4] | v1_file[5] << 8);
       options.report->version_major = !keep2 ? v1_major : major;
-      const std::string v1_name = v1_major == kVersion10Major  ? "format 10.0 without a prediction graph"
+      const std::string v1_name = v1_major == kVersion11Major  ? "format 11.0 without a prediction graph"
+                                  : v1_major == kVersion10Major ? "format 10.0 without a prediction graph"
                                   : v1_major == kVersion9Major ? "format 9.0 without a prediction graph"
                                   : v1_major == kVersion4Major ? "format 4.0 without a prediction graph"
                                                                : "format 1.0";
@@ -624,9 +649,10 @@ Result<std::vector<uint8_t>> writeTargetFileImpl(const TargetSet& set, const Wri
       if (tabs_without_graph)
         what += (plain ? "; " : "") + std::to_string(shared_payloads) + " channel" +
                 (shared_payloads == 1 ? "" : "s") + " taking shared tables without a prediction graph";
-      if (compact)
+      if (compact && (!short_plain || plain < payloads_written))
         what += std::string(plain || tabs_without_graph ? "; " : "") + "the entropy-coded channels in the compact framing";
-      options.report->reason = std::string(compact ? "format 10.0: " : "format 9.0: ") + what;
+      if (short_plain) what += std::string(what.empty() ? "" : "; ") + "the plain payloads in the short form";
+      options.report->reason = std::string(short_plain ? "format 11.0: " : compact ? "format 10.0: " : "format 9.0: ") + what;
     }
   }
   return std::move(out.b);
@@ -711,11 +737,13 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
       info.version_major != kFormatVersion3Major && info.version_major != kVersion4Major &&
       info.version_major != kVersion5Major && info.version_major != kVersion6Major &&
       info.version_major != kVersion7Major && info.version_major != kVersion8Major &&
-      info.version_major != kVersion9Major && info.version_major != kVersion10Major)
+      info.version_major != kVersion9Major && info.version_major != kVersion10Major &&
+      info.version_major != kVersion11Major)
     return unsupported("format version " + std::to_string(info.version_major) + "." +
                        std::to_string(info.version_minor) + " is not supported (this reader reads " +
-                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0 and 10.0 files)");
-  const bool version10 = info.version_major == kVersion10Major;  // 9.0 in the compact framing
+                       std::to_string(kFormatVersionMajor) + ".x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0 and 11.0 files)");
+  const bool version11 = info.version_major == kVersion11Major;  // 10.0 with short plain payloads
+  const bool version10 = info.version_major == kVersion10Major || version11;  // 9.0 in the compact framing
   const bool version9 = info.version_major == kVersion9Major || version10;  // 8.0 with GRPH optional and plain payloads
   const bool version8 = info.version_major == kVersion8Major || version9;  // 7.0 with TABS optional and predictor 8
   const bool version7 = info.version_major == kVersion7Major || version8;  // 6.0 with the TABS section and the shared-table bit
@@ -780,7 +808,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   const uint32_t tabs_at = with_graph ? 3 : 2;
   const bool tabs = version7 && (!version8 || (section_count > tabs_at && types[tabs_at] == kTabs));
   const uint32_t first_chan = tabs_at + (tabs ? 1 : 0);
-  const std::string vname = version10 ? "10.0" : version9 ? "9.0" : version8 ? "8.0" : version7 ? "7.0" : version6 ? "6.0" : version5 ? "5.0" : "2.0";
+  const std::string vname = version11 ? "11.0" : version10 ? "10.0" : version9 ? "9.0" : version8 ? "8.0" : version7 ? "7.0" : version6 ? "6.0" : version5 ? "5.0" : "2.0";
   if (version2 && (section_count < 3 || types[2] != kGrph))
     return invalidInput("a format " + vname + " file must have section 2 'GRPH'");
   if (tabs && (section_count <= tabs_at || types[tabs_at] != kTabs))
@@ -788,7 +816,7 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   if (version2 && !info.packed()) return invalidInput("a format " + vname + " file must be packed");
   if (version3 && !info.packed()) return invalidInput("a format 3.0 file must be packed");
   if (version4 && !info.packed())
-    return invalidInput(std::string("a format ") + (version10 ? "10.0" : version9 ? "9.0" : "4.0") + " file must be packed");
+    return invalidInput(std::string("a format ") + (version11 ? "11.0" : version10 ? "10.0" : version9 ? "9.0" : "4.0") + " file must be packed");
   for (uint32_t i = first_chan; i < section_count; ++i) {
     bool ancillary = (types[i] & 0xff) >= 'a' && (types[i] & 0xff) <= 'z';
     if (types[i] != kChan && !ancillary)
@@ -941,7 +969,8 @@ Result<TargetSet> readTargetFile(const uint8_t* data, size_t size, TargetFileInf
   if (info.packed() && !version3)
     MORPHPACK_RETURN_IF_ERROR(decodePackedChannels(
         set, payloads, entry_counts, graph_of,
-        version10   ? PackedVersion::k10
+        version11   ? PackedVersion::k11
+        : version10 ? PackedVersion::k10
         : version9 ? PackedVersion::k9
         : version8 ? PackedVersion::k8
         : version7 ? PackedVersion::k7

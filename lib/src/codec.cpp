@@ -33,7 +33,8 @@ static_assert(rt::kMaxValuesPerPackedByte == kMaxValuesPerPackedByte, "rule shar
 static_assert(uint8_t(PackedVersion::k1) == rt::kPayloadV1 && uint8_t(PackedVersion::k2) == rt::kPayloadV2 &&
                   uint8_t(PackedVersion::k4) == rt::kPayloadV4 && uint8_t(PackedVersion::k6) == rt::kPayloadV6 &&
                   uint8_t(PackedVersion::k7) == rt::kPayloadV7 && uint8_t(PackedVersion::k8) == rt::kPayloadV8 &&
-                  uint8_t(PackedVersion::k9) == rt::kPayloadV9 && uint8_t(PackedVersion::k10) == rt::kPayloadV10,
+                  uint8_t(PackedVersion::k9) == rt::kPayloadV9 && uint8_t(PackedVersion::k10) == rt::kPayloadV10 &&
+                      uint8_t(PackedVersion::k11) == rt::kPayloadV11,
               "the same version numbers");
 
 // Context ids of the encoder: 0..2 gap contexts, 3 + k * 12 + class value contexts; with graph
@@ -2012,7 +2013,7 @@ void putPlain(BitWriter& w, uint32_t v) {
 }
 }  // namespace
 
-std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count) {
+std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count, bool short_form) {
   const size_t n = c.entryCount(vertex_count);
   if (n == 0) return {uint8_t(rt::kPredictZero | rt::kPlainBit)};  // the mode byte alone
   const bool dense = c.storage == Storage::kDenseFloat;
@@ -2024,6 +2025,22 @@ std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count)
     std::memcpy(&b, &c.values[e * nc + k], 4);
     return rt::floatOrder(b);
   };
+  // Format 11.0: the components whose every word is the predictors' start (0, or +0.0f), whose
+  // residuals are then 0 under either predictor; the mask leaves them uncoded where it saves
+  // more bits (a bit per entry each) than it costs (a bit per component).
+  uint32_t zero = 0;
+  if (short_form) {
+    for (uint32_t k = 0; k < nc; ++k) {
+      bool all = true;
+      for (size_t e = 0; e < n && all; ++e) all = word(e, k) == base;
+      if (all) zero |= 1u << k;
+    }
+    const uint64_t saved = uint64_t(n) * uint32_t(__builtin_popcount(zero));
+    // (Every coded value and gap takes a bit: the container's bound on values per payload byte
+    // holds unless the mask leaves almost nothing coded, as in a dense channel of zeros.)
+    const uint64_t coded = uint64_t(n) * (nc - uint32_t(__builtin_popcount(zero))) + (dense ? 0 : n);
+    if (saved <= nc || coded * 8 < uint64_t(n) * nc) zero = 0;
+  }
   // The values of predictor p in symbol order, as encodePlainPayload writes them.
   auto forEachValue = [&](uint32_t p, auto&& sink) {
     uint32_t prev[4] = {base, base, base, base};
@@ -2031,7 +2048,7 @@ std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count)
       if (!dense) sink(e == 0 ? c.indices[0] : c.indices[e] - c.indices[e - 1] - 1);
       for (uint32_t k = 0; k < nc; ++k) {
         const uint32_t w = word(e, k);
-        sink(rt::zigzag(w - (p == rt::kPredictPrevious ? prev[k] : base)));
+        if (!((zero >> k) & 1u)) sink(rt::zigzag(w - (p == rt::kPredictPrevious ? prev[k] : base)));
         prev[k] = w;
       }
     }
@@ -2040,14 +2057,31 @@ std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count)
   for (uint32_t p = 0; p < 2; ++p) forEachValue(p, [&](uint32_t v) { bits[p] += plainBits(v); });
   const uint32_t p = bits[1] < bits[0] ? rt::kPredictPrevious : rt::kPredictZero;
   BitWriter raw;
+  if (zero) raw.put(zero, nc);
   forEachValue(p, [&](uint32_t v) { putPlain(raw, v); });
+  const uint32_t tail = raw.count;  // bits in the last byte (0: whole bytes)
   raw.flush();
   std::vector<uint8_t> out;
   // The mode byte, then the raw bit stream to the end of the payload. Every value takes at
   // least a bit, so the container's bound on values per payload byte (kMaxValuesPerPackedByte)
   // holds without padding (which the reader would take for raw bits).
-  out.push_back(uint8_t(p | rt::kPlainBit));
-  out.insert(out.end(), raw.bytes.begin(), raw.bytes.end());
+  if (!short_form) {
+    out.push_back(uint8_t(p | rt::kPlainBit));
+    out.insert(out.end(), raw.bytes.begin(), raw.bytes.end());
+    return out;
+  }
+  // Format 11.0: the first kPlainModeBits bits of the stream go in mode bits 2-6, the rest
+  // follows from the next byte on.
+  const std::vector<uint8_t>& b = raw.bytes;
+  const uint64_t total = b.empty() ? 0 : uint64_t(b.size() - (tail ? 1 : 0)) * 8 + tail;
+  const uint32_t m = rt::kPlainModeBits;
+  out.push_back(uint8_t(p | rt::kPlainBit | (zero ? rt::kPlainZeroBit : 0) | ((b.empty() ? 0 : b[0] & 0x1f) << 2)));
+  const size_t rest = total > m ? size_t((total - m + 7) / 8) : 0;
+  for (size_t j = 0; j < rest; ++j) {
+    const uint32_t lo = b[j] >> m;
+    const uint32_t hi = j + 1 < b.size() ? uint32_t(b[j + 1]) << (8 - m) : 0;
+    out.push_back(uint8_t(lo | hi));
+  }
   return out;
 }
 
@@ -2071,6 +2105,20 @@ size_t usePlainPayloadsWhereSmaller(const TargetSet& set, std::vector<std::vecto
     }
   return size_t(std::count_if(payloads.begin(), payloads.end(),
                               [](const std::vector<uint8_t>& p) { return payloadUsesPlainCoding(p); }));
+}
+
+size_t shortenPlainPayloads(const TargetSet& set, std::vector<std::vector<uint8_t>>& payloads) {
+  size_t k = 0, shorter = 0;
+  for (const Target& t : set.targets)
+    for (const Channel& c : t.channels) {
+      if (k >= payloads.size()) break;
+      std::vector<uint8_t>& p = payloads[k++];
+      if (!payloadUsesPlainCoding(p)) continue;
+      std::vector<uint8_t> q = encodePlainPayload(c, set.bases[t.base].vertex_count, true);
+      if (q.size() < p.size()) ++shorter;
+      p = std::move(q);
+    }
+  return shorter;
 }
 
 bool sharedTablesPayWithoutGraph(const std::vector<std::vector<uint8_t>>& own,

@@ -574,7 +574,8 @@ TEST(CodecV2, VersionAndGraphSectionMustAgree) {
   }
   // Format 9.0 has GRPH optional (plain payloads, plain_payload_test.cpp): the 1.0 file relabelled
   // 9.0 reads as the same targets. Relabelled 10.0 its payloads are read in the compact framing
-  // (compact_framing_test.cpp), which they are not in. Version 11 is unsupported.
+  // (compact_framing_test.cpp), which they are not in, and so are they relabelled 11.0
+  // (short_plain_test.cpp). Version 12 is unsupported.
   setMajor(v1, 9);
   r = readTargetFile(v1.data(), v1.size());
   ASSERT_TRUE(r.isOk()) << r.status().message();
@@ -588,8 +589,12 @@ TEST(CodecV2, VersionAndGraphSectionMustAgree) {
   setMajor(v1, 11);
   r = readTargetFile(v1.data(), v1.size());
   ASSERT_FALSE(r.isOk());
+  EXPECT_EQ(r.status().code(), ErrorCode::kInvalidInput);
+  setMajor(v1, 12);
+  r = readTargetFile(v1.data(), v1.size());
+  ASSERT_FALSE(r.isOk());
   EXPECT_EQ(r.status().code(), ErrorCode::kUnsupported);
-  EXPECT_EQ(r.status().message(), "format version 11.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0 and 10.0 files)");
+  EXPECT_EQ(r.status().message(), "format version 12.0 is not supported (this reader reads 1.x, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0 and 11.0 files)");
   // The runtime agrees.
   rt::TargetFile f;
   std::string error;

@@ -41,7 +41,7 @@ Tool::Tool(const char* name, const char* description) : name_(name), app_(descri
                             std::to_string(kFormatVersionMajor) + "." + std::to_string(kFormatVersionMinor) +
                             " (2.0 with a prediction graph, 3.0 with the block layout, 4.0 with parity-coupled"
                             " payloads, 5.0 with derived prediction graphs, 6.0 with graph contexts, 7.0 with shared tables,"
-                            " 8.0 with two references, 9.0 with plain payloads, 10.0 with the compact payload framing)",
+                            " 8.0 with two references, 9.0 with plain payloads, 10.0 with the compact payload framing, 11.0 with short plain payloads)",
                         "Print the tool and format versions and exit");
   app_.add_option("--depfile", depfile_,
                   "Also write a Make dependency file listing the inputs this run read");
@@ -250,11 +250,13 @@ void Tool::PackFeatures::applyTo(WriteOptions& wo) const {
   wo.two_references = !no_two_references;
   wo.plain_payloads = !no_plain_payloads;
   wo.compact_framing = !no_compact_framing;
+  wo.short_plain = !no_short_plain;
 }
 
 std::string Tool::PackFeatures::conflict(bool block_layout, bool unpacked) const {
   if (plain_payloads && unpacked) return "--plain-payloads codes the payloads of a packed file: drop --plain";
   if (no_compact_framing && unpacked) return "--no-compact-framing frames the payloads of a packed file: drop --plain";
+  if (no_short_plain && unpacked) return "--no-short-plain codes the payloads of a packed file: drop --plain";
   if (plain_payloads && block_layout)
     return "--plain-payloads codes payloads of the entropy layout: drop it or --layout block";
   return "";
@@ -288,7 +290,13 @@ void Tool::addPackFeatureOptions(PackFeatures* features, bool needs_base) {
                 "Frame the entropy-coded payloads and shared tables as formats 1.0 to 9.0 do (a raw "
                 "stream size, two rANS states in every payload, a flag per context for shared tables, "
                 "longer table headers, scales to 1/4096) instead of in format 10.0's compact framing: "
-                "10 to 20 bytes a small payload larger, but readable by readers of formats 1.0 to 9.0");
+                "10 to 20 bytes a small payload larger, but readable by readers of formats 1.0 to 9.0 "
+                "(it implies --no-short-plain)");
+  app_.add_flag("--no-short-plain", features->no_short_plain,
+                "Write plain payloads as formats 9.0 and 10.0 do (the raw stream after the mode byte, "
+                "every component coded) instead of in format 11.0's short form (the mode byte holds the "
+                "stream's first bits; components that are zero in every entry are not coded): about a "
+                "byte a plain payload larger, but readable by readers of formats 1.0 to 10.0");
   app_.add_flag("--plain-payloads", features->plain_payloads,
                 "Store a channel without entropy coding where that is smaller (the default; kept for "
                 "scripts that ask for it)")

@@ -84,6 +84,7 @@ class Tool {
     bool no_two_references = false;  ///< --no-two-references: never predictor 8
     bool no_plain_payloads = false;  ///< --no-plain-payloads: never format 9.0's plain payloads
     bool no_compact_framing = false;  ///< --no-compact-framing: never format 10.0's payload framing
+    bool no_short_plain = false;  ///< --no-short-plain: never format 11.0's short plain payloads
     /// --plain-payloads: asks for the default, kept for scripts that pass it; with
     /// --no-plain-payloads, or where there are no entropy-coded payloads, a usage error.
     bool plain_payloads = false;

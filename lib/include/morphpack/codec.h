@@ -40,6 +40,7 @@ enum class PackedVersion : uint8_t {
   k8 = 8,  ///< format 8.0: as 7.0, plus predictor 8 (two references)
   k9 = 9,  ///< format 9.0: as 8.0, plus the plain-coding bit (no rANS stream, no tables)
   k10 = 10,  ///< format 10.0: as 9.0, entropy-coded payloads in the compact framing
+  k11 = 11,  ///< format 11.0: as 10.0, plain payloads in the short form
 };
 
 /// True when `payload` (one of encodePackedChannels' payloads) has the parity bit set: it can
@@ -60,8 +61,15 @@ bool payloadUsesPlainCoding(const std::vector<uint8_t>& payload);
 /// docs/format-packed.md "Format 9.0: plain payloads"): predictor 0 or 1, whichever takes fewer
 /// bits, every gap and residual an Elias gamma code in the raw bit stream; for a channel without
 /// entries the mode byte alone (predictor 0). Writers store it in place of the entropy-coded
-/// payload where it is smaller.
-std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count);
+/// payload where it is smaller. `short_form`: format 11.0's short plain payload instead
+/// (docs/format-packed.md "Format 11.0: short plain payloads": the mode byte holds the first
+/// bits of the raw stream, and a mask leaves the components that are zero in every entry
+/// uncoded where that is shorter); it is never longer than the 9.0 form.
+std::vector<uint8_t> encodePlainPayload(const Channel& c, uint32_t vertex_count, bool short_form = false);
+/// Format 11.0: rewrites every plain payload of `payloads` (one per channel of `set`, in target
+/// then channel order) in the short form. Returns how many of them got shorter; the file is
+/// 11.0 (with its entropy-coded payloads in 10.0's compact framing) only if that is not 0.
+size_t shortenPlainPayloads(const TargetSet& set, std::vector<std::vector<uint8_t>>& payloads);
 /// Format 9.0: replaces each payload of `payloads` (one per channel of `set`, in target then
 /// channel order) that neither takes shared tables nor is plain already by the channel's plain
 /// payload where that is smaller, as writers do. `smallest`, when given (one per channel), is

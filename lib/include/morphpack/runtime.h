@@ -91,7 +91,12 @@ enum PayloadVersion : uint8_t {
   kPayloadV8 = 8,  ///< format 8.0: as 7.0, plus predictor 8
   kPayloadV9 = 9,  ///< format 9.0: as 8.0, plus the plain-coding bit
   kPayloadV10 = 10,  ///< format 10.0: as 9.0 in the compact framing (no raw_size, states from 0, one shared-table flag)
+  kPayloadV11 = 11,  ///< format 11.0: as 10.0 with short plain payloads (stream bits in the mode byte, zero components)
 };
+/// Format 11.0, a plain payload's mode byte: bit 1 the zero-component bit (the raw stream starts
+/// with a mask of the components that code no value), bits 2-6 the first raw stream bits.
+constexpr uint8_t kPlainZeroBit = 0x02;
+constexpr uint32_t kPlainModeBits = 5;  ///< format 11.0: raw stream bits a plain payload's mode byte holds
 constexpr size_t kMaxGraphItemsPerByte = 16;         ///< graph record: vertices + neighbours <= 16 * bytes
 /// Format 10.0: a payload of fewer symbols (entries * (components + 1), without the 1 for dense
 /// channels) codes them with one rANS state instead of two.
@@ -585,6 +590,24 @@ struct SymbolReader {
     buf >>= bit & 7;
     count -= uint32_t(bit & 7);
   }
+  /// Format 11.0's short plain payload: the raw stream is the `n` (< 8) bits of `prefix`, then
+  /// the bytes of `data`. bitsRead() then counts n bits fewer than the stream's.
+  void initPrefixed(uint32_t prefix, uint32_t n, const uint8_t* data, size_t size) {
+    raw = data;
+    raw_size = size;
+    raw_pos = 0;
+    buf = prefix & ((1u << n) - 1);
+    count = n;
+    refill();
+  }
+  /// The next n (<= 32) bits of the raw stream, first bit lowest.
+  uint32_t bits(uint32_t n) {
+    if (count < n) refill();
+    const uint32_t v = uint32_t(buf & ((uint64_t(1) << n) - 1));
+    buf >>= n;
+    count -= n;
+    return v;
+  }
   /// Tops `buf` up to at least 56 bits.
   void refill() {
     if (raw_pos + 8 <= raw_size) {
@@ -685,6 +708,12 @@ struct PayloadHeader {
   bool graph_contexts = false;  ///< format 6.0 mode bit 5: gap and value contexts from the graph
   bool shared_tables = false;   ///< format 7.0 mode bit 6: contexts may take the file's tables
   bool plain = false;           ///< format 9.0 mode bit 7: no sizes, tables or rANS stream; gamma codes
+  /// Format 11.0's short plain payload: the mode byte holds the zero-component bit and the
+  /// first kPlainModeBits bits of the raw stream (`plain_prefix`), which goes on at `raw`.
+  bool plain_short = false;
+  bool plain_zero = false;        ///< format 11.0 mode bit 1: the stream starts with the zero-component mask
+  uint32_t plain_prefix = 0;      ///< format 11.0: mode bits 2-6
+  uint32_t plain_zero_mask = 0;   ///< components whose every residual is 0 and not coded (decodePayload sets it)
   /// Format 10.0's compact framing (entropy-coded payloads): no raw_size (the raw stream runs
   /// to the end of the payload, zero bytes after its last bit), rANS states that start from 0,
   /// and with the shared-table bit a first raw bit that lets every context take a shared table.
@@ -710,6 +739,20 @@ inline const char* readPayloadHeader(const uint8_t* data, size_t size, uint32_t 
                            : version == kPayloadV2 ? 0xf0
                                                    : 0xfc;
   if (mode & reserved) return "packed payload header has reserved bits set";
+  if (version >= kPayloadV11 && (mode & kPlainBit)) {
+    // Format 11.0's short plain payload: bit 0 the predictor (0 or 1), bit 1 the zero-component
+    // bit, bits 2-6 the first bits of the raw stream, which goes on from the next byte.
+    h->parity = h->graph_contexts = h->shared_tables = false;
+    h->plain = h->plain_short = true;
+    h->predictor = mode & 1u;
+    h->plain_zero = (mode & kPlainZeroBit) != 0;
+    h->plain_prefix = (mode >> 2) & 0x1fu;
+    h->ref_distance = h->ref_distance2 = 0;
+    h->rans = h->raw = p;
+    h->rans_size = 0;
+    h->raw_size = size_t(end - p);
+    return nullptr;
+  }
   h->parity = (mode & kParityBit) != 0;
   h->graph_contexts = (mode & kGraphContextBit) != 0;
   h->shared_tables = (mode & kSharedTableBit) != 0;
@@ -923,7 +966,7 @@ inline const char* decodeEntries(SymbolReader& reader, const PayloadTables& tabl
       uint32_t z;
       if constexpr (kPlain) {
         (void)ctx;
-        z = sr.plainValue();
+        z = (h.plain_zero_mask >> k) & 1u ? 0u : sr.plainValue();
       } else {
         const uint32_t s = sr.template decode<kOne>(safe, t.slots, t.context[ctx]);
         if (kGraphCtx) tokens[size_t(index) * nc + k] = uint8_t((s & 0x7f) + 1);
@@ -1080,14 +1123,23 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
   if (usesGraph(h.predictor) && (!graph || graph->vertex_count != vertex_count || !dense_scratch))
     return "graph predictor on a base without a prediction graph";
   if (entries == 0) {
-    if (h.rans_size || (h.raw_size && !h.compact)) return "packed payload of an empty channel has streams";
+    if (h.rans_size || (h.raw_size && !h.compact) || h.plain_prefix || h.plain_zero)
+      return "packed payload of an empty channel has streams";
     for (size_t i = 0; i < h.raw_size; ++i)  // format 10.0: the rest is padding
       if (h.raw[i]) return "packed payload padding is not zero";
     return nullptr;
   }
   if (h.plain) {  // format 9.0: the raw stream holds every value's gamma code, in symbol order
     SymbolReader sr;
-    sr.initBits(h.raw, h.raw_size, 0);
+    if (h.plain_short) {  // format 11.0: the stream starts in the mode byte, maybe with the mask
+      sr.initPrefixed(h.plain_prefix, kPlainModeBits, h.raw, h.raw_size);
+      if (h.plain_zero) {
+        h.plain_zero_mask = sr.bits(components);
+        if (h.plain_zero_mask == 0) return "plain payload has an empty zero-component mask";
+      }
+    } else {
+      sr.initBits(h.raw, h.raw_size, 0);
+    }
     const char* err = h.predictor == kPredictZero
                           ? detail::decodePlainEntries<kPredictZero>(sr, h, components, quantized, entries,
                                                                      vertex_count, indices, values, dense)
@@ -1095,6 +1147,18 @@ inline const char* decodePayload(const uint8_t* data, size_t size, uint32_t stor
                                                                          vertex_count, indices, values, dense);
     if (err) return err;
     if (sr.bad) return "plain payload has a malformed value code";
+    if (h.plain_short) {  // format 11.0: the stream's first bits are in the mode byte
+      const uint64_t read = sr.bitsRead() + kPlainModeBits;
+      if (read < kPlainModeBits) {  // within the mode byte: its unused bits are zero
+        if (h.raw_size != 0) return "raw bit stream length does not match its contents";
+        if (h.plain_prefix >> read) return "raw bit stream padding is not zero";
+        return nullptr;
+      }
+      const uint64_t bits = read - kPlainModeBits;
+      if ((bits + 7) / 8 != h.raw_size) return "raw bit stream length does not match its contents";
+      if (bits % 8 && (h.raw[h.raw_size - 1] >> (bits % 8)) != 0) return "raw bit stream padding is not zero";
+      return nullptr;
+    }
     const uint64_t bits = sr.bitsRead();
     if ((bits + 7) / 8 != h.raw_size) return "raw bit stream length does not match its contents";
     if (bits % 8 && (h.raw[h.raw_size - 1] >> (bits % 8)) != 0) return "raw bit stream padding is not zero";
@@ -1375,6 +1439,7 @@ constexpr uint32_t kFormatMajor7 = 7;               ///< container version with 
 constexpr uint32_t kFormatMajor8 = 8;               ///< container version with predictor 8 (7.0, TABS optional)
 constexpr uint32_t kFormatMajor9 = 9;               ///< container version with plain payloads (8.0, GRPH optional)
 constexpr uint32_t kFormatMajor10 = 10;             ///< container version of 9.0 with the compact payload framing
+constexpr uint32_t kFormatMajor11 = 11;             ///< container version of 10.0 with short plain payloads
 
 /// FNV-1a 64 of the u32 `v` as 4 little-endian bytes, continuing `h`.
 inline uint64_t fnvU32(uint64_t h, uint32_t v) {
@@ -1857,8 +1922,9 @@ class TargetFile {
   /// 1, 2 (format 2.0 holds prediction graphs), 3 (format 3.0: the block layout), 4 (format
   /// 4.0: payloads may couple the parity of their components; prediction graphs optional), 5
   /// (derived prediction graphs), 6 (payloads may take their contexts from the graph), 7
-  /// (shared tables), 8 (two references), 9 (plain payloads) or 10 (the compact payload framing).
-  uint32_t versionMajor() const { return version10_ ? 10 : version9_ ? 9 : version8_ ? 8 : version7_ ? 7 : version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
+  /// (shared tables), 8 (two references), 9 (plain payloads), 10 (the compact payload framing)
+  /// or 11 (short plain payloads).
+  uint32_t versionMajor() const { return version11_ ? 11 : version10_ ? 10 : version9_ ? 9 : version8_ ? 8 : version7_ ? 7 : version6_ ? 6 : version5_ ? 5 : version4_ ? 4 : version3_ ? 3 : version2_ ? 2 : 1; }
   size_t baseCount() const { return bases_.size(); }
   const BaseInfo& base(size_t i) const { return bases_[i]; }
   size_t targetCount() const { return targets_.size(); }
@@ -1997,6 +2063,7 @@ class TargetFile {
   bool version8_ = false;  ///< as 7.0 with 'TABS' optional, plus predictor 8
   bool version9_ = false;  ///< as 8.0 with 'GRPH' optional, plus the plain-coding bit
   bool version10_ = false;  ///< as 9.0, entropy-coded payloads in the compact framing
+  bool version11_ = false;  ///< as 10.0, plain payloads in the short form
   bool tabs_ = false;      ///< section 3 is 'TABS' (7.0, and 8.0 with shared tables)
   std::vector<TableGroup> table_groups_;  ///< format 7.0: the groups of TABS
   PayloadVersion payload_version_ = kPayloadV1;
@@ -2098,14 +2165,15 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
   uint32_t reserved = h.u32();
   if (major != 1 && major != kFormatMajor2 && major != kFormatMajor3 && major != kFormatMajor4 &&
       major != kFormatMajor5 && major != kFormatMajor6 && major != kFormatMajor7 && major != kFormatMajor8 && major != kFormatMajor9 &&
-      major != kFormatMajor10)
+      major != kFormatMajor10 && major != kFormatMajor11)
     return fail(error, "unsupported format version");
   // Format 5.0 reads as 2.0 (GRPH required) with 4.0's payloads, plus the graph kind bytes;
   // 6.0 as 5.0 with the graph-context bit in its payloads; 7.0 as 6.0 with section 3 'TABS'
   // and the shared-table bit; 8.0 as 7.0 with 'TABS' optional and predictor 8; 9.0 as 8.0 with
   // 'GRPH' optional as well and the plain-coding bit; 10.0 as 9.0 with its entropy-coded payloads
-  // in the compact framing.
-  version10_ = major == kFormatMajor10;
+  // in the compact framing; 11.0 as 10.0 with its plain payloads in the short form.
+  version11_ = major == kFormatMajor11;
+  version10_ = major == kFormatMajor10 || version11_;
   version9_ = major == kFormatMajor9 || version10_;
   version8_ = major == kFormatMajor8 || version9_;
   version7_ = major == kFormatMajor7 || version8_;
@@ -2114,7 +2182,7 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
   version2_ = major == kFormatMajor2 || (version5_ && !version9_);
   version3_ = major == kFormatMajor3;
   version4_ = major == kFormatMajor4 || version5_;
-  payload_version_ = version10_ ? kPayloadV10 : version9_ ? kPayloadV9 : version8_ ? kPayloadV8 : version7_ ? kPayloadV7 : version6_ ? kPayloadV6 : version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
+  payload_version_ = version11_ ? kPayloadV11 : version10_ ? kPayloadV10 : version9_ ? kPayloadV9 : version8_ ? kPayloadV8 : version7_ ? kPayloadV7 : version6_ ? kPayloadV6 : version4_ ? kPayloadV4 : version2_ ? kPayloadV2 : kPayloadV1;
   if (file_size != size) return fail(error, "file size does not match the header");
   if (flags & ~1u) return fail(error, "unknown header flags");
   if (reserved) return fail(error, "reserved header field is not zero");
@@ -2163,7 +2231,7 @@ inline bool TargetFile::openFile(const uint8_t* data, size_t size, std::string* 
       return fail(error, err);
   }
   if (version3_ && !packed_) return fail(error, "a format 3.0 file must be packed");
-  if (version4_ && !packed_) return fail(error, version10_ ? "a format 10.0 file must be packed" : version9_ ? "a format 9.0 file must be packed" : "a format 4.0 file must be packed");
+  if (version4_ && !packed_) return fail(error, version11_ ? "a format 11.0 file must be packed" : version10_ ? "a format 10.0 file must be packed" : version9_ ? "a format 9.0 file must be packed" : "a format 4.0 file must be packed");
   for (uint32_t i = first_chan; i < section_count; ++i) {
     bool ancillary = (sec[i].type & 0xff) >= 'a' && (sec[i].type & 0xff) <= 'z';
     if (sec[i].type != kChan && !ancillary) return fail(error, "unknown required section");

@@ -99,6 +99,14 @@ struct WriteOptions {
   /// the files of formats 1.0 to 9.0, byte for byte as before (readers of those formats cannot
   /// read 10.0). The block layout ignores it.
   bool compact_framing = true;
+  /// packed (entropy layout), with compact_framing: write the plain payloads in the short form
+  /// of format 11.0 (docs/format-packed.md "Format 11.0: short plain payloads": the mode byte
+  /// holds the first bits of the raw stream, and the components that are zero in every entry
+  /// can go uncoded), which saves a byte in most plain payloads; the file is 11.0 when one gets
+  /// shorter and the payloads and TABS are then smaller than in 9.0's framing (its entropy-coded
+  /// payloads are those of 10.0). False: the files of formats 1.0 to 10.0, byte for byte as
+  /// before. The block layout ignores it.
+  bool short_plain = true;
   /// With prediction bases: write 2.0 even when it is not smaller (test vectors of the format).
   bool force_version2 = false;
   /// packed: the payload layout. kBlock writes a format 3.0 file (no prediction graph: with
