@@ -213,11 +213,11 @@ TEST(ShortPlainPayloads, MalformedPayloadsAreRejected) {
   // An index past the vertex count.
   EXPECT_STREQ(decodeOne({0xd8, 0x1c}, rt::kSparseQuantized, 3, 1, 2, &idx, &val),
                "index gap runs past the vertex count");
-  // Under 10.0's rules the same bytes are a plain payload with predictor 8 (bit 3), and 0x98
-  // one with the parity bit (bit 4).
+  // Under 10.0's rules the same bytes are a plain payload with predictor 8 (bit 3), and a mode
+  // byte whose third stream bit is set (0x90) one with the parity bit (bit 4).
   EXPECT_STREQ(decodeOne({0xd8, 0x1c}, rt::kSparseQuantized, 3, 1, 3, &idx, &val, rt::kPayloadV10),
                "plain-coding bit on a payload with a predictor other than 0 or 1");
-  EXPECT_STREQ(decodeOne({0x98, 0x50, 0x03, 0x6e, 0x01}, rt::kSparseQuantized, 3, 1, 3, &idx, &val, rt::kPayloadV10),
+  EXPECT_STREQ(decodeOne({0x90, 0x00}, rt::kSparseQuantized, 3, 1, 3, &idx, &val, rt::kPayloadV10),
                "plain-coding bit with the parity, graph-context or shared-table bit");
 }
 
