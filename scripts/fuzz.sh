@@ -76,7 +76,7 @@ copy_seeds() {  # copy_seeds FROM PATTERN: the files below FROM (under 1 MiB, no
 
 seed_formats_missing() {  # the packed formats (" 1.0 2.0 ...") no *.mtp seed in $1 has
   local major f found missing=""
-  for major in 1 2 3 4 5 6 7 8 9 10; do
+  for major in 1 2 3 4 5 6 7 8 9 10 11; do
     found=0
     for f in "$1"/*.mtp; do
       [[ -f $f && $(od -An -tu2 -j4 -N2 "$f" | tr -d ' ') == "$major" ]] && { found=1; break; }
@@ -104,11 +104,11 @@ for t in "${targets[@]}"; do
     [[ -d $corpus_root ]] && copy_seeds "$corpus_root" "$pat"
   done
   if [[ $t == fuzz_target_file* || $t == fuzz_runtime* ]]; then
-    # Every format the readers read is seeded: 1.0, 3.0 and 10.0 (the compact framing) by
-    # make_fuzz_seeds, 2.0, 4.0 (the parity bit), 5.0 (derived graphs), 6.0 (graph contexts), 7.0
-    # (shared tables), 8.0 (two references), 9.0 (plain payloads) and 10.0 by the goldens
-    # testdata/golden/*.v2.mtp, *.v4.mtp, *.v5.mtp, *.v6.mtp, *.v7.mtp, *.v8.mtp, *.v9.mtp and
-    # *.v10.mtp.
+    # Every format the readers read is seeded: 1.0, 3.0, 9.0 and 11.0 (short plain payloads) by
+    # make_fuzz_seeds, 2.0, 4.0 (the parity bit), 5.0 (derived graphs),
+    # 6.0 (graph contexts), 7.0 (shared tables), 8.0 (two references), 9.0 (plain payloads), 10.0
+    # (the compact framing) and 11.0 by the goldens testdata/golden/*.v2.mtp, *.v4.mtp, *.v5.mtp, *.v6.mtp, *.v7.mtp,
+    # *.v8.mtp, *.v9.mtp, *.v10.mtp and *.v11.mtp.
     missing=$(seed_formats_missing "$work")
     [[ -z $missing ]] || { echo "fuzz.sh: error: the seeds of $t have no file of format$missing" >&2; exit 2; }
   fi

@@ -1,5 +1,5 @@
-// Writes the sample target sets (sample_sets.h) as plain, packed (by default: format 10.0 where a
-// payload is entropy-coded, else 9.0), packed without plain payloads or the compact framing (1.0)
+// Writes the sample target sets (sample_sets.h) as plain, packed (by default: format 11.0 where a
+// plain payload is shorter so, else 10.0 where a payload is entropy-coded, else 9.0), packed without plain payloads or the compact framing (1.0)
 // and block-layout (format 3.0)
 // target files into a folder: the generated part of fuzz_target_file's seed corpus (scripts/fuzz.sh).
 #include <cstdio>
