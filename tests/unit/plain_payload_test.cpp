@@ -14,39 +14,21 @@
 #include "morphpack/formats/target_file.h"
 #include "morphpack/runtime.h"
 #include "mutation_sweep.h"
+#include "plain_payload_testdata.h"
 
 using namespace morphpack;
 
 namespace {
 
+using testing_data::decodeOne;
 using testing_data::expectSameChannels;
 using testing_data::faceMesh;
+using testing_data::oneTargetSet;
+using testing_data::payloadsOf;
+using testing_data::quantizedChannel;
 using testing_data::readSet;
 using testing_data::runtimeDecode;
 using testing_data::testdata;
-
-Channel quantizedChannel(std::vector<uint32_t> indices, std::vector<int32_t> q) {
-  Channel c;
-  c.storage = Storage::kSparseQuantized;
-  c.indices = std::move(indices);
-  c.quantized = std::move(q);
-  c.step = 0.01f;
-  c.error_bound = 0.005;
-  return c;
-}
-
-TargetSet oneTargetSet(uint32_t vertex_count, std::vector<Channel> channels) {
-  TargetSet set;
-  BaseFingerprint b;
-  b.vertex_count = vertex_count;
-  b.bbox_max[0] = 1.0f;
-  set.bases.push_back(b);
-  Target t;
-  t.name = "t";
-  t.channels = std::move(channels);
-  set.targets.push_back(std::move(t));
-  return set;
-}
 
 // The writer's defaults but the compact framing: the files of format 9.0 (10.0 frames the same
 // payloads anew: compact_framing_test.cpp).
@@ -56,26 +38,6 @@ WriteOptions packPlain() {
   EXPECT_TRUE(wo.plain_payloads);  // the default
   wo.compact_framing = false;
   return wo;
-}
-
-// The payloads of `file`, in file order.
-std::vector<std::vector<uint8_t>> payloadsOf(const std::vector<uint8_t>& file) {
-  TargetFileInfo info;
-  readSet(file, &info);
-  std::vector<std::vector<uint8_t>> p;
-  for (const SectionInfo& s : info.sections)
-    if (s.type == "CHAN") p.emplace_back(file.begin() + long(s.offset), file.begin() + long(s.offset + s.size));
-  return p;
-}
-
-// Decodes a one-channel payload of `components` components with the runtime decoder, 9.0 rules.
-const char* decodeOne(const std::vector<uint8_t>& payload, uint32_t storage, uint32_t components,
-                      uint32_t entries, uint32_t vertex_count, std::vector<uint32_t>* idx, std::vector<uint32_t>* val) {
-  std::vector<uint32_t> tables(rt::kTableScratchWords);
-  idx->assign(entries, 0);
-  val->assign(size_t(entries) * components, 0);
-  return rt::decodePayload(payload.data(), payload.size(), storage, components, entries, vertex_count, nullptr,
-                           nullptr, 0, idx->data(), val->data(), tables.data(), nullptr, nullptr, rt::kPayloadV9);
 }
 
 }  // namespace
@@ -350,13 +312,16 @@ TEST(PlainPayloads, MalformedCodesAreRejected) {
 }
 
 TEST(PlainPayloads, MutatedPayloadsWithRepairedChecksums) {
-  const std::vector<uint8_t> v9 = testdata("golden/face.quantize.v9.mtp");
-  TargetFileInfo info;
-  readSet(v9, &info);
-  std::vector<std::pair<size_t, size_t>> ranges;
-  for (const SectionInfo& s : info.sections)
-    if (s.type == "CHAN") ranges.emplace_back(s.offset, s.offset + s.size);
-  MutationCounts n = sweepRepairedMutations(
-      v9, 2000, [&](int i) { return ranges[size_t(i) % ranges.size()]; }, "face.quantize.v9.mtp");
-  EXPECT_GT(n.rejected, 1000u);
+  // The 9.0 golden's plain payloads, and the 11.0 golden's in the short form (short_plain_test.cpp).
+  for (const std::string name : {"face.quantize.v9.mtp", "face.quantize.v11.mtp"}) {
+    const std::vector<uint8_t> file = testdata("golden/" + name);
+    TargetFileInfo info;
+    readSet(file, &info);
+    std::vector<std::pair<size_t, size_t>> ranges;
+    for (const SectionInfo& s : info.sections)
+      if (s.type == "CHAN") ranges.emplace_back(s.offset, s.offset + s.size);
+    MutationCounts n =
+        sweepRepairedMutations(file, 2000, [&](int i) { return ranges[size_t(i) % ranges.size()]; }, name);
+    EXPECT_GT(n.rejected, 1000u) << name;
+  }
 }

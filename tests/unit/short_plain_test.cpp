@@ -2,7 +2,7 @@
 // payloads"): a plain payload's mode byte holds the zero-component bit and the first five bits
 // of the raw stream, and with that bit set the stream starts with a mask of the components that
 // are zero in every entry, which then code no value. The writer makes a file 11.0 only where a
-// plain payload gets shorter.
+// plain payload gets shorter. (The mutation sweep of the 11.0 golden is plain_payload_test.cpp's.)
 #include <gtest/gtest.h>
 
 #include <cstdint>
@@ -16,33 +16,23 @@
 #include "morphpack/formats/target_file.h"
 #include "morphpack/runtime.h"
 #include "mutation_sweep.h"
+#include "plain_payload_testdata.h"
 
 using namespace morphpack;
 
 namespace {
 
 using testing_data::expectSameChannels;
+using testing_data::payloadsOf;
+using testing_data::quantizedChannel;
 using testing_data::readSet;
 using testing_data::runtimeDecode;
 using testing_data::testdata;
 
-Channel quantizedChannel(std::vector<uint32_t> indices, std::vector<int32_t> q, uint32_t components = 3) {
-  Channel c;
-  c.storage = Storage::kSparseQuantized;
-  c.components = components;
-  c.indices = std::move(indices);
-  c.quantized = std::move(q);
-  c.step = 0.01f;
-  c.error_bound = 0.005;
-  return c;
-}
-
+// One target a channel, "t0", "t1", ...
 TargetSet setOf(uint32_t vertex_count, std::vector<Channel> channels) {
-  TargetSet set;
-  BaseFingerprint b;
-  b.vertex_count = vertex_count;
-  b.bbox_max[0] = 1.0f;
-  set.bases.push_back(b);
+  TargetSet set = testing_data::oneTargetSet(vertex_count, {});
+  set.targets.clear();
   for (size_t i = 0; i < channels.size(); ++i) {
     Target t;
     t.name = "t" + std::to_string(i);
@@ -52,24 +42,11 @@ TargetSet setOf(uint32_t vertex_count, std::vector<Channel> channels) {
   return set;
 }
 
-// Decodes a one-channel payload with the runtime decoder under the rules of `version`.
-const char* decodeOne(const std::vector<uint8_t>& payload, uint32_t storage, uint32_t components, uint32_t entries,
-                      uint32_t vertex_count, std::vector<uint32_t>* idx, std::vector<uint32_t>* val,
-                      rt::PayloadVersion version = rt::kPayloadV11) {
-  std::vector<uint32_t> tables(rt::kTableScratchWords);
-  idx->assign(entries, 0);
-  val->assign(size_t(entries) * components, 0);
-  return rt::decodePayload(payload.data(), payload.size(), storage, components, entries, vertex_count, nullptr,
-                           nullptr, 0, idx->data(), val->data(), tables.data(), nullptr, nullptr, version);
-}
-
-// The payloads of `file`, in file order.
-std::vector<std::vector<uint8_t>> payloadsOf(const std::vector<uint8_t>& file, TargetFileInfo* info) {
-  readSet(file, info);
-  std::vector<std::vector<uint8_t>> p;
-  for (const SectionInfo& s : info->sections)
-    if (s.type == "CHAN") p.emplace_back(file.begin() + long(s.offset), file.begin() + long(s.offset + s.size));
-  return p;
+// Decodes a one-channel payload with the runtime decoder under 11.0's rules (or `version`'s).
+const char* decodeShort(const std::vector<uint8_t>& payload, uint32_t storage, uint32_t components, uint32_t entries,
+                        uint32_t vertex_count, std::vector<uint32_t>* idx, std::vector<uint32_t>* val,
+                        rt::PayloadVersion version = rt::kPayloadV11) {
+  return testing_data::decodeOne(payload, storage, components, entries, vertex_count, idx, val, version);
 }
 
 // The value words a channel's decoded payload must give (int32 words, or float bits).
@@ -101,7 +78,7 @@ TEST(ShortPlainPayloads, OneEntryAsTheSpecSpellsIt) {
   EXPECT_EQ(encodePlainPayload(a, 3, true), (std::vector<uint8_t>{0xd8, 0x1c}));
   EXPECT_EQ(encodePlainPayload(b, 3, true), (std::vector<uint8_t>{0xd8, 0x1d}));
   std::vector<uint32_t> idx, val;
-  ASSERT_EQ(decodeOne({0xd8, 0x1c}, rt::kSparseQuantized, 3, 1, 3, &idx, &val), nullptr);
+  ASSERT_EQ(decodeShort({0xd8, 0x1c}, rt::kSparseQuantized, 3, 1, 3, &idx, &val), nullptr);
   EXPECT_EQ(idx, std::vector<uint32_t>{2});
   EXPECT_EQ(val, (std::vector<uint32_t>{uint32_t(-1), 1, 0}));
   // The 30 bits of format 9.0's example, (-45, 45, 0): 80 06 6a c0 2d there; here the mode byte
@@ -109,11 +86,11 @@ TEST(ShortPlainPayloads, OneEntryAsTheSpecSpellsIt) {
   const Channel c = quantizedChannel({2}, {-45, 45, 0});
   const std::vector<uint8_t> p = encodePlainPayload(c, 3, true);
   EXPECT_EQ(p, (std::vector<uint8_t>{0x98, 0x50, 0x03, 0x6e, 0x01}));
-  ASSERT_EQ(decodeOne(p, rt::kSparseQuantized, 3, 1, 3, &idx, &val), nullptr);
+  ASSERT_EQ(decodeShort(p, rt::kSparseQuantized, 3, 1, 3, &idx, &val), nullptr);
   EXPECT_EQ(val, (std::vector<uint32_t>{uint32_t(-45), 45, 0}));
   // No entries: the mode byte alone, as in 9.0.
   EXPECT_EQ(encodePlainPayload(quantizedChannel({}, {}), 3, true), std::vector<uint8_t>{0x80});
-  ASSERT_EQ(decodeOne({0x80}, rt::kSparseQuantized, 3, 0, 3, &idx, &val), nullptr);
+  ASSERT_EQ(decodeShort({0x80}, rt::kSparseQuantized, 3, 0, 3, &idx, &val), nullptr);
 }
 
 TEST(ShortPlainPayloads, ZeroComponentMaskAsTheSpecSpellsIt) {
@@ -131,7 +108,7 @@ TEST(ShortPlainPayloads, ZeroComponentMaskAsTheSpecSpellsIt) {
   EXPECT_EQ(p, (std::vector<uint8_t>{0x9b, 0xf3, 0xbf, 0xef, 0xaa, 0x3b}));
   EXPECT_TRUE(p[0] & rt::kPlainZeroBit);
   std::vector<uint32_t> idx, val;
-  ASSERT_EQ(decodeOne(p, rt::kSparseQuantized, 3, 12, 24, &idx, &val), nullptr);
+  ASSERT_EQ(decodeShort(p, rt::kSparseQuantized, 3, 12, 24, &idx, &val), nullptr);
   EXPECT_EQ(idx, indices);
   EXPECT_EQ(val, std::vector<uint32_t>(q.begin(), q.end()));
   // One entry: the mask (3 bits) would save 1 bit; it is not used.
@@ -173,7 +150,7 @@ TEST(ShortPlainPayloads, EveryStorageRoundTripsAndIsNeverLonger) {
     ++cases;
     const uint32_t storage = kind == 0 ? rt::kSparseQuantized : kind == 1 ? rt::kSparseFloat : rt::kDenseFloat;
     std::vector<uint32_t> idx, val;
-    ASSERT_EQ(decodeOne(v11, storage, nc, entries, vc, &idx, &val), nullptr) << round;
+    ASSERT_EQ(decodeShort(v11, storage, nc, entries, vc, &idx, &val), nullptr) << round;
     if (kind != 2) {
       EXPECT_EQ(idx, c.indices) << round;
     }
@@ -187,37 +164,37 @@ TEST(ShortPlainPayloads, EveryStorageRoundTripsAndIsNeverLonger) {
 TEST(ShortPlainPayloads, MalformedPayloadsAreRejected) {
   std::vector<uint32_t> idx, val;
   // An empty channel: the mode byte alone, with no stream bits and no zero-component bit.
-  EXPECT_STREQ(decodeOne({0x84}, rt::kSparseQuantized, 3, 0, 3, &idx, &val),
+  EXPECT_STREQ(decodeShort({0x84}, rt::kSparseQuantized, 3, 0, 3, &idx, &val),
                "packed payload of an empty channel has streams");
-  EXPECT_STREQ(decodeOne({0x82}, rt::kSparseQuantized, 3, 0, 3, &idx, &val),
+  EXPECT_STREQ(decodeShort({0x82}, rt::kSparseQuantized, 3, 0, 3, &idx, &val),
                "packed payload of an empty channel has streams");
-  EXPECT_STREQ(decodeOne({0x80, 0x00}, rt::kSparseQuantized, 3, 0, 3, &idx, &val),
+  EXPECT_STREQ(decodeShort({0x80, 0x00}, rt::kSparseQuantized, 3, 0, 3, &idx, &val),
                "packed payload of an empty channel has streams");
   // A byte more, a set bit after the last code, a byte less.
-  EXPECT_STREQ(decodeOne({0xd8, 0x1c, 0x00}, rt::kSparseQuantized, 3, 1, 3, &idx, &val),
+  EXPECT_STREQ(decodeShort({0xd8, 0x1c, 0x00}, rt::kSparseQuantized, 3, 1, 3, &idx, &val),
                "raw bit stream length does not match its contents");
-  EXPECT_STREQ(decodeOne({0xd8, 0x3c}, rt::kSparseQuantized, 3, 1, 3, &idx, &val),
+  EXPECT_STREQ(decodeShort({0xd8, 0x3c}, rt::kSparseQuantized, 3, 1, 3, &idx, &val),
                "raw bit stream padding is not zero");
-  EXPECT_STREQ(decodeOne({0xd8}, rt::kSparseQuantized, 3, 1, 3, &idx, &val),
+  EXPECT_STREQ(decodeShort({0xd8}, rt::kSparseQuantized, 3, 1, 3, &idx, &val),
                "plain payload has a malformed value code");
   // A stream that ends within the mode byte: one dense float of +0.0f is the 1 bit of z = 0,
   // 0x84. Its unused mode bits must be 0, and no byte may follow.
-  ASSERT_EQ(decodeOne({0x84}, rt::kDenseFloat, 1, 1, 1, &idx, &val), nullptr);
+  ASSERT_EQ(decodeShort({0x84}, rt::kDenseFloat, 1, 1, 1, &idx, &val), nullptr);
   EXPECT_EQ(val, std::vector<uint32_t>{0});
-  EXPECT_STREQ(decodeOne({0x8c}, rt::kDenseFloat, 1, 1, 1, &idx, &val), "raw bit stream padding is not zero");
-  EXPECT_STREQ(decodeOne({0x84, 0x00}, rt::kDenseFloat, 1, 1, 1, &idx, &val),
+  EXPECT_STREQ(decodeShort({0x8c}, rt::kDenseFloat, 1, 1, 1, &idx, &val), "raw bit stream padding is not zero");
+  EXPECT_STREQ(decodeShort({0x84, 0x00}, rt::kDenseFloat, 1, 1, 1, &idx, &val),
                "raw bit stream length does not match its contents");
   // The zero-component bit with an empty mask.
-  EXPECT_STREQ(decodeOne({0x82, 0xff}, rt::kSparseQuantized, 3, 1, 3, &idx, &val),
+  EXPECT_STREQ(decodeShort({0x82, 0xff}, rt::kSparseQuantized, 3, 1, 3, &idx, &val),
                "plain payload has an empty zero-component mask");
   // An index past the vertex count.
-  EXPECT_STREQ(decodeOne({0xd8, 0x1c}, rt::kSparseQuantized, 3, 1, 2, &idx, &val),
+  EXPECT_STREQ(decodeShort({0xd8, 0x1c}, rt::kSparseQuantized, 3, 1, 2, &idx, &val),
                "index gap runs past the vertex count");
   // Under 10.0's rules the same bytes are a plain payload with predictor 8 (bit 3), and a mode
   // byte whose third stream bit is set (0x90) one with the parity bit (bit 4).
-  EXPECT_STREQ(decodeOne({0xd8, 0x1c}, rt::kSparseQuantized, 3, 1, 3, &idx, &val, rt::kPayloadV10),
+  EXPECT_STREQ(decodeShort({0xd8, 0x1c}, rt::kSparseQuantized, 3, 1, 3, &idx, &val, rt::kPayloadV10),
                "plain-coding bit on a payload with a predictor other than 0 or 1");
-  EXPECT_STREQ(decodeOne({0x90, 0x00}, rt::kSparseQuantized, 3, 1, 3, &idx, &val, rt::kPayloadV10),
+  EXPECT_STREQ(decodeShort({0x90, 0x00}, rt::kSparseQuantized, 3, 1, 3, &idx, &val, rt::kPayloadV10),
                "plain-coding bit with the parity, graph-context or shared-table bit");
 }
 
@@ -303,16 +280,4 @@ TEST(ShortPlainPayloads, GoldenFileDecodesExactlyAndRepacksByteForByte) {
   const testing_data::Decoded d11 = runtimeDecode(v11), d10 = runtimeDecode(*v10);
   EXPECT_EQ(d11.indices, d10.indices);
   EXPECT_EQ(d11.deltas, d10.deltas);
-}
-
-TEST(ShortPlainPayloads, MutatedPayloadsWithRepairedChecksums) {
-  const std::vector<uint8_t> v11 = testdata("golden/face.quantize.v11.mtp");
-  TargetFileInfo info;
-  readSet(v11, &info);
-  std::vector<std::pair<size_t, size_t>> ranges;
-  for (const SectionInfo& s : info.sections)
-    if (s.type == "CHAN") ranges.emplace_back(s.offset, s.offset + s.size);
-  MutationCounts n = sweepRepairedMutations(
-      v11, 2000, [&](int i) { return ranges[size_t(i) % ranges.size()]; }, "face.quantize.v11.mtp");
-  EXPECT_GT(n.rejected, 1000u);
 }
