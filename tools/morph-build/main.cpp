@@ -30,8 +30,9 @@ int main(int argc, char** argv) {
   bool no_base_prediction = false;
   app.add_flag("--no-base-prediction", no_base_prediction,
                "Pack without the base mesh's prediction graph: the bytes of morph-pack without --base "
-               "(format 9.0 where its shared tables or plain payloads are smaller, else 1.0; default: "
-               "the bytes of morph-pack --base BASE)");
+               "(format 9.0 where its shared tables or plain payloads are smaller, 10.0 or 11.0 in their "
+               "compact framing and short plain payloads, else 1.0; default: the bytes of morph-pack "
+               "--base BASE)");
 
   // morph-threshold's flags; its --relative is --threshold-relative here.
   ThresholdOptions topt;

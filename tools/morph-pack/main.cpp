@@ -21,8 +21,9 @@ int main(int argc, char** argv) {
   app.add_option("--base", base_paths,
                  "Base mesh to predict from (repeatable, one per base; matched by fingerprint): "
                  "writes format 2.0 with its prediction graph (6.0 where graph contexts pay, 7.0 where shared "
-                 "tables do, 8.0 where two references do, 9.0 where a payload is plain) when that is "
-                 "smaller than the file without it (1.0, or 4.0 or 9.0), else that file");
+                 "tables do, 8.0 where two references do, 9.0 where a payload is plain, 10.0 in the compact "
+                 "framing, 11.0 with short plain payloads) when that is smaller than the file without it "
+                 "(1.0, 4.0, 9.0, 10.0 or 11.0), else that file");
   std::string graph;
   tool.addGraphOption(&graph,
                       "With --base: 'stored' (the file holds each base's prediction graph) or 'faces' "
@@ -32,14 +33,14 @@ int main(int argc, char** argv) {
   WriteOptions wo;
   wo.packed = true;
   app.add_flag("--force-v2", wo.force_version2,
-               "With --base: write the file with the prediction graph (format 2.0; 4.0, 5.0, 6.0, 7.0, 8.0 or 9.0 "
-               "where the payloads or --graph need them) even when it is not smaller than the file "
-               "without (format 1.0, 4.0 or 9.0)");
+               "With --base: write the file with the prediction graph (format 2.0; 4.0 to 11.0 where the "
+               "payloads, their framing or --graph need them) even when it is not smaller than the file "
+               "without (format 1.0, 4.0, 9.0, 10.0 or 11.0)");
   Tool::PackFeatures features;
   tool.addPackFeatureOptions(&features, true);
   std::string layout = "entropy";
   app.add_option("--layout", layout,
-                 "Payload layout: 'entropy' (entropy-coded, formats 1.0, 2.0 and 4.0 to 9.0: smallest) or 'block' "
+                 "Payload layout: 'entropy' (entropy-coded, formats 1.0, 2.0 and 4.0 to 11.0: smallest) or 'block' "
                  "(format 3.0: bit-packed blocks, fastest to decode and blend)")
       ->capture_default_str()
       ->check(CLI::IsMember({"entropy", "block"}));
