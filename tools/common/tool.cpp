@@ -271,7 +271,8 @@ void Tool::addPackFeatureOptions(PackFeatures* features, bool needs_base) {
   app_.add_flag("--no-graph-contexts", features->no_graph_contexts,
                 help("code the channels that predict from the graph with the contexts of formats 2.0 to 5.0 "
                      "instead of contexts from the graph neighbours (format 6.0): larger; with "
-                     "--no-shared-tables and --no-compact-framing too, readable by readers of those formats"));
+                     "--no-shared-tables, --no-two-references, --no-plain-payloads and --no-compact-framing "
+                     "too, readable by readers of those formats"));
   app_.add_flag("--no-shared-tables", features->no_shared_tables,
                 "Give every channel its own frequency tables instead of letting channels take tables shared by "
                 "the whole file (format 7.0, or 9.0 in a file without a prediction graph): larger, but "
