@@ -20,23 +20,11 @@ using namespace morphpack;
 
 namespace {
 
+using testing_data::expectSameChannels;
 using testing_data::faceMesh;
+using testing_data::quadGrid;
 using testing_data::readSet;
 using testing_data::runtimeDecode;
-
-// A w x h grid of quads in the xy plane.
-Mesh grid(uint32_t w, uint32_t h) {
-  Mesh m;
-  for (uint32_t y = 0; y < h; ++y)
-    for (uint32_t x = 0; x < w; ++x)
-      for (float v : {float(x), float(y), 0.0f}) m.positions.push_back(v);
-  for (uint32_t y = 0; y + 1 < h; ++y)
-    for (uint32_t x = 0; x + 1 < w; ++x) {
-      m.face_sizes.push_back(4);
-      for (uint32_t g : {y * w + x, y * w + x + 1, (y + 1) * w + x + 1, (y + 1) * w + x}) m.face_indices.push_back(g);
-    }
-  return m;
-}
 
 // Over a grid: 10 frames of a wave (each close to the one before: references and predictor 8
 // pay), 6 small targets of a few dozen entries (shared tables), a target without entries, one
@@ -122,25 +110,12 @@ TargetSet emptied(const TargetSet& set) {
   return out;
 }
 
-void expectSameEntries(const TargetSet& a, const TargetSet& b) {
-  ASSERT_EQ(a.targets.size(), b.targets.size());
-  for (size_t t = 0; t < a.targets.size(); ++t)
-    for (size_t c = 0; c < a.targets[t].channels.size(); ++c) {
-      const Channel& x = a.targets[t].channels[c];
-      const Channel& y = b.targets[t].channels[c];
-      EXPECT_EQ(x.indices, y.indices) << a.targets[t].name;
-      EXPECT_EQ(x.quantized, y.quantized) << a.targets[t].name;
-      ASSERT_EQ(x.values.size(), y.values.size()) << a.targets[t].name;
-      for (size_t i = 0; i < x.values.size(); ++i) EXPECT_EQ(x.values[i], y.values[i]) << a.targets[t].name;
-    }
-}
-
 struct Config {
   bool graph, contexts, shared, two;
 };
 
 TEST(CompactFraming, DecodesToTheSameEntriesUnderEveryEncoderSetting) {
-  const Mesh mesh = grid(30, 20);
+  const Mesh mesh = quadGrid(30, 20);
   Result<PredictionGraph> graph = buildPredictionGraph(mesh);
   ASSERT_TRUE(graph.isOk());
   const TargetSet s = rig(mesh);
@@ -200,7 +175,7 @@ TEST(CompactFraming, DecodesToTheSameEntriesUnderEveryEncoderSetting) {
     Status st = decodePackedChannels(back, spans, counts, graphs, PackedVersion::k10,
                                      tabs.empty() ? ByteSpan{} : ByteSpan{tabs.data(), tabs.size()});
     ASSERT_TRUE(st.isOk()) << st.message();
-    expectSameEntries(s, back);
+    expectSameChannels(s, back);
     // The 9.0 rules do not read them: no raw_size (or, at worst, not these states).
     TargetSet old = emptied(s);
     EXPECT_FALSE(decodePackedChannels(old, spans, counts, graphs, PackedVersion::k9,
@@ -281,7 +256,7 @@ TEST(CompactFraming, OneStateBelow4096SymbolsTwoFromThere) {
     TargetSet back = emptied(s);
     ByteSpan span{payloads[0].data(), payloads[0].size()};
     ASSERT_TRUE(decodePackedChannels(back, {span}, {entries}, {}, PackedVersion::k10).isOk()) << entries;
-    expectSameEntries(s, back);
+    expectSameChannels(s, back);
   }
 }
 
@@ -352,7 +327,7 @@ TEST(CompactFraming, ScalesTakeTheShiftThatShortensTheHeader) {
   TargetSet back = emptied(s);
   std::vector<ByteSpan> spans = {{payloads[0].data(), payloads[0].size()}, {payloads[1].data(), payloads[1].size()}};
   ASSERT_TRUE(decodePackedChannels(back, spans, {300, 300}, {}, PackedVersion::k10).isOk());
-  expectSameEntries(s, back);
+  expectSameChannels(s, back);
   // A scale beyond 16.0 once shifted is out of range: 2^13 * 2^7 / 4096 = 32.
   std::vector<uint8_t> big = {payloads[1][0], 8 + 7, 0x80, 0x80, 0x01, 0x40, 0x40, 0, 0};
   EXPECT_STREQ(rt::readPayloadHeader(big.data(), big.size(), rt::kSparseQuantized, 3, &h, rt::kPayloadV10),

@@ -31,15 +31,41 @@ inline Mesh faceMesh() {
   return m.isOk() ? *m : Mesh{};
 }
 
-/// Expects `a` and `b` to hold the same targets with the same channels, index for index and
-/// integer for integer (the quantized channels of packed files).
+/// A w x h grid of quads in the plane z = 0, vertex (x, y) at (x, y, 0). `order`, when given
+/// (w * h entries, a permutation), stores grid vertex y * w + x at index order[y * w + x];
+/// otherwise the vertices are in row order.
+inline Mesh quadGrid(uint32_t w, uint32_t h, const std::vector<uint32_t>* order = nullptr) {
+  auto at = [&](uint32_t g) { return order ? (*order)[g] : g; };
+  Mesh m;
+  m.positions.resize(size_t(w) * h * 3);
+  for (uint32_t y = 0; y < h; ++y)
+    for (uint32_t x = 0; x < w; ++x) {
+      const uint32_t v = at(y * w + x);
+      m.positions[3 * size_t(v)] = float(x);
+      m.positions[3 * size_t(v) + 1] = float(y);
+      m.positions[3 * size_t(v) + 2] = 0;
+    }
+  for (uint32_t y = 0; y + 1 < h; ++y)
+    for (uint32_t x = 0; x + 1 < w; ++x) {
+      m.face_sizes.push_back(4);
+      for (uint32_t g : {y * w + x, y * w + x + 1, (y + 1) * w + x + 1, (y + 1) * w + x}) m.face_indices.push_back(at(g));
+    }
+  return m;
+}
+
+/// Expects `a` and `b` to hold the same targets with the same channels, index for index,
+/// integer for integer (the quantized channels of packed files) and float for float.
 inline void expectSameChannels(const TargetSet& a, const TargetSet& b) {
   ASSERT_EQ(a.targets.size(), b.targets.size());
   for (size_t t = 0; t < a.targets.size(); ++t) {
     ASSERT_EQ(a.targets[t].channels.size(), b.targets[t].channels.size());
     for (size_t c = 0; c < a.targets[t].channels.size(); ++c) {
-      EXPECT_EQ(a.targets[t].channels[c].indices, b.targets[t].channels[c].indices) << t << "/" << c;
-      EXPECT_EQ(a.targets[t].channels[c].quantized, b.targets[t].channels[c].quantized) << t << "/" << c;
+      const Channel& x = a.targets[t].channels[c];
+      const Channel& y = b.targets[t].channels[c];
+      EXPECT_EQ(x.indices, y.indices) << t << "/" << c;
+      EXPECT_EQ(x.quantized, y.quantized) << t << "/" << c;
+      ASSERT_EQ(x.values.size(), y.values.size()) << t << "/" << c;
+      for (size_t i = 0; i < x.values.size(); ++i) EXPECT_EQ(x.values[i], y.values[i]) << t << "/" << c << " [" << i << "]";
     }
   }
 }

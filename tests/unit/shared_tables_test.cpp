@@ -84,21 +84,7 @@ Mesh shuffledGrid(uint32_t w, uint32_t h, uint32_t seed) {
   for (uint32_t i = 0; i < order.size(); ++i) order[i] = i;
   std::mt19937 rng(seed);
   std::shuffle(order.begin(), order.end(), rng);
-  Mesh m;
-  m.positions.resize(size_t(w) * h * 3);
-  for (uint32_t y = 0; y < h; ++y)
-    for (uint32_t x = 0; x < w; ++x) {
-      const uint32_t v = order[y * w + x];
-      m.positions[3 * v] = float(x);
-      m.positions[3 * v + 1] = float(y);
-      m.positions[3 * v + 2] = 0;
-    }
-  for (uint32_t y = 0; y + 1 < h; ++y)
-    for (uint32_t x = 0; x + 1 < w; ++x) {
-      m.face_sizes.push_back(4);
-      for (uint32_t g : {y * w + x, y * w + x + 1, (y + 1) * w + x + 1, (y + 1) * w + x}) m.face_indices.push_back(order[g]);
-    }
-  return m;
+  return testing_data::quadGrid(w, h, &order);
 }
 
 // Over shuffledGrid(60, 60, 5): 8 targets that move a blob of vertices each (noise growing
